@@ -1,0 +1,4 @@
+//! The deterministic kinematic world of TRI-STAR: objects, simulated depth sensors, the demonstration teacher, the
+//! seven task evaluators, the paper's baselines and the scenario runner.
+//!
+//! This crate is being built (issue 6). See its README for what it will hold.
