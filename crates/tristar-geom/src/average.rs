@@ -1,0 +1,159 @@
+//! Averages of rotations, poses, screw axes and screw motions (paper 2.1.2, 2.2.1.1).
+
+use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+
+use crate::{GeomError, Pose, ScrewAxis, ScrewMotion};
+
+/// The weighted average rotation by Markley's method: the unit quaternion that maximises Σ wᵢ (qᵢ · q)², the
+/// eigenvector of the largest eigenvalue of M = Σ wᵢ qᵢ qᵢᵀ. Sign-invariant (q and −q are one rotation), so no
+/// hemisphere alignment is needed. The result is signed to agree with the first input.
+///
+/// Weights must be finite and non-negative with a positive sum.
+pub fn weighted_rotation_mean(rotations: &[(UnitQuaternion<f64>, f64)]) -> Result<UnitQuaternion<f64>, GeomError> {
+    if rotations.is_empty() {
+        return Err(GeomError::Empty { what: "rotation average" });
+    }
+    let mut m = Matrix4::zeros();
+    let mut total = 0.0;
+    for (q, w) in rotations {
+        if !(w.is_finite() && *w >= 0.0) {
+            return Err(GeomError::InvalidParameter { name: "weight", expected: "a finite weight >= 0" });
+        }
+        if !q.coords.iter().all(|x| x.is_finite()) {
+            return Err(GeomError::NonFinite { what: "rotation" });
+        }
+        m += q.coords * q.coords.transpose() * *w;
+        total += w;
+    }
+    if total <= 0.0 {
+        return Err(GeomError::InvalidParameter { name: "weight", expected: "weights with a positive sum" });
+    }
+    let eig = nalgebra::SymmetricEigen::new(m / total);
+    let mut order: Vec<usize> = (0..4).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    // Two equal top eigenvalues mean no unique mean (two rotations 180° apart with equal weight, ...).
+    if eig.eigenvalues[order[0]] - eig.eigenvalues[order[1]] < 1e-12 {
+        return Err(GeomError::Degenerate { what: "rotation average" });
+    }
+    let mut v = eig.eigenvectors.column(order[0]).into_owned();
+    if v.dot(&rotations[0].0.coords) < 0.0 {
+        v = -v;
+    }
+    Ok(UnitQuaternion::from_quaternion(Quaternion::from(v)))
+}
+
+/// The average rotation (Markley's method, equal weights). See [`weighted_rotation_mean`].
+pub fn rotation_mean(rotations: &[UnitQuaternion<f64>]) -> Result<UnitQuaternion<f64>, GeomError> {
+    let weighted: Vec<_> = rotations.iter().map(|&q| (q, 1.0)).collect();
+    weighted_rotation_mean(&weighted)
+}
+
+/// The average pose: the Markley rotation mean and the arithmetic mean of the translations (as the authors' code's
+/// `average_transformation_matrix`).
+pub fn pose_mean(poses: &[Pose]) -> Result<Pose, GeomError> {
+    let rotations: Vec<_> = poses.iter().map(|p| p.rotation).collect();
+    let rotation = rotation_mean(&rotations)?;
+    let sum: Vector3<f64> = poses.iter().map(|p| p.translation.vector).sum();
+    let t = sum / poses.len() as f64;
+    if !t.iter().all(|x| x.is_finite()) {
+        return Err(GeomError::NonFinite { what: "translation" });
+    }
+    Ok(Pose::from_parts(Translation3::from(t), rotation))
+}
+
+/// Flips each axis onto the side of the first one (by its direction: ω, or v for a translation) and returns the
+/// signs used (+1 or −1).
+fn alignment_signs(axes: &[ScrewAxis]) -> Vec<f64> {
+    let reference = axes[0].direction();
+    axes.iter().map(|s| if s.direction().dot(&reference) < 0.0 { -1.0 } else { 1.0 }).collect()
+}
+
+/// The average screw axis: each axis first flipped onto the side of the first one (an axis and its reverse are
+/// the same line), then the 6-vectors averaged, then the mean renormalised (which the authors' code forgot).
+pub fn screw_axis_mean(axes: &[ScrewAxis]) -> Result<ScrewAxis, GeomError> {
+    if axes.is_empty() {
+        return Err(GeomError::Empty { what: "screw axis average" });
+    }
+    let signs = alignment_signs(axes);
+    let sum: Vector6<f64> = axes.iter().zip(&signs).map(|(s, k)| s.to_vector() * *k).sum();
+    ScrewAxis::from_vector(&(sum / axes.len() as f64)).map_err(|e| match e {
+        GeomError::ZeroScrew => GeomError::Degenerate { what: "screw axis average" },
+        other => other,
+    })
+}
+
+/// The average screw motion: axes aligned and averaged as in [`screw_axis_mean`], and the angles, each negated
+/// when its axis was flipped, averaged.
+pub fn screw_motion_mean(motions: &[ScrewMotion]) -> Result<ScrewMotion, GeomError> {
+    if motions.is_empty() {
+        return Err(GeomError::Empty { what: "screw motion average" });
+    }
+    let axes: Vec<_> = motions.iter().map(|m| m.axis).collect();
+    let axis = screw_axis_mean(&axes)?;
+    let signs = alignment_signs(&axes);
+    let theta = motions.iter().zip(&signs).map(|(m, k)| m.theta * k).sum::<f64>() / motions.len() as f64;
+    Ok(ScrewMotion::new(axis, theta))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::Point3;
+
+    #[test]
+    fn rotation_mean_of_a_symmetric_spread() {
+        let axis = Vector3::z_axis();
+        let qs = [
+            UnitQuaternion::from_axis_angle(&axis, 0.5),
+            UnitQuaternion::from_axis_angle(&axis, 0.7),
+            UnitQuaternion::from_axis_angle(&axis, 0.9),
+        ];
+        let m = rotation_mean(&qs).unwrap();
+        assert_relative_eq!(m.angle_to(&UnitQuaternion::from_axis_angle(&axis, 0.7)), 0.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn rotation_mean_ignores_quaternion_sign() {
+        let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 2.0);
+        let neg = UnitQuaternion::new_unchecked(-q.into_inner());
+        let m = rotation_mean(&[q, neg, q]).unwrap();
+        assert_relative_eq!(m.angle_to(&q), 0.0, epsilon = 1e-12);
+        assert!(m.coords.dot(&q.coords) > 0.0);
+    }
+
+    #[test]
+    fn degenerate_and_empty_rotation_means() {
+        let a = UnitQuaternion::identity();
+        let b = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+        assert_eq!(rotation_mean(&[a, b]), Err(GeomError::Degenerate { what: "rotation average" }));
+        assert_eq!(rotation_mean(&[]), Err(GeomError::Empty { what: "rotation average" }));
+        assert!(weighted_rotation_mean(&[(a, -1.0)]).is_err());
+    }
+
+    #[test]
+    fn screw_axis_mean_aligns_and_renormalises() {
+        let s1 = ScrewAxis::rotation(&Point3::origin(), &Vector3::new(0.1, 0.0, 1.0), 0.0).unwrap();
+        let s2 = ScrewAxis::rotation(&Point3::origin(), &Vector3::new(-0.1, 0.0, 1.0), 0.0).unwrap().reversed();
+        let m = screw_axis_mean(&[s1, s2]).unwrap();
+        assert_relative_eq!(m.omega().norm(), 1.0, epsilon = 1e-15);
+        assert_relative_eq!(*m.omega(), Vector3::z(), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn screw_motion_mean_flips_angles_with_axes() {
+        let z = ScrewAxis::rotation(&Point3::origin(), &Vector3::z(), 0.0).unwrap();
+        let m = screw_motion_mean(&[ScrewMotion::new(z, 1.0), ScrewMotion::new(z.reversed(), -2.0)]).unwrap();
+        assert_eq!(m.axis, z);
+        assert_relative_eq!(m.theta, 1.5, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn pose_mean_of_two() {
+        let a = Pose::translation(0.0, 0.0, 0.0);
+        let b = Pose::from_parts(Translation3::new(2.0, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, 0.4));
+        let m = pose_mean(&[a, b]).unwrap();
+        assert_relative_eq!(m.translation.vector, Vector3::new(1.0, 0.0, 0.0), epsilon = 1e-15);
+        assert_relative_eq!(m.rotation.angle(), 0.2, epsilon = 1e-12);
+    }
+}
