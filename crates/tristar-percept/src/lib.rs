@@ -1,4 +1,14 @@
 //! Perception for TRI-STAR: point clouds, triangle meshes, nearest-neighbour search, registration and scene
 //! processing (paper 2.1.3, 2.2.1.2, 2.3.1).
-//!
-//! This crate is being built (issue 3). See its README for what it will hold.
+#![warn(missing_docs)]
+
+pub mod cloud;
+pub mod error;
+pub mod io;
+pub mod kdtree;
+pub mod mesh;
+
+pub use cloud::PointCloud;
+pub use error::{PerceptError, Result};
+pub use kdtree::{KdTree, Neighbor};
+pub use mesh::TriangleMesh;
