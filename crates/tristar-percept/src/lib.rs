@@ -7,6 +7,10 @@ pub mod error;
 pub mod io;
 pub mod kdtree;
 pub mod mesh;
+pub mod normals;
+pub mod registration;
+pub mod sampling;
+pub mod shapes;
 
 pub use cloud::PointCloud;
 pub use error::{PerceptError, Result};

@@ -238,39 +238,10 @@ pub(crate) fn tri_area(v: &[Point3<f64>], f: &[u32; 3]) -> f64 {
     0.5 * (b - a).cross(&(c - a)).norm()
 }
 
-/// A closed axis-aligned box mesh (12 triangles, outward normals) centred at the origin, with the given full
-/// extents. Handy for tests and simple scenes.
-pub fn box_mesh(extents: &Vector3<f64>) -> Result<TriangleMesh> {
-    let h = extents / 2.0;
-    let v: Vec<Point3<f64>> = (0..8)
-        .map(|i| {
-            Point3::new(
-                if i & 1 == 0 { -h.x } else { h.x },
-                if i & 2 == 0 { -h.y } else { h.y },
-                if i & 4 == 0 { -h.z } else { h.z },
-            )
-        })
-        .collect();
-    let f = vec![
-        [0, 2, 1],
-        [1, 2, 3],
-        [4, 5, 6],
-        [5, 7, 6],
-        [0, 1, 4],
-        [1, 5, 4],
-        [2, 6, 3],
-        [3, 6, 7],
-        [0, 4, 2],
-        [2, 4, 6],
-        [1, 3, 5],
-        [3, 7, 5],
-    ];
-    TriangleMesh::new(v, f)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shapes::box_mesh;
     use approx::assert_relative_eq;
 
     #[test]
