@@ -187,10 +187,6 @@ impl PointCloud {
             self.covariances = None;
         }
     }
-
-    pub(crate) fn normals_mut(&mut self) -> Option<&mut Vec<Vector3<f64>>> {
-        self.normals.as_mut()
-    }
 }
 
 pub(crate) fn check_finite_points(what: &'static str, points: &[Point3<f64>]) -> Result<()> {

@@ -176,11 +176,7 @@ fn locate_obj_error(path: &Path, e: tobj::LoadError) -> Option<String> {
 
 fn nth_obj_line(path: &Path, tag: &str, n: usize) -> Option<usize> {
     let text = std::fs::read_to_string(path).ok()?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| l.split_whitespace().next() == Some(tag))
-        .nth(n)
-        .map(|(i, _)| i + 1)
+    text.lines().enumerate().filter(|(_, l)| l.split_whitespace().next() == Some(tag)).nth(n).map(|(i, _)| i + 1)
 }
 
 /// Writes a mesh as OBJ (vertices with 17 significant digits, 1-based faces).
@@ -319,9 +315,9 @@ fn read_ply_raw(path: &Path) -> Result<PlyRaw> {
                             format!("file ends early: header declares {} {name} elements", def.count),
                         ));
                     }
-                    parser.read_ascii_element(line.trim(), def).map_err(|e| {
-                        parse_err(path, format!("line {ascii_line} ({name} {i})"), e.to_string())
-                    })?
+                    parser
+                        .read_ascii_element(line.trim(), def)
+                        .map_err(|e| parse_err(path, format!("line {ascii_line} ({name} {i})"), e.to_string()))?
                 }
                 Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
                     let r = if header.encoding == Encoding::BinaryLittleEndian {
@@ -449,10 +445,8 @@ pub fn write_ply_mesh(path: impl AsRef<Path>, mesh: &TriangleMesh, encoding: Ply
     let path = path.as_ref();
     let mut ply = ply_header(encoding, mesh.vertices().len(), false);
     let mut f = ElementDef::new("face".to_string());
-    f.properties.add(PropertyDef::new(
-        "vertex_indices".to_string(),
-        PropertyType::List(ScalarType::UChar, ScalarType::UInt),
-    ));
+    f.properties
+        .add(PropertyDef::new("vertex_indices".to_string(), PropertyType::List(ScalarType::UChar, ScalarType::UInt)));
     f.count = mesh.faces().len();
     ply.header.elements.add(f);
     ply.payload.insert("vertex".into(), vertex_elements(mesh.vertices(), None));

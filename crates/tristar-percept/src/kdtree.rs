@@ -195,12 +195,7 @@ mod tests {
     }
 
     fn brute(points: &[Point3<f64>], q: &Point3<f64>) -> (usize, f64) {
-        points
-            .iter()
-            .enumerate()
-            .map(|(i, p)| (i, (p - q).norm_squared()))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .unwrap()
+        points.iter().enumerate().map(|(i, p)| (i, (p - q).norm_squared())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap()
     }
 
     #[test]

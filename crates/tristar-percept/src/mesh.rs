@@ -54,7 +54,10 @@ impl From<TriangleMesh> for MeshData {
 
 impl std::fmt::Debug for TriangleMesh {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("TriangleMesh").field("vertices", &self.vertices.len()).field("faces", &self.faces.len()).finish()
+        f.debug_struct("TriangleMesh")
+            .field("vertices", &self.vertices.len())
+            .field("faces", &self.faces.len())
+            .finish()
     }
 }
 

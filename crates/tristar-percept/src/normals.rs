@@ -39,7 +39,9 @@ pub fn smallest_eigenvector(c: &Matrix3<f64>) -> (Vector3<f64>, [f64; 3]) {
     let a = c / m;
     let q = a.trace() / 3.0;
     let b = a - Matrix3::identity() * q;
-    let p2 = (b[(0, 0)] * b[(0, 0)] + b[(1, 1)] * b[(1, 1)] + b[(2, 2)] * b[(2, 2)]
+    let p2 = (b[(0, 0)] * b[(0, 0)]
+        + b[(1, 1)] * b[(1, 1)]
+        + b[(2, 2)] * b[(2, 2)]
         + 2.0 * (b[(0, 1)] * b[(0, 1)] + b[(0, 2)] * b[(0, 2)] + b[(1, 2)] * b[(1, 2)]))
         / 6.0;
     let p = p2.sqrt();
@@ -231,7 +233,8 @@ impl PartialOrd for Edge {
 
 fn orient_mst(points: &[Point3<f64>], normals: &mut [Vector3<f64>], tree: &KdTree, k: usize) {
     let n = points.len();
-    let nbrs: Vec<Vec<usize>> = points.par_iter().map(|p| tree.knn(p, k + 1).into_iter().map(|x| x.index).collect()).collect();
+    let nbrs: Vec<Vec<usize>> =
+        points.par_iter().map(|p| tree.knn(p, k + 1).into_iter().map(|x| x.index).collect()).collect();
     // Symmetric adjacency so that the graph is as connected as possible.
     let mut adj: Vec<Vec<usize>> = nbrs.clone();
     for (i, ns) in nbrs.iter().enumerate() {
@@ -278,8 +281,8 @@ fn orient_mst(points: &[Point3<f64>], normals: &mut [Vector3<f64>], tree: &KdTre
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shapes::box_mesh;
     use crate::sampling::sample_uniform;
+    use crate::shapes::box_mesh;
     use approx::assert_relative_eq;
 
     #[test]
@@ -347,8 +350,14 @@ mod tests {
     #[test]
     fn bad_k_and_tiny_clouds() {
         let c = PointCloud::new(vec![Point3::origin(); 2]).unwrap();
-        assert!(matches!(estimate_normals(&c, 10, NormalOrientation::Unoriented), Err(PerceptError::TooFewPoints { .. })));
+        assert!(matches!(
+            estimate_normals(&c, 10, NormalOrientation::Unoriented),
+            Err(PerceptError::TooFewPoints { .. })
+        ));
         let c = PointCloud::new(vec![Point3::origin(); 20]).unwrap();
-        assert!(matches!(estimate_normals(&c, 2, NormalOrientation::Unoriented), Err(PerceptError::InvalidParameter { .. })));
+        assert!(matches!(
+            estimate_normals(&c, 2, NormalOrientation::Unoriented),
+            Err(PerceptError::InvalidParameter { .. })
+        ));
     }
 }

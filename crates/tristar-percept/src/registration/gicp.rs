@@ -98,7 +98,8 @@ mod tests {
 
     #[test]
     fn gicp_clean_noisy_partial() {
-        for (noise, cut, max_rot_deg, max_t_mm) in [(0.0, 0.0, 0.1, 0.3), (1e-3, 0.0, 0.2, 0.5), (1e-3, 0.1, 0.5, 2.0)] {
+        for (noise, cut, max_rot_deg, max_t_mm) in [(0.0, 0.0, 0.1, 0.3), (1e-3, 0.0, 0.2, 0.5), (1e-3, 0.1, 0.5, 2.0)]
+        {
             let (src, tgt, t) = hammer_pair(4000, noise, cut, 11);
             let src = estimate_normals_covariances(&src, 20, 1e-3).unwrap();
             let tgt = estimate_normals_covariances(&tgt, 20, 1e-3).unwrap();

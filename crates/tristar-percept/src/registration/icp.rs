@@ -57,10 +57,10 @@ pub fn icp_point_to_point(
                 acc
             })
             .collect();
-        let (sw, sp, sq, spq, n) = parts.iter().fold(
-            (0.0, Vector3::zeros(), Vector3::zeros(), Matrix3::zeros(), 0usize),
-            |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3, a.4 + b.4),
-        );
+        let (sw, sp, sq, spq, n) =
+            parts.iter().fold((0.0, Vector3::zeros(), Vector3::zeros(), Matrix3::zeros(), 0usize), |a, b| {
+                (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3, a.4 + b.4)
+            });
         if n < 3 || sw <= 0.0 {
             return Err(PerceptError::NoSolution(format!(
                 "only {n} correspondences within {} m at iteration {iterations}",
@@ -189,7 +189,8 @@ mod tests {
 
     #[test]
     fn point_to_plane_clean_noisy_partial() {
-        for (noise, cut, max_rot_deg, max_t_mm) in [(0.0, 0.0, 0.1, 0.5), (1e-3, 0.0, 0.3, 1.0), (1e-3, 0.1, 3.0, 4.0)] {
+        for (noise, cut, max_rot_deg, max_t_mm) in [(0.0, 0.0, 0.1, 0.5), (1e-3, 0.0, 0.3, 1.0), (1e-3, 0.1, 3.0, 4.0)]
+        {
             let (src, tgt, t) = hammer_pair(4000, noise, cut, 2);
             let tgt = with_normals(&tgt);
             let r = icp_point_to_plane(&src, &tgt, None, &Isometry3::identity(), &IcpParams::default()).unwrap();

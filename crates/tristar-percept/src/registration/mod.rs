@@ -16,10 +16,16 @@ use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
 
+pub mod fpfh;
 pub mod gicp;
+pub mod global;
 pub mod icp;
 
+pub use fpfh::{FPFH_BINS, Fpfh, FpfhParams, compute_fpfh};
 pub use gicp::gicp;
+pub use global::{
+    GlobalParams, RansacParams, match_features, ransac_correspondences, register_global, register_ransac,
+};
 pub use icp::{icp_point_to_plane, icp_point_to_point};
 
 /// Points per chunk of every parallel sum (fixed, so sums do not depend on the thread count).
@@ -183,7 +189,15 @@ pub(crate) fn finish(
     dist: f64,
 ) -> RegistrationResult {
     let (fitness, inlier_rmse, inliers) = evaluate_registration(source, tree, &t, dist);
-    RegistrationResult { t_target_source: t, iterations, converged, fitness, inlier_rmse, inliers, fitness_distance: dist }
+    RegistrationResult {
+        t_target_source: t,
+        iterations,
+        converged,
+        fitness,
+        inlier_rmse,
+        inliers,
+        fitness_distance: dist,
+    }
 }
 
 /// Left update `T ← (exp(ω), v) · T` with δ = (ω, v).
