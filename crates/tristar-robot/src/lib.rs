@@ -1,4 +1,10 @@
-//! TRI-STAR Star 3: serial arms from URDF, forward and inverse kinematics, and the execution rules that turn candidate
-//! tool trajectories into joint motion.
-//!
-//! This crate is being built (issue 4). See its README for what it will hold.
+//! TRI-STAR Star 3: serial arms from URDF, forward and inverse kinematics, and the execution rules that turn
+//! candidate tool trajectories into joint motion.
+pub mod chain;
+pub mod error;
+pub mod fk;
+pub mod jacobian;
+
+pub use chain::{Capsule, Chain, Joint, JointKind, Link};
+pub use error::{KinematicsError, ModelError};
+pub use jacobian::JacobianFrame;

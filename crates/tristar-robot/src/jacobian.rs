@@ -1,0 +1,113 @@
+//! Jacobians of the tip: space, body and world-aligned (geometric), each 6 x n with rows (angular; linear).
+//!
+//! * **Space** Jacobian `J_s`: column i is the screw axis of joint i in the base frame at `q`, so the tip's space
+//!   twist is `V_s = J_s q̇` with `V_s = (ω_s, v_s)` and `v_s` the velocity of the base-frame point at the origin.
+//! * **Body** Jacobian `J_b = Ad(t_base_tip⁻¹) J_s`: the twist in the tip frame.
+//! * **World-aligned** (pinocchio's `LOCAL_WORLD_ALIGNED`): angular velocity and the velocity of the tip origin,
+//!   both in base-frame axes. This is what the numerical IK uses.
+//!
+//! The `_into` forms write into a caller's matrix and allocate nothing.
+
+use nalgebra::{Matrix6xX, Vector3};
+use tristar_geom::Pose;
+
+use crate::chain::Chain;
+use crate::error::KinematicsError;
+use crate::fk::Xf;
+
+/// Which Jacobian.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JacobianFrame {
+    /// Screw axes in the base frame.
+    Space,
+    /// Twist in the tip frame.
+    Body,
+    /// Angular velocity and tip-origin velocity, in base-frame axes.
+    WorldAligned,
+}
+
+impl Chain {
+    /// Writes the space Jacobian into `j` (6 x n) and returns the tip transform.
+    #[inline]
+    pub(crate) fn jacobian_space_xf(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
+        let mut acc = Xf::IDENTITY;
+        for (i, &qi) in q.iter().enumerate().take(self.fast_origins.len()) {
+            acc = self.step(&acc, i, qi);
+            let z: Vector3<f64> = acc.r.column(2).into_owned();
+            let mut col = j.column_mut(i);
+            if self.fast_prismatic[i] {
+                col.fixed_rows_mut::<3>(0).fill(0.0);
+                col.fixed_rows_mut::<3>(3).copy_from(&z);
+            } else {
+                let v = acc.p.cross(&z);
+                col.fixed_rows_mut::<3>(0).copy_from(&z);
+                col.fixed_rows_mut::<3>(3).copy_from(&v);
+            }
+        }
+        acc.mul(&self.fast_tip)
+    }
+
+    fn check_jac(&self, q: &[f64], j: &Matrix6xX<f64>) -> Result<(), KinematicsError> {
+        self.check_len(q)?;
+        if j.ncols() != self.joints.len() {
+            return Err(KinematicsError::BufferSize { what: "Jacobian columns", expected: self.joints.len(), got: j.ncols() });
+        }
+        Ok(())
+    }
+
+    /// Writes the Jacobian in `frame` into `j` (6 x n, rows angular then linear) and returns `t_base_tip`.
+    pub fn jacobian_into(&self, q: &[f64], frame: JacobianFrame, j: &mut Matrix6xX<f64>) -> Result<Pose, KinematicsError> {
+        self.check_jac(q, j)?;
+        let t = self.jacobian_xf_into(q, frame, j);
+        Ok(t.to_pose())
+    }
+
+    /// As [`jacobian_into`](Self::jacobian_into) with the tip as rotation matrix and translation (no checks).
+    #[inline]
+    pub(crate) fn jacobian_xf_into(&self, q: &[f64], frame: JacobianFrame, j: &mut Matrix6xX<f64>) -> Xf {
+        let t = self.jacobian_space_xf(q, j);
+        match frame {
+            JacobianFrame::Space => {}
+            JacobianFrame::WorldAligned => {
+                // v_tip = v_s + ω × p_tip
+                for mut col in j.column_iter_mut() {
+                    let w = Vector3::new(col[0], col[1], col[2]);
+                    let add = w.cross(&t.p);
+                    col[3] += add[0];
+                    col[4] += add[1];
+                    col[5] += add[2];
+                }
+            }
+            JacobianFrame::Body => {
+                // Ad(T⁻¹): ω_b = Rᵀ ω, v_b = Rᵀ (v - p × ω)
+                let rt = t.r.transpose();
+                for mut col in j.column_iter_mut() {
+                    let w = Vector3::new(col[0], col[1], col[2]);
+                    let v = Vector3::new(col[3], col[4], col[5]);
+                    let wb = rt * w;
+                    let vb = rt * (v - t.p.cross(&w));
+                    col.fixed_rows_mut::<3>(0).copy_from(&wb);
+                    col.fixed_rows_mut::<3>(3).copy_from(&vb);
+                }
+            }
+        }
+        t
+    }
+
+    /// The Jacobian in `frame` at `q` (6 x n, rows angular then linear).
+    pub fn jacobian(&self, q: &[f64], frame: JacobianFrame) -> Result<Matrix6xX<f64>, KinematicsError> {
+        let mut j = Matrix6xX::zeros(self.joints.len());
+        self.jacobian_into(q, frame, &mut j)?;
+        Ok(j)
+    }
+
+    /// The space Jacobian (screw axes in the base frame).
+    pub fn jacobian_space(&self, q: &[f64]) -> Result<Matrix6xX<f64>, KinematicsError> {
+        self.jacobian(q, JacobianFrame::Space)
+    }
+
+    /// The body Jacobian (twist in the tip frame).
+    pub fn jacobian_body(&self, q: &[f64]) -> Result<Matrix6xX<f64>, KinematicsError> {
+        self.jacobian(q, JacobianFrame::Body)
+    }
+}
