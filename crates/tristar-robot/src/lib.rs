@@ -8,3 +8,5 @@ pub mod jacobian;
 pub use chain::{Capsule, Chain, Joint, JointKind, Link};
 pub use error::{KinematicsError, ModelError};
 pub use jacobian::JacobianFrame;
+pub mod ik;
+pub use ik::{IkError, IkGoal, IkOptions, IkSolution, IkSolver, NumericIk, UrKinematics};

@@ -1,0 +1,308 @@
+//! Inverse kinematics: closed form for UR-family arms ([`analytic`]), a general numerical solver
+//! ([`numeric`]), and [`IkSolver`], which picks the right one for a chain.
+//!
+//! * UR-family 6-DoF chains (recognised from their geometry): every closed-form branch within the joint limits,
+//!   each joint moved by multiples of 2π toward the seed, polished to full precision by a Newton step.
+//! * Any other chain with 6 or more joints: Levenberg–Marquardt from the seed, then from seeded random restarts;
+//!   7-DoF arms resolve redundancy toward the seed.
+//! * Chains with fewer than 6 joints (youBot): the full pose when reachable; otherwise the tip position and the
+//!   tool axis ([`IkOptions::tool_axis`], the tip's z axis by default), reported as
+//!   [`IkGoal::PositionAndAxis`] with the remaining orientation residual, so the caller can decide.
+
+pub mod analytic;
+pub mod numeric;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+
+pub use analytic::UrKinematics;
+pub use numeric::NumericIk;
+
+use crate::chain::Chain;
+use crate::error::KinematicsError;
+use crate::fk::Xf;
+
+/// Settings of the IK solvers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkOptions {
+    /// Iteration cap of one Levenberg–Marquardt descent.
+    pub max_iterations: usize,
+    /// Random restarts after the descent from the seed.
+    pub max_restarts: usize,
+    /// Convergence: position error (m).
+    pub position_tolerance: f64,
+    /// Convergence: orientation (or axis) error (rad).
+    pub orientation_tolerance: f64,
+    /// Seed of the random restarts (ChaCha8), so the same query gives the same answer.
+    pub rng_seed: u64,
+    /// Gain of the null-space pull toward the seed for chains with more than 6 joints (0 disables it).
+    pub redundancy_gain: f64,
+    /// Starting damping of Levenberg–Marquardt.
+    pub initial_damping: f64,
+    /// Smallest damping.
+    pub min_damping: f64,
+    /// Use the closed form when the chain is UR-family.
+    pub use_analytic: bool,
+    /// For chains with fewer than 6 joints: fall back to position + tool axis when the pose is unreachable.
+    pub axis_fallback: bool,
+    /// The tool axis in the tip frame used by the position + axis goal.
+    pub tool_axis: Vector3<f64>,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            max_iterations: 100,
+            max_restarts: 40,
+            position_tolerance: 1e-9,
+            orientation_tolerance: 1e-9,
+            rng_seed: 0x7215_7a12_0000_0004,
+            redundancy_gain: 0.2,
+            initial_damping: 1e-3,
+            min_damping: 1e-12,
+            use_analytic: true,
+            axis_fallback: true,
+            tool_axis: Vector3::z(),
+        }
+    }
+}
+
+/// What an IK solution reaches.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum IkGoal {
+    /// The full tip pose.
+    Pose,
+    /// The tip position and the direction of `axis` (a unit vector in the tip frame); rotation about it is free.
+    PositionAndAxis {
+        /// The tool axis in the tip frame.
+        axis: Vector3<f64>,
+    },
+}
+
+impl IkGoal {
+    pub(crate) fn axis_or_z(&self) -> Vector3<f64> {
+        match self {
+            IkGoal::Pose => Vector3::z(),
+            IkGoal::PositionAndAxis { axis } => *axis,
+        }
+    }
+}
+
+/// One IK solution with its residuals against the requested pose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkSolution {
+    /// Joint values, base to tip.
+    pub q: Vec<f64>,
+    /// What was reached: the full pose, or position and tool axis only.
+    pub goal: IkGoal,
+    /// Distance between the reached and the requested tip position (m).
+    pub position_error: f64,
+    /// Rotation angle between the reached and the requested tip orientation (rad).
+    pub orientation_error: f64,
+    /// Angle between the reached and the requested tool axis (rad).
+    pub axis_error: f64,
+    /// Solver iterations spent (0 for a closed-form solution that needed no polish).
+    pub iterations: usize,
+    /// Descents started (seed + restarts); 0 for closed form.
+    pub attempts: usize,
+}
+
+impl IkSolution {
+    /// Whether the full pose was reached.
+    pub fn reaches_pose(&self) -> bool {
+        self.goal == IkGoal::Pose
+    }
+}
+
+/// Why IK gave no solution.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IkError {
+    /// The seed had the wrong length or the target was malformed.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// No configuration within the limits reaches the goal; `best` is the closest one found.
+    #[error(
+        "pose unreachable: best position error {:.3e} m, orientation error {:.3e} rad, tool-axis error {:.3e} rad \
+         after {} descents",
+        .best.position_error, .best.orientation_error, .best.axis_error, .best.attempts
+    )]
+    Unreachable {
+        /// The closest configuration found and its residuals.
+        best: Box<IkSolution>,
+    },
+}
+
+/// IK for one chain: closed form when the chain is UR-family, numerical otherwise.
+#[derive(Debug, Clone)]
+pub struct IkSolver {
+    chain: Chain,
+    ur: Option<UrKinematics>,
+    options: IkOptions,
+}
+
+fn finite_pose(t: &Pose) -> bool {
+    t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite())
+}
+
+impl IkSolver {
+    /// A solver with default options.
+    pub fn new(chain: Chain) -> Self {
+        Self::with_options(chain, IkOptions::default())
+    }
+
+    /// A solver with `options`.
+    pub fn with_options(chain: Chain, options: IkOptions) -> Self {
+        let ur = if options.use_analytic { UrKinematics::from_chain(&chain) } else { None };
+        IkSolver { chain, ur, options }
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The options.
+    pub fn options(&self) -> &IkOptions {
+        &self.options
+    }
+
+    /// The closed-form data when the chain is UR-family.
+    pub fn analytic(&self) -> Option<&UrKinematics> {
+        self.ur.as_ref()
+    }
+
+    /// The numerical solver over the same chain and options.
+    pub fn numeric(&self) -> NumericIk<'_> {
+        NumericIk::new(&self.chain, self.options.clone())
+    }
+
+    fn check(&self, t: &Pose, seed: &[f64]) -> Result<(), IkError> {
+        self.chain.check_len(seed)?;
+        if !seed.iter().all(|v| v.is_finite()) {
+            return Err(KinematicsError::NonFinite { what: "the seed" }.into());
+        }
+        if !finite_pose(t) {
+            return Err(KinematicsError::NonFinite { what: "the target pose" }.into());
+        }
+        Ok(())
+    }
+
+    fn solution(&self, q: Vec<f64>, target: &Xf, goal: IkGoal, iterations: usize, attempts: usize) -> IkSolution {
+        let cur = self.chain.fk_xf(&q);
+        let (pe, oe, ae) = numeric::residuals(&cur, target, &goal.axis_or_z());
+        IkSolution { q, goal, position_error: pe, orientation_error: oe, axis_error: ae, iterations, attempts }
+    }
+
+    /// Closed-form branches within limits, polished, sorted by distance to the seed.
+    fn analytic_all(&self, ur: &UrKinematics, target: &Xf, seed: &[f64]) -> Vec<IkSolution> {
+        let mut raw = [[0.0; 6]; 8];
+        let n = ur.solve_raw_xf(target, seed[5], &mut raw);
+        let seed6: [f64; 6] = std::array::from_fn(|i| seed[i]);
+        let numeric = self.numeric();
+        let mut out: Vec<IkSolution> = Vec::with_capacity(n);
+        for q in &raw[..n] {
+            let Some(q) = ur.nearest_within_limits(q, &seed6) else { continue };
+            let mut sol = self.solution(q.to_vec(), target, IkGoal::Pose, 0, 0);
+            if sol.position_error > self.options.position_tolerance
+                || sol.orientation_error > self.options.orientation_tolerance
+            {
+                if sol.position_error > 1e-4 || sol.orientation_error > 1e-4 {
+                    continue;
+                }
+                let (ok, qp) = numeric.polish(target, &sol.q, IkGoal::Pose);
+                if !ok {
+                    continue;
+                }
+                sol = self.solution(qp, target, IkGoal::Pose, 1, 1);
+            }
+            if !out.iter().any(|o| o.q.iter().zip(&sol.q).all(|(a, b)| (a - b).abs() < 1e-9)) {
+                out.push(sol);
+            }
+        }
+        out.sort_by(|a, b| distance(&a.q, seed).total_cmp(&distance(&b.q, seed)));
+        out
+    }
+
+    /// One solution for the tip pose `t_base_tip`, as close to `seed` (e.g. the current configuration) as the
+    /// method allows: the nearest closed-form branch for UR-family chains, otherwise the first numerical solution
+    /// from the seed or a restart. For chains with fewer than 6 joints the answer may reach only position and
+    /// tool axis; check [`IkSolution::goal`].
+    pub fn solve(&self, t_base_tip: &Pose, seed: &[f64]) -> Result<IkSolution, IkError> {
+        self.check(t_base_tip, seed)?;
+        let target = Xf::from_pose(t_base_tip);
+        if let Some(ur) = &self.ur
+            && let Some(best) = self.analytic_all(ur, &target, seed).into_iter().next()
+        {
+            return Ok(best);
+        }
+        self.solve_numeric(&target, seed)
+    }
+
+    pub(crate) fn solve_numeric(&self, target: &Xf, seed: &[f64]) -> Result<IkSolution, IkError> {
+        let numeric = self.numeric();
+        let restarts = self.options.max_restarts;
+        if self.chain.dof() >= 6 || !self.options.axis_fallback {
+            return numeric.solve_goal(target, seed, IkGoal::Pose, restarts).map_err(|b| IkError::Unreachable { best: Box::new(b) });
+        }
+        let axis = {
+            let a = self.options.tool_axis;
+            if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
+        };
+        // the full pose straight from the seed (cheap, and the usual case on a path)
+        if let Ok(full) = numeric.solve_goal(target, seed, IkGoal::Pose, 0) {
+            return Ok(full);
+        }
+        // position + tool axis (as many equations as joints), each hit carried on to the full pose
+        numeric
+            .solve_goal_then(target, seed, IkGoal::PositionAndAxis { axis }, restarts, true)
+            .map_err(|b| IkError::Unreachable { best: Box::new(b) })
+    }
+
+    /// Several distinct solutions: every closed-form branch for UR-family chains (up to 8, nearest the seed
+    /// first), otherwise the distinct numerical solutions found from the seed and the restarts.
+    pub fn solve_all(&self, t_base_tip: &Pose, seed: &[f64]) -> Result<Vec<IkSolution>, IkError> {
+        self.check(t_base_tip, seed)?;
+        let target = Xf::from_pose(t_base_tip);
+        if let Some(ur) = &self.ur {
+            let all = self.analytic_all(ur, &target, seed);
+            if !all.is_empty() {
+                return Ok(all);
+            }
+        }
+        let first = self.solve_numeric(&target, seed)?;
+        let mut out = vec![first.clone()];
+        if self.chain.dof() < 6 && !first.reaches_pose() {
+            return Ok(out);
+        }
+        // more solutions from restarts with other random streams
+        let mut opts = self.options.clone();
+        for k in 1..8u64 {
+            opts.rng_seed = self.options.rng_seed.wrapping_add(k.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            let numeric = NumericIk::new(&self.chain, opts.clone());
+            let mut rng_seed_q = seed.to_vec();
+            // start from a random configuration rather than the seed
+            {
+                use rand::{Rng, SeedableRng};
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.rng_seed);
+                for (v, j) in rng_seed_q.iter_mut().zip(self.chain.joints()) {
+                    let lo = if j.lower.is_finite() { j.lower } else { -std::f64::consts::PI };
+                    let hi = if j.upper.is_finite() { j.upper } else { std::f64::consts::PI };
+                    *v = rng.random_range(lo..=hi);
+                }
+            }
+            if let Ok(s) = numeric.solve_goal(&target, &rng_seed_q, first.goal, 3)
+                && !out.iter().any(|o| distance(&o.q, &s.q) < 1e-4)
+            {
+                out.push(s);
+            }
+        }
+        out.sort_by(|a, b| distance(&a.q, seed).total_cmp(&distance(&b.q, seed)));
+        Ok(out)
+    }
+}
+
+/// Sum of absolute joint differences.
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum()
+}

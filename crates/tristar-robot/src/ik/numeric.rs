@@ -1,0 +1,274 @@
+//! A general numerical IK solver: Levenberg–Marquardt (adaptive damped least squares) on the world-aligned
+//! Jacobian, joint limits by projection, random restarts from a seeded stream, and redundancy resolved toward the
+//! seed (null-space pull) on chains with more joints than task dimensions.
+
+use nalgebra::{Matrix6, Matrix6xX, UnitQuaternion, Rotation3, Vector3, Vector6, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::{IkGoal, IkOptions, IkSolution};
+use crate::chain::Chain;
+use crate::fk::Xf;
+use crate::jacobian::JacobianFrame;
+
+/// Residual of a pose `cur` against `target`: (position error, orientation error angle, axis error angle).
+pub(crate) fn residuals(cur: &Xf, target: &Xf, axis: &Vector3<f64>) -> (f64, f64, f64) {
+    let pe = (target.p - cur.p).norm();
+    let r_err = target.r * cur.r.transpose();
+    let oe = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_err)).angle();
+    let za = cur.r * axis;
+    let zb = target.r * axis;
+    let ae = za.cross(&zb).norm().atan2(za.dot(&zb));
+    (pe, oe, ae)
+}
+
+/// The error twist (ω; v) in base-frame axes, for the goal.
+fn error(cur: &Xf, target: &Xf, goal: &IkGoal) -> Vector6<f64> {
+    let dp = target.p - cur.p;
+    let w = match goal {
+        IkGoal::Pose => {
+            let r_err = target.r * cur.r.transpose();
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_err)).scaled_axis()
+        }
+        IkGoal::PositionAndAxis { axis } => {
+            let za: Vector3<f64> = cur.r * axis;
+            let zb: Vector3<f64> = target.r * axis;
+            let cr = za.cross(&zb);
+            let s = cr.norm();
+            if s < 1e-300 {
+                if za.dot(&zb) > 0.0 {
+                    Vector3::zeros()
+                } else {
+                    // opposite: any perpendicular direction, angle π
+                    let any = if za.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+                    za.cross(&any).normalize() * std::f64::consts::PI
+                }
+            } else {
+                cr * (s.atan2(za.dot(&zb)) / s)
+            }
+        }
+    };
+    Vector6::new(w.x, w.y, w.z, dp.x, dp.y, dp.z)
+}
+
+fn converged(cur: &Xf, target: &Xf, goal: &IkGoal, opt: &IkOptions) -> bool {
+    let (pe, oe, ae) = residuals(cur, target, &goal.axis_or_z());
+    pe <= opt.position_tolerance
+        && match goal {
+            IkGoal::Pose => oe <= opt.orientation_tolerance,
+            IkGoal::PositionAndAxis { .. } => ae <= opt.orientation_tolerance,
+        }
+}
+
+/// Scratch space of one solve (allocated once per solve, never per iteration).
+struct Work {
+    j: Matrix6xX<f64>,
+    q_try: Vec<f64>,
+    dq: DVector<f64>,
+}
+
+/// Numerical IK over any chain. Borrow it from [`IkSolver`](crate::IkSolver) or build it directly.
+#[derive(Debug, Clone)]
+pub struct NumericIk<'c> {
+    chain: &'c Chain,
+    options: IkOptions,
+}
+
+impl<'c> NumericIk<'c> {
+    /// A solver over `chain` with `options`.
+    pub fn new(chain: &'c Chain, options: IkOptions) -> Self {
+        NumericIk { chain, options }
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &IkOptions {
+        &self.options
+    }
+
+    fn clamp(&self, q: &mut [f64]) {
+        for (v, j) in q.iter_mut().zip(self.chain.joints()) {
+            *v = v.clamp(j.lower, j.upper);
+        }
+    }
+
+    fn random_q(&self, rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        for (v, j) in out.iter_mut().zip(self.chain.joints()) {
+            let lo = if j.lower.is_finite() { j.lower } else { -std::f64::consts::PI };
+            let hi = if j.upper.is_finite() { j.upper } else { std::f64::consts::PI };
+            *v = rng.random_range(lo..=hi);
+        }
+    }
+
+    /// One Levenberg–Marquardt descent from `q` (updated in place). Returns (converged, iterations).
+    fn descend(&self, target: &Xf, q: &mut [f64], pull: Option<&[f64]>, goal: &IkGoal, w: &mut Work) -> (bool, usize) {
+        let opt = &self.options;
+        let n = q.len();
+        let mut lambda = opt.initial_damping;
+        let mut cur = self.chain.jacobian_xf_into(q, JacobianFrame::WorldAligned, &mut w.j);
+        let mut e = error(&cur, target, goal);
+        let mut cost = e.norm_squared();
+        let axis = goal.axis_or_z();
+        for it in 0..opt.max_iterations {
+            if converged(&cur, target, goal, opt) {
+                return (true, it);
+            }
+            if let IkGoal::PositionAndAxis { .. } = goal {
+                // rotations about the tool axis do not change the axis: project them out of the angular rows
+                let z = cur.r * axis;
+                let p = nalgebra::Matrix3::identity() - z * z.transpose();
+                for mut col in w.j.column_iter_mut() {
+                    let wv = p * Vector3::new(col[0], col[1], col[2]);
+                    col[0] = wv.x;
+                    col[1] = wv.y;
+                    col[2] = wv.z;
+                }
+            }
+            let jjt: Matrix6<f64> = &w.j * w.j.transpose();
+            let null_chol = if pull.is_some() && n > 6 && opt.redundancy_gain > 0.0 {
+                let mut a = jjt;
+                for k in 0..6 {
+                    a[(k, k)] += 1e-6;
+                }
+                a.cholesky()
+            } else {
+                None
+            };
+            let mut use_pull = true;
+            let mut accepted = false;
+            for _ in 0..12 {
+                let mut a = jjt;
+                for k in 0..6 {
+                    a[(k, k)] += lambda;
+                }
+                let Some(chol) = a.cholesky() else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let y = chol.solve(&e);
+                w.dq.copy_from(&(w.j.transpose() * y));
+                if let (Some(seed), Some(nc), true) = (pull, &null_chol, use_pull) {
+                    // null-space pull toward the seed: d - J⁺ J d
+                    let d = DVector::from_iterator(n, seed.iter().zip(q.iter()).map(|(s, v)| s - v));
+                    let jd: Vector6<f64> = &w.j * &d;
+                    let back = w.j.transpose() * nc.solve(&jd);
+                    w.dq += (d - back) * opt.redundancy_gain;
+                }
+                for k in 0..n {
+                    w.q_try[k] = q[k] + w.dq[k];
+                }
+                self.clamp(&mut w.q_try);
+                let t = self.chain.fk_xf(&w.q_try);
+                let e_new = error(&t, target, goal);
+                let c_new = e_new.norm_squared();
+                if c_new < cost {
+                    q.copy_from_slice(&w.q_try);
+                    lambda = (lambda * 0.2).max(opt.min_damping);
+                    accepted = true;
+                    break;
+                }
+                if use_pull && null_chol.is_some() {
+                    use_pull = false;
+                } else {
+                    lambda *= 10.0;
+                }
+            }
+            if !accepted {
+                return (converged(&cur, target, goal, opt), it + 1);
+            }
+            cur = self.chain.jacobian_xf_into(q, JacobianFrame::WorldAligned, &mut w.j);
+            e = error(&cur, target, goal);
+            cost = e.norm_squared();
+        }
+        (converged(&cur, target, goal, opt), opt.max_iterations)
+    }
+
+    /// Solves for `goal` from `seed`, then from up to `max_restarts` random configurations (seeded by
+    /// `options.rng_seed`). Returns the first converged solution, or `Err` with the best attempt.
+    pub(crate) fn solve_goal(&self, target: &Xf, seed: &[f64], goal: IkGoal, restarts: usize) -> Result<IkSolution, IkSolution> {
+        self.solve_goal_then(target, seed, goal, restarts, false)
+    }
+
+    /// As `solve_goal`; with `finish_pose`, every converged partial (position + axis) attempt is carried on to the
+    /// full pose, and restarts go on until the full pose is reached; the first partial solution is returned when
+    /// none reaches it.
+    pub(crate) fn solve_goal_then(
+        &self,
+        target: &Xf,
+        seed: &[f64],
+        goal: IkGoal,
+        restarts: usize,
+        finish_pose: bool,
+    ) -> Result<IkSolution, IkSolution> {
+        let mut first_partial: Option<IkSolution> = None;
+        let n = self.chain.dof();
+        let mut w = Work { j: Matrix6xX::zeros(n), q_try: vec![0.0; n], dq: DVector::zeros(n) };
+        let mut rng = ChaCha8Rng::seed_from_u64(self.options.rng_seed);
+        let mut q = seed.to_vec();
+        self.clamp(&mut q);
+        let mut best: Option<(f64, IkSolution)> = None;
+        let mut total_iterations = 0;
+        let axis = goal.axis_or_z();
+        for attempt in 0..=restarts {
+            if attempt > 0 {
+                self.random_q(&mut rng, &mut q);
+            }
+            let (ok, its) = self.descend(target, &mut q, Some(seed), &goal, &mut w);
+            total_iterations += its;
+            let cur = self.chain.fk_xf(&q);
+            let (pe, oe, ae) = residuals(&cur, target, &axis);
+            let sol = IkSolution {
+                q: q.clone(),
+                goal,
+                position_error: pe,
+                orientation_error: oe,
+                axis_error: ae,
+                iterations: total_iterations,
+                attempts: attempt + 1,
+            };
+            if ok && !finish_pose {
+                return Ok(sol);
+            }
+            if ok {
+                let (full, qf) = self.polish(target, &sol.q, IkGoal::Pose);
+                if full {
+                    let cur = self.chain.fk_xf(&qf);
+                    let (pe, oe, ae) = residuals(&cur, target, &axis);
+                    return Ok(IkSolution {
+                        q: qf,
+                        goal: IkGoal::Pose,
+                        position_error: pe,
+                        orientation_error: oe,
+                        axis_error: ae,
+                        iterations: total_iterations + 1,
+                        attempts: attempt + 1,
+                    });
+                }
+                if first_partial.is_none() {
+                    first_partial = Some(sol);
+                }
+                continue;
+            }
+            let score = pe + match goal {
+                IkGoal::Pose => oe,
+                IkGoal::PositionAndAxis { .. } => ae,
+            } * 0.1;
+            if best.as_ref().is_none_or(|(b, _)| score < *b) {
+                best = Some((score, sol));
+            }
+        }
+        if let Some(p) = first_partial {
+            return Ok(p);
+        }
+        Err(best.expect("at least one attempt was made").1)
+    }
+
+    /// One descent from `q0` without restarts (used to polish closed-form solutions and to track paths).
+    pub(crate) fn polish(&self, target: &Xf, q0: &[f64], goal: IkGoal) -> (bool, Vec<f64>) {
+        let n = self.chain.dof();
+        let mut w = Work { j: Matrix6xX::zeros(n), q_try: vec![0.0; n], dq: DVector::zeros(n) };
+        let mut q = q0.to_vec();
+        self.clamp(&mut q);
+        let (ok, _) = self.descend(target, &mut q, Some(q0), &goal, &mut w);
+        (ok, q)
+    }
+}
