@@ -1,0 +1,77 @@
+//! `tristar fk`: the tip pose at given joint values.
+//!
+//! Batch lines: `{"joints": [q1, q2, ...]}`.
+
+use serde::Deserialize;
+use serde_json::json;
+use tristar_robot::Chain;
+
+use super::{ChainArgs, Format, Outcome, parse_list, pose_values, read_batch, report_bad};
+
+/// Arguments of `tristar fk`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub chain: ChainArgs,
+    /// Joint values q1,q2,... (radians, metres for prismatic joints), base to tip.
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "batch")]
+    pub joints: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Query {
+    joints: Vec<f64>,
+}
+
+fn one(chain: &Chain, q: &[f64], format: Format, line: Option<usize>) -> Outcome {
+    match chain.fk(q) {
+        Ok(t) => {
+            let (p, r) = pose_values(&t);
+            match format {
+                Format::Text => {
+                    println!("{} {} {} {} {} {} {}", p[0], p[1], p[2], r[0], r[1], r[2], r[3]);
+                }
+                Format::Json => println!("{}", json!({ "translation": p, "quaternion": r })),
+            }
+            Outcome::Success
+        }
+        Err(e) => report_bad(format, &with_line(line, &format!("--joints: {e}"))),
+    }
+}
+
+fn with_line(line: Option<usize>, m: &str) -> String {
+    match line {
+        Some(l) => format!("batch line {l}: {m}"),
+        None => m.to_string(),
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Outcome {
+    let format = args.chain.format;
+    let chain = match args.chain.load() {
+        Ok(c) => c,
+        Err(m) => return report_bad(format, &m),
+    };
+    if let Some(path) = &args.chain.batch {
+        let lines = match read_batch(path) {
+            Ok(l) => l,
+            Err(m) => return report_bad(format, &m),
+        };
+        let mut worst = Outcome::Success;
+        for (n, l) in lines {
+            let o = match serde_json::from_str::<Query>(&l) {
+                Ok(qy) => one(&chain, &qy.joints, format, Some(n)),
+                Err(e) => report_bad(format, &format!("{}: line {n}: {e}; expected {{\"joints\": [..]}}", path.display())),
+            };
+            worst = worst.max(o);
+        }
+        return worst;
+    }
+    let Some(text) = &args.joints else { return report_bad(format, "--joints or --batch is required") };
+    match parse_list(text, "--joints") {
+        Ok(q) => one(&chain, &q, format, None),
+        Err(m) => report_bad(format, &m),
+    }
+}

@@ -1,0 +1,125 @@
+//! Subcommands and what they share: number-list parsing, pose formatting, the outcome and its exit code.
+
+pub mod fk;
+pub mod ik;
+
+use std::path::PathBuf;
+
+use clap::ValueEnum;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion};
+use tristar_geom::Pose;
+use tristar_robot::Chain;
+
+/// How a command ended; decides the exit code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Outcome {
+    /// Exit 0.
+    Success,
+    /// Exit 1: valid request that cannot be met (unreachable pose).
+    Unreachable,
+    /// Exit 2: bad input.
+    BadInput,
+}
+
+impl Outcome {
+    /// The process exit code.
+    pub fn exit_code(self) -> i32 {
+        match self {
+            Outcome::Success => 0,
+            Outcome::Unreachable => 1,
+            Outcome::BadInput => 2,
+        }
+    }
+}
+
+/// Output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per query (translation in metres, quaternion x y z w).
+    Json,
+}
+
+/// The options every kinematics command takes.
+#[derive(Debug, clap::Args)]
+pub struct ChainArgs {
+    /// The URDF file.
+    #[arg(long)]
+    pub urdf: PathBuf,
+    /// The base link.
+    #[arg(long)]
+    pub base: String,
+    /// The tip link.
+    #[arg(long)]
+    pub tip: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Read many queries from FILE, one JSON object a line (see the subcommand's help).
+    #[arg(long, value_name = "FILE")]
+    pub batch: Option<PathBuf>,
+}
+
+impl ChainArgs {
+    /// Loads the chain or reports the error (bad input).
+    pub fn load(&self) -> Result<Chain, String> {
+        Chain::from_urdf_file(&self.urdf, &self.base, &self.tip).map_err(|e| e.to_string())
+    }
+}
+
+/// Parses `a,b,c` into numbers; `what` names the flag in errors.
+pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>, String> {
+    text.split(',')
+        .enumerate()
+        .map(|(i, s)| {
+            let s = s.trim();
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("{what}: item {} is `{s}`, expected a finite number", i + 1))
+        })
+        .collect()
+}
+
+/// A pose from x, y, z (m) and a quaternion qx, qy, qz, qw (normalised here; must not be zero).
+pub fn pose_from_values(v: &[f64], what: &str) -> Result<Pose, String> {
+    if v.len() != 7 {
+        return Err(format!("{what}: expected 7 numbers x,y,z,qx,qy,qz,qw, got {}", v.len()));
+    }
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(format!("{what}: holds a non-finite number"));
+    }
+    let q = Quaternion::new(v[6], v[3], v[4], v[5]);
+    if q.norm() < 1e-9 {
+        return Err(format!("{what}: the quaternion (qx,qy,qz,qw) is zero"));
+    }
+    Ok(Pose::from_parts(Translation3::new(v[0], v[1], v[2]), UnitQuaternion::from_quaternion(q)))
+}
+
+/// Translation and quaternion (x y z w) of a pose.
+pub fn pose_values(t: &Pose) -> ([f64; 3], [f64; 4]) {
+    let p = t.translation.vector;
+    let q = t.rotation.coords; // (i, j, k, w)
+    ([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
+}
+
+/// Reads a batch file into (line number, line) pairs, skipping blank lines and `#` comments.
+pub fn read_batch(path: &std::path::Path) -> Result<Vec<(usize, String)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read the batch file: {e}", path.display()))?;
+    Ok(text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .map(|(i, l)| (i + 1, l.to_string()))
+        .collect())
+}
+
+/// Prints a bad-input message in the chosen format (stderr for text, a JSON error object on stdout for json).
+pub fn report_bad(format: Format, message: &str) -> Outcome {
+    match format {
+        Format::Text => eprintln!("tristar: {message}"),
+        Format::Json => println!("{}", serde_json::json!({ "error": "bad_input", "message": message })),
+    }
+    Outcome::BadInput
+}
