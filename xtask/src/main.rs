@@ -1,13 +1,18 @@
 //! `cargo xtask`: the project's chores as a Rust program, so nothing needs a shell script.
 //!
 //! - `cargo xtask scenarios`: the end-to-end regression scenarios against `fixtures/golden/`.
+//! - `cargo xtask gen-objects`: regenerate the object meshes and sidecars of `models/objects/`.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+mod gen_objects;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("scenarios") => scenarios(),
+        Some("gen-objects") => report(gen_objects::run(&project_root().join("models/objects"))),
         Some("help") | Some("--help") | Some("-h") | None => {
             print_help();
             ExitCode::SUCCESS
@@ -24,7 +29,8 @@ fn print_help() {
     println!(
         "cargo xtask <task>\n\n\
          tasks:\n  \
-         scenarios    run the end-to-end regression scenarios (Star 1, 2, 3) against fixtures/golden/"
+         scenarios    run the end-to-end regression scenarios (Star 1, 2, 3) against fixtures/golden/\n  \
+         gen-objects  regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim"
     );
 }
 
@@ -35,4 +41,22 @@ fn scenarios() -> ExitCode {
          issue 6 (Star 1), issue 7 (Star 2) and issue 8 (Star 3). Nothing was run and nothing was compared."
     );
     ExitCode::SUCCESS
+}
+
+/// The workspace root: the parent of this crate's directory.
+fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives one level below the workspace root")
+        .to_path_buf()
+}
+
+fn report(result: anyhow::Result<()>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

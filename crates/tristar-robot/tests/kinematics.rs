@@ -173,7 +173,12 @@ fn baxter_redundancy_stays_near_the_seed() {
         .unwrap();
     let dist = |a: &[f64]| a.iter().zip(&seed).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
     assert!(s.position_error < 1e-6 && s.orientation_error < 1e-6);
-    assert!(dist(&s.q) <= dist(&far.q) + 1e-9, "pull toward the seed made it farther: {} vs {}", dist(&s.q), dist(&far.q));
+    assert!(
+        dist(&s.q) <= dist(&far.q) + 1e-9,
+        "pull toward the seed made it farther: {} vs {}",
+        dist(&s.q),
+        dist(&far.q)
+    );
     assert!(dist(&s.q) < 0.15, "solution {:?} far from the seed", s.q);
 }
 
@@ -197,8 +202,11 @@ fn youbot_unreachable_orientation_falls_back_to_position_and_axis() {
     // a tool axis out of the arm's plane is not reachable at all: an error with the residual
     let tilt = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), 0.6);
     let out_of_plane = Pose::from_parts(t.translation, tilt * t.rotation);
-    match IkSolver::with_options(chain, IkOptions { max_restarts: 5, ..IkOptions::default() }).solve(&out_of_plane, &q) {
-        Err(tristar_robot::IkError::Unreachable { best }) => assert!(best.axis_error > 1e-3 || best.position_error > 1e-4),
+    match IkSolver::with_options(chain, IkOptions { max_restarts: 5, ..IkOptions::default() }).solve(&out_of_plane, &q)
+    {
+        Err(tristar_robot::IkError::Unreachable { best }) => {
+            assert!(best.axis_error > 1e-3 || best.position_error > 1e-4)
+        }
         Ok(s) => panic!("out-of-plane axis reached? {s:?}"),
         Err(e) => panic!("{e}"),
     }

@@ -164,7 +164,8 @@ fn errors_name_what_is_wrong() {
     assert!(matches!(e, ModelError::Io { .. }) && e.to_string().contains("/nonexistent/robot.urdf"));
 
     // a link with two parents
-    let looped = ok.replace("</robot>", r#"<joint name="j3" type="fixed"><parent link="a"/><child link="c"/></joint></robot>"#);
+    let looped =
+        ok.replace("</robot>", r#"<joint name="j3" type="fixed"><parent link="a"/><child link="c"/></joint></robot>"#);
     let e = Chain::from_urdf_str(&looped, "loop.urdf", "a", "c").unwrap_err();
     assert!(matches!(&e, ModelError::Loop { link, .. } if link == "c"), "{e}");
 
@@ -178,7 +179,10 @@ fn errors_name_what_is_wrong() {
     // base below a movable joint
     let e = Chain::from_urdf_str(&ok, "r.urdf", "b", "a").unwrap_err();
     assert!(matches!(e, ModelError::NoPath { .. }), "{e}");
-    let sib = ok.replace("</robot>", r#"<link name="s"/><joint name="js" type="fixed"><parent link="b"/><child link="s"/></joint></robot>"#);
+    let sib = ok.replace(
+        "</robot>",
+        r#"<link name="s"/><joint name="js" type="fixed"><parent link="b"/><child link="s"/></joint></robot>"#,
+    );
     let e = Chain::from_urdf_str(&sib, "r.urdf", "c", "s").unwrap_err();
     assert!(matches!(&e, ModelError::ReversedJoint { joint, .. } if joint == "j2"), "{e}");
 

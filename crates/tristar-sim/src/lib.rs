@@ -5,3 +5,6 @@
 #![warn(missing_docs)]
 
 pub mod objects;
+pub mod task;
+
+pub use task::Task;

@@ -77,7 +77,11 @@ pub fn polygonize(solid: &Solid, cell: f64) -> Option<RawMesh> {
                 for tet in &TETS {
                     let corners: [Corner; 4] = tet.map(|c| {
                         let id = corner_id[c];
-                        Corner { id, point: point(i + CORNER[c][0], j + CORNER[c][1], k + CORNER[c][2]), value: value[id] }
+                        Corner {
+                            id,
+                            point: point(i + CORNER[c][0], j + CORNER[c][1], k + CORNER[c][2]),
+                            value: value[id],
+                        }
                     });
                     mesh.tetrahedron(&corners);
                 }
@@ -136,8 +140,7 @@ impl Builder<'_> {
             _ => return,
         };
         // Wind the faces so that their normals point from the inside corners to the outside ones.
-        let centroid =
-            |set: &[usize]| set.iter().map(|&v| c[v].point.coords).sum::<Vector3<f64>>() / set.len() as f64;
+        let centroid = |set: &[usize]| set.iter().map(|&v| c[v].point.coords).sum::<Vector3<f64>>() / set.len() as f64;
         let outward = centroid(&outside) - centroid(&inside);
         for t in 1..polygon.len() - 1 {
             let tri = [polygon[0], polygon[t], polygon[t + 1]];

@@ -191,11 +191,8 @@ impl State {
 
     /// Collapses u into v at `p`, if it keeps the mesh manifold and no face flips. Returns whether it did.
     fn collapse(&mut self, u: u32, v: u32, p: Point3<f64>) -> bool {
-        let shared: Vec<u32> = self.vertex_faces[u as usize]
-            .iter()
-            .copied()
-            .filter(|&f| self.faces[f as usize].contains(&v))
-            .collect();
+        let shared: Vec<u32> =
+            self.vertex_faces[u as usize].iter().copied().filter(|&f| self.faces[f as usize].contains(&v)).collect();
         if shared.len() != 2 {
             return false;
         }

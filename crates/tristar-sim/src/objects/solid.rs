@@ -136,16 +136,22 @@ impl Solid {
             Solid::Torus { major, minor } => cube(Vector3::new(major + minor, major + minor, *minor)),
             Solid::Lathe { profile } => {
                 let r = profile.iter().fold(0.0f64, |m, q| m.max(q.x.abs()));
-                let (z0, z1) = profile.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.y), b.max(q.y)));
+                let (z0, z1) =
+                    profile.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.y), b.max(q.y)));
                 (Point3::new(-r, -r, z0), Point3::new(r, r, z1))
             }
             Solid::Prism { polygon, half_height } => {
-                let init = (Point3::new(f64::INFINITY, f64::INFINITY, -half_height), Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, *half_height));
+                let init = (
+                    Point3::new(f64::INFINITY, f64::INFINITY, -half_height),
+                    Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, *half_height),
+                );
                 polygon.iter().fold(init, |(lo, hi), q| {
                     (Point3::new(lo.x.min(q.x), lo.y.min(q.y), lo.z), Point3::new(hi.x.max(q.x), hi.y.max(q.y), hi.z))
                 })
             }
-            Solid::Union(parts) => parts.iter().map(Solid::bounds).fold(empty_bounds(), |a, b| (a.0.inf(&b.0), a.1.sup(&b.1))),
+            Solid::Union(parts) => {
+                parts.iter().map(Solid::bounds).fold(empty_bounds(), |a, b| (a.0.inf(&b.0), a.1.sup(&b.1)))
+            }
             Solid::Intersection(parts) => parts
                 .iter()
                 .map(Solid::bounds)
