@@ -306,3 +306,34 @@ impl IkSolver {
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum()
 }
+
+impl IkSolver {
+    /// Path tracking: the solution for `t_base_tip` that continues from `prev` on the same branch. UR-family
+    /// chains take the closed-form branch nearest `prev`; other chains one descent from `prev` (no restarts, which
+    /// would jump branches). Chains with fewer than 6 joints may return a position + axis solution.
+    pub fn track(&self, t_base_tip: &Pose, prev: &[f64]) -> Result<IkSolution, IkError> {
+        self.check(t_base_tip, prev)?;
+        let target = Xf::from_pose(t_base_tip);
+        if let Some(ur) = &self.ur
+            && let Some(best) = self.analytic_all(ur, &target, prev).into_iter().next()
+        {
+            return Ok(best);
+        }
+        let numeric = self.numeric();
+        match numeric.solve_goal(&target, prev, IkGoal::Pose, 0) {
+            Ok(s) => Ok(s),
+            Err(best) if self.chain.dof() >= 6 || !self.options.axis_fallback => {
+                Err(IkError::Unreachable { best: Box::new(best) })
+            }
+            Err(_) => {
+                let axis = {
+                    let a = self.options.tool_axis;
+                    if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
+                };
+                numeric
+                    .solve_goal_then(&target, prev, IkGoal::PositionAndAxis { axis }, 0, true)
+                    .map_err(|b| IkError::Unreachable { best: Box::new(b) })
+            }
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! Where the shipped robots stand: base poses relative to a shared table frame (`models/robots/placements.ron`),
+//! so that the UR5e, the Baxter left arm and the youBot arm reach the same workspace (paper Figure 5).
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Translation3, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+
+use crate::chain::Chain;
+use crate::error::ModelError;
+
+/// The file format version this crate reads.
+pub const PLACEMENTS_VERSION: u32 = 1;
+
+/// A pose written as translation (m) and URDF-style fixed-axis roll, pitch, yaw (rad): R = Rz(yaw) Ry(pitch) Rx(roll).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseRecord {
+    /// Translation (m).
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw (rad).
+    pub rpy: [f64; 3],
+}
+
+impl PoseRecord {
+    /// The pose.
+    pub fn to_pose(&self) -> Pose {
+        Pose::from_parts(
+            Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
+            UnitQuaternion::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2]),
+        )
+    }
+}
+
+/// One robot standing at the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotPlacement {
+    /// Short name (`ur5e`, `baxter_left_arm`, `youbot_arm`).
+    pub name: String,
+    /// URDF file, relative to the placements file.
+    pub urdf: String,
+    /// Base link of the chain.
+    pub base_link: String,
+    /// End-effector (tip) link of the chain: the frame a grasp `t_ee_tool` is given in.
+    pub tip_link: String,
+    /// The pose of the base link in the table frame, `t_table_base`.
+    pub t_table_base: PoseRecord,
+    /// Free-text notes (why here).
+    pub notes: String,
+}
+
+/// All robots of a setup and the shared table frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Placements {
+    /// File format version ([`PLACEMENTS_VERSION`]).
+    pub version: u32,
+    /// What the table frame is.
+    pub table_frame: String,
+    /// The robots.
+    pub robots: Vec<RobotPlacement>,
+}
+
+/// Why a placements file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PlacementError {
+    /// The file could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not valid RON for [`Placements`].
+    #[error("{source_name}: not a placements file: {message}")]
+    Parse {
+        /// File name.
+        source_name: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A version this crate does not read.
+    #[error("{source_name}: placements version {found}; this build reads version {PLACEMENTS_VERSION}")]
+    Version {
+        /// File name.
+        source_name: String,
+        /// Version in the file.
+        found: u32,
+    },
+    /// No robot of that name.
+    #[error("no robot named `{0}` in the placements")]
+    UnknownRobot(String),
+    /// A number is not finite.
+    #[error("{source_name}: robot `{robot}`: t_table_base holds a non-finite number")]
+    NonFinite {
+        /// File name.
+        source_name: String,
+        /// Robot name.
+        robot: String,
+    },
+    /// Its URDF could not be loaded.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+impl Placements {
+    /// Parses RON text.
+    pub fn from_ron_str(text: &str, source_name: &str) -> Result<Placements, PlacementError> {
+        let p: Placements = ron::from_str(text)
+            .map_err(|e| PlacementError::Parse { source_name: source_name.to_string(), message: e.to_string() })?;
+        if p.version != PLACEMENTS_VERSION {
+            return Err(PlacementError::Version { source_name: source_name.to_string(), found: p.version });
+        }
+        for r in &p.robots {
+            if !r.t_table_base.xyz.iter().chain(&r.t_table_base.rpy).all(|v| v.is_finite()) {
+                return Err(PlacementError::NonFinite { source_name: source_name.to_string(), robot: r.name.clone() });
+            }
+        }
+        Ok(p)
+    }
+
+    /// Reads a RON file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Placements, PlacementError> {
+        let path = path.as_ref();
+        let text =
+            std::fs::read_to_string(path).map_err(|source| PlacementError::Io { path: path.to_path_buf(), source })?;
+        Self::from_ron_str(&text, &path.display().to_string())
+    }
+
+    /// The robot called `name`.
+    pub fn robot(&self, name: &str) -> Result<&RobotPlacement, PlacementError> {
+        self.robots.iter().find(|r| r.name == name).ok_or_else(|| PlacementError::UnknownRobot(name.to_string()))
+    }
+
+    /// Loads the chain of robot `name`, resolving its URDF relative to `dir` (the placements file's folder), and
+    /// returns it with `t_table_base`.
+    pub fn load_chain(&self, name: &str, dir: impl AsRef<Path>) -> Result<(Chain, Pose), PlacementError> {
+        let r = self.robot(name)?;
+        let chain = Chain::from_urdf_file(dir.as_ref().join(&r.urdf), &r.base_link, &r.tip_link)?;
+        Ok((chain, r.t_table_base.to_pose()))
+    }
+}
+
+/// The `models/robots` folder of this source tree (the shipped URDFs and `placements.ron`). Only meaningful when
+/// the crate is used from its repository (tests, benches, examples).
+pub fn shipped_models_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/robots")
+}
