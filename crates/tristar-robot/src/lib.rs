@@ -16,3 +16,5 @@ pub use collision::{CollisionModel, CollisionOptions, Contact};
 pub use path::{FailureReason, JointPath, PathFailure, PathOptions, interpolate, plan_path};
 pub mod placement;
 pub use placement::{Placements, PoseRecord, RobotPlacement, shipped_models_dir};
+pub mod execution;
+pub use execution::{CandidateReport, Cut, ExecutedWaypoint, ExecutionError, ExecutionOptions, ExecutionPlan, Robot, plan_execution};

@@ -127,6 +127,9 @@ pub fn interpolate(a: &Pose, b: &Pose, max_translation: f64, max_rotation: f64) 
     let n = steps_t.max(steps_r).clamp(1.0, 1e6) as usize;
     (1..=n)
         .map(|k| {
+            if k == n {
+                return *b;
+            }
             let s = k as f64 / n as f64;
             let p = a.translation.vector.lerp(&b.translation.vector, s);
             let r: UnitQuaternion<f64> = a.rotation.try_slerp(&b.rotation, s, 1e-12).unwrap_or(b.rotation);

@@ -1,0 +1,360 @@
+//! The paper's execution rules (2.2.2, 2.4): from candidate tool trajectories to one joint trajectory.
+//!
+//! Given candidate [`ToolTrajectory`]s (one per contact pose) and the grasp `t_ee_tool` (the tool's pose in the
+//! end-effector frame, i.e. the chain's tip):
+//!
+//! 1. every tool pose becomes an end-effector pose, `t_world_ee = t_world_tool * t_ee_tool⁻¹`, in the arm's base
+//!    frame `t_base_ee = t_world_base⁻¹ * t_world_ee`; consecutive poses further apart than the sampling step
+//!    (1 mm / 1 degree by default) are filled in by interpolation;
+//! 2. a candidate is **viable** only if its functional component can be executed in full: from one of the IK
+//!    solutions of its first functional pose, every functional pose is reached on the same branch, within the
+//!    joint limits and the joint-step bound, without collision;
+//! 3. among viable candidates the one needing the **least joint motion** is chosen. The measure is the sum of
+//!    absolute joint changes, `Σ_k Σ_i |q_k,i − q_k−1,i|`, along the executed joint path, starting from the
+//!    current configuration (so the move to the first executed waypoint counts);
+//! 4. if none is viable the plan is refused with each candidate's reason ([`ExecutionError::NoViableCandidate`]);
+//! 5. otherwise as much of the other components as possible is executed: the preparation and contact poses are
+//!    tracked backwards from the functional start and the finishing poses forwards from its end, and each stops
+//!    at its first failing pose; what is cut is reported ([`Cut`]). The robot moves from the current configuration
+//!    straight (in joint space) to the first executed pose.
+
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+use tristar_skill::{Component, ToolTrajectory};
+
+use crate::collision::CollisionModel;
+use crate::ik::{IkSolver, distance};
+use crate::path::{FailureReason, PathOptions, interpolate, plan_path};
+
+/// An arm standing in the world: its IK solver (which holds the chain), optional collision model and base pose.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// Short name, for reports.
+    pub name: String,
+    /// IK over the base-to-end-effector chain.
+    pub solver: IkSolver,
+    /// Collision shapes and table (in the chain's base frame), if checked.
+    pub collision: Option<CollisionModel>,
+    /// The pose of the chain's base link in the world, `t_world_base`.
+    pub t_world_base: Pose,
+}
+
+/// Settings of [`plan_execution`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionOptions {
+    /// Path tracking settings (joint-step bound, position + axis acceptance).
+    pub path: PathOptions,
+    /// Largest distance between consecutive end-effector poses before interpolation fills in (m).
+    pub max_translation_step: f64,
+    /// Largest rotation between consecutive end-effector poses before interpolation fills in (rad).
+    pub max_rotation_step: f64,
+    /// How many IK solutions of the first functional pose are tried as starts of the functional path.
+    pub max_start_solutions: usize,
+}
+
+impl Default for ExecutionOptions {
+    fn default() -> Self {
+        ExecutionOptions {
+            path: PathOptions::default(),
+            max_translation_step: 1e-3,
+            max_rotation_step: 1f64.to_radians(),
+            max_start_solutions: 8,
+        }
+    }
+}
+
+/// One executed waypoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecutedWaypoint {
+    /// The component it belongs to.
+    pub component: Component,
+    /// Index of the tool-trajectory waypoint it reaches; `None` for a pose interpolated before that waypoint.
+    pub waypoint: Option<usize>,
+    /// The end-effector pose in the arm's base frame.
+    pub t_base_ee: Pose,
+    /// Joint values.
+    pub q: Vec<f64>,
+}
+
+/// Part of a component that was not executed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cut {
+    /// The component.
+    pub component: Component,
+    /// Tool-trajectory waypoints of the component that were cut.
+    pub waypoints_cut: usize,
+    /// Waypoints the component has.
+    pub waypoints_total: usize,
+    /// Index of the tool-trajectory waypoint where tracking stopped (the first one not executed, counting from
+    /// the functional component outward).
+    pub first_failing_waypoint: usize,
+    /// Why tracking stopped there.
+    pub reason: FailureReason,
+}
+
+/// What happened to one candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CandidateReport {
+    /// Index in the candidate list.
+    pub candidate: usize,
+    /// Whether the functional component executes in full.
+    pub viable: bool,
+    /// Joint motion of the best plan of this candidate (viable ones only).
+    pub joint_motion: Option<f64>,
+    /// For a candidate that is not viable: the tool-trajectory waypoint of the functional component that failed
+    /// first (from the best start) and why.
+    pub failure: Option<(usize, FailureReason)>,
+}
+
+/// The chosen execution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionPlan {
+    /// The candidate chosen.
+    pub candidate: usize,
+    /// The executed waypoints in order, from the first executed one.
+    pub waypoints: Vec<ExecutedWaypoint>,
+    /// Sum of absolute joint changes from the current configuration along `waypoints` (rad + m).
+    pub joint_motion: f64,
+    /// What was cut from the other components (empty when everything runs).
+    pub cuts: Vec<Cut>,
+    /// Every candidate's outcome.
+    pub reports: Vec<CandidateReport>,
+}
+
+impl ExecutionPlan {
+    /// The joint trajectory, one configuration per executed waypoint.
+    pub fn joint_trajectory(&self) -> Vec<Vec<f64>> {
+        self.waypoints.iter().map(|w| w.q.clone()).collect()
+    }
+}
+
+/// Why nothing can be executed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExecutionError {
+    /// The candidate list is empty.
+    #[error("no candidate tool trajectories were given")]
+    NoCandidates,
+    /// The current configuration or the grasp is malformed.
+    #[error("bad input: {0}")]
+    BadInput(String),
+    /// No candidate's functional component can be executed in full: the robot aborts.
+    #[error("aborted: no candidate's functional component can be executed in full ({})", summary(.reports))]
+    NoViableCandidate {
+        /// Each candidate's reason.
+        reports: Vec<CandidateReport>,
+    },
+}
+
+fn summary(reports: &[CandidateReport]) -> String {
+    reports
+        .iter()
+        .map(|r| match &r.failure {
+            Some((w, why)) => format!("candidate {}: functional waypoint {w}: {why}", r.candidate),
+            None => format!("candidate {}: not viable", r.candidate),
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A dense end-effector pose with its label.
+#[derive(Debug, Clone, Copy)]
+struct Dense {
+    pose: Pose,
+    component: Component,
+    waypoint: Option<usize>,
+    /// The tool-trajectory waypoint this pose leads to (itself when original).
+    target: usize,
+}
+
+fn densify(traj: &ToolTrajectory, t_base_world: &Pose, t_tool_ee: &Pose, opts: &ExecutionOptions) -> Vec<Dense> {
+    let mut out: Vec<Dense> = Vec::new();
+    for (i, w) in traj.waypoints().iter().enumerate() {
+        let pose = t_base_world * w.t_world_tool * t_tool_ee;
+        if let Some(last) = out.last().copied() {
+            let between = interpolate(&last.pose, &pose, opts.max_translation_step, opts.max_rotation_step);
+            let n = between.len();
+            for p in between.into_iter().take(n.saturating_sub(1)) {
+                out.push(Dense { pose: p, component: w.component, waypoint: None, target: i });
+            }
+        }
+        out.push(Dense { pose, component: w.component, waypoint: Some(i), target: i });
+    }
+    out
+}
+
+struct CandidatePlan {
+    /// Dense indices executed, in order, with their joint values.
+    executed: Vec<(usize, Vec<f64>)>,
+    motion: f64,
+    /// (dense index where the backward tracking stopped, reason), (dense index where the forward one stopped, reason)
+    before_cut: Option<(usize, FailureReason)>,
+    after_cut: Option<(usize, FailureReason)>,
+}
+
+fn plan_candidate(
+    robot: &Robot,
+    dense: &[Dense],
+    q_current: &[f64],
+    opts: &ExecutionOptions,
+) -> Result<CandidatePlan, (usize, FailureReason)> {
+    let func: Vec<usize> = (0..dense.len()).filter(|&k| dense[k].component == Component::Functional).collect();
+    let (Some(&f0), Some(&f1)) = (func.first(), func.last()) else {
+        return Err((0, FailureReason::BadInput("no functional waypoint".to_string())));
+    };
+    let solver = &robot.solver;
+    let collision = robot.collision.as_ref();
+    let poses: Vec<Pose> = dense.iter().map(|d| d.pose).collect();
+    let starts = match solver.solve_all(&poses[f0], q_current) {
+        Ok(s) => s,
+        Err(crate::ik::IkError::Unreachable { best }) => {
+            return Err((
+                f0,
+                FailureReason::Unreachable {
+                    position_error: best.position_error,
+                    orientation_error: best.orientation_error,
+                },
+            ));
+        }
+        Err(e) => return Err((f0, FailureReason::BadInput(e.to_string()))),
+    };
+    let mut first_failure: Option<(usize, FailureReason)> = None;
+    let mut best: Option<CandidatePlan> = None;
+    let strict = PathOptions { bound_first_step: true, ..opts.path.clone() };
+    for start in starts.iter().take(opts.max_start_solutions.max(1)) {
+        if !opts.path.accept_position_and_axis && !start.reaches_pose() {
+            continue;
+        }
+        // functional component in full, from this start
+        let functional = plan_path(solver, collision, &poses[f0..=f1], &start.q, &strict);
+        if let Some(f) = &functional.failure {
+            if first_failure.is_none() {
+                first_failure = Some((f0 + f.index, f.reason.clone()));
+            }
+            continue;
+        }
+        // preparation + contact backwards from the functional start
+        let before_idx: Vec<usize> = (0..f0).rev().collect();
+        let before_poses: Vec<Pose> = before_idx.iter().map(|&k| poses[k]).collect();
+        let before = plan_path(solver, collision, &before_poses, &functional.q[0], &strict);
+        // finishing forwards from the functional end
+        let after_poses = &poses[f1 + 1..];
+        let last = functional.q.last().expect("a complete functional path has a configuration per pose");
+        let after = plan_path(solver, collision, after_poses, last, &strict);
+
+        let mut executed: Vec<(usize, Vec<f64>)> = Vec::new();
+        for (k, q) in before.q.iter().enumerate().rev() {
+            executed.push((before_idx[k], q.clone()));
+        }
+        for (k, q) in functional.q.iter().enumerate() {
+            executed.push((f0 + k, q.clone()));
+        }
+        for (k, q) in after.q.iter().enumerate() {
+            executed.push((f1 + 1 + k, q.clone()));
+        }
+        let mut motion = 0.0;
+        let mut prev = q_current;
+        for (_, q) in &executed {
+            motion += distance(prev, q);
+            prev = q;
+        }
+        let plan = CandidatePlan {
+            executed,
+            motion,
+            before_cut: before.failure.map(|f| (before_idx[f.index], f.reason)),
+            after_cut: after.failure.map(|f| (f1 + 1 + f.index, f.reason)),
+        };
+        if best.as_ref().is_none_or(|b| plan.motion < b.motion) {
+            best = Some(plan);
+        }
+    }
+    best.ok_or_else(|| first_failure.unwrap_or((f0, FailureReason::BadInput("no usable start solution".to_string()))))
+}
+
+fn cuts_of(traj: &ToolTrajectory, dense: &[Dense], plan: &CandidatePlan) -> Vec<Cut> {
+    let mut cuts = Vec::new();
+    let executed: std::collections::HashSet<usize> =
+        plan.executed.iter().filter_map(|(k, _)| dense[*k].waypoint).collect();
+    let mut push = |component: Component, stop: &Option<(usize, FailureReason)>, backwards: bool| {
+        let range = traj.range(component);
+        let total = range.len();
+        let cut = range.clone().filter(|i| !executed.contains(i)).count();
+        if cut > 0
+            && let Some((k, reason)) = stop
+        {
+            // an interpolated pose lies between waypoints target-1 and target; going backwards the first
+            // original waypoint not executed is the earlier one
+            let d = dense[*k];
+            let first_failing_waypoint =
+                if backwards && d.waypoint.is_none() { d.target.saturating_sub(1) } else { d.target };
+            cuts.push(Cut { component, waypoints_cut: cut, waypoints_total: total, first_failing_waypoint, reason: reason.clone() });
+        }
+    };
+    push(Component::Preparation, &plan.before_cut, true);
+    push(Component::Contact, &plan.before_cut, true);
+    push(Component::Finishing, &plan.after_cut, false);
+    cuts
+}
+
+/// Applies the execution rules (module docs) to `candidates` for `robot`, holding the tool with `t_ee_tool`,
+/// starting from `q_current`.
+pub fn plan_execution(
+    robot: &Robot,
+    candidates: &[ToolTrajectory],
+    t_ee_tool: &Pose,
+    q_current: &[f64],
+    options: &ExecutionOptions,
+) -> Result<ExecutionPlan, ExecutionError> {
+    if candidates.is_empty() {
+        return Err(ExecutionError::NoCandidates);
+    }
+    let chain = robot.solver.chain();
+    if q_current.len() != chain.dof() || !q_current.iter().all(|v| v.is_finite()) {
+        return Err(ExecutionError::BadInput(format!(
+            "the current configuration must hold {} finite joint values, got {:?}",
+            chain.dof(),
+            q_current
+        )));
+    }
+    let finite = |t: &Pose| t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite());
+    if !finite(t_ee_tool) || !finite(&robot.t_world_base) {
+        return Err(ExecutionError::BadInput("the grasp t_ee_tool or the base pose holds a non-finite number".into()));
+    }
+    let t_tool_ee = t_ee_tool.inverse();
+    let t_base_world = robot.t_world_base.inverse();
+    let mut reports = Vec::with_capacity(candidates.len());
+    let mut best: Option<(usize, Vec<Dense>, CandidatePlan)> = None;
+    for (c, traj) in candidates.iter().enumerate() {
+        let dense = densify(traj, &t_base_world, &t_tool_ee, options);
+        match plan_candidate(robot, &dense, q_current, options) {
+            Ok(plan) => {
+                reports.push(CandidateReport { candidate: c, viable: true, joint_motion: Some(plan.motion), failure: None });
+                if best.as_ref().is_none_or(|(_, _, b)| plan.motion < b.motion) {
+                    best = Some((c, dense, plan));
+                }
+            }
+            Err((k, reason)) => {
+                reports.push(CandidateReport {
+                    candidate: c,
+                    viable: false,
+                    joint_motion: None,
+                    failure: Some((dense.get(k).map(|d| d.target).unwrap_or(0), reason)),
+                });
+            }
+        }
+    }
+    let Some((candidate, dense, plan)) = best else {
+        return Err(ExecutionError::NoViableCandidate { reports });
+    };
+    let cuts = cuts_of(&candidates[candidate], &dense, &plan);
+    let waypoints = plan
+        .executed
+        .iter()
+        .map(|(k, q)| ExecutedWaypoint {
+            component: dense[*k].component,
+            waypoint: dense[*k].waypoint,
+            t_base_ee: dense[*k].pose,
+            q: q.clone(),
+        })
+        .collect();
+    Ok(ExecutionPlan { candidate, waypoints, joint_motion: plan.motion, cuts, reports })
+}

@@ -1,0 +1,273 @@
+//! Cartesian paths, collision checks and the paper's execution rules.
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use tristar_geom::Pose;
+use tristar_robot::*;
+use tristar_skill::{Component, ToolTrajectory};
+
+fn ur5e() -> Chain {
+    Chain::from_urdf_file(shipped_models_dir().join("ur5e.urdf"), "base_link", "tool0").unwrap()
+}
+
+fn down_at(x: f64, y: f64, z: f64) -> Pose {
+    Pose::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI))
+}
+
+fn line(a: &Pose, b: &Pose) -> Vec<Pose> {
+    let mut v = vec![*a];
+    v.extend(interpolate(a, b, 1e-3, 1f64.to_radians()));
+    v
+}
+
+const HOME: [f64; 6] = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
+
+#[test]
+fn interpolation_respects_the_step() {
+    let a = down_at(0.4, 0.0, 0.3);
+    let b = Pose::from_parts(Translation3::new(0.45, 0.02, 0.2), UnitQuaternion::from_euler_angles(3.0, 0.2, 0.5));
+    let p = interpolate(&a, &b, 1e-3, 1f64.to_radians());
+    assert_eq!(p.last().unwrap(), &b);
+    let mut prev = a;
+    for q in &p {
+        assert!((q.translation.vector - prev.translation.vector).norm() <= 1e-3 + 1e-12);
+        assert!(q.rotation.angle_to(&prev.rotation) <= 1f64.to_radians() + 1e-9);
+        prev = *q;
+    }
+}
+
+#[test]
+fn a_straight_line_stays_on_one_branch() {
+    let chain = ur5e();
+    let solver = IkSolver::new(chain.clone());
+    let poses = line(&down_at(0.45, 0.1, 0.35), &down_at(0.45, -0.1, 0.15));
+    let start = solver.solve(&poses[0], &HOME).unwrap();
+    let path = plan_path(&solver, None, &poses, &start.q, &PathOptions::default());
+    assert!(path.is_complete(), "{:?}", path.failure);
+    assert_eq!(path.q.len(), poses.len());
+    let mut prev = &start.q;
+    for (q, pose) in path.q.iter().zip(&poses) {
+        let t = chain.fk(q).unwrap();
+        assert!((t.translation.vector - pose.translation.vector).norm() < 1e-6);
+        assert!(t.rotation.angle_to(&pose.rotation) < 1e-6);
+        // 1 mm steps far from singularities: small joint steps, the same branch throughout
+        assert!(q.iter().zip(prev).all(|(a, b)| (a - b).abs() < 0.02), "jump {q:?} after {prev:?}");
+        assert!(chain.within_limits(q, 0.0));
+        prev = q;
+    }
+    assert!(path.joint_motion(&start.q) > 0.1);
+}
+
+#[test]
+fn the_first_unreachable_waypoint_is_reported() {
+    let chain = ur5e();
+    let solver = IkSolver::with_options(chain, IkOptions { max_restarts: 2, ..IkOptions::default() });
+    // outward along x until out of reach (about 0.9 m from the shoulder)
+    let poses = line(&down_at(0.6, 0.1, 0.3), &down_at(1.1, 0.1, 0.3));
+    let start = solver.solve(&poses[0], &HOME).unwrap();
+    let path = plan_path(&solver, None, &poses, &start.q, &PathOptions::default());
+    let f = path.failure.expect("the end is out of reach");
+    assert_eq!(path.q.len(), f.index);
+    assert!(matches!(f.reason, FailureReason::Unreachable { .. }), "{:?}", f.reason);
+    let x = poses[f.index].translation.x;
+    assert!(x > 0.8 && x < 1.0, "failed at x = {x}");
+    // the waypoint before it was reachable, the failing one is not (on any branch)
+    assert!(solver.solve(&poses[f.index - 1], &HOME).is_ok());
+    assert!(solver.solve(&poses[f.index], &HOME).is_err());
+}
+
+#[test]
+fn a_joint_jump_is_reported() {
+    let chain = ur5e();
+    let solver = IkSolver::new(chain);
+    let a = down_at(0.45, 0.1, 0.3);
+    // the same point with the tool turned 90 degrees about its axis, without interpolation
+    let b = Pose::from_parts(a.translation, a.rotation * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 1.5));
+    let start = solver.solve(&a, &HOME).unwrap();
+    let path = plan_path(&solver, None, &[a, b], &start.q, &PathOptions::default());
+    let f = path.failure.unwrap();
+    assert_eq!(f.index, 1);
+    match f.reason {
+        FailureReason::JointStep { joint, step, max } => {
+            assert_eq!(joint, 5, "wrist 3 turns");
+            assert!((step - 1.5).abs() < 1e-6 && max == 0.25);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn collisions_with_the_table_and_between_links() {
+    let chain = ur5e();
+    let table = CollisionOptions { t_base_table: Some(Pose::identity()), ..CollisionOptions::default() };
+    let model = CollisionModel::new(&chain, &table);
+    assert!(model.pair_count() > 5);
+    let up = [0.0, -std::f64::consts::FRAC_PI_2, 0.0, -std::f64::consts::FRAC_PI_2, 0.0, 0.0];
+    assert_eq!(model.check(&chain, &[0.0; 6]).unwrap(), None);
+    assert_eq!(model.check(&chain, &up).unwrap(), None);
+    assert_eq!(model.check(&chain, &HOME).unwrap(), None);
+    // folded elbow: the wrist comes back onto the upper arm / shoulder
+    let folded = [0.0, -1.0, 3.1, 0.0, 0.0, 0.0];
+    assert!(matches!(model.check(&chain, &folded).unwrap(), Some(Contact::Links { .. })), "{:?}", model.check(&chain, &folded));
+    // the arm lowered through the table top
+    let down = [0.0, 0.6, 0.0, 0.0, 0.0, 0.0];
+    match model.check(&chain, &down).unwrap() {
+        Some(Contact::Table { depth, .. }) => assert!(depth > 0.0),
+        other => panic!("{other:?}"),
+    }
+    // a path down into the table stops at the first pose whose wrist reaches it
+    let solver = IkSolver::new(chain.clone());
+    let poses = line(&down_at(0.45, 0.1, 0.15), &down_at(0.45, 0.1, -0.05));
+    let start = solver.solve(&poses[0], &HOME).unwrap();
+    let path = plan_path(&solver, Some(&model), &poses, &start.q, &PathOptions::default());
+    let f = path.failure.unwrap();
+    assert!(matches!(f.reason, FailureReason::Collision(Contact::Table { .. })), "{:?}", f.reason);
+    // tool0 is the flange face: the wrist-3 capsule (0.04 m radius, reaching 0.035 m behind the flange) touches
+    // the table top when tool0 is 0.035 m - 0.04 m ... i.e. before tool0 itself reaches z = 0
+    let z = poses[f.index].translation.z;
+    assert!(z > 0.0 && z < 0.1, "stopped at z = {z}");
+    // segment distance: parallel, crossing and degenerate cases
+    use nalgebra::Point3;
+    let d = collision::segment_distance(&Point3::new(0.0, 0.0, 0.0), &Point3::new(1.0, 0.0, 0.0), &Point3::new(0.0, 1.0, 0.0), &Point3::new(1.0, 1.0, 0.0));
+    assert!((d - 1.0).abs() < 1e-12);
+    let d = collision::segment_distance(&Point3::new(-1.0, 0.0, 0.0), &Point3::new(1.0, 0.0, 0.0), &Point3::new(0.0, -1.0, 0.5), &Point3::new(0.0, 1.0, 0.5));
+    assert!((d - 0.5).abs() < 1e-12);
+    let d = collision::segment_distance(&Point3::new(0.0, 0.0, 0.0), &Point3::new(0.0, 0.0, 0.0), &Point3::new(3.0, 4.0, 0.0), &Point3::new(3.0, 4.0, 0.0));
+    assert!((d - 5.0).abs() < 1e-12);
+}
+
+/// A tool trajectory in the world: preparation from `prep_from` down to above `at`, contact straight down, a
+/// functional stroke along +y, finishing straight up. Poses of the tool (z down).
+fn stroke(prep_from: [f64; 3], at: [f64; 3], yaw: f64) -> ToolTrajectory {
+    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let p = |x: f64, y: f64, z: f64| Pose::from_parts(Translation3::new(x, y, z), rot);
+    let [x, y, z] = at;
+    ToolTrajectory::from_components(
+        &[p(prep_from[0], prep_from[1], prep_from[2]), p(x, y, z + 0.05)],
+        &[p(x, y, z + 0.01), p(x, y, z)],
+        &[p(x, y, z), p(x, y + 0.05, z), p(x, y + 0.1, z)],
+        &[p(x, y + 0.1, z + 0.05), p(x, y + 0.1, z + 0.1)],
+    )
+    .unwrap()
+}
+
+fn ur5e_robot() -> Robot {
+    let dir = shipped_models_dir();
+    let placements = Placements::from_file(dir.join("placements.ron")).unwrap();
+    let (chain, t_table_base) = placements.load_chain("ur5e", &dir).unwrap();
+    let collision = CollisionModel::new(
+        &chain,
+        &CollisionOptions { t_base_table: Some(t_table_base.inverse()), ..CollisionOptions::default() },
+    );
+    Robot { name: "ur5e".into(), solver: IkSolver::new(chain), collision: Some(collision), t_world_base: t_table_base }
+}
+
+#[test]
+fn the_viable_candidate_with_least_joint_motion_is_chosen() {
+    let robot = ur5e_robot();
+    let grasp = Pose::translation(0.0, 0.0, 0.12); // the tool 12 cm out of the flange
+    let q_now = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
+    let candidates = vec![
+        stroke([0.0, -0.1, 0.3], [2.0, 0.0, 0.05], 0.0), // functional out of reach
+        stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], std::f64::consts::PI), // reachable, tool turned half a turn
+        stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], 0.0),                   // reachable
+    ];
+    let plan = plan_execution(&robot, &candidates, &grasp, &q_now, &ExecutionOptions::default()).unwrap();
+    assert_eq!(plan.reports.len(), 3);
+    assert!(!plan.reports[0].viable);
+    let (w, why) = plan.reports[0].failure.clone().unwrap();
+    assert_eq!(w, candidates[0].range(Component::Functional).start);
+    assert!(matches!(why, FailureReason::Unreachable { .. }), "{why:?}");
+    assert!(plan.reports[1].viable && plan.reports[2].viable);
+    let m1 = plan.reports[1].joint_motion.unwrap();
+    let m2 = plan.reports[2].joint_motion.unwrap();
+    assert_eq!(plan.candidate, if m1 < m2 { 1 } else { 2 });
+    assert!(plan.cuts.is_empty(), "{:?}", plan.cuts);
+    // the measure: sum of absolute joint changes from the current configuration
+    let mut prev = q_now.to_vec();
+    let mut total = 0.0;
+    for w in &plan.waypoints {
+        total += w.q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).sum::<f64>();
+        prev = w.q.clone();
+    }
+    assert!((total - plan.joint_motion).abs() < 1e-9);
+    // every original tool waypoint is executed, in order, and the tool lands where it should
+    let idx: Vec<usize> = plan.waypoints.iter().filter_map(|w| w.waypoint).collect();
+    assert_eq!(idx, (0..candidates[plan.candidate].len()).collect::<Vec<_>>());
+    let chain = robot.solver.chain();
+    for w in plan.waypoints.iter().filter(|w| w.waypoint.is_some()) {
+        let t_world_tool = robot.t_world_base * chain.fk(&w.q).unwrap() * grasp;
+        let want = candidates[plan.candidate].waypoints()[w.waypoint.unwrap()].t_world_tool;
+        assert!((t_world_tool.translation.vector - want.translation.vector).norm() < 1e-6);
+    }
+    // interpolation keeps the steps at 1 mm
+    for pair in plan.waypoints.windows(2) {
+        let d = (pair[1].t_base_ee.translation.vector - pair[0].t_base_ee.translation.vector).norm();
+        assert!(d <= 1e-3 + 1e-9);
+    }
+}
+
+#[test]
+fn unreachable_preparation_is_cut_and_reported() {
+    let robot = ur5e_robot();
+    let grasp = Pose::translation(0.0, 0.0, 0.12);
+    let q_now = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
+    // the preparation starts 1.5 m away: out of reach; the rest is fine
+    let c = stroke([1.2, 0.0, 0.3], [0.0, -0.05, 0.05], 0.0);
+    let plan = plan_execution(&robot, std::slice::from_ref(&c), &grasp, &q_now, &ExecutionOptions::default()).unwrap();
+    assert_eq!(plan.cuts.len(), 1, "{:?}", plan.cuts);
+    let cut = &plan.cuts[0];
+    assert_eq!(cut.component, Component::Preparation);
+    assert_eq!((cut.waypoints_cut, cut.waypoints_total), (1, 2));
+    assert_eq!(cut.first_failing_waypoint, 0);
+    assert!(matches!(cut.reason, FailureReason::Unreachable { .. }), "{:?}", cut.reason);
+    // execution starts inside the preparation (interpolated poses), the functional part runs in full
+    assert_eq!(plan.waypoints[0].component, Component::Preparation);
+    let f = c.range(Component::Functional);
+    let done: Vec<usize> = plan.waypoints.iter().filter_map(|w| w.waypoint).collect();
+    assert!(f.clone().all(|i| done.contains(&i)));
+    assert!(!done.contains(&0));
+}
+
+#[test]
+fn no_viable_candidate_aborts_with_reasons() {
+    let robot = ur5e_robot();
+    let grasp = Pose::translation(0.0, 0.0, 0.12);
+    let q_now = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
+    let candidates = vec![stroke([0.0, -0.1, 0.3], [2.0, 0.0, 0.05], 0.0), stroke([0.0, -0.1, 0.3], [0.0, 0.0, -0.3], 0.0)];
+    match plan_execution(&robot, &candidates, &grasp, &q_now, &ExecutionOptions::default()) {
+        Err(ExecutionError::NoViableCandidate { reports }) => {
+            assert_eq!(reports.len(), 2);
+            assert!(reports.iter().all(|r| !r.viable && r.failure.is_some()));
+            // the second one: below the table top, the arm would have to go through the table
+            let (_, why) = reports[1].failure.clone().unwrap();
+            assert!(matches!(why, FailureReason::Collision(_) | FailureReason::Unreachable { .. }), "{why:?}");
+            let msg = ExecutionError::NoViableCandidate { reports }.to_string();
+            assert!(msg.contains("candidate 0") && msg.contains("candidate 1"), "{msg}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(plan_execution(&robot, &[], &grasp, &q_now, &ExecutionOptions::default()), Err(ExecutionError::NoCandidates)));
+    assert!(matches!(
+        plan_execution(&robot, &candidates, &grasp, &q_now[..3], &ExecutionOptions::default()),
+        Err(ExecutionError::BadInput(_))
+    ));
+}
+
+#[test]
+fn youbot_executes_with_position_and_axis() {
+    let dir = shipped_models_dir();
+    let placements = Placements::from_file(dir.join("placements.ron")).unwrap();
+    let (chain, t_table_base) = placements.load_chain("youbot_arm", &dir).unwrap();
+    let robot = Robot { name: "youbot".into(), solver: IkSolver::new(chain.clone()), collision: None, t_world_base: t_table_base };
+    let grasp = Pose::translation(0.0, 0.0, 0.05);
+    let candy = [2.967060, 1.134464, -2.548181, 1.788962, 2.923426];
+    let c = stroke([0.0, -0.05, 0.25], [0.0, -0.05, 0.1], 0.0);
+    let plan = plan_execution(&robot, std::slice::from_ref(&c), &grasp, &candy, &ExecutionOptions::default()).unwrap();
+    for w in plan.waypoints.iter().filter(|w| w.component == Component::Functional) {
+        let t = chain.fk(&w.q).unwrap();
+        assert!((t.translation.vector - w.t_base_ee.translation.vector).norm() < 1e-6);
+        let za = t.rotation * Vector3::z();
+        let zb = w.t_base_ee.rotation * Vector3::z();
+        assert!(za.dot(&zb) > 1.0 - 1e-9, "tool axis kept");
+    }
+}
