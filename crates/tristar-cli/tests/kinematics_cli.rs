@@ -19,7 +19,8 @@ fn run(args: &[&str]) -> (i32, String, String) {
 #[test]
 fn fk_prints_the_tip_pose() {
     let u = urdf("ur5e.urdf");
-    let (code, out, _) = run(&["fk", "--urdf", &u, "--base", "base", "--tip", "tool0", "--joints", "0,0,0,0,0,0", "--format", "json"]);
+    let (code, out, _) =
+        run(&["fk", "--urdf", &u, "--base", "base", "--tip", "tool0", "--joints", "0,0,0,0,0,0", "--format", "json"]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     let t: Vec<f64> = serde_json::from_value(v["translation"].clone()).unwrap();
@@ -82,8 +83,19 @@ fn batch_answers_every_line() {
         "{\"pose\": [-0.5, -0.2, 0.4, 1, 0, 0, 0]}\n# comment\n{\"pose\": [-0.5, -0.2, 0.4, 1, 0, 0, 0], \"seed\": [0, -1, 1, -1, 1, 0]}\n",
     )
     .unwrap();
-    let (code, out, _) =
-        run(&["ik", "--urdf", &u, "--base", "base", "--tip", "tool0", "--batch", f.to_str().unwrap(), "--format", "json"]);
+    let (code, out, _) = run(&[
+        "ik",
+        "--urdf",
+        &u,
+        "--base",
+        "base",
+        "--tip",
+        "tool0",
+        "--batch",
+        f.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
     assert_eq!(code, 0);
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines.len(), 2);

@@ -183,11 +183,8 @@ impl Chain {
             names.truncate(40);
             names.join(", ")
         };
-        let missing = |link: &str| ModelError::MissingLink {
-            source_name: src(),
-            link: link.to_string(),
-            available: available(),
-        };
+        let missing =
+            |link: &str| ModelError::MissingLink { source_name: src(), link: link.to_string(), available: available() };
         let mut joint_names = HashSet::new();
         // parent joint of each link
         let mut parent_of: HashMap<&str, usize> = HashMap::new();
@@ -376,7 +373,12 @@ impl Chain {
         // base link and the links climbed to the common ancestor (fixed joints only)
         let mut t_base_link = Pose::identity();
         check_link_shapes(base)?;
-        links.push(Link { name: base.to_string(), after_joint: None, t_joint_link: t_base_link, collision: collision_of(base) });
+        links.push(Link {
+            name: base.to_string(),
+            after_joint: None,
+            t_joint_link: t_base_link,
+            collision: collision_of(base),
+        });
         included.insert(base);
         for &j in &up_joints {
             let joint = &robot.joints[j];
@@ -392,7 +394,12 @@ impl Chain {
             t_base_link *= pose_from_urdf(&joint.origin).inverse();
             let name = joint.parent.link.as_str();
             check_link_shapes(name)?;
-            links.push(Link { name: name.to_string(), after_joint: None, t_joint_link: t_base_link, collision: collision_of(name) });
+            links.push(Link {
+                name: name.to_string(),
+                after_joint: None,
+                t_joint_link: t_base_link,
+                collision: collision_of(name),
+            });
             included.insert(name);
         }
 
@@ -432,7 +439,12 @@ impl Chain {
                 pending = Pose::identity();
                 current = Some(joints.len() - 1);
             }
-            links.push(Link { name: child.to_string(), after_joint: current, t_joint_link: pending, collision: collision_of(child) });
+            links.push(Link {
+                name: child.to_string(),
+                after_joint: current,
+                t_joint_link: pending,
+                collision: collision_of(child),
+            });
             included.insert(child);
         }
         let t_last_tip = pending;
@@ -451,7 +463,12 @@ impl Chain {
                     check_joint(joint)?;
                     check_link_shapes(child)?;
                     let t = t_parent * pose_from_urdf(&joint.origin);
-                    links.push(Link { name: child.to_string(), after_joint: after, t_joint_link: t, collision: collision_of(child) });
+                    links.push(Link {
+                        name: child.to_string(),
+                        after_joint: after,
+                        t_joint_link: t,
+                        collision: collision_of(child),
+                    });
                     included.insert(child);
                 }
             }
@@ -493,7 +510,8 @@ impl Chain {
         for (i, j) in joints.iter().enumerate() {
             let prev = if i == 0 { Rotation3::identity() } else { corr[i - 1] };
             let o = Xf::from_pose(&j.t_prev_joint);
-            fast_origins.push(Xf { r: prev.matrix().transpose() * o.r * corr[i].matrix(), p: prev.matrix().transpose() * o.p });
+            fast_origins
+                .push(Xf { r: prev.matrix().transpose() * o.r * corr[i].matrix(), p: prev.matrix().transpose() * o.p });
         }
         let last = corr_of(joints.len().checked_sub(1));
         let tip_xf = Xf::from_pose(&t_last_tip);

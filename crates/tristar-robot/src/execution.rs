@@ -286,7 +286,13 @@ fn cuts_of(traj: &ToolTrajectory, dense: &[Dense], plan: &CandidatePlan) -> Vec<
             let d = dense[*k];
             let first_failing_waypoint =
                 if backwards && d.waypoint.is_none() { d.target.saturating_sub(1) } else { d.target };
-            cuts.push(Cut { component, waypoints_cut: cut, waypoints_total: total, first_failing_waypoint, reason: reason.clone() });
+            cuts.push(Cut {
+                component,
+                waypoints_cut: cut,
+                waypoints_total: total,
+                first_failing_waypoint,
+                reason: reason.clone(),
+            });
         }
     };
     push(Component::Preparation, &plan.before_cut, true);
@@ -327,7 +333,12 @@ pub fn plan_execution(
         let dense = densify(traj, &t_base_world, &t_tool_ee, options);
         match plan_candidate(robot, &dense, q_current, options) {
             Ok(plan) => {
-                reports.push(CandidateReport { candidate: c, viable: true, joint_motion: Some(plan.motion), failure: None });
+                reports.push(CandidateReport {
+                    candidate: c,
+                    viable: true,
+                    joint_motion: Some(plan.motion),
+                    failure: None,
+                });
                 if best.as_ref().is_none_or(|(_, _, b)| plan.motion < b.motion) {
                     best = Some((c, dense, plan));
                 }

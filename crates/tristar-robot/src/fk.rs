@@ -18,7 +18,8 @@ pub(crate) struct Xf {
 }
 
 impl Xf {
-    pub const IDENTITY: Xf = Xf { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), p: Vector3::new(0.0, 0.0, 0.0) };
+    pub const IDENTITY: Xf =
+        Xf { r: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), p: Vector3::new(0.0, 0.0, 0.0) };
 
     pub fn from_pose(t: &Pose) -> Xf {
         Xf { r: *t.rotation.to_rotation_matrix().matrix(), p: t.translation.vector }

@@ -50,13 +50,22 @@ impl Chain {
     fn check_jac(&self, q: &[f64], j: &Matrix6xX<f64>) -> Result<(), KinematicsError> {
         self.check_len(q)?;
         if j.ncols() != self.joints.len() {
-            return Err(KinematicsError::BufferSize { what: "Jacobian columns", expected: self.joints.len(), got: j.ncols() });
+            return Err(KinematicsError::BufferSize {
+                what: "Jacobian columns",
+                expected: self.joints.len(),
+                got: j.ncols(),
+            });
         }
         Ok(())
     }
 
     /// Writes the Jacobian in `frame` into `j` (6 x n, rows angular then linear) and returns `t_base_tip`.
-    pub fn jacobian_into(&self, q: &[f64], frame: JacobianFrame, j: &mut Matrix6xX<f64>) -> Result<Pose, KinematicsError> {
+    pub fn jacobian_into(
+        &self,
+        q: &[f64],
+        frame: JacobianFrame,
+        j: &mut Matrix6xX<f64>,
+    ) -> Result<Pose, KinematicsError> {
         self.check_jac(q, j)?;
         let t = self.jacobian_xf_into(q, frame, j);
         Ok(t.to_pose())

@@ -176,19 +176,13 @@ pub fn plan_path(
             out.failure = fail(FailureReason::OnlyPositionAndAxis { orientation_error: sol.orientation_error });
             return out;
         }
-        if index > 0 || options.bound_first_step {
-            if let Some((joint, step)) = sol
-                .q
-                .iter()
-                .zip(&prev)
-                .map(|(a, b)| (a - b).abs())
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                && step > options.max_joint_step
-            {
-                out.failure = fail(FailureReason::JointStep { joint, step, max: options.max_joint_step });
-                return out;
-            }
+        if (index > 0 || options.bound_first_step)
+            && let Some((joint, step)) =
+                sol.q.iter().zip(&prev).map(|(a, b)| (a - b).abs()).enumerate().max_by(|a, b| a.1.total_cmp(&b.1))
+            && step > options.max_joint_step
+        {
+            out.failure = fail(FailureReason::JointStep { joint, step, max: options.max_joint_step });
+            return out;
         }
         if let Some(model) = collision {
             if let Err(e) = chain.link_poses_into(&sol.q, &mut link_poses) {

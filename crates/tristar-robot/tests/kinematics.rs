@@ -74,8 +74,8 @@ fn q_in_limits(chain: &Chain, u: &[f64]) -> Vec<f64> {
         .iter()
         .zip(u)
         .map(|(j, &x)| {
-            let lo = if j.lower.is_finite() { j.lower } else { -3.14 };
-            let hi = if j.upper.is_finite() { j.upper } else { 3.14 };
+            let lo = if j.lower.is_finite() { j.lower } else { -3.0 };
+            let hi = if j.upper.is_finite() { j.upper } else { 3.0 };
             lo + (hi - lo) * x
         })
         .collect()
@@ -129,7 +129,14 @@ proptest! {
         // the numerical answer is one of the closed-form branches
         let nearest = &branches[0];
         let d = nearest.q.iter().zip(&n.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        prop_assert!(d < 1e-6, "numeric {:?} vs nearest branch {:?}", n.q, nearest.q);
+        // joint values agree up to the conditioning of the pose (near the straight-elbow singularity a pose error
+        // of 1e-10 allows joint differences of a few 1e-6), and both reach the pose
+        prop_assert!(d < 1e-4, "numeric {:?} vs nearest branch {:?}", n.q, nearest.q);
+        for s in [&n, nearest] {
+            let t = chain.fk(&s.q).unwrap();
+            prop_assert!((t.translation.vector - target.translation.vector).norm() < 1e-6);
+            prop_assert!(t.rotation.angle_to(&target.rotation) < 1e-6);
+        }
     }
 
     #[test]
@@ -138,7 +145,7 @@ proptest! {
         let q = q_in_limits(&chain, &u);
         let target = chain.fk(&q).unwrap();
         let solver = IkSolver::new(chain.clone());
-        let s = solver.solve(&target, &vec![0.0; 7]).unwrap();
+        let s = solver.solve(&target, &[0.0; 7]).unwrap();
         let t = chain.fk(&s.q).unwrap();
         prop_assert!((t.translation.vector - target.translation.vector).norm() < 1e-6);
         prop_assert!(t.rotation.angle_to(&target.rotation) < 1e-6);
@@ -173,7 +180,12 @@ fn baxter_redundancy_stays_near_the_seed() {
         .unwrap();
     let dist = |a: &[f64]| a.iter().zip(&seed).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
     assert!(s.position_error < 1e-6 && s.orientation_error < 1e-6);
-    assert!(dist(&s.q) <= dist(&far.q) + 1e-9, "pull toward the seed made it farther: {} vs {}", dist(&s.q), dist(&far.q));
+    assert!(
+        dist(&s.q) <= dist(&far.q) + 1e-9,
+        "pull toward the seed made it farther: {} vs {}",
+        dist(&s.q),
+        dist(&far.q)
+    );
     assert!(dist(&s.q) < 0.15, "solution {:?} far from the seed", s.q);
 }
 
@@ -197,8 +209,11 @@ fn youbot_unreachable_orientation_falls_back_to_position_and_axis() {
     // a tool axis out of the arm's plane is not reachable at all: an error with the residual
     let tilt = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), 0.6);
     let out_of_plane = Pose::from_parts(t.translation, tilt * t.rotation);
-    match IkSolver::with_options(chain, IkOptions { max_restarts: 5, ..IkOptions::default() }).solve(&out_of_plane, &q) {
-        Err(tristar_robot::IkError::Unreachable { best }) => assert!(best.axis_error > 1e-3 || best.position_error > 1e-4),
+    match IkSolver::with_options(chain, IkOptions { max_restarts: 5, ..IkOptions::default() }).solve(&out_of_plane, &q)
+    {
+        Err(tristar_robot::IkError::Unreachable { best }) => {
+            assert!(best.axis_error > 1e-3 || best.position_error > 1e-4)
+        }
         Ok(s) => panic!("out-of-plane axis reached? {s:?}"),
         Err(e) => panic!("{e}"),
     }

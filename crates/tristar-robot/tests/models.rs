@@ -28,12 +28,12 @@ fn ur5e_zero_and_upright() {
     let t = c.fk(&[0.0; 6]).unwrap();
     // (a2 + a3, -(d4 + d6), d1 - d5)
     close(&t.translation.vector, [-0.8172, -0.2329, 0.0628], 1e-9);
-    close_q(&t.rotation, [0.707106781186548, 0.0, 0.0, 0.707106781186548], 1e-8);
+    close_q(&t.rotation, [std::f64::consts::FRAC_1_SQRT_2, 0.0, 0.0, std::f64::consts::FRAC_1_SQRT_2], 1e-8);
     // upright: shoulder lift and wrist 1 at -90 deg: straight up, d1 - a2 - a3 + d5 = 1.0794
     let up = [0.0, -std::f64::consts::FRAC_PI_2, 0.0, -std::f64::consts::FRAC_PI_2, 0.0, 0.0];
     let t = c.fk(&up).unwrap();
     close(&t.translation.vector, [0.0, -0.2329, 1.0794], 1e-9);
-    close_q(&t.rotation, [0.0, 0.707106781186548, -0.707106781186548, 0.0], 1e-8);
+    close_q(&t.rotation, [0.0, std::f64::consts::FRAC_1_SQRT_2, -std::f64::consts::FRAC_1_SQRT_2, 0.0], 1e-8);
     // pinocchio on the same file
     let t = c.fk(&[0.3, -1.1, 0.7, 2.0, -0.4, 1.3]).unwrap();
     close(&t.translation.vector, [-0.3686464, -0.349594242, 0.735673723], 1e-8);
@@ -164,7 +164,8 @@ fn errors_name_what_is_wrong() {
     assert!(matches!(e, ModelError::Io { .. }) && e.to_string().contains("/nonexistent/robot.urdf"));
 
     // a link with two parents
-    let looped = ok.replace("</robot>", r#"<joint name="j3" type="fixed"><parent link="a"/><child link="c"/></joint></robot>"#);
+    let looped =
+        ok.replace("</robot>", r#"<joint name="j3" type="fixed"><parent link="a"/><child link="c"/></joint></robot>"#);
     let e = Chain::from_urdf_str(&looped, "loop.urdf", "a", "c").unwrap_err();
     assert!(matches!(&e, ModelError::Loop { link, .. } if link == "c"), "{e}");
 
@@ -178,7 +179,10 @@ fn errors_name_what_is_wrong() {
     // base below a movable joint
     let e = Chain::from_urdf_str(&ok, "r.urdf", "b", "a").unwrap_err();
     assert!(matches!(e, ModelError::NoPath { .. }), "{e}");
-    let sib = ok.replace("</robot>", r#"<link name="s"/><joint name="js" type="fixed"><parent link="b"/><child link="s"/></joint></robot>"#);
+    let sib = ok.replace(
+        "</robot>",
+        r#"<link name="s"/><joint name="js" type="fixed"><parent link="b"/><child link="s"/></joint></robot>"#,
+    );
     let e = Chain::from_urdf_str(&sib, "r.urdf", "c", "s").unwrap_err();
     assert!(matches!(&e, ModelError::ReversedJoint { joint, .. } if joint == "j2"), "{e}");
 

@@ -10,7 +10,10 @@ fn ur5e() -> Chain {
 }
 
 fn down_at(x: f64, y: f64, z: f64) -> Pose {
-    Pose::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI))
+    Pose::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    )
 }
 
 fn line(a: &Pose, b: &Pose) -> Vec<Pose> {
@@ -107,7 +110,11 @@ fn collisions_with_the_table_and_between_links() {
     assert_eq!(model.check(&chain, &HOME).unwrap(), None);
     // folded elbow: the wrist comes back onto the upper arm / shoulder
     let folded = [0.0, -1.0, 3.1, 0.0, 0.0, 0.0];
-    assert!(matches!(model.check(&chain, &folded).unwrap(), Some(Contact::Links { .. })), "{:?}", model.check(&chain, &folded));
+    assert!(
+        matches!(model.check(&chain, &folded).unwrap(), Some(Contact::Links { .. })),
+        "{:?}",
+        model.check(&chain, &folded)
+    );
     // the arm lowered through the table top
     let down = [0.0, 0.6, 0.0, 0.0, 0.0, 0.0];
     match model.check(&chain, &down).unwrap() {
@@ -127,18 +134,34 @@ fn collisions_with_the_table_and_between_links() {
     assert!(z > 0.0 && z < 0.1, "stopped at z = {z}");
     // segment distance: parallel, crossing and degenerate cases
     use nalgebra::Point3;
-    let d = collision::segment_distance(&Point3::new(0.0, 0.0, 0.0), &Point3::new(1.0, 0.0, 0.0), &Point3::new(0.0, 1.0, 0.0), &Point3::new(1.0, 1.0, 0.0));
+    let d = collision::segment_distance(
+        &Point3::new(0.0, 0.0, 0.0),
+        &Point3::new(1.0, 0.0, 0.0),
+        &Point3::new(0.0, 1.0, 0.0),
+        &Point3::new(1.0, 1.0, 0.0),
+    );
     assert!((d - 1.0).abs() < 1e-12);
-    let d = collision::segment_distance(&Point3::new(-1.0, 0.0, 0.0), &Point3::new(1.0, 0.0, 0.0), &Point3::new(0.0, -1.0, 0.5), &Point3::new(0.0, 1.0, 0.5));
+    let d = collision::segment_distance(
+        &Point3::new(-1.0, 0.0, 0.0),
+        &Point3::new(1.0, 0.0, 0.0),
+        &Point3::new(0.0, -1.0, 0.5),
+        &Point3::new(0.0, 1.0, 0.5),
+    );
     assert!((d - 0.5).abs() < 1e-12);
-    let d = collision::segment_distance(&Point3::new(0.0, 0.0, 0.0), &Point3::new(0.0, 0.0, 0.0), &Point3::new(3.0, 4.0, 0.0), &Point3::new(3.0, 4.0, 0.0));
+    let d = collision::segment_distance(
+        &Point3::new(0.0, 0.0, 0.0),
+        &Point3::new(0.0, 0.0, 0.0),
+        &Point3::new(3.0, 4.0, 0.0),
+        &Point3::new(3.0, 4.0, 0.0),
+    );
     assert!((d - 5.0).abs() < 1e-12);
 }
 
 /// A tool trajectory in the world: preparation from `prep_from` down to above `at`, contact straight down, a
 /// functional stroke along +y, finishing straight up. Poses of the tool (z down).
 fn stroke(prep_from: [f64; 3], at: [f64; 3], yaw: f64) -> ToolTrajectory {
-    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let p = |x: f64, y: f64, z: f64| Pose::from_parts(Translation3::new(x, y, z), rot);
     let [x, y, z] = at;
     ToolTrajectory::from_components(
@@ -169,7 +192,7 @@ fn the_viable_candidate_with_least_joint_motion_is_chosen() {
     let candidates = vec![
         stroke([0.0, -0.1, 0.3], [2.0, 0.0, 0.05], 0.0), // functional out of reach
         stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], std::f64::consts::PI), // reachable, tool turned half a turn
-        stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], 0.0),                   // reachable
+        stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], 0.0), // reachable
     ];
     let plan = plan_execution(&robot, &candidates, &grasp, &q_now, &ExecutionOptions::default()).unwrap();
     assert_eq!(plan.reports.len(), 3);
@@ -233,7 +256,8 @@ fn no_viable_candidate_aborts_with_reasons() {
     let robot = ur5e_robot();
     let grasp = Pose::translation(0.0, 0.0, 0.12);
     let q_now = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
-    let candidates = vec![stroke([0.0, -0.1, 0.3], [2.0, 0.0, 0.05], 0.0), stroke([0.0, -0.1, 0.3], [0.0, 0.0, -0.3], 0.0)];
+    let candidates =
+        vec![stroke([0.0, -0.1, 0.3], [2.0, 0.0, 0.05], 0.0), stroke([0.0, -0.1, 0.3], [0.0, 0.0, -0.3], 0.0)];
     match plan_execution(&robot, &candidates, &grasp, &q_now, &ExecutionOptions::default()) {
         Err(ExecutionError::NoViableCandidate { reports }) => {
             assert_eq!(reports.len(), 2);
@@ -246,7 +270,10 @@ fn no_viable_candidate_aborts_with_reasons() {
         }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(plan_execution(&robot, &[], &grasp, &q_now, &ExecutionOptions::default()), Err(ExecutionError::NoCandidates)));
+    assert!(matches!(
+        plan_execution(&robot, &[], &grasp, &q_now, &ExecutionOptions::default()),
+        Err(ExecutionError::NoCandidates)
+    ));
     assert!(matches!(
         plan_execution(&robot, &candidates, &grasp, &q_now[..3], &ExecutionOptions::default()),
         Err(ExecutionError::BadInput(_))
@@ -258,7 +285,12 @@ fn youbot_executes_with_position_and_axis() {
     let dir = shipped_models_dir();
     let placements = Placements::from_file(dir.join("placements.ron")).unwrap();
     let (chain, t_table_base) = placements.load_chain("youbot_arm", &dir).unwrap();
-    let robot = Robot { name: "youbot".into(), solver: IkSolver::new(chain.clone()), collision: None, t_world_base: t_table_base };
+    let robot = Robot {
+        name: "youbot".into(),
+        solver: IkSolver::new(chain.clone()),
+        collision: None,
+        t_world_base: t_table_base,
+    };
     let grasp = Pose::translation(0.0, 0.0, 0.05);
     let candy = [2.967060, 1.134464, -2.548181, 1.788962, 2.923426];
     let c = stroke([0.0, -0.05, 0.25], [0.0, -0.05, 0.1], 0.0);

@@ -63,7 +63,9 @@ pub fn run(args: &Args) -> Outcome {
         for (n, l) in lines {
             let o = match serde_json::from_str::<Query>(&l) {
                 Ok(qy) => one(&chain, &qy.joints, format, Some(n)),
-                Err(e) => report_bad(format, &format!("{}: line {n}: {e}; expected {{\"joints\": [..]}}", path.display())),
+                Err(e) => {
+                    report_bad(format, &format!("{}: line {n}: {e}; expected {{\"joints\": [..]}}", path.display()))
+                }
             };
             worst = worst.max(o);
         }

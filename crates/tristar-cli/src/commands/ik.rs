@@ -130,7 +130,10 @@ pub fn run(args: &Args) -> Outcome {
                 Ok(qy) => one(&solver, &qy.pose, qy.seed.as_deref(), format, Some(n)),
                 Err(e) => report_bad(
                     format,
-                    &format!("{}: line {n}: {e}; expected {{\"pose\": [x,y,z,qx,qy,qz,qw], \"seed\": [..]}}", path.display()),
+                    &format!(
+                        "{}: line {n}: {e}; expected {{\"pose\": [x,y,z,qx,qy,qz,qw], \"seed\": [..]}}",
+                        path.display()
+                    ),
                 ),
             };
             worst = worst.max(o);

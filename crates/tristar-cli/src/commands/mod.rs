@@ -106,7 +106,8 @@ pub fn pose_values(t: &Pose) -> ([f64; 3], [f64; 4]) {
 
 /// Reads a batch file into (line number, line) pairs, skipping blank lines and `#` comments.
 pub fn read_batch(path: &std::path::Path) -> Result<Vec<(usize, String)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read the batch file: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read the batch file: {e}", path.display()))?;
     Ok(text
         .lines()
         .enumerate()

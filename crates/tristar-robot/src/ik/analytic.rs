@@ -70,7 +70,12 @@ fn angle_about(u: &Vector3<f64>, v: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
 }
 
 /// Closest points of two lines; `None` when (nearly) parallel.
-fn closest(p1: &Vector3<f64>, d1: &Vector3<f64>, p2: &Vector3<f64>, d2: &Vector3<f64>) -> Option<(Vector3<f64>, Vector3<f64>)> {
+fn closest(
+    p1: &Vector3<f64>,
+    d1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    d2: &Vector3<f64>,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let w = p1 - p2;
     let b = d1.dot(d2);
     let denom = 1.0 - b * b;
@@ -102,8 +107,7 @@ impl UrKinematics {
         }
         let perp = |u: &Vector3<f64>, v: &Vector3<f64>| u.dot(v).abs() < TOL;
         let par = |u: &Vector3<f64>, v: &Vector3<f64>| u.dot(v).abs() > 1.0 - TOL;
-        if !(perp(&a[0], &a[1]) && par(&a[1], &a[2]) && par(&a[1], &a[3]) && perp(&a[3], &a[4]) && perp(&a[4], &a[5]))
-        {
+        if !(perp(&a[0], &a[1]) && par(&a[1], &a[2]) && par(&a[1], &a[3]) && perp(&a[3], &a[4]) && perp(&a[4], &a[5])) {
             return None;
         }
         let z0 = a[0];

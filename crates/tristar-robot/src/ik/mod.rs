@@ -243,7 +243,9 @@ impl IkSolver {
         let numeric = self.numeric();
         let restarts = self.options.max_restarts;
         if self.chain.dof() >= 6 || !self.options.axis_fallback {
-            return numeric.solve_goal(target, seed, IkGoal::Pose, restarts).map_err(|b| IkError::Unreachable { best: Box::new(b) });
+            return numeric
+                .solve_goal(target, seed, IkGoal::Pose, restarts)
+                .map_err(|b| IkError::Unreachable { best: Box::new(b) });
         }
         let axis = {
             let a = self.options.tool_axis;

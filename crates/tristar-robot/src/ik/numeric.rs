@@ -2,7 +2,7 @@
 //! Jacobian, joint limits by projection, random restarts from a seeded stream, and redundancy resolved toward the
 //! seed (null-space pull) on chains with more joints than task dimensions.
 
-use nalgebra::{Matrix6, Matrix6xX, UnitQuaternion, Rotation3, Vector3, Vector6, DVector};
+use nalgebra::{DVector, Matrix6, Matrix6xX, Rotation3, UnitQuaternion, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -153,8 +153,8 @@ impl<'c> NumericIk<'c> {
                     let back = w.j.transpose() * nc.solve(&jd);
                     w.dq += (d - back) * opt.redundancy_gain;
                 }
-                for k in 0..n {
-                    w.q_try[k] = q[k] + w.dq[k];
+                for ((t, v), d) in w.q_try.iter_mut().zip(q.iter()).zip(w.dq.iter()) {
+                    *t = v + d;
                 }
                 self.clamp(&mut w.q_try);
                 let t = self.chain.fk_xf(&w.q_try);
@@ -184,7 +184,13 @@ impl<'c> NumericIk<'c> {
 
     /// Solves for `goal` from `seed`, then from up to `max_restarts` random configurations (seeded by
     /// `options.rng_seed`). Returns the first converged solution, or `Err` with the best attempt.
-    pub(crate) fn solve_goal(&self, target: &Xf, seed: &[f64], goal: IkGoal, restarts: usize) -> Result<IkSolution, IkSolution> {
+    pub(crate) fn solve_goal(
+        &self,
+        target: &Xf,
+        seed: &[f64],
+        goal: IkGoal,
+        restarts: usize,
+    ) -> Result<IkSolution, IkSolution> {
         self.solve_goal_then(target, seed, goal, restarts, false)
     }
 
@@ -248,10 +254,11 @@ impl<'c> NumericIk<'c> {
                 }
                 continue;
             }
-            let score = pe + match goal {
-                IkGoal::Pose => oe,
-                IkGoal::PositionAndAxis { .. } => ae,
-            } * 0.1;
+            let score = pe
+                + match goal {
+                    IkGoal::Pose => oe,
+                    IkGoal::PositionAndAxis { .. } => ae,
+                } * 0.1;
             if best.as_ref().is_none_or(|(b, _)| score < *b) {
                 best = Some((score, sol));
             }
