@@ -30,9 +30,25 @@ impl Chain {
     /// Writes the space Jacobian into `j` (6 x n) and returns the tip transform.
     #[inline]
     pub(crate) fn jacobian_space_xf(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports FMA (checked on the line above), the only feature the function enables.
+            return unsafe { self.jacobian_space_xf_fma(q, j) };
+        }
+        self.jacobian_space_xf_g::<false>(q, j)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    fn jacobian_space_xf_fma(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
+        self.jacobian_space_xf_g::<true>(q, j)
+    }
+
+    #[inline(always)]
+    fn jacobian_space_xf_g<const F: bool>(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
         let mut acc = Xf::IDENTITY;
         for (i, &qi) in q.iter().enumerate().take(self.fast_origins.len()) {
-            acc = self.step(&acc, i, qi);
+            acc = self.step_g::<F>(&acc, i, qi);
             let z: Vector3<f64> = acc.r.column(2).into_owned();
             let mut col = j.column_mut(i);
             if self.fast_prismatic[i] {
@@ -44,7 +60,7 @@ impl Chain {
                 col.fixed_rows_mut::<3>(3).copy_from(&v);
             }
         }
-        acc.mul(&self.fast_tip)
+        acc.mul_g::<F>(&self.fast_tip)
     }
 
     fn check_jac(&self, q: &[f64], j: &Matrix6xX<f64>) -> Result<(), KinematicsError> {

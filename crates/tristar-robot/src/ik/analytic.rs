@@ -40,12 +40,12 @@ pub struct UrKinematics {
 }
 
 fn rz(t: f64) -> Matrix3<f64> {
-    let (s, c) = t.sin_cos();
+    let (s, c) = crate::fk::sin_cos(t);
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 fn rx(t: f64) -> Matrix3<f64> {
-    let (s, c) = t.sin_cos();
+    let (s, c) = crate::fk::sin_cos(t);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
@@ -318,4 +318,114 @@ pub(crate) fn nearest_equivalent(v: f64, seed: f64, lower: f64, upper: f64) -> O
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::{Joint, JointKind};
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    /// A UR-type chain from standard DH rows (d, a, alpha), built like `bench_kin.py` does: joint origin i =
+    /// Tz(d)Tx(a)Rx(alpha) of row i-1; `flip` turns some joint axes to -z.
+    fn dh_chain(rows: [(f64, f64, f64); 6], flip: [bool; 6]) -> Chain {
+        let mut joints = Vec::new();
+        let mut prev = (0.0, 0.0, 0.0);
+        for (i, row) in rows.iter().enumerate() {
+            let (d, a, al) = prev;
+            let t = Pose::from_parts(Translation3::new(a, 0.0, d), UnitQuaternion::from_euler_angles(al, 0.0, 0.0));
+            joints.push(Joint {
+                name: format!("j{i}"),
+                kind: JointKind::Revolute,
+                axis: if flip[i] { -Vector3::z() } else { Vector3::z() },
+                t_prev_joint: t,
+                lower: -2.0 * PI,
+                upper: 2.0 * PI,
+                velocity: 1.0,
+                child_link: format!("l{i}"),
+            });
+            prev = *row;
+        }
+        let (d, a, al) = prev;
+        let tip = Pose::from_parts(Translation3::new(a, 0.0, d), UnitQuaternion::from_euler_angles(al, 0.0, 0.0))
+            * Pose::translation(0.01, -0.02, 0.15); // a tool offset the solver must carry
+        Chain::from_parts("dh", "base", "tip", joints, Vec::new(), tip)
+    }
+
+    const H: f64 = PI / 2.0;
+    // UR10e (ur_kin.cpp UR10e_PARAMS)
+    const UR10E: [(f64, f64, f64); 6] = [
+        (0.1807, 0.0, H),
+        (0.0, -0.6127, 0.0),
+        (0.0, -0.57155, 0.0),
+        (0.17415, 0.0, H),
+        (0.11985, 0.0, -H),
+        (0.11655, 0.0, 0.0),
+    ];
+
+    #[test]
+    fn other_ur_geometries_are_recognised_and_solved() {
+        for flip in [[false; 6], [false, true, false, true, false, true], [true, false, true, false, true, false]] {
+            let chain = dh_chain(UR10E, flip);
+            let ur = UrKinematics::from_chain(&chain).expect("UR10e geometry is UR-family");
+            assert!((ur.a2 - 0.6127).abs() < 1e-12 && (ur.a3 - 0.57155).abs() < 1e-12, "{ur:?}");
+            let q = [0.4, -1.3, 1.1, -0.7, 2.2, -0.9];
+            let target = chain.fk(&q).unwrap();
+            let mut out = [[0.0; 6]; 8];
+            let n = ur.solve_raw(&target, 0.0, &mut out);
+            assert!(n >= 2, "{n} branches");
+            let mut found = false;
+            for s in &out[..n] {
+                let t = chain.fk(s).unwrap();
+                assert!((t.translation.vector - target.translation.vector).norm() < 1e-9);
+                assert!(t.rotation.angle_to(&target.rotation) < 1e-9);
+                found |= s.iter().zip(&q).all(|(a, b)| (wrap(a - b)).abs() < 1e-9);
+            }
+            assert!(found, "the true configuration is one of the 8 branches (flip {flip:?})");
+        }
+    }
+
+    #[test]
+    fn non_ur_chains_are_refused() {
+        // a spherical wrist (d5 on the same axis): axes 4 and 5 still meet, but 2-3 lengths zero
+        let mut rows = UR10E;
+        rows[2].1 = 0.0;
+        assert!(UrKinematics::from_chain(&dh_chain(rows, [false; 6])).is_none());
+        // axis 3 not parallel to axis 2
+        let mut rows = UR10E;
+        rows[1].2 = 0.3;
+        assert!(UrKinematics::from_chain(&dh_chain(rows, [false; 6])).is_none());
+        // axes 1 and 2 do not meet
+        let mut rows = UR10E;
+        rows[0].1 = 0.05;
+        assert!(UrKinematics::from_chain(&dh_chain(rows, [false; 6])).is_none());
+    }
+
+    #[test]
+    fn wrist_singularity_uses_the_hint() {
+        let chain = dh_chain(UR10E, [false; 6]);
+        let ur = UrKinematics::from_chain(&chain).unwrap();
+        let q = [0.4, -1.3, 1.1, -0.7, 0.0, 0.5]; // θ5 = 0: axes 4 and 6 parallel
+        let target = chain.fk(&q).unwrap();
+        let mut out = [[0.0; 6]; 8];
+        let n = ur.solve_raw(&target, 0.5, &mut out);
+        assert!(n > 0);
+        for s in &out[..n] {
+            let t = chain.fk(s).unwrap();
+            assert!((t.translation.vector - target.translation.vector).norm() < 1e-9);
+            assert!(t.rotation.angle_to(&target.rotation) < 1e-9);
+        }
+    }
+
+    #[test]
+    fn equivalents_within_limits() {
+        assert!((wrap(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap(-PI) - PI).abs() < 1e-12);
+        assert_eq!(nearest_equivalent(-2.0, 5.0, -2.0 * PI, 2.0 * PI), Some(-2.0 + 2.0 * PI));
+        assert_eq!(nearest_equivalent(2.0, -5.0, -2.0 * PI, 2.0 * PI), Some(2.0 - 2.0 * PI));
+        // the nearest representative (0.5 + 2π) is beyond the limit: the next one
+        assert_eq!(nearest_equivalent(0.5, 6.0, -2.0 * PI, 2.0 * PI), Some(0.5));
+        assert_eq!(nearest_equivalent(3.0, 0.0, -1.0, 1.0), None);
+        assert_eq!(nearest_equivalent(1.0, 0.0, 0.0, 2.0), Some(1.0));
+    }
 }
