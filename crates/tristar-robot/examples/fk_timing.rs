@@ -21,7 +21,7 @@ fn min_round(qs: &[[f64; 6]], rounds: usize, mut f: impl FnMut(&[f64; 6])) -> f6
 fn main() {
     let chain = Chain::from_urdf_file(shipped_models_dir().join("ur5e.urdf"), "base", "tool0").expect("model");
     let qs: Vec<[f64; 6]> =
-        (0..1000).map(|k| std::array::from_fn(|i| ((k * 7 + i * 13) % 628) as f64 / 100.0 - 3.14)).collect();
+        (0..1000).map(|k| std::array::from_fn(|i| ((k * 7 + i * 13) % 628) as f64 / 100.0 - 3.0)).collect();
     let mut j = Matrix6xX::zeros(6);
     let fk = min_round(&qs, 500, |q| {
         black_box(chain.fk(q).expect("6 joints"));

@@ -94,8 +94,9 @@ pub(crate) fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
 }
 
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // the published Cephes constants, digit for digit
 pub(crate) fn sin_cos_g<const F: bool>(x: f64) -> (f64, f64) {
-    if !(x.abs() < 1e5) {
+    if x.is_nan() || x.abs() >= 1e5 {
         return x.sin_cos();
     }
     const P1: f64 = 1.570_796_251_296_997_070_31;
@@ -178,8 +179,8 @@ impl Chain {
         // the joint's local transform O_i * Rz(q_i) (or O_i * Tz(q_i)) does not depend on the product so far, so
         // only one 3x3 product per joint lies on the dependency chain
         let mut acc = Xf::IDENTITY;
-        for i in 0..self.fast_origins.len().min(q.len()) {
-            acc = acc.mul_g::<F>(&self.local_g::<F>(i, q[i]));
+        for (i, &qi) in q.iter().enumerate().take(self.fast_origins.len()) {
+            acc = acc.mul_g::<F>(&self.local_g::<F>(i, qi));
         }
         acc.mul_g::<F>(&self.fast_tip)
     }
@@ -303,7 +304,7 @@ mod tests {
         let chain = crate::Chain::from_urdf_file(crate::shipped_models_dir().join("ur5e.urdf"), "base", "tool0")
             .expect("shipped model");
         for k in 0..200 {
-            let q: Vec<f64> = (0..6).map(|i| ((k * 37 + i * 11) % 628) as f64 / 100.0 - 3.14).collect();
+            let q: Vec<f64> = (0..6).map(|i| ((k * 37 + i * 11) % 628) as f64 / 100.0 - 3.0).collect();
             let a = chain.fk_xf_g::<false>(&q);
             let b = chain.fk_xf_g::<true>(&q);
             assert!((a.p - b.p).amax() < 1e-14 && (a.r - b.r).amax() < 1e-14);

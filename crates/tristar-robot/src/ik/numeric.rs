@@ -2,7 +2,7 @@
 //! Jacobian, joint limits by projection, random restarts from a seeded stream, and redundancy resolved toward the
 //! seed (null-space pull) on chains with more joints than task dimensions.
 
-use nalgebra::{DVector, Matrix6, Matrix6xX, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix6, Matrix6xX, Rotation3, UnitQuaternion, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -51,20 +51,13 @@ fn error(cur: &Xf, target: &Xf, goal: &IkGoal) -> Vector6<f64> {
     Vector6::new(w.x, w.y, w.z, dp.x, dp.y, dp.z)
 }
 
-fn converged(cur: &Xf, target: &Xf, goal: &IkGoal, opt: &IkOptions) -> bool {
-    let (pe, oe, ae) = residuals(cur, target, &goal.axis_or_z());
-    pe <= opt.position_tolerance
-        && match goal {
-            IkGoal::Pose => oe <= opt.orientation_tolerance,
-            IkGoal::PositionAndAxis { .. } => ae <= opt.orientation_tolerance,
-        }
-}
-
 /// Scratch space of one solve (allocated once per solve, never per iteration).
 struct Work {
     j: Matrix6xX<f64>,
     q_try: Vec<f64>,
-    dq: DVector<f64>,
+    dq: Vec<f64>,
+    d: Vec<f64>,
+    locked: Vec<bool>,
 }
 
 /// Numerical IK over any chain. Borrow it from [`IkSolver`](crate::IkSolver) or build it directly.
@@ -100,6 +93,11 @@ impl<'c> NumericIk<'c> {
     }
 
     /// One Levenberg–Marquardt descent from `q` (updated in place). Returns (converged, iterations).
+    ///
+    /// Each iteration solves `(J Jᵀ + λ I) y = e`, steps `Δq = Jᵀ y` (plus the null-space pull toward the seed on
+    /// redundant chains), projects onto the joint limits, and keeps the step only if the error drops; λ shrinks
+    /// after a kept step and grows after a refused one. A descent that has not cut its error by a fifth in 10 iterations
+    /// gives up early so that a restart can try elsewhere.
     fn descend(&self, target: &Xf, q: &mut [f64], pull: Option<&[f64]>, goal: &IkGoal, w: &mut Work) -> (bool, usize) {
         let opt = &self.options;
         let n = q.len();
@@ -107,10 +105,22 @@ impl<'c> NumericIk<'c> {
         let mut cur = self.chain.jacobian_xf_into(q, JacobianFrame::WorldAligned, &mut w.j);
         let mut e = error(&cur, target, goal);
         let mut cost = e.norm_squared();
+        let mut checkpoint = cost;
         let axis = goal.axis_or_z();
+        let done = |e: &Vector6<f64>| {
+            e.fixed_rows::<3>(3).norm() <= opt.position_tolerance
+                && e.fixed_rows::<3>(0).norm() <= opt.orientation_tolerance
+        };
+        let redundant = pull.is_some() && n > 6 && opt.redundancy_gain > 0.0;
         for it in 0..opt.max_iterations {
-            if converged(&cur, target, goal, opt) {
+            if done(&e) {
                 return (true, it);
+            }
+            if it > 0 && it % 10 == 0 {
+                if cost > 0.8 * checkpoint {
+                    return (false, it);
+                }
+                checkpoint = cost;
             }
             if let IkGoal::PositionAndAxis { .. } = goal {
                 // rotations about the tool axis do not change the axis: project them out of the angular rows
@@ -123,8 +133,23 @@ impl<'c> NumericIk<'c> {
                     col[2] = wv.z;
                 }
             }
-            let jjt: Matrix6<f64> = &w.j * w.j.transpose();
-            let null_chol = if pull.is_some() && n > 6 && opt.redundancy_gain > 0.0 {
+            // joints at a limit whose descent direction (Jᵀe) points outward are held this iteration (active set),
+            // so the step is computed for the joints that can move instead of being clamped afterwards
+            for ((lock, col), (v, jt)) in
+                w.locked.iter_mut().zip(w.j.column_iter()).zip(q.iter().zip(self.chain.joints()))
+            {
+                let g = col.dot(&e);
+                *lock = (*v <= jt.lower && g < 0.0) || (*v >= jt.upper && g > 0.0);
+            }
+            // J Jᵀ over the free joints, as a sum of rank-one updates (no temporaries)
+            let mut jjt = Matrix6::<f64>::zeros();
+            for (col, &lock) in w.j.column_iter().zip(&w.locked) {
+                if !lock {
+                    let c: Vector6<f64> = col.fixed_rows::<6>(0).into_owned();
+                    jjt += c * c.transpose();
+                }
+            }
+            let null_chol = if redundant {
                 let mut a = jjt;
                 for k in 0..6 {
                     a[(k, k)] += 1e-6;
@@ -145,13 +170,20 @@ impl<'c> NumericIk<'c> {
                     continue;
                 };
                 let y = chol.solve(&e);
-                w.dq.copy_from(&(w.j.transpose() * y));
+                for ((d, col), &lock) in w.dq.iter_mut().zip(w.j.column_iter()).zip(&w.locked) {
+                    *d = if lock { 0.0 } else { col.dot(&y) };
+                }
                 if let (Some(seed), Some(nc), true) = (pull, &null_chol, use_pull) {
                     // null-space pull toward the seed: d - J⁺ J d
-                    let d = DVector::from_iterator(n, seed.iter().zip(q.iter()).map(|(s, v)| s - v));
-                    let jd: Vector6<f64> = &w.j * &d;
-                    let back = w.j.transpose() * nc.solve(&jd);
-                    w.dq += (d - back) * opt.redundancy_gain;
+                    let mut jd = Vector6::<f64>::zeros();
+                    for ((dk, (s, v)), col) in w.d.iter_mut().zip(seed.iter().zip(q.iter())).zip(w.j.column_iter()) {
+                        *dk = s - v;
+                        jd += col * *dk;
+                    }
+                    let z = nc.solve(&jd);
+                    for ((dq, dk), col) in w.dq.iter_mut().zip(&w.d).zip(w.j.column_iter()) {
+                        *dq += (dk - col.dot(&z)) * opt.redundancy_gain;
+                    }
                 }
                 for ((t, v), d) in w.q_try.iter_mut().zip(q.iter()).zip(w.dq.iter()) {
                     *t = v + d;
@@ -173,13 +205,13 @@ impl<'c> NumericIk<'c> {
                 }
             }
             if !accepted {
-                return (converged(&cur, target, goal, opt), it + 1);
+                return (done(&e), it + 1);
             }
             cur = self.chain.jacobian_xf_into(q, JacobianFrame::WorldAligned, &mut w.j);
             e = error(&cur, target, goal);
             cost = e.norm_squared();
         }
-        (converged(&cur, target, goal, opt), opt.max_iterations)
+        (done(&e), opt.max_iterations)
     }
 
     /// Solves for `goal` from `seed`, then from up to `max_restarts` random configurations (seeded by
@@ -207,7 +239,13 @@ impl<'c> NumericIk<'c> {
     ) -> Result<IkSolution, IkSolution> {
         let mut first_partial: Option<IkSolution> = None;
         let n = self.chain.dof();
-        let mut w = Work { j: Matrix6xX::zeros(n), q_try: vec![0.0; n], dq: DVector::zeros(n) };
+        let mut w = Work {
+            j: Matrix6xX::zeros(n),
+            q_try: vec![0.0; n],
+            dq: vec![0.0; n],
+            d: vec![0.0; n],
+            locked: vec![false; n],
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(self.options.rng_seed);
         let mut q = seed.to_vec();
         self.clamp(&mut q);
@@ -272,7 +310,13 @@ impl<'c> NumericIk<'c> {
     /// One descent from `q0` without restarts (used to polish closed-form solutions and to track paths).
     pub(crate) fn polish(&self, target: &Xf, q0: &[f64], goal: IkGoal) -> (bool, Vec<f64>) {
         let n = self.chain.dof();
-        let mut w = Work { j: Matrix6xX::zeros(n), q_try: vec![0.0; n], dq: DVector::zeros(n) };
+        let mut w = Work {
+            j: Matrix6xX::zeros(n),
+            q_try: vec![0.0; n],
+            dq: vec![0.0; n],
+            d: vec![0.0; n],
+            locked: vec![false; n],
+        };
         let mut q = q0.to_vec();
         self.clamp(&mut q);
         let (ok, _) = self.descend(target, &mut q, Some(q0), &goal, &mut w);
