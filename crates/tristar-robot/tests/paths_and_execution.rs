@@ -303,3 +303,39 @@ fn youbot_executes_with_position_and_axis() {
         assert!(za.dot(&zb) > 1.0 - 1e-9, "tool axis kept");
     }
 }
+
+#[test]
+fn baxter_executes_a_stroke_in_the_shared_workspace() {
+    let dir = shipped_models_dir();
+    let placements = Placements::from_file(dir.join("placements.ron")).unwrap();
+    let (chain, t_table_base) = placements.load_chain("baxter_left_arm", &dir).unwrap();
+    let collision = CollisionModel::new(
+        &chain,
+        &CollisionOptions { t_base_table: Some(t_table_base.inverse()), ..CollisionOptions::default() },
+    );
+    let robot = Robot {
+        name: "baxter".into(),
+        solver: IkSolver::new(chain.clone()),
+        collision: Some(collision),
+        t_world_base: t_table_base,
+    };
+    let grasp = Pose::translation(0.0, 0.0, 0.08);
+    let q_now = [0.0, -0.6, 0.0, 1.2, 0.0, 0.9, 0.0];
+    let c = stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], 0.0);
+    let plan = plan_execution(&robot, std::slice::from_ref(&c), &grasp, &q_now, &ExecutionOptions::default()).unwrap();
+    assert!(plan.cuts.is_empty(), "{:?}", plan.cuts);
+    let mut prev = q_now.to_vec();
+    for w in &plan.waypoints {
+        assert!(chain.within_limits(&w.q, 0.0));
+        let t = chain.fk(&w.q).unwrap();
+        assert!((t.translation.vector - w.t_base_ee.translation.vector).norm() < 1e-6);
+        assert!(t.rotation.angle_to(&w.t_base_ee.rotation) < 1e-6);
+        prev = w.q.clone();
+    }
+    assert_eq!(prev.len(), 7);
+    // 1 mm steps on a 7-DoF arm with the null-space pull: no joint jumps beyond the bound
+    for pair in plan.waypoints.windows(2) {
+        let step = pair[0].q.iter().zip(&pair[1].q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(step <= ExecutionOptions::default().path.max_joint_step + 1e-12);
+    }
+}
