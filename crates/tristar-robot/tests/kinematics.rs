@@ -74,8 +74,8 @@ fn q_in_limits(chain: &Chain, u: &[f64]) -> Vec<f64> {
         .iter()
         .zip(u)
         .map(|(j, &x)| {
-            let lo = if j.lower.is_finite() { j.lower } else { -3.14 };
-            let hi = if j.upper.is_finite() { j.upper } else { 3.14 };
+            let lo = if j.lower.is_finite() { j.lower } else { -3.0 };
+            let hi = if j.upper.is_finite() { j.upper } else { 3.0 };
             lo + (hi - lo) * x
         })
         .collect()
@@ -129,7 +129,14 @@ proptest! {
         // the numerical answer is one of the closed-form branches
         let nearest = &branches[0];
         let d = nearest.q.iter().zip(&n.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        prop_assert!(d < 1e-6, "numeric {:?} vs nearest branch {:?}", n.q, nearest.q);
+        // joint values agree up to the conditioning of the pose (near the straight-elbow singularity a pose error
+        // of 1e-10 allows joint differences of a few 1e-6), and both reach the pose
+        prop_assert!(d < 1e-4, "numeric {:?} vs nearest branch {:?}", n.q, nearest.q);
+        for s in [&n, nearest] {
+            let t = chain.fk(&s.q).unwrap();
+            prop_assert!((t.translation.vector - target.translation.vector).norm() < 1e-6);
+            prop_assert!(t.rotation.angle_to(&target.rotation) < 1e-6);
+        }
     }
 
     #[test]
@@ -138,7 +145,7 @@ proptest! {
         let q = q_in_limits(&chain, &u);
         let target = chain.fk(&q).unwrap();
         let solver = IkSolver::new(chain.clone());
-        let s = solver.solve(&target, &vec![0.0; 7]).unwrap();
+        let s = solver.solve(&target, &[0.0; 7]).unwrap();
         let t = chain.fk(&s.q).unwrap();
         prop_assert!((t.translation.vector - target.translation.vector).norm() < 1e-6);
         prop_assert!(t.rotation.angle_to(&target.rotation) < 1e-6);

@@ -28,12 +28,12 @@ fn ur5e_zero_and_upright() {
     let t = c.fk(&[0.0; 6]).unwrap();
     // (a2 + a3, -(d4 + d6), d1 - d5)
     close(&t.translation.vector, [-0.8172, -0.2329, 0.0628], 1e-9);
-    close_q(&t.rotation, [0.707106781186548, 0.0, 0.0, 0.707106781186548], 1e-8);
+    close_q(&t.rotation, [std::f64::consts::FRAC_1_SQRT_2, 0.0, 0.0, std::f64::consts::FRAC_1_SQRT_2], 1e-8);
     // upright: shoulder lift and wrist 1 at -90 deg: straight up, d1 - a2 - a3 + d5 = 1.0794
     let up = [0.0, -std::f64::consts::FRAC_PI_2, 0.0, -std::f64::consts::FRAC_PI_2, 0.0, 0.0];
     let t = c.fk(&up).unwrap();
     close(&t.translation.vector, [0.0, -0.2329, 1.0794], 1e-9);
-    close_q(&t.rotation, [0.0, 0.707106781186548, -0.707106781186548, 0.0], 1e-8);
+    close_q(&t.rotation, [0.0, std::f64::consts::FRAC_1_SQRT_2, -std::f64::consts::FRAC_1_SQRT_2, 0.0], 1e-8);
     // pinocchio on the same file
     let t = c.fk(&[0.3, -1.1, 0.7, 2.0, -0.4, 1.3]).unwrap();
     close(&t.translation.vector, [-0.3686464, -0.349594242, 0.735673723], 1e-8);
