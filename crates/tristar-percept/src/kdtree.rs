@@ -6,11 +6,77 @@
 
 use std::num::NonZeroUsize;
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use kiddo::SquaredEuclidean;
+
+/// The kiddo layout: immutable tree, Eytzinger stems, flat leaves of 32 points (a little faster than kiddo's default
+/// `ImmutableKdTree` arena leaves for 1-NN on surface clouds of 5k–200k points; 8 and 16 measured the same).
+type Tree =
+    kiddo::KdTree<f64, u32, kiddo::stem_strategies::Eytzinger, kiddo::leaf_strategies::FlatVec<f64, u32, 3, 32>, 3, 32>;
 use nalgebra::Point3;
 use rayon::prelude::*;
 
 use crate::error::{PerceptError, Result};
+
+/// A spatially coherent visiting order of `points` (Morton / Z-order on a 21-bit grid per axis over the bounding
+/// box; ties by index). Queries issued in this order hit the same tree nodes one after another, which keeps them in
+/// cache. Deterministic.
+pub fn morton_order(points: &[Point3<f64>]) -> Vec<u32> {
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let mut lo = points[0];
+    let mut hi = points[0];
+    for p in points {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let scale: Vec<f64> = (0..3).map(|a| if hi[a] > lo[a] { 2097151.0 / (hi[a] - lo[a]) } else { 0.0 }).collect();
+    let spread = |mut x: u64| {
+        x &= 0x1f_ffff;
+        x = (x | x << 32) & 0x1f00000000ffff;
+        x = (x | x << 16) & 0x1f0000ff0000ff;
+        x = (x | x << 8) & 0x100f00f00f00f00f;
+        x = (x | x << 4) & 0x10c30c30c30c30c3;
+        x = (x | x << 2) & 0x1249249249249249;
+        x
+    };
+    let mut keyed: Vec<(u64, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let c = |a: usize| (((p[a] - lo[a]) * scale[a]) as u64).min(0x1f_ffff);
+            (spread(c(0)) | spread(c(1)) << 1 | spread(c(2)) << 2, i as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|k| k.1).collect()
+}
+
+/// `f(state, i)` for every point index, evaluated in Morton order of `points` in parallel chunks (one `init()`
+/// state per chunk), results returned in the original order. The order is fixed, so the results do not depend on
+/// the thread count.
+pub(crate) fn map_morton<T, S, I, F>(points: &[Point3<f64>], init: I, f: F) -> Vec<T>
+where
+    T: Send,
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, usize) -> T + Sync,
+{
+    let order = morton_order(points);
+    let parts: Vec<Vec<T>> = order
+        .par_chunks(512)
+        .map(|ids| {
+            let mut st = init();
+            ids.iter().map(|&i| f(&mut st, i as usize)).collect()
+        })
+        .collect();
+    let mut out: Vec<Option<T>> = (0..points.len()).map(|_| None).collect();
+    for (ids, part) in order.chunks(512).zip(parts) {
+        for (&i, v) in ids.iter().zip(part) {
+            out[i as usize] = Some(v);
+        }
+    }
+    out.into_iter().map(|v| v.expect("the Morton order is a permutation")).collect()
+}
 
 /// One neighbour found by a query.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,8 +89,9 @@ pub struct Neighbor {
 
 /// A static 3-D k-d tree over a point set.
 pub struct KdTree {
-    tree: ImmutableKdTree<f64, 3>,
+    tree: Tree,
     len: usize,
+    points: Vec<[f64; 3]>,
 }
 
 impl std::fmt::Debug for KdTree {
@@ -48,11 +115,15 @@ impl KdTree {
     pub fn new(points: &[Point3<f64>]) -> Result<Self> {
         crate::cloud::check_finite_points("point", points)?;
         let rows: Vec<[f64; 3]> = points.iter().map(arr).collect();
-        Self::from_rows(&rows)
+        Self::build(rows)
     }
 
     /// Builds the tree from `[x, y, z]` rows (checked for finiteness).
     pub fn from_rows(rows: &[[f64; 3]]) -> Result<Self> {
+        Self::build(rows.to_vec())
+    }
+
+    fn build(rows: Vec<[f64; 3]>) -> Result<Self> {
         if rows.is_empty() {
             return Err(PerceptError::Empty { what: "k-d tree input" });
         }
@@ -65,9 +136,9 @@ impl KdTree {
                 message: format!("{} points exceed the k-d tree's u32 index", rows.len()),
             });
         }
-        let tree = ImmutableKdTree::<f64, 3>::new_from_slice(rows)
+        let tree = Tree::new_from_slice(&rows)
             .map_err(|e| PerceptError::InvalidParameter { name: "points", message: format!("k-d tree: {e:?}") })?;
-        Ok(Self { tree, len: rows.len() })
+        Ok(Self { tree, len: rows.len(), points: rows })
     }
 
     /// Number of points in the tree.
@@ -161,9 +232,17 @@ impl KdTree {
             .visit(|x| out.push(x.item as usize));
     }
 
-    /// [`Self::nearest`] for every query, in parallel.
+    /// [`Self::nearest`] for every query, in parallel; queries are visited in Morton order (cache-friendly),
+    /// results come back in the order of `queries`.
     pub fn nearest_batch(&self, queries: &[Point3<f64>]) -> Vec<Neighbor> {
-        queries.par_iter().with_min_len(256).map(|q| self.nearest(q)).collect()
+        map_morton(queries, || (), |_, i| self.nearest(&queries[i]))
+    }
+
+    /// The point with tree index `i`.
+    #[inline]
+    pub fn point(&self, i: usize) -> Point3<f64> {
+        let p = self.points[i];
+        Point3::new(p[0], p[1], p[2])
     }
 
     /// [`Self::nearest_within`] for every query, in parallel.

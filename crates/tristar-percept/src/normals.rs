@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
-use crate::kdtree::KdTree;
+use crate::kdtree::{KdTree, map_morton};
 
 /// How estimated normals are signed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,14 +117,10 @@ pub fn estimate_normals(cloud: &PointCloud, k: usize, orientation: NormalOrienta
     check_k(k, cloud.len())?;
     let tree = KdTree::new(cloud.points())?;
     let pts = cloud.points();
-    let mut normals: Vec<Vector3<f64>> = pts
-        .par_iter()
-        .with_min_len(512)
-        .map_init(Vec::new, |buf, p| {
-            tree.knn_unsorted_into(p, k, buf);
-            smallest_eigenvector(&neighbourhood_covariance(pts, buf)).0
-        })
-        .collect();
+    let mut normals: Vec<Vector3<f64>> = map_morton(pts, Vec::new, |buf, i| {
+        tree.knn_unsorted_into(&pts[i], k, buf);
+        smallest_eigenvector(&neighbourhood_covariance(pts, buf)).0
+    });
     orient_normals(pts, &mut normals, orientation, Some(&tree), k)?;
     Ok(normals)
 }
@@ -150,15 +146,11 @@ pub fn estimate_normals_covariances(cloud: &PointCloud, k: usize, epsilon: f64) 
     check_k(k, cloud.len())?;
     let tree = KdTree::new(cloud.points())?;
     let pts = cloud.points();
-    let nc: Vec<(Vector3<f64>, Matrix3<f64>)> = pts
-        .par_iter()
-        .with_min_len(512)
-        .map_init(Vec::new, |buf, p| {
-            tree.knn_unsorted_into(p, k, buf);
-            let n = smallest_eigenvector(&neighbourhood_covariance(pts, buf)).0;
-            (n, plane_covariance(&n, epsilon))
-        })
-        .collect();
+    let nc: Vec<(Vector3<f64>, Matrix3<f64>)> = map_morton(pts, Vec::new, |buf, i| {
+        tree.knn_unsorted_into(&pts[i], k, buf);
+        let n = smallest_eigenvector(&neighbourhood_covariance(pts, buf)).0;
+        (n, plane_covariance(&n, epsilon))
+    });
     let (normals, covs): (Vec<_>, Vec<_>) = nc.into_iter().unzip();
     Ok(PointCloud::from_parts_unchecked(pts.to_vec(), Some(normals), Some(covs)))
 }

@@ -1,12 +1,10 @@
 //! Point-to-point ICP (closed-form SVD step, Arun/Kabsch) and point-to-plane ICP (Gauss–Newton).
 
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
-use rayon::prelude::*;
-
-use super::{CHUNK, IcpParams, Normal6, RegistrationResult, add_scalar, finish, gauss_newton, target_tree};
+use super::{IcpParams, Matcher, Normal6, RegistrationResult, add_scalar, gauss_newton, target_tree};
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Point-to-point ICP: each iteration matches every source point to its nearest target point within the bound
 /// and solves the weighted rigid fit in closed form (SVD of the cross-covariance, with the reflection fix).
@@ -28,39 +26,30 @@ pub fn icp_point_to_point(
     let tree = self::target_tree(target, target_tree, &mut owned)?;
     let tp = target.points();
     let r2 = params.max_correspondence_distance.powi(2);
+    let pts = source.points();
+    let mut matcher = Matcher::new(pts, tree);
     let mut t = *init;
     let mut converged = false;
     let mut iterations = 0;
+    type Sums = (f64, Vector3<f64>, Vector3<f64>, Matrix3<f64>, usize);
+    let zero = || -> Sums { (0.0, Vector3::zeros(), Vector3::zeros(), Matrix3::zeros(), 0usize) };
     for _ in 0..params.max_iterations {
         iterations += 1;
         // Σw, Σw p, Σw q, Σw p qᵀ over chunks
-        let parts: Vec<(f64, Vector3<f64>, Vector3<f64>, Matrix3<f64>, usize)> = source
-            .points()
-            .par_chunks(CHUNK)
-            .map(|ch| {
-                let mut acc = (0.0, Vector3::zeros(), Vector3::zeros(), Matrix3::zeros(), 0usize);
-                for p in ch {
-                    let pm = t * p;
-                    if let Some(nb) = tree.nearest_within_sq(&[pm.x, pm.y, pm.z], r2) {
-                        let w = params.kernel.weight(nb.distance_squared.sqrt());
-                        if w <= 0.0 {
-                            continue;
-                        }
-                        let q = tp[nb.index].coords;
-                        acc.0 += w;
-                        acc.1 += pm.coords * w;
-                        acc.2 += q * w;
-                        acc.3 += pm.coords * q.transpose() * w;
-                        acc.4 += 1;
-                    }
-                }
-                acc
-            })
-            .collect();
+        let parts = matcher.pass(pts, &t, r2, zero, |acc: &mut Sums, _, pm, qi, d2| {
+            let w = params.kernel.weight(d2.sqrt());
+            if w <= 0.0 {
+                return;
+            }
+            let q = tp[qi].coords;
+            acc.0 += w;
+            acc.1 += pm.coords * w;
+            acc.2 += q * w;
+            acc.3 += pm.coords * q.transpose() * w;
+            acc.4 += 1;
+        });
         let (sw, sp, sq, spq, n) =
-            parts.iter().fold((0.0, Vector3::zeros(), Vector3::zeros(), Matrix3::zeros(), 0usize), |a, b| {
-                (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3, a.4 + b.4)
-            });
+            parts.iter().fold(zero(), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3, a.4 + b.4));
         if n < 3 || sw <= 0.0 {
             return Err(PerceptError::NoSolution(format!(
                 "only {n} correspondences within {} m at iteration {iterations}",
@@ -78,7 +67,7 @@ pub fn icp_point_to_point(
         }
     }
     let dist = params.fitness_distance.unwrap_or(params.max_correspondence_distance);
-    Ok(finish(source, tree, t, iterations, converged, dist))
+    Ok(matcher.finish(pts, t, iterations, converged, dist))
 }
 
 /// The rigid transform `T` minimising `Σ w |T p − q|²` from the sums `Σw`, `Σw p`, `Σw q`, `Σw p qᵀ`.

@@ -248,9 +248,109 @@ pub(crate) fn solve6(h: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>>
     hs.lu().solve(&(-b))
 }
 
+const NONE: u32 = u32::MAX;
+
+/// Correspondence search shared by the local methods: source points visited in Morton order (cache-friendly); a
+/// point without a partner within the bound at the previous iteration gets a radius-bounded search (far points are
+/// pruned early); a point whose previous partner is still within the bound at the new pose is known to have its
+/// nearest neighbour within the bound, so the (faster) exact nearest-one search answers it. Exact either way.
+pub(crate) struct Matcher<'a> {
+    tree: &'a KdTree,
+    order: Vec<u32>,
+    prev: Vec<u32>,
+}
+
+impl<'a> Matcher<'a> {
+    pub fn new(source: &[Point3<f64>], tree: &'a KdTree) -> Self {
+        Self { tree, order: crate::kdtree::morton_order(source), prev: vec![NONE; source.len()] }
+    }
+
+    /// One pass over the source at pose `t`: `f(acc, source index, moved point, target index, squared distance)`
+    /// for every point with a target within `sqrt(r2)`. One accumulator per chunk of [`CHUNK`] points, in order.
+    pub fn pass<A, I, F>(&mut self, pts: &[Point3<f64>], t: &Isometry3<f64>, r2: f64, init: I, f: F) -> Vec<A>
+    where
+        A: Send,
+        I: Fn() -> A + Sync,
+        F: Fn(&mut A, usize, &Point3<f64>, usize, f64) + Sync,
+    {
+        let rot = t.rotation.to_rotation_matrix().into_inner();
+        let tr = t.translation.vector;
+        let tree = self.tree;
+        self.order
+            .par_chunks(CHUNK)
+            .zip(self.prev.par_chunks_mut(CHUNK))
+            .map(|(ids, pv)| {
+                let mut acc = init();
+                for (k, &i) in ids.iter().enumerate() {
+                    let pm = Point3::from(rot * pts[i as usize].coords + tr);
+                    let q = [pm.x, pm.y, pm.z];
+                    let prev_d =
+                        if pv[k] != NONE { (tree.point(pv[k] as usize) - pm).norm_squared() } else { f64::INFINITY };
+                    // The bound is part of every search: a point whose previous partner is still within the
+                    // bound has its true nearest neighbour within that distance too, so kiddo's fast exact
+                    // nearest-one kernel returns the bounded answer; otherwise a radius-bounded search runs.
+                    let found = if prev_d <= r2 {
+                        let n = tree.nearest(&pm);
+                        debug_assert!(n.distance_squared <= prev_d * (1.0 + 1e-9) + 1e-300);
+                        Some(n)
+                    } else {
+                        tree.nearest_within_sq(&q, r2)
+                    };
+                    match found {
+                        Some(nb) => {
+                            pv[k] = nb.index as u32;
+                            f(&mut acc, i as usize, &pm, nb.index, nb.distance_squared);
+                        }
+                        None => pv[k] = NONE,
+                    }
+                }
+                acc
+            })
+            .collect()
+    }
+
+    /// Fitness, inlier RMSE and inlier count at pose `t` and distance `dist`.
+    pub fn evaluate(&mut self, pts: &[Point3<f64>], t: &Isometry3<f64>, dist: f64) -> (f64, f64, usize) {
+        let parts = self.pass(
+            pts,
+            t,
+            dist * dist,
+            || (0usize, 0.0f64),
+            |a, _, _, _, d2| {
+                a.0 += 1;
+                a.1 += d2;
+            },
+        );
+        let (n, s) = parts.iter().fold((0usize, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let fitness = if pts.is_empty() { 0.0 } else { n as f64 / pts.len() as f64 };
+        (fitness, if n > 0 { (s / n as f64).sqrt() } else { 0.0 }, n)
+    }
+
+    /// The full result at pose `t`.
+    pub fn finish(
+        &mut self,
+        pts: &[Point3<f64>],
+        t: Isometry3<f64>,
+        iterations: usize,
+        converged: bool,
+        dist: f64,
+    ) -> RegistrationResult {
+        let (fitness, inlier_rmse, inliers) = self.evaluate(pts, &t, dist);
+        RegistrationResult {
+            t_target_source: t,
+            iterations,
+            converged,
+            fitness,
+            inlier_rmse,
+            inliers,
+            fitness_distance: dist,
+        }
+    }
+}
+
 /// One Gauss–Newton local registration loop, generic over the per-point factor.
 ///
-/// `factor(i, p_moved, q_index, dist2, acc)` adds the contribution of source point `i` (already moved to
+/// `factor(i, p_moved, rotation, q_index, acc)` adds the contribution of source point `i` (already moved to
 /// `p_moved`) matched to target point `q_index`.
 pub(crate) fn gauss_newton<F>(
     source: &PointCloud,
@@ -268,28 +368,14 @@ where
     }
     let r2 = params.max_correspondence_distance * params.max_correspondence_distance;
     let pts = source.points();
+    let mut matcher = Matcher::new(pts, tree);
     let mut t = *init;
     let mut converged = false;
     let mut iterations = 0;
     for _ in 0..params.max_iterations {
         iterations += 1;
         let rot = t.rotation.to_rotation_matrix().into_inner();
-        let tr = t.translation.vector;
-        let parts: Vec<Normal6> = pts
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(ci, ch)| {
-                let mut acc = Normal6::zero();
-                let base = ci * CHUNK;
-                for (k, p) in ch.iter().enumerate() {
-                    let pm = Point3::from(rot * p.coords + tr);
-                    if let Some(nb) = tree.nearest_within_sq(&[pm.x, pm.y, pm.z], r2) {
-                        factor(base + k, &pm, &rot, nb.index, &mut acc);
-                    }
-                }
-                acc
-            })
-            .collect();
+        let parts = matcher.pass(pts, &t, r2, Normal6::zero, |acc, i, pm, qi, _| factor(i, pm, &rot, qi, acc));
         let total = parts.iter().fold(Normal6::zero(), |a, b| a.add(b));
         if total.n < 6 {
             return Err(PerceptError::NoSolution(format!(
@@ -309,7 +395,7 @@ where
         }
     }
     let dist = params.fitness_distance.unwrap_or(params.max_correspondence_distance);
-    Ok(finish(source, tree, t, iterations, converged, dist))
+    Ok(matcher.finish(pts, t, iterations, converged, dist))
 }
 
 /// Accumulates `w Jᵀ J` (upper triangle) and `w Jᵀ r` for a scalar residual `r` with Jacobian row `j`.
