@@ -2,7 +2,9 @@
 
 use nalgebra::Isometry3;
 use tristar_percept::normals::estimate_normals_covariances;
-use tristar_percept::registration::{IcpParams, gicp, icp_point_to_plane, icp_point_to_point};
+use tristar_percept::registration::{
+    IcpParams, evaluate_registration, gicp, icp_point_to_plane, icp_point_to_point, pose_error,
+};
 use tristar_percept::{KdTree, io};
 
 fn cpu_ms() -> f64 {
@@ -47,6 +49,16 @@ fn main() {
         let tree = KdTree::new(s.points()).unwrap();
         let nn = tree.nearest_batch(t.points());
         println!("  build+nn {:.1} ms ({})", t0.elapsed().as_secs_f64() * 1e3, nn.len());
+        let g = [
+            [0.9690550871400723, -0.214372808342781, -0.12237866289176519, 0.03],
+            [0.20394193883943457, 0.974618217541857, -0.09234184110112732, -0.02],
+            [0.13906805409711948, 0.06452618909220349, 0.9881783478962074, 0.015],
+        ];
+        let m = nalgebra::Matrix3::from_fn(|i, j| g[i][j]);
+        let truth = Isometry3::from_parts(
+            nalgebra::Translation3::new(g[0][3], g[1][3], g[2][3]),
+            nalgebra::UnitQuaternion::from_matrix(&m),
+        );
         let p = IcpParams::default();
         let id = Isometry3::identity();
         for (name, f) in [
@@ -65,7 +77,17 @@ fn main() {
                 best = best.min(t0.elapsed().as_secs_f64() * 1e3);
             }
             let r = r.unwrap();
-            println!("  {name}: {best:.1} ms iters {} fit {:.4}", r.iterations, r.fitness);
+            let (er, et) = pose_error(&r.t_target_source, &truth);
+            let tt = KdTree::new(t.points()).unwrap();
+            let (f3, _, _) = evaluate_registration(&s, &tt, &r.t_target_source, 3e-3);
+            println!(
+                "  {name}: {best:.1} ms iters {} rot {:.3} deg trans {:.2} mm fit@3mm {:.4} rmse {:.2} mm",
+                r.iterations,
+                er.to_degrees(),
+                et * 1e3,
+                f3,
+                r.inlier_rmse * 1e3
+            );
         }
     }
 }

@@ -103,7 +103,9 @@ pub fn read_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
 // ---------------------------------------------------------------------------------------------------------------
 // OBJ
 
-fn read_obj_raw(path: &Path) -> Result<(Vec<Point3<f64>>, Vec<[u32; 3]>)> {
+type RawMesh = (Vec<Point3<f64>>, Vec<[u32; 3]>);
+
+fn read_obj_raw(path: &Path) -> Result<RawMesh> {
     let file = File::open(path).map_err(|e| io_err(path, e))?;
     let mut reader = BufReader::new(file);
     let opts = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
@@ -200,7 +202,7 @@ pub fn write_obj(path: impl AsRef<Path>, mesh: &TriangleMesh) -> Result<()> {
 // ---------------------------------------------------------------------------------------------------------------
 // STL
 
-fn read_stl_raw(path: &Path) -> Result<(Vec<Point3<f64>>, Vec<[u32; 3]>)> {
+fn read_stl_raw(path: &Path) -> Result<RawMesh> {
     let mut file = File::open(path).map_err(|e| io_err(path, e))?;
     let mut bytes = Vec::new();
     file.read_to_end(&mut bytes).map_err(|e| io_err(path, e))?;
@@ -288,7 +290,8 @@ fn read_ply_raw(path: &Path) -> Result<PlyRaw> {
     let mut out = PlyRaw { vertices: Vec::new(), normals: None, faces: Vec::new() };
     let mut normals: Vec<Vector3<f64>> = Vec::new();
     let mut has_normals = false;
-    let mut ascii_line = header_lines;
+    // `line()` is the 1-based number of the next line to read
+    let mut ascii_line = header_lines.saturating_sub(1);
     let mut line = String::new();
     for (name, def) in header.elements.iter() {
         let is_vertex = name == "vertex";
@@ -428,7 +431,7 @@ fn write_ply(path: &Path, mut ply: Ply<DefaultElement>) -> Result<()> {
     let mut w = BufWriter::new(f);
     ply_rs_bw::writer::Writer::new()
         .write_ply(&mut w, &mut ply)
-        .map_err(|e| io_err(path, e.into()))
+        .map_err(|e| io_err(path, e))
         .and_then(|_| w.flush().map_err(|e| io_err(path, e)))
 }
 

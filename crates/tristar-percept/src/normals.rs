@@ -33,7 +33,7 @@ pub enum NormalOrientation {
 /// ascending. Closed form with a robust fallback.
 pub fn smallest_eigenvector(c: &Matrix3<f64>) -> (Vector3<f64>, [f64; 3]) {
     let m = c.amax();
-    if !(m > 0.0) || !m.is_finite() {
+    if m.is_nan() || m <= 0.0 || !m.is_finite() {
         return (Vector3::z(), [0.0; 3]);
     }
     let a = c / m;

@@ -23,7 +23,7 @@ pub fn sample_uniform(mesh: &TriangleMesh, n: usize, seed: u64) -> Result<PointC
         total += mesh.face_area(i);
         cum.push(total);
     }
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return Err(PerceptError::ZeroArea { faces: mesh.faces().len() });
     }
     let normals_f: Vec<Vector3<f64>> = (0..mesh.faces().len()).map(|i| mesh.face_normal(i)).collect();

@@ -158,10 +158,10 @@ pub fn segment_object(scene: &PointCloud, background: Option<&PointCloud>, param
     if let Some(bg) = background {
         c = subtract_background(&c, bg, params.background_distance)?;
     }
-    if let Some((k, s)) = params.outliers {
-        if c.len() > k {
-            c = remove_statistical_outliers(&c, k, s)?;
-        }
+    if let Some((k, s)) = params.outliers
+        && c.len() > k
+    {
+        c = remove_statistical_outliers(&c, k, s)?;
     }
     if c.is_empty() {
         return Err(PerceptError::Empty { what: "segmented object cloud" });

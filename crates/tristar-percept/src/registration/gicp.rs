@@ -71,7 +71,7 @@ pub(crate) fn inverse_sym3(c: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let c01 = cc * e - b * f;
     let c02 = b * e - cc * d;
     let det = a * c00 + b * c01 + cc * c02;
-    if !(det.abs() > 1e-300) {
+    if det.is_nan() || det.abs() <= 1e-300 {
         return None;
     }
     let inv = 1.0 / det;

@@ -401,10 +401,10 @@ where
 /// Accumulates `w Jᵀ J` (upper triangle) and `w Jᵀ r` for a scalar residual `r` with Jacobian row `j`.
 #[inline(always)]
 pub(crate) fn add_scalar(acc: &mut Normal6, j: &[f64; 6], r: f64, w: f64) {
-    for a in 0..6 {
-        let wa = w * j[a];
-        for c in a..6 {
-            acc.h[(a, c)] += wa * j[c];
+    for (a, &ja) in j.iter().enumerate() {
+        let wa = w * ja;
+        for (c, &jc) in j.iter().enumerate().skip(a) {
+            acc.h[(a, c)] += wa * jc;
         }
         acc.b[a] += wa * r;
     }
