@@ -1,0 +1,260 @@
+//! Applying a skill to a new configuration (paper 2.2.2): one candidate tool trajectory per contact pose.
+
+use std::f64::consts::TAU;
+
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use tristar_geom::{InterpolationStep, Pose, ScrewMotion, interpolate};
+
+use crate::contact::{goal_based_frame, twist_angle};
+use crate::error::ApplyError;
+use crate::proximity::{Cloud, touch_offset};
+use crate::{Component, Skill, TaskCategory, TaskConfig, ToolTrajectory};
+
+/// How a skill is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ApplyParams {
+    /// The largest step between consecutive poses of every component. Default 1° and 1 mm (paper 2.2.2).
+    pub step: InterpolationStep,
+    /// The step at which a range of contact angles is sampled (rad). Default 1° (paper 2.2.2.2).
+    pub range_step: f64,
+    /// Pose-Based tasks: slide each contact pose along the tool's moving direction until the tool touches the
+    /// manipulandum (paper 2.2.2.2). Needs the skill's geometry; default true.
+    pub adjust_touch: bool,
+    /// How far behind (and ahead of) the learned contact pose the touch is searched for (m). Default 0.05.
+    pub touch_search: f64,
+}
+
+impl Default for ApplyParams {
+    fn default() -> Self {
+        Self {
+            step: InterpolationStep::default(),
+            range_step: 1f64.to_radians(),
+            adjust_touch: true,
+            touch_search: 0.05,
+        }
+    }
+}
+
+/// One candidate: a contact pose and the tool trajectory it gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// The angle about the contact class axis (rad).
+    pub contact_angle: f64,
+    /// The contact pose used, the manipulandum in the tool frame at the functional start (after the letter's
+    /// rotation and the touch adjustment).
+    pub t_tool_man: Pose,
+    /// How far the touch adjustment slid the tool along its moving direction (m), when it ran and found a touch.
+    pub touch_offset: Option<f64>,
+    /// The tool trajectory, in the world frame.
+    pub trajectory: ToolTrajectory,
+}
+
+/// The closed-form angle of a Finite-Goal segment (paper 2.2.2.1, "the length of the trajectory is adjusted
+/// according to the goal"): the θ along the learned axis whose motion best matches `t_target`, the goal-implied
+/// end relative to the segment's start.
+///
+/// A translation: the target's displacement projected on the axis. A rotation: the target's rotation angle about
+/// ω (its swing–twist twist), which is known modulo one turn; the turn is chosen from the depth along the axis,
+/// ω · p / h, when the pitch h moves the tool at least 1 mm per turn, and otherwise from the demonstrated angle.
+pub fn finite_goal_theta(learned: &ScrewMotion, t_target: &Pose) -> f64 {
+    let axis = &learned.axis;
+    if axis.is_translation() {
+        return axis.v().dot(&t_target.translation.vector);
+    }
+    let w = axis.omega();
+    let theta_rot = twist_angle(&t_target.rotation, w);
+    let pitch = axis.pitch().unwrap_or(0.0);
+    let reference = if pitch.abs() * TAU >= 1e-3 { w.dot(&t_target.translation.vector) / pitch } else { learned.theta };
+    theta_rot + TAU * ((reference - theta_rot) / TAU).round()
+}
+
+/// The normal of the plane the functional path lies in, in the functional-start frame, pointing to the side the
+/// tool comes from; `None` when the path does not span a plane.
+fn letter_normal(skill: &Skill) -> Option<Vector3<f64>> {
+    let mut pts: Vec<Vector3<f64>> = vec![Vector3::zeros()];
+    let mut t = Pose::identity();
+    for m in &skill.template.functional {
+        for k in 1..=16 {
+            pts.push((t * m.exp_fraction(k as f64 / 16.0)).translation.vector);
+        }
+        t *= m.exp();
+    }
+    let mean: Vector3<f64> = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
+    let cov: Matrix3<f64> = pts.iter().map(|p| (p - mean) * (p - mean).transpose()).sum();
+    let eig = SymmetricEigen::new(cov);
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    if eig.eigenvalues[order[1]] < 1e-10 {
+        return None;
+    }
+    let n = eig.eigenvectors.column(order[0]).into_owned();
+    let side = skill.template.t_funcstart_prepstart.translation.vector;
+    Some(if n.dot(&side) < 0.0 { -n } else { n })
+}
+
+fn sampled(component: Component, from: &Pose, to: &Pose, step: &InterpolationStep) -> Result<Vec<Pose>, ApplyError> {
+    interpolate(from, to, step).map_err(|source| ApplyError::Interpolation { component, source })
+}
+
+impl Skill {
+    /// Generates one candidate tool trajectory per contact pose for a new configuration (paper 2.2.2).
+    ///
+    /// Each contact pose of the class (2.2.2.2) places the functional start: `t_world_funcstart =
+    /// t_world_man_start · t_tool_man⁻¹` (the goal-based frame for Infinite-Goal tasks). The functional component
+    /// (2.2.2.1): Non-Pose-Based tasks follow the template (stirring with `circles` turns, writing scaled by
+    /// `scale` and rotated by `rotation` about the letter's normal); Finite-Goal tasks keep the learned axis of the
+    /// last segment and set its angle from the goal ([`finite_goal_theta`]); Infinite-Goal tasks interpolate from
+    /// the start to `t_world_man_goal · t_world_man_start⁻¹ · t_world_funcstart`. For Pose-Based tasks with
+    /// geometry the contact pose first slides along the tool's moving direction until it touches. Preparation and
+    /// finishing are re-anchored on the functional start and end, and every component is sampled at
+    /// [`ApplyParams::step`].
+    ///
+    /// Components share no pose: the preparation holds its start and end, the contact component the poses strictly
+    /// between the preparation's end and the functional start, the functional component its start and end, the
+    /// finishing component the poses after the functional end up to its own end.
+    pub fn apply(&self, config: &TaskConfig, params: &ApplyParams) -> Result<Vec<Candidate>, ApplyError> {
+        let config = config.validated()?;
+        if !(params.range_step.is_finite() && params.range_step > 0.0) {
+            return Err(ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" });
+        }
+        if !(params.touch_search.is_finite() && params.touch_search >= 0.0) {
+            return Err(ApplyError::InvalidParameter { name: "touch_search", expected: "a finite distance >= 0 m" });
+        }
+        let npb = self.category == TaskCategory::NonPoseBased;
+        if !npb && (config.circles.is_some() || config.scale.is_some() || config.rotation.is_some()) {
+            return Err(ApplyError::InvalidParameter {
+                name: "circles/scale/rotation",
+                expected: "no circles, scale or rotation for a Pose-Based task, whose goal sets the motion",
+            });
+        }
+        // The functional template, with the task's parameters.
+        let mut functional = self.template.functional.clone();
+        if let Some(circles) = config.circles {
+            match functional.as_mut_slice() {
+                [m] if !m.axis.is_translation() => m.theta = m.theta.signum() * circles * TAU,
+                _ => {
+                    return Err(ApplyError::InvalidParameter {
+                        name: "circles",
+                        expected: "a skill whose functional component is a single rotation (stirring)",
+                    });
+                }
+            }
+        }
+        if let Some(scale) = config.scale {
+            functional = functional
+                .iter()
+                .map(|m| m.rescaled(scale))
+                .collect::<Result<_, _>>()
+                .map_err(|_| ApplyError::InvalidParameter { name: "scale", expected: "a finite scale > 0" })?;
+        }
+        let letter_turn = match config.rotation {
+            Some(angle) if angle != 0.0 => {
+                let n = letter_normal(self).ok_or(ApplyError::InvalidParameter {
+                    name: "rotation",
+                    expected: "a skill whose functional path spans a plane (writing)",
+                })?;
+                Some(Pose::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&Unit::new_normalize(n), angle),
+                ))
+            }
+            _ => None,
+        };
+        let t_world_manref = if self.category == TaskCategory::InfiniteGoal {
+            goal_based_frame(&config.t_world_man_start, &config.t_world_man_goal, &self.gravity)
+                .ok_or(ApplyError::NoMovingDirection)?
+        } else {
+            config.t_world_man_start
+        };
+        // The goal as a motion of the manipulandum, in the world: t_world_man_goal · t_world_man_start⁻¹.
+        let t_goal_motion = config.t_world_man_goal * config.t_world_man_start.inverse();
+        let touch = match (&self.geometry, &self.contact_areas) {
+            (Some(g), Some(a)) if params.adjust_touch && !npb && !a.tool.is_empty() => {
+                let pts: Vec<Point3<f64>> = a.tool.iter().filter_map(|&i| g.tool_points.get(i).copied()).collect();
+                let centre = pts.iter().map(|p| p.coords).sum::<Vector3<f64>>() / pts.len().max(1) as f64;
+                Cloud::new(&g.manipulandum_points).map(|cloud| (pts, Point3::from(centre), cloud, a.contact_distance))
+            }
+            _ => None,
+        };
+        let angles = self
+            .contact
+            .candidate_angles(params.range_step)
+            .map_err(|_| ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" })?;
+        let step = &params.step;
+        let mut out = Vec::with_capacity(angles.len());
+        for theta in angles {
+            let t_tool_manref = self.contact.pose(theta);
+            let mut t_world_funcstart = t_world_manref * t_tool_manref.inverse();
+            if let Some(turn) = &letter_turn {
+                t_world_funcstart *= turn;
+            }
+            // The functional motion from a given start (the goal-implied end for Pose-Based tasks).
+            let motions_from = |start: &Pose| -> Vec<ScrewMotion> {
+                match self.category {
+                    TaskCategory::NonPoseBased => functional.clone(),
+                    TaskCategory::InfiniteGoal => {
+                        ScrewMotion::between_body(start, &(t_goal_motion * start)).into_iter().collect()
+                    }
+                    TaskCategory::FiniteGoal => {
+                        let mut motions = functional.clone();
+                        if let Some((last, rest)) = motions.split_last_mut() {
+                            let t_start_laststart = rest.iter().fold(Pose::identity(), |t, m| t * m.exp());
+                            let t_start_target = start.inverse() * t_goal_motion * start;
+                            last.theta = finite_goal_theta(last, &(t_start_laststart.inverse() * t_start_target));
+                        }
+                        motions
+                    }
+                }
+            };
+            let mut touch_offset_found = None;
+            if let Some((pts, centre, cloud, target)) = &touch
+                && let Some(first) = motions_from(&t_world_funcstart).first()
+            {
+                let xi = first.twist();
+                let (w, v) = (Vector3::new(xi[0], xi[1], xi[2]), Vector3::new(xi[3], xi[4], xi[5]));
+                let velocity = t_world_funcstart.rotation * (v + w.cross(&centre.coords));
+                if let Some(d) = velocity.try_normalize(1e-12)
+                    && let Some(s) = touch_offset(
+                        pts,
+                        cloud,
+                        &config.t_world_man_start,
+                        &t_world_funcstart,
+                        &d,
+                        *target + 1e-4,
+                        params.touch_search,
+                    )
+                {
+                    t_world_funcstart = Translation3::from(d * s) * t_world_funcstart;
+                    touch_offset_found = Some(s);
+                }
+            }
+            // Functional component.
+            let mut func = vec![t_world_funcstart];
+            for m in motions_from(&t_world_funcstart) {
+                let from = *func.last().expect("the functional component starts with its start pose");
+                let poses = m
+                    .sample_body(&from, step)
+                    .map_err(|source| ApplyError::Interpolation { component: Component::Functional, source })?;
+                func.extend_from_slice(&poses[1..]);
+            }
+            let t_world_funcend = *func.last().expect("the functional component starts with its start pose");
+            // Peripheral components, re-anchored.
+            let t_world_prepstart = t_world_funcstart * self.template.t_funcstart_prepstart;
+            let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend;
+            let prep = sampled(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?;
+            let contact = sampled(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?;
+            let contact = if contact.len() > 2 { contact[1..contact.len() - 1].to_vec() } else { Vec::new() };
+            let t_world_finend = t_world_funcend * self.template.t_funcend_finend;
+            let fin = sampled(Component::Finishing, &t_world_funcend, &t_world_finend, step)?;
+            let trajectory = ToolTrajectory::from_components(&prep, &contact, &func, &fin[1..])?;
+            out.push(Candidate {
+                contact_angle: theta,
+                t_tool_man: t_world_funcstart.inverse() * config.t_world_man_start,
+                touch_offset: touch_offset_found,
+                trajectory,
+            });
+        }
+        Ok(out)
+    }
+}

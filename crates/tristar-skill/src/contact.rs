@@ -1,0 +1,293 @@
+//! Learning contact poses (paper 2.1.2, 2.2.1.2): the class of equivalent manipulandum poses in the tool frame,
+//! {exp([S_cp] θ) · t_tool_man_origin : θ ∈ {θ}}, and the goal-based frame of Infinite-Goal tasks.
+
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use tristar_geom::{AngleArc, AxisTolerance, Pose, ScrewAxis, ScrewMotion, angle};
+
+use crate::error::LearnError;
+use crate::stats::{dbscan, ks_uniform};
+use crate::trajectory::{Exclusion, weighted_axis_mean};
+
+/// The angles of a contact-pose class about its axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ContactAngles {
+    /// A few contact poses: one angle per DBSCAN cluster (its circular mean), in radians. A unique contact pose
+    /// is the single angle 0.
+    Discrete(Vec<f64>),
+    /// Infinitely many: every angle of the arc, sampled at 1° when the skill is applied.
+    Range(AngleArc),
+}
+
+/// A class of contact poses (paper 2.1.2, Figure 2B): the manipulandum's pose in the tool frame at the start of
+/// the functional component, `t_tool_man(θ) = exp([S_cp] θ) · t_tool_man_origin`.
+///
+/// For Infinite-Goal tasks "man" is the goal-based frame of the manipulandum ([`goal_based_frame`]), not its own
+/// frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactPoseClass {
+    /// The class axis S_cp, in the tool frame.
+    pub axis: ScrewAxis,
+    /// The origin of the class: the first kept demonstration's contact pose.
+    pub t_tool_man_origin: Pose,
+    /// The angles about the axis.
+    pub angles: ContactAngles,
+    /// The Kolmogorov–Smirnov p-value of the angles against the uniform distribution on their enclosing arc, when
+    /// the test was run.
+    pub ks_p_value: Option<f64>,
+}
+
+impl ContactPoseClass {
+    /// The contact pose at angle `theta` (rad) about the class axis.
+    pub fn pose(&self, theta: f64) -> Pose {
+        ScrewMotion::new(self.axis, theta).exp() * self.t_tool_man_origin
+    }
+
+    /// The angles to try (paper 2.2.2.2): the discrete values, or the range sampled every `range_step` radians.
+    pub fn candidate_angles(&self, range_step: f64) -> Result<Vec<f64>, tristar_geom::GeomError> {
+        match &self.angles {
+            ContactAngles::Discrete(a) => Ok(a.clone()),
+            ContactAngles::Range(arc) => arc.sample(range_step),
+        }
+    }
+}
+
+/// Thresholds of contact-pose learning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactParams {
+    /// Two contact poses whose relative rotation is below this angle are the same pose up to noise, and their
+    /// relative axis is not used (rad). Default 5° (the code's value).
+    pub same_pose_angle: f64,
+    /// When two relative axes count as the same line. Default 10° between ω parts and 30° between v parts: the
+    /// axis of a small relative rotation is noisier than a segment's axis.
+    pub axis_tolerance: AxisTolerance,
+    /// The significance level of the Kolmogorov–Smirnov test: the angles are a range unless p < this. Default 0.05.
+    pub significance: f64,
+    /// A set of angles spread over less than this is never a range (rad). Default 20°.
+    pub min_range_width: f64,
+    /// The test needs at least this many angles. Default 5.
+    pub min_test_samples: usize,
+    /// DBSCAN neighbourhood on the circle (rad). Default 10°.
+    pub cluster_eps: f64,
+    /// DBSCAN minimum cluster size. Default 2.
+    pub cluster_min_points: usize,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self {
+            same_pose_angle: 5f64.to_radians(),
+            axis_tolerance: AxisTolerance {
+                omega_angle: 10f64.to_radians(),
+                v_angle: 30f64.to_radians(),
+                translation_angle: 10f64.to_radians(),
+                zero_norm: 0.01,
+            },
+            significance: 0.05,
+            min_range_width: 20f64.to_radians(),
+            min_test_samples: 5,
+            cluster_eps: 10f64.to_radians(),
+            cluster_min_points: 2,
+        }
+    }
+}
+
+impl ContactParams {
+    pub(crate) fn check(&self) -> Result<(), LearnError> {
+        let ok = |x: f64| x.is_finite() && x >= 0.0;
+        let t = &self.axis_tolerance;
+        if ![self.same_pose_angle, self.min_range_width, self.cluster_eps, t.omega_angle, t.v_angle, t.zero_norm]
+            .iter()
+            .all(|&x| ok(x))
+        {
+            return Err(LearnError::InvalidParameter { name: "contact", expected: "finite thresholds >= 0" });
+        }
+        if !(self.significance > 0.0 && self.significance < 1.0) {
+            return Err(LearnError::InvalidParameter { name: "contact.significance", expected: "a level in (0, 1)" });
+        }
+        Ok(())
+    }
+}
+
+/// The goal-based frame of an Infinite-Goal manipulandum (paper 2.2.1.2): at the manipulandum's start position,
+/// x along its moving direction, z as near the direction of gravity as x allows, y = z × x.
+///
+/// The moving direction is the v part of the manipulandum's start→goal screw in its body frame (the initial
+/// velocity of its origin; for a pure translation the displacement), mapped to the world. When it is within
+/// 0.01 rad of gravity, y is taken from the world y axis instead (the code's fallback). `None` when the
+/// manipulandum's origin does not move.
+pub fn goal_based_frame(t_world_man_start: &Pose, t_world_man_goal: &Pose, gravity: &Vector3<f64>) -> Option<Pose> {
+    let motion = ScrewMotion::between_body(t_world_man_start, t_world_man_goal)?;
+    let v_body = motion.axis.v() * motion.theta;
+    if v_body.norm() < 1e-9 {
+        return None;
+    }
+    let x = (t_world_man_start.rotation * v_body).normalize();
+    let g = gravity.try_normalize(1e-12)?;
+    let (y, z) = if x.cross(&g).norm() < 0.01_f64.sin() {
+        let z = x.cross(&Vector3::y()).normalize();
+        (z.cross(&x), z)
+    } else {
+        let y = g.cross(&x).normalize();
+        (y, x.cross(&y))
+    };
+    let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    Some(Pose::from_parts(
+        Translation3::from(t_world_man_start.translation.vector),
+        UnitQuaternion::from_rotation_matrix(&r),
+    ))
+}
+
+/// The rotation angle of `q` about the unit direction `axis` (the twist of a swing–twist decomposition), in
+/// (−π, π].
+pub fn twist_angle(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> f64 {
+    angle::wrap(2.0 * q.imag().dot(axis).atan2(q.w))
+}
+
+fn same_line(a: &ScrewAxis, b: &ScrewAxis, tol: &AxisTolerance) -> bool {
+    a.agrees_with(b, tol) || a.agrees_with(&b.reversed(), tol)
+}
+
+/// Learns the class of contact poses from one contact pose per demonstration, `(index, t_tool_man)` (paper
+/// 2.2.1.2).
+///
+/// The axis between every two contact poses is found; pairs that hardly rotate carry no axis. The axis that agrees
+/// with the most others is the majority axis, and a demonstration whose axes to the others mostly disagree with it
+/// is excluded. The first kept pose is the origin; the class axis is the angle-weighted mean of the kept poses'
+/// axes to it, and their angles about it are tested for uniformity on their enclosing arc (Kolmogorov–Smirnov,
+/// [`ContactParams::significance`]): a range when not rejected, otherwise the means of DBSCAN clusters on the
+/// circle. Returns the class and the indices kept.
+pub fn learn_contact_class(
+    poses: &[(usize, Pose)],
+    params: &ContactParams,
+    excluded: &mut Vec<Exclusion>,
+) -> Result<(ContactPoseClass, Vec<usize>), LearnError> {
+    let n = poses.len();
+    if n == 0 {
+        return Err(LearnError::AllExcluded { stage: "contact pose" });
+    }
+    let tol = &params.axis_tolerance;
+    // Pairwise axes, in the tool frame: T_j · T_i⁻¹ = exp([S] θ).
+    let mut pairs: Vec<(usize, usize, ScrewAxis)> = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let rel = poses[j].1 * poses[i].1.inverse();
+            if rel.rotation.angle() >= params.same_pose_angle
+                && let Some(m) = ScrewMotion::log(&rel)
+            {
+                pairs.push((i, j, m.axis));
+            }
+        }
+    }
+    let mut kept: Vec<usize> = (0..n).collect();
+    let mut majority: Option<ScrewAxis> = None;
+    if !pairs.is_empty() {
+        let support = |a: &ScrewAxis| pairs.iter().filter(|(_, _, b)| same_line(a, b, tol)).count();
+        let best =
+            pairs.iter().map(|p| (support(&p.2), p.2)).fold(None, |acc: Option<(usize, ScrewAxis)>, x| match acc {
+                Some(a) if a.0 >= x.0 => Some(a),
+                _ => Some(x),
+            });
+        let axis = best.map(|b| b.1).unwrap_or(pairs[0].2);
+        majority = Some(axis);
+        kept.retain(|&i| {
+            let mine: Vec<&ScrewAxis> =
+                pairs.iter().filter(|(a, b, _)| *a == i || *b == i).map(|(_, _, s)| s).collect();
+            let agree = mine.iter().filter(|s| same_line(&axis, s, tol)).count();
+            let keep = mine.is_empty() || 2 * agree >= mine.len();
+            if !keep {
+                excluded.push(Exclusion {
+                    index: poses[i].0,
+                    stage: "contact pose".into(),
+                    reason: format!(
+                        "its rotations to the other contact poses are about axes away from the class axis ({agree} \
+                         of {} agree)",
+                        mine.len()
+                    ),
+                });
+            }
+            keep
+        });
+    }
+    let Some(&origin_k) = kept.first() else { return Err(LearnError::AllExcluded { stage: "contact pose" }) };
+    let origin = poses[origin_k].1;
+    // The class axis: the weighted mean of the kept poses' axes to the origin, aligned with the majority axis.
+    let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
+    for &k in &kept[1..] {
+        let rel = poses[k].1 * origin.inverse();
+        if rel.rotation.angle() >= params.same_pose_angle
+            && let Some(m) = ScrewMotion::log(&rel)
+        {
+            let aligned = match majority {
+                Some(a) if m.axis.direction().dot(&a.direction()) < 0.0 => m.axis.reversed(),
+                _ => m.axis,
+            };
+            members.push((aligned, m.theta));
+        }
+    }
+    let axis = match (members.is_empty(), majority) {
+        (false, _) => {
+            weighted_axis_mean(&members).map_err(|source| LearnError::Average { what: "contact axis", source })?
+        }
+        (true, Some(a)) => a,
+        // A unique contact pose: any axis will do; the tool's z axis through the manipulandum's origin.
+        (true, None) => ScrewAxis::rotation(&nalgebra::Point3::from(origin.translation.vector), &Vector3::z(), 0.0)
+            .map_err(|source| LearnError::Average { what: "contact axis", source })?,
+    };
+    let omega = axis.direction();
+    let angles: Vec<f64> =
+        kept.iter().map(|&k| twist_angle(&(poses[k].1 * origin.inverse()).rotation, &omega)).collect();
+    let (class_angles, p_value) = classify_angles(&angles, params, |k, theta| {
+        excluded.push(Exclusion {
+            index: poses[kept[k]].0,
+            stage: "contact pose".into(),
+            reason: format!("its angle about the class axis, {:.1}°, is in no cluster", theta.to_degrees()),
+        });
+    });
+    Ok((
+        ContactPoseClass { axis, t_tool_man_origin: origin, angles: class_angles, ks_p_value: p_value },
+        kept.iter().map(|&k| poses[k].0).collect(),
+    ))
+}
+
+/// A range when the angles spread enough and the KS test does not reject uniformity on their enclosing arc;
+/// otherwise the circular means of the DBSCAN clusters (noise angles reported through `noise`).
+fn classify_angles(
+    angles: &[f64],
+    params: &ContactParams,
+    mut noise: impl FnMut(usize, f64),
+) -> (ContactAngles, Option<f64>) {
+    let mut p_value = None;
+    if angles.len() >= params.min_test_samples
+        && let Ok(arc) = AngleArc::enclosing(angles)
+        && arc.width >= params.min_range_width
+    {
+        let u: Vec<f64> =
+            angles.iter().map(|a| (a - arc.start).rem_euclid(std::f64::consts::TAU) / arc.width).collect();
+        if let Some((_, p)) = ks_uniform(&u) {
+            p_value = Some(p);
+            if p >= params.significance {
+                return (ContactAngles::Range(arc), p_value);
+            }
+        }
+    }
+    let mut labels = dbscan(angles.len(), params.cluster_min_points, |i, j| {
+        angle::distance(angles[i], angles[j]) <= params.cluster_eps
+    });
+    if labels.iter().all(|l| l.is_none()) {
+        labels = dbscan(angles.len(), 1, |i, j| angle::distance(angles[i], angles[j]) <= params.cluster_eps);
+    }
+    let clusters = labels.iter().flatten().max().map_or(0, |m| m + 1);
+    let mut means = Vec::with_capacity(clusters);
+    for c in 0..clusters {
+        let members: Vec<f64> = (0..angles.len()).filter(|&i| labels[i] == Some(c)).map(|i| angles[i]).collect();
+        // A cluster within eps of its members cannot balance out; fall back to its first angle regardless.
+        means.push(angle::mean(&members).unwrap_or(members[0]));
+    }
+    for (i, l) in labels.iter().enumerate() {
+        if l.is_none() {
+            noise(i, angles[i]);
+        }
+    }
+    (ContactAngles::Discrete(means), p_value)
+}

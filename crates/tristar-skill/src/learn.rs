@@ -1,0 +1,213 @@
+//! The learning entry point (paper 2.2.1): from demonstrations to a [`Skill`].
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+
+use crate::contact::{ContactParams, ContactPoseClass, goal_based_frame, learn_contact_class};
+use crate::error::{IdField, LearnError};
+use crate::format::{self, FORMAT_VERSION};
+use crate::proximity::{Cloud, ContactAreas, ProximityParams, contact_area};
+use crate::taxonomy::{Categorization, TaskCategory, TaxonomyParams, categorize};
+use crate::trajectory::{DemoComponents, Exclusion, SegmentParams, TrajectoryTemplate, components, learn_template};
+use crate::{Demonstration, FormatError, ObjectGeometry};
+
+/// Every threshold of learning, each with the default documented on its field.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearnParams {
+    /// The taxonomy.
+    pub taxonomy: TaxonomyParams,
+    /// Grouping keyframes into segments.
+    pub segment: SegmentParams,
+    /// The contact-pose class.
+    pub contact: ContactParams,
+    /// Contact areas by proximity.
+    pub proximity: ProximityParams,
+    /// The direction of gravity in the world frame, for the goal-based frame of Infinite-Goal tasks. Default
+    /// (0, 0, −1): the world's z axis points up.
+    pub gravity: Vector3<f64>,
+}
+
+impl Default for LearnParams {
+    fn default() -> Self {
+        Self {
+            taxonomy: TaxonomyParams::default(),
+            segment: SegmentParams::default(),
+            contact: ContactParams::default(),
+            proximity: ProximityParams::default(),
+            gravity: -Vector3::z(),
+        }
+    }
+}
+
+/// What learning did with each demonstration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnReport {
+    /// How many demonstrations were given.
+    pub demonstrations: usize,
+    /// The taxonomy's evidence.
+    pub taxonomy: Categorization,
+    /// The demonstrations the trajectory template was averaged over.
+    pub template_from: Vec<usize>,
+    /// The demonstrations the contact-pose class was built from.
+    pub contact_from: Vec<usize>,
+    /// Every demonstration left out at some stage, and why.
+    pub excluded: Vec<Exclusion>,
+}
+
+/// A learned tool-use skill (paper 2.1.2): the task's category, its trajectory template and its class of contact
+/// poses, with the contact areas when the objects' geometry was given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Skill {
+    /// Format version; [`FORMAT_VERSION`] when written by this build.
+    #[serde(default = "format::current_version")]
+    pub version: u32,
+    /// The task's name.
+    pub task: String,
+    /// The tool's id.
+    pub tool: String,
+    /// The manipulandum's id.
+    pub manipulandum: String,
+    /// Where the task sits in the taxonomy.
+    pub category: TaskCategory,
+    /// The trajectory template.
+    pub template: TrajectoryTemplate,
+    /// The class of contact poses.
+    pub contact: ContactPoseClass,
+    /// The sampled surfaces the contact areas index into (fixed for the skill's lifetime).
+    pub geometry: Option<ObjectGeometry>,
+    /// The contact areas, when geometry was given.
+    pub contact_areas: Option<ContactAreas>,
+    /// The direction of gravity in the world the skill was learned in.
+    pub gravity: Vector3<f64>,
+    /// What learning did with each demonstration.
+    pub report: LearnReport,
+}
+
+impl Skill {
+    /// Learns a skill from demonstrations of one task with one tool and manipulandum (paper 2.2.1).
+    ///
+    /// Checks the input (at least two demonstrations, the same task, tool and manipulandum, finite poses with unit
+    /// quaternions, keyframes that move), infers the category ([`categorize`]), finds each demonstration's
+    /// components ([`components`]), averages the template over the majority ([`learn_template`]), learns the
+    /// contact-pose class ([`learn_contact_class`]; Infinite-Goal tasks in the goal-based frame,
+    /// [`goal_based_frame`]) and, with `geometry`, the contact areas by proximity. Finite-Goal demonstrations whose
+    /// goal is off the common screw axis are excluded and reported.
+    pub fn learn(
+        demos: &[Demonstration],
+        geometry: Option<&ObjectGeometry>,
+        params: &LearnParams,
+    ) -> Result<Skill, LearnError> {
+        if demos.len() < 2 {
+            return Err(LearnError::TooFewDemonstrations { found: demos.len() });
+        }
+        for (index, d) in demos.iter().enumerate().skip(1) {
+            for (field, found, expected) in [
+                (IdField::Task, &d.task, &demos[0].task),
+                (IdField::Tool, &d.tool, &demos[0].tool),
+                (IdField::Manipulandum, &d.manipulandum, &demos[0].manipulandum),
+            ] {
+                if found != expected {
+                    return Err(LearnError::Mismatch {
+                        index,
+                        field,
+                        found: found.clone(),
+                        expected: expected.clone(),
+                    });
+                }
+            }
+        }
+        params.segment.check()?;
+        params.contact.check()?;
+        if !(params.gravity.iter().all(|x| x.is_finite()) && params.gravity.norm() > 1e-9) {
+            return Err(LearnError::InvalidParameter { name: "gravity", expected: "a finite non-zero direction" });
+        }
+        if let Some(g) = geometry {
+            g.check()?;
+        }
+        let demos = demos.iter().enumerate().map(|(i, d)| d.validated(i)).collect::<Result<Vec<_>, _>>()?;
+        let taxonomy = categorize(&demos, &params.taxonomy);
+        let category = taxonomy.category;
+        let mut excluded: Vec<Exclusion> = taxonomy
+            .outliers
+            .iter()
+            .map(|&index| Exclusion {
+                index,
+                stage: "taxonomy".into(),
+                reason: "its goal screw, in the manipulandum frame, is off the axis shared by the others".into(),
+            })
+            .collect();
+        let mut comps: Vec<(usize, DemoComponents)> = Vec::new();
+        for (i, d) in demos.iter().enumerate() {
+            if taxonomy.outliers.contains(&i) {
+                continue;
+            }
+            comps.push((i, components(d, i, category, &params.segment)?));
+        }
+        let (template, template_from) = learn_template(&comps, category, &mut excluded)?;
+
+        // Contact poses: the manipulandum (or its goal-based frame) in the tool frame at the functional start.
+        let mut frames: Vec<(usize, Pose)> = Vec::new();
+        for (i, c) in &comps {
+            let d = &demos[*i];
+            let t_world_manref = if category == TaskCategory::InfiniteGoal {
+                goal_based_frame(&d.t_world_man_start, &d.t_world_man_goal, &params.gravity)
+                    .ok_or(LearnError::NoMovingDirection { index: *i })?
+            } else {
+                d.t_world_man_start
+            };
+            frames.push((*i, c.t_world_funcstart.inverse() * t_world_manref));
+        }
+        let (contact, contact_from) = learn_contact_class(&frames, &params.contact, &mut excluded)?;
+
+        let contact_areas = match geometry {
+            None => None,
+            Some(g) => {
+                let cloud = Cloud::new(&g.manipulandum_points).ok_or(LearnError::InvalidGeometry {
+                    object: "manipulandum",
+                    problem: "no k-d tree could be built",
+                })?;
+                let (mut tool, mut man, mut dmin) = (Vec::new(), Vec::new(), Vec::new());
+                for (i, c) in comps.iter().filter(|(i, _)| contact_from.contains(i)) {
+                    let t_tool_man = c.t_world_funcstart.inverse() * demos[*i].t_world_man_start;
+                    let (t, m, d) =
+                        contact_area(&g.tool_points, &g.manipulandum_points, &cloud, &t_tool_man, &params.proximity);
+                    tool.extend(t);
+                    man.extend(m);
+                    dmin.push(d);
+                }
+                tool.sort_unstable();
+                tool.dedup();
+                man.sort_unstable();
+                man.dedup();
+                dmin.sort_by(f64::total_cmp);
+                let contact_distance = dmin.get(dmin.len() / 2).copied().unwrap_or(0.0);
+                Some(ContactAreas { tool, manipulandum: man, contact_distance })
+            }
+        };
+        excluded.sort_by_key(|e| e.index);
+        Ok(Skill {
+            version: FORMAT_VERSION,
+            task: demos[0].task.clone(),
+            tool: demos[0].tool.clone(),
+            manipulandum: demos[0].manipulandum.clone(),
+            category,
+            template,
+            contact,
+            geometry: geometry.cloned(),
+            contact_areas,
+            gravity: params.gravity.normalize(),
+            report: LearnReport { demonstrations: demos.len(), taxonomy, template_from, contact_from, excluded },
+        })
+    }
+
+    /// Reads a skill from RON, refusing an unknown format version.
+    pub fn from_ron(text: &str) -> Result<Self, FormatError> {
+        format::from_ron(text, "skill")
+    }
+
+    /// Writes the skill as pretty RON.
+    pub fn to_ron(&self) -> Result<String, FormatError> {
+        format::to_ron(self, "skill")
+    }
+}

@@ -1,0 +1,200 @@
+//! Contact areas by proximity (paper 2.2.1.2) and the Pose-Based touch adjustment (2.2.2.2), on sampled surface
+//! points with a k-d tree (kiddo).
+//!
+//! This is the one module that touches point sets; it is meant to move onto tristar-percept's k-d tree and
+//! sampling once that crate is available.
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use nalgebra::{Point3, Translation3, Vector3};
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+
+/// Thresholds of contact areas by proximity, those of the authors' code (`pointcloud_util.contact_surface`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ProximityParams {
+    /// A tool point is in contact when its distance to the manipulandum is below max(`factor` · d_min,
+    /// `tool_min_distance`), d_min being the least distance between the two objects. Default 1.2.
+    pub factor: f64,
+    /// Default 5 mm.
+    pub tool_min_distance: f64,
+    /// A manipulandum point is in contact when its distance to the tool's contact points is below
+    /// max(`factor` · d_min, `manipulandum_min_distance`). Default 3 mm.
+    pub manipulandum_min_distance: f64,
+    /// The container case: when the overlap of the two bounding boxes (in the manipulandum frame) holds more than
+    /// this share of the tool's box, the tool's contact points are those inside the manipulandum's box. Default 0.3.
+    pub container_overlap: f64,
+}
+
+impl Default for ProximityParams {
+    fn default() -> Self {
+        Self { factor: 1.2, tool_min_distance: 5e-3, manipulandum_min_distance: 3e-3, container_overlap: 0.3 }
+    }
+}
+
+/// The learned contact areas: indices into the skill's [`ObjectGeometry`](crate::ObjectGeometry) point sets, the
+/// union over the demonstrations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactAreas {
+    /// Indices of the tool's contact points, sorted.
+    pub tool: Vec<usize>,
+    /// Indices of the manipulandum's contact points, sorted.
+    pub manipulandum: Vec<usize>,
+    /// The median over the demonstrations of the least distance between the tool and the manipulandum at the
+    /// contact pose (m): what "touching" means for these point samples.
+    pub contact_distance: f64,
+}
+
+/// A point set with its k-d tree.
+pub(crate) struct Cloud {
+    tree: ImmutableKdTree<f64, 3>,
+}
+
+impl Cloud {
+    pub(crate) fn new(points: &[Point3<f64>]) -> Option<Self> {
+        let entries: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        ImmutableKdTree::new_from_slice(&entries).ok().map(|tree| Self { tree })
+    }
+
+    /// The distance to, and the index of, the nearest point.
+    pub(crate) fn nearest(&self, q: &Point3<f64>) -> (f64, usize) {
+        let r = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f64>>().execute();
+        (r.distance.max(0.0).sqrt(), r.item as usize)
+    }
+}
+
+fn aabb(points: impl Iterator<Item = Point3<f64>>) -> (Vector3<f64>, Vector3<f64>) {
+    points.fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| {
+        (lo.inf(&p.coords), hi.sup(&p.coords))
+    })
+}
+
+fn volume(lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
+    (hi - lo).map(|x| x.max(0.0)).product()
+}
+
+/// The contact area of one demonstration: the tool points near the manipulandum and the manipulandum points near
+/// those, given the manipulandum's pose in the tool frame. Returns (tool indices, manipulandum indices, d_min).
+pub(crate) fn contact_area(
+    tool_points: &[Point3<f64>],
+    man_points: &[Point3<f64>],
+    man_cloud: &Cloud,
+    t_tool_man: &Pose,
+    params: &ProximityParams,
+) -> (Vec<usize>, Vec<usize>, f64) {
+    let t_man_tool = t_tool_man.inverse();
+    let tool_in_man: Vec<Point3<f64>> = tool_points.iter().map(|p| t_man_tool * p).collect();
+    let dist: Vec<f64> = tool_in_man.iter().map(|p| man_cloud.nearest(p).0).collect();
+    let d_min = dist.iter().copied().fold(f64::INFINITY, f64::min);
+    let (tlo, thi) = aabb(tool_in_man.iter().copied());
+    let (mlo, mhi) = aabb(man_points.iter().copied());
+    let overlap = volume(&tlo.sup(&mlo), &thi.inf(&mhi));
+    let tool_volume = volume(&tlo, &thi);
+    let tool: Vec<usize> = if tool_volume > 0.0 && overlap / tool_volume > params.container_overlap {
+        (0..tool_points.len())
+            .filter(|&i| {
+                let p = tool_in_man[i].coords;
+                (0..3).all(|a| p[a] >= mlo[a] && p[a] <= mhi[a])
+            })
+            .collect()
+    } else {
+        let r = (params.factor * d_min).max(params.tool_min_distance);
+        (0..tool_points.len()).filter(|&i| dist[i] < r).collect()
+    };
+    let man: Vec<usize> = match Cloud::new(&tool.iter().map(|&i| tool_in_man[i]).collect::<Vec<_>>()) {
+        Some(contact) if !tool.is_empty() => {
+            let r = (params.factor * d_min).max(params.manipulandum_min_distance);
+            (0..man_points.len()).filter(|&i| contact.nearest(&man_points[i]).0 < r).collect()
+        }
+        _ => Vec::new(),
+    };
+    (tool, man, d_min)
+}
+
+/// The least distance from the given tool points (tool frame) to the manipulandum, with the tool at `t_man_tool`.
+pub(crate) fn least_distance(tool_points: &[Point3<f64>], man_cloud: &Cloud, t_man_tool: &Pose) -> f64 {
+    tool_points.iter().map(|p| man_cloud.nearest(&(t_man_tool * p)).0).fold(f64::INFINITY, f64::min)
+}
+
+/// The touch adjustment of a Pose-Based contact pose (paper 2.2.2.2): how far to slide the tool along the unit
+/// world direction `direction` (m, negative = back) so that its contact points come to `target` of the
+/// manipulandum, approaching from `search` behind. Swept every millimetre, then refined by bisection to 0.01 mm.
+/// `None` when the tool already touches at `search` behind, or never comes that close within `search` ahead.
+pub(crate) fn touch_offset(
+    tool_contact: &[Point3<f64>],
+    man_cloud: &Cloud,
+    t_world_man: &Pose,
+    t_world_tool: &Pose,
+    direction: &Vector3<f64>,
+    target: f64,
+    search: f64,
+) -> Option<f64> {
+    let t_man_world = t_world_man.inverse();
+    let at = |s: f64| {
+        let moved = Translation3::from(direction * s) * t_world_tool;
+        least_distance(tool_contact, man_cloud, &(t_man_world * moved))
+    };
+    let step = 1e-3;
+    let steps = (2.0 * search / step).ceil() as usize;
+    if at(-search) <= target {
+        return None;
+    }
+    let mut lo = -search;
+    for k in 1..=steps {
+        let s = -search + k as f64 * step;
+        if at(s) <= target {
+            let mut hi = s;
+            while hi - lo > 1e-5 {
+                let mid = 0.5 * (lo + hi);
+                if at(mid) <= target { hi = mid } else { lo = mid }
+            }
+            return Some(hi);
+        }
+        lo = s;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(z: f64, half: f64, n: usize) -> Vec<Point3<f64>> {
+        let mut pts = Vec::new();
+        for i in 0..=n {
+            for j in 0..=n {
+                let f = |k: usize| -half + 2.0 * half * k as f64 / n as f64;
+                pts.push(Point3::new(f(i), f(j), z));
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn contact_area_of_a_plate_on_a_plate() {
+        // Tool: a 2 cm plate 1 mm above a 10 cm plate (the manipulandum, at z = 0).
+        let tool = grid(0.0, 0.01, 10);
+        let man = grid(0.0, 0.05, 50);
+        let cloud = Cloud::new(&man).unwrap();
+        let t_tool_man = Pose::translation(0.0, 0.0, -0.001);
+        let (t, m, d) = contact_area(&tool, &man, &cloud, &t_tool_man, &ProximityParams::default());
+        assert!((d - 0.001).abs() < 1e-9);
+        assert_eq!(t.len(), tool.len());
+        // Manipulandum points within 3 mm of the tool plate: the 2 cm square plus about 2 mm around it.
+        assert!(m.len() > 21 * 21 && m.len() < 27 * 27, "{}", m.len());
+        assert!(m.iter().all(|&i| man[i].x.abs() < 0.0131 && man[i].y.abs() < 0.0131));
+    }
+
+    #[test]
+    fn touch_slides_the_tool_onto_the_manipulandum() {
+        let tool = grid(0.0, 0.01, 10);
+        let man = grid(0.0, 0.05, 50);
+        let cloud = Cloud::new(&man).unwrap();
+        // The tool hovers 20 mm above and moves down: it touches (1 mm) after sliding 19 mm.
+        let t_world_tool = Pose::translation(0.3, 0.2, 0.02);
+        let t_world_man = Pose::translation(0.3, 0.2, 0.0);
+        let s = touch_offset(&tool, &cloud, &t_world_man, &t_world_tool, &-Vector3::z(), 0.001, 0.05).unwrap();
+        assert!((s - 0.019).abs() < 2e-5, "{s}");
+        // Already through the plate when pulled 5 cm back upwards? No: pulled back it is 7 cm away.
+        assert!(touch_offset(&tool, &cloud, &t_world_man, &t_world_tool, &Vector3::x(), 0.001, 0.05).is_none());
+    }
+}

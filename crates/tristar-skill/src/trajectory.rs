@@ -1,0 +1,341 @@
+//! Learning trajectories (paper 2.2.1.1): keyframes grouped into segments of one screw motion each, the segments
+//! assigned to the four components, and a template averaged over the demonstrations.
+//!
+//! Every screw motion here is in the **body frame** of the pose where it begins: `t_world_b = t_world_a * exp([S] θ)`.
+
+use serde::{Deserialize, Serialize};
+use tristar_geom::{AxisTolerance, GeomError, Pose, ScrewAxis, ScrewMotion, pose, pose_mean, screw_motion_mean};
+
+use crate::error::LearnError;
+use crate::{Demonstration, TaskCategory};
+
+/// Thresholds for grouping keyframes into segments.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SegmentParams {
+    /// When adjacent motions have the same axis and are merged. Default: the authors' code's 5° between ω parts,
+    /// 20° between v parts, 5° between translation directions.
+    pub tolerance: AxisTolerance,
+    /// A step between keyframes that rotates less than this is a pure translation (rad): its rotation is hand
+    /// noise, whose axis is meaningless. Default 5° (the code's threshold is about 8°).
+    pub translation_below: f64,
+    /// A step that rotates less than this and moves less than [`still_distance`](Self::still_distance) is no
+    /// motion (a repeated keyframe) and is skipped (rad). Default 0.5°.
+    pub still_angle: f64,
+    /// See [`still_angle`](Self::still_angle) (m). Default 1 mm.
+    pub still_distance: f64,
+    /// A part of a segment left over by the contact component of a Pose-Based task is dropped when it rotates
+    /// less than this (rad) ... Default 3°.
+    pub negligible_angle: f64,
+    /// ... and moves the tool's origin less than this (m). Default 5 mm.
+    pub negligible_distance: f64,
+}
+
+impl Default for SegmentParams {
+    fn default() -> Self {
+        Self {
+            tolerance: AxisTolerance::default(),
+            translation_below: 5f64.to_radians(),
+            still_angle: 0.5f64.to_radians(),
+            still_distance: 1e-3,
+            negligible_angle: 3f64.to_radians(),
+            negligible_distance: 5e-3,
+        }
+    }
+}
+
+impl SegmentParams {
+    pub(crate) fn check(&self) -> Result<(), LearnError> {
+        let t = &self.tolerance;
+        let ok = |x: f64| x.is_finite() && x >= 0.0;
+        let all = [
+            t.omega_angle,
+            t.v_angle,
+            t.translation_angle,
+            t.zero_norm,
+            self.translation_below,
+            self.still_angle,
+            self.still_distance,
+            self.negligible_angle,
+            self.negligible_distance,
+        ];
+        if all.iter().all(|&x| ok(x)) {
+            Ok(())
+        } else {
+            Err(LearnError::InvalidParameter { name: "segment", expected: "finite thresholds >= 0" })
+        }
+    }
+}
+
+/// Consecutive keyframes that one screw motion takes the tool through.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    /// Index of the keyframe where the segment begins.
+    pub first_keyframe: usize,
+    /// Index of the keyframe where it ends.
+    pub last_keyframe: usize,
+    /// The merged motion (θ ≥ 0), in the body frame of the first keyframe: mean axis, summed angles.
+    pub motion: ScrewMotion,
+}
+
+/// The motion of one step between keyframes, `None` when the tool did not move (see [`SegmentParams`]).
+pub fn step_motion(t_world_a: &Pose, t_world_b: &Pose, params: &SegmentParams) -> Option<ScrewMotion> {
+    let t_a_b = t_world_a.inverse() * t_world_b;
+    let angle = t_a_b.rotation.angle();
+    let dist = t_a_b.translation.vector.norm();
+    if angle < params.translation_below {
+        if dist < params.still_distance {
+            return None;
+        }
+        let axis = ScrewAxis::translation(&t_a_b.translation.vector).ok()?;
+        return Some(ScrewMotion::new(axis, dist));
+    }
+    ScrewMotion::between_body(t_world_a, t_world_b).map(|m| m.directed())
+}
+
+/// The θ-weighted mean of axes of one kind (all rotational or all translational), renormalised.
+pub(crate) fn weighted_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis, GeomError> {
+    let Some((first, _)) = axes.first() else { return Err(GeomError::Empty { what: "screw axis average" }) };
+    let reference = first.direction();
+    let sum: nalgebra::Vector6<f64> = axes
+        .iter()
+        .map(|(s, w)| {
+            let sign = if s.direction().dot(&reference) < 0.0 { -1.0 } else { 1.0 };
+            s.to_vector() * (sign * w.abs())
+        })
+        .sum();
+    ScrewAxis::from_vector(&sum)
+}
+
+/// Groups keyframes into segments (paper 2.2.1.1, the grouping stage): the motion between adjacent keyframes is
+/// merged into the running segment while its axis agrees with the segment's mean axis (a θ-weighted mean, since a
+/// short step's axis is mostly noise); angles are summed.
+pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
+    let mut out: Vec<Segment> = Vec::new();
+    let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
+    let mut open: Option<Segment> = None;
+    for k in 0..keyframes.len().saturating_sub(1) {
+        let Some(step) = step_motion(&keyframes[k], &keyframes[k + 1], params) else {
+            if let Some(seg) = open.as_mut() {
+                seg.last_keyframe = k + 1;
+            }
+            continue;
+        };
+        if let Some(seg) = open.as_mut()
+            && ScrewMotion::new(seg.motion.axis, 1.0).agrees_with(&step, &params.tolerance)
+        {
+            members.push((step.axis, step.theta));
+            let axis = weighted_axis_mean(&members).unwrap_or(seg.motion.axis);
+            seg.motion = ScrewMotion::new(axis, seg.motion.theta + step.theta);
+            seg.last_keyframe = k + 1;
+            continue;
+        }
+        if let Some(seg) = open.take() {
+            out.push(seg);
+        }
+        members = vec![(step.axis, step.theta)];
+        open = Some(Segment { first_keyframe: k, last_keyframe: k + 1, motion: step });
+    }
+    out.extend(open);
+    out
+}
+
+/// The components of one demonstration (paper 2.2.1.1): the five poses that bound them, in the world frame, and the
+/// functional segments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoComponents {
+    /// The segments the keyframes were grouped into.
+    pub segments: Vec<Segment>,
+    /// Start of the preparation component (the first keyframe).
+    pub t_world_prepstart: Pose,
+    /// End of the preparation component, start of the contact component.
+    pub t_world_prepend: Pose,
+    /// Start of the functional component: the contact pose.
+    pub t_world_funcstart: Pose,
+    /// End of the functional component, start of the finishing component.
+    pub t_world_funcend: Pose,
+    /// End of the finishing component (the last keyframe).
+    pub t_world_finend: Pose,
+    /// The functional segments, each in the body frame of the pose where it begins.
+    pub functional: Vec<ScrewMotion>,
+}
+
+/// The least number of segments a category's demonstration needs: preparation and finishing, and for Pose-Based
+/// tasks a segment between them that holds the contact and functional components.
+pub fn segments_needed(category: TaskCategory) -> usize {
+    if category.is_pose_based() { 3 } else { 2 }
+}
+
+/// Distance between poses for locating the functional start on a segment: translation plus 0.1 m per radian.
+fn pose_gap(a: &Pose, b: &Pose) -> f64 {
+    let (angle, dist) = pose::distance(a, b);
+    dist + 0.1 * angle
+}
+
+/// Finds the components of a validated demonstration (paper 2.2.1.1).
+///
+/// The first segment is the preparation and the last one the finishing. Non-Pose-Based: the contact component
+/// has no motion and every segment between is functional. Pose-Based: the contact pose is held while in contact, so
+/// `t_world_funcstart = t_world_man_start · t_world_man_goal⁻¹ · t_world_funcend`; the functional start is located
+/// on the segment path it lies closest to (the partial segment shared with the contact component), and the
+/// functional component is the rest of that segment, from the functional start, and every segment after it up to
+/// the finishing one.
+pub fn components(
+    demo: &Demonstration,
+    index: usize,
+    category: TaskCategory,
+    params: &SegmentParams,
+) -> Result<DemoComponents, LearnError> {
+    let kf = &demo.keyframes;
+    let segs = segments(kf, params);
+    if segs.is_empty() {
+        return Err(LearnError::NoMotion { index, keyframes: kf.len() });
+    }
+    let needed = segments_needed(category);
+    if segs.len() < needed {
+        return Err(LearnError::TooFewSegments { index, found: segs.len(), needed, category });
+    }
+    let m = segs.len();
+    let t_world_prepstart = kf[0];
+    let t_world_prepend = kf[segs[0].last_keyframe];
+    let t_world_funcend = kf[segs[m - 1].first_keyframe];
+    let t_world_finend = kf[kf.len() - 1];
+    let (t_world_funcstart, functional) = if !category.is_pose_based() {
+        (t_world_prepend, segs[1..m - 1].iter().map(|s| s.motion).collect())
+    } else {
+        let t_world_funcstart = demo.t_world_man_start * demo.t_world_man_goal.inverse() * t_world_funcend;
+        // Where on the segments between preparation and finishing the functional start lies.
+        let mut best = (f64::INFINITY, 1);
+        for (j, seg) in segs.iter().enumerate().take(m - 1).skip(1) {
+            let start = kf[seg.first_keyframe];
+            for s in 0..=50 {
+                let gap = pose_gap(&(start * seg.motion.exp_fraction(s as f64 / 50.0)), &t_world_funcstart);
+                if gap < best.0 {
+                    best = (gap, j);
+                }
+            }
+        }
+        let j = best.1;
+        let mut functional = Vec::new();
+        let end_j = kf[segs[j].last_keyframe];
+        let (angle, dist) = pose::distance(&t_world_funcstart, &end_j);
+        if (angle >= params.negligible_angle || dist >= params.negligible_distance)
+            && let Some(rest) = step_motion(&t_world_funcstart, &end_j, params)
+        {
+            functional.push(rest);
+        }
+        functional.extend(segs[j + 1..m - 1].iter().map(|s| s.motion));
+        (t_world_funcstart, functional)
+    };
+    Ok(DemoComponents {
+        segments: segs,
+        t_world_prepstart,
+        t_world_prepend,
+        t_world_funcstart,
+        t_world_funcend,
+        t_world_finend,
+        functional,
+    })
+}
+
+/// The learned trajectory of a skill (paper 2.1.2, Figure 2A): the peripheral components as end poses relative to
+/// the functional component, and the functional component as screw motions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryTemplate {
+    /// Start of the preparation component in the functional-start frame.
+    pub t_funcstart_prepstart: Pose,
+    /// End of the preparation component in the functional-start frame (the identity for Non-Pose-Based tasks,
+    /// whose contact component has no motion).
+    pub t_funcstart_prepend: Pose,
+    /// The functional segments, each in the body frame of the pose where it begins. Empty for Infinite-Goal tasks,
+    /// whose functional component is set by the goal.
+    pub functional: Vec<ScrewMotion>,
+    /// End of the finishing component in the functional-end frame.
+    pub t_funcend_finend: Pose,
+}
+
+impl TrajectoryTemplate {
+    /// The functional end relative to the functional start, composing the template's segments.
+    pub fn t_funcstart_funcend(&self) -> Pose {
+        self.functional.iter().fold(Pose::identity(), |t, m| t * m.exp())
+    }
+}
+
+/// A demonstration left out of the template, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exclusion {
+    /// The demonstration's index in the input.
+    pub index: usize,
+    /// Which stage left it out: `"taxonomy"`, `"template"`, `"contact pose"`.
+    pub stage: String,
+    /// Why, in words.
+    pub reason: String,
+}
+
+/// Builds the template from the components of the demonstrations (paper 2.2.1.1, parametrisation stage).
+///
+/// The functional components of Infinite-Goal tasks are ignored. For the other tasks the demonstrations whose
+/// number of functional segments is the majority's are kept (a tie goes to the smaller number), each segment is
+/// averaged over them ([`screw_motion_mean`]), and so are the three peripheral poses ([`pose_mean`]). Returns the
+/// template and the indices kept; the others are pushed to `excluded`.
+pub fn learn_template(
+    demos: &[(usize, DemoComponents)],
+    category: TaskCategory,
+    excluded: &mut Vec<Exclusion>,
+) -> Result<(TrajectoryTemplate, Vec<usize>), LearnError> {
+    let kept: Vec<&(usize, DemoComponents)> = if category == TaskCategory::InfiniteGoal {
+        demos.iter().collect()
+    } else {
+        let mut counts: Vec<(usize, usize)> = Vec::new();
+        for (_, c) in demos {
+            match counts.iter_mut().find(|(n, _)| *n == c.functional.len()) {
+                Some(entry) => entry.1 += 1,
+                None => counts.push((c.functional.len(), 1)),
+            }
+        }
+        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        let majority = counts.first().map_or(0, |c| c.0);
+        let mut kept = Vec::new();
+        for d in demos {
+            if d.1.functional.len() == majority {
+                kept.push(d);
+            } else {
+                excluded.push(Exclusion {
+                    index: d.0,
+                    stage: "template".into(),
+                    reason: format!(
+                        "{} functional segment(s) where the majority of the demonstrations have {majority}",
+                        d.1.functional.len()
+                    ),
+                });
+            }
+        }
+        kept
+    };
+    if kept.is_empty() {
+        return Err(LearnError::AllExcluded { stage: "template" });
+    }
+    let average = |what: &'static str, f: &dyn Fn(&DemoComponents) -> Pose| {
+        let poses: Vec<Pose> = kept.iter().map(|(_, c)| f(c)).collect();
+        pose_mean(&poses).map_err(|source| LearnError::Average { what, source })
+    };
+    let t_funcstart_prepstart =
+        average("start of the preparation", &|c| c.t_world_funcstart.inverse() * c.t_world_prepstart)?;
+    let t_funcstart_prepend =
+        average("end of the preparation", &|c| c.t_world_funcstart.inverse() * c.t_world_prepend)?;
+    let t_funcend_finend = average("end of the finishing", &|c| c.t_world_funcend.inverse() * c.t_world_finend)?;
+    let functional = if category == TaskCategory::InfiniteGoal {
+        Vec::new()
+    } else {
+        let n = kept[0].1.functional.len();
+        (0..n)
+            .map(|k| {
+                let motions: Vec<ScrewMotion> = kept.iter().map(|(_, c)| c.functional[k]).collect();
+                screw_motion_mean(&motions).map_err(|source| LearnError::Average { what: "functional segment", source })
+            })
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    Ok((
+        TrajectoryTemplate { t_funcstart_prepstart, t_funcstart_prepend, functional, t_funcend_finend },
+        kept.iter().map(|(i, _)| *i).collect(),
+    ))
+}
