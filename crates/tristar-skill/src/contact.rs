@@ -3,11 +3,11 @@
 
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use tristar_geom::{AngleArc, AxisTolerance, Pose, ScrewAxis, ScrewMotion, angle};
+use tristar_geom::{AngleArc, AxisTolerance, Pose, ScrewAxis, ScrewMotion, angle, pose_mean};
 
 use crate::error::LearnError;
 use crate::stats::{dbscan, ks_uniform};
-use crate::trajectory::{Exclusion, weighted_axis_mean};
+use crate::trajectory::{Exclusion, vector_angle, weighted_axis_mean};
 
 /// The angles of a contact-pose class about its axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,7 +28,8 @@ pub enum ContactAngles {
 pub struct ContactPoseClass {
     /// The class axis S_cp, in the tool frame.
     pub axis: ScrewAxis,
-    /// The origin of the class: the first kept demonstration's contact pose.
+    /// The origin of the class: the first kept demonstration's contact pose, denoised (the mean of the kept
+    /// contact poses, each turned back about the axis to the first one's angle).
     pub t_tool_man_origin: Pose,
     /// The angles about the axis.
     pub angles: ContactAngles,
@@ -58,8 +59,11 @@ pub struct ContactParams {
     /// Two contact poses whose relative rotation is below this angle are the same pose up to noise, and their
     /// relative axis is not used (rad). Default 5° (the code's value).
     pub same_pose_angle: f64,
-    /// When two relative axes count as the same line. Default 10° between ω parts and 30° between v parts: the
-    /// axis of a small relative rotation is noisier than a segment's axis.
+    /// Only pairs of contact poses that rotate at least this much vote on the class axis (rad): the axis of a
+    /// small relative rotation is mostly hand noise (1 mm over 10° moves the axis by 6 mm). Default 15°.
+    pub axis_min_angle: f64,
+    /// When two relative axes count as the same: only the angle between their directions is used (ω parts, or
+    /// translation directions), up to sign. Default 10°.
     pub axis_tolerance: AxisTolerance,
     /// The significance level of the Kolmogorov–Smirnov test: the angles are a range unless p < this. Default 0.05.
     pub significance: f64,
@@ -77,6 +81,7 @@ impl Default for ContactParams {
     fn default() -> Self {
         Self {
             same_pose_angle: 5f64.to_radians(),
+            axis_min_angle: 15f64.to_radians(),
             axis_tolerance: AxisTolerance {
                 omega_angle: 10f64.to_radians(),
                 v_angle: 30f64.to_radians(),
@@ -96,9 +101,17 @@ impl ContactParams {
     pub(crate) fn check(&self) -> Result<(), LearnError> {
         let ok = |x: f64| x.is_finite() && x >= 0.0;
         let t = &self.axis_tolerance;
-        if ![self.same_pose_angle, self.min_range_width, self.cluster_eps, t.omega_angle, t.v_angle, t.zero_norm]
-            .iter()
-            .all(|&x| ok(x))
+        if ![
+            self.same_pose_angle,
+            self.axis_min_angle,
+            self.min_range_width,
+            self.cluster_eps,
+            t.omega_angle,
+            t.v_angle,
+            t.zero_norm,
+        ]
+        .iter()
+        .all(|&x| ok(x))
         {
             return Err(LearnError::InvalidParameter { name: "contact", expected: "finite thresholds >= 0" });
         }
@@ -144,16 +157,25 @@ pub fn twist_angle(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> f64 {
     angle::wrap(2.0 * q.imag().dot(axis).atan2(q.w))
 }
 
+/// Whether two relative axes have the same direction, up to sign (ω parts, or translation directions). The vote
+/// compares directions only: the position of the axis of a pair that rotates by θ is uncertain by the hand noise
+/// over θ (1 mm at 15° is 4 mm, plus as much again in pitch), more than a test on v can tell from a real offset.
 fn same_line(a: &ScrewAxis, b: &ScrewAxis, tol: &AxisTolerance) -> bool {
-    a.agrees_with(b, tol) || a.agrees_with(&b.reversed(), tol)
+    let limit = if a.is_translation() { tol.translation_angle } else { tol.omega_angle };
+    a.is_translation() == b.is_translation() && {
+        let angle = vector_angle(&a.direction(), &b.direction());
+        angle.min(std::f64::consts::PI - angle) <= limit
+    }
 }
 
 /// Learns the class of contact poses from one contact pose per demonstration, `(index, t_tool_man)` (paper
 /// 2.2.1.2).
 ///
-/// The axis between every two contact poses is found; pairs that hardly rotate carry no axis. The axis that agrees
+/// The axis between every two contact poses is found; pairs that rotate less than
+/// [`ContactParams::axis_min_angle`] carry no axis. The axis that agrees
 /// with the most others is the majority axis, and a demonstration whose axes to the others mostly disagree with it
-/// is excluded. The first kept pose is the origin; the class axis is the angle-weighted mean of the kept poses'
+/// is excluded. The first kept pose is the origin (then denoised, see [`ContactPoseClass::t_tool_man_origin`]);
+/// the class axis is the angle-weighted mean of the kept poses'
 /// axes to it, and their angles about it are tested for uniformity on their enclosing arc (Kolmogorov–Smirnov,
 /// [`ContactParams::significance`]): a range when not rejected, otherwise the means of DBSCAN clusters on the
 /// circle. Returns the class and the indices kept.
@@ -168,21 +190,21 @@ pub fn learn_contact_class(
     }
     let tol = &params.axis_tolerance;
     // Pairwise axes, in the tool frame: T_j · T_i⁻¹ = exp([S] θ).
-    let mut pairs: Vec<(usize, usize, ScrewAxis)> = Vec::new();
+    let mut pairs: Vec<(usize, usize, ScrewAxis, f64)> = Vec::new();
     for i in 0..n {
         for j in i + 1..n {
             let rel = poses[j].1 * poses[i].1.inverse();
-            if rel.rotation.angle() >= params.same_pose_angle
+            if rel.rotation.angle() >= params.axis_min_angle.max(params.same_pose_angle)
                 && let Some(m) = ScrewMotion::log(&rel)
             {
-                pairs.push((i, j, m.axis));
+                pairs.push((i, j, m.axis, m.theta));
             }
         }
     }
     let mut kept: Vec<usize> = (0..n).collect();
     let mut majority: Option<ScrewAxis> = None;
     if !pairs.is_empty() {
-        let support = |a: &ScrewAxis| pairs.iter().filter(|(_, _, b)| same_line(a, b, tol)).count();
+        let support = |a: &ScrewAxis| pairs.iter().filter(|(_, _, b, _)| same_line(a, b, tol)).count();
         let best =
             pairs.iter().map(|p| (support(&p.2), p.2)).fold(None, |acc: Option<(usize, ScrewAxis)>, x| match acc {
                 Some(a) if a.0 >= x.0 => Some(a),
@@ -192,7 +214,7 @@ pub fn learn_contact_class(
         majority = Some(axis);
         kept.retain(|&i| {
             let mine: Vec<&ScrewAxis> =
-                pairs.iter().filter(|(a, b, _)| *a == i || *b == i).map(|(_, _, s)| s).collect();
+                pairs.iter().filter(|(a, b, _, _)| *a == i || *b == i).map(|(_, _, s, _)| s).collect();
             let agree = mine.iter().filter(|s| same_line(&axis, s, tol)).count();
             let keep = mine.is_empty() || 2 * agree >= mine.len();
             if !keep {
@@ -211,20 +233,20 @@ pub fn learn_contact_class(
     }
     let Some(&origin_k) = kept.first() else { return Err(LearnError::AllExcluded { stage: "contact pose" }) };
     let origin = poses[origin_k].1;
-    // The class axis: the weighted mean of the kept poses' axes to the origin, aligned with the majority axis.
-    let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
-    for &k in &kept[1..] {
-        let rel = poses[k].1 * origin.inverse();
-        if rel.rotation.angle() >= params.same_pose_angle
-            && let Some(m) = ScrewMotion::log(&rel)
-        {
+    // The class axis: the angle-weighted mean of the axes of every pair of kept poses that votes, aligned with the
+    // majority axis. (Pairs with the origin alone would share the origin's hand noise, which shifts every one of
+    // their axes the same way.)
+    let members: Vec<(ScrewAxis, f64)> = pairs
+        .iter()
+        .filter(|(i, j, _, _)| kept.contains(i) && kept.contains(j))
+        .map(|&(_, _, s, theta)| {
             let aligned = match majority {
-                Some(a) if m.axis.direction().dot(&a.direction()) < 0.0 => m.axis.reversed(),
-                _ => m.axis,
+                Some(a) if s.direction().dot(&a.direction()) < 0.0 => s.reversed(),
+                _ => s,
             };
-            members.push((aligned, m.theta));
-        }
-    }
+            (aligned, theta)
+        })
+        .collect();
     let axis = match (members.is_empty(), majority) {
         (false, _) => {
             weighted_axis_mean(&members).map_err(|source| LearnError::Average { what: "contact axis", source })?
@@ -235,8 +257,19 @@ pub fn learn_contact_class(
             .map_err(|source| LearnError::Average { what: "contact axis", source })?,
     };
     let omega = axis.direction();
-    let angles: Vec<f64> =
-        kept.iter().map(|&k| twist_angle(&(poses[k].1 * origin.inverse()).rotation, &omega)).collect();
+    let angles_to = |origin: &Pose| -> Vec<f64> {
+        kept.iter().map(|&k| twist_angle(&(poses[k].1 * origin.inverse()).rotation, &omega)).collect()
+    };
+    // The origin, denoised: the mean of the kept poses, each turned back about the class axis to the first one's
+    // angle (the paper takes "an arbitrary pose, generally the first demonstration's"; the mean is that pose
+    // without its hand noise).
+    let back: Vec<Pose> = kept
+        .iter()
+        .zip(angles_to(&origin))
+        .map(|(&k, theta)| ScrewMotion::new(axis, -theta).exp() * poses[k].1)
+        .collect();
+    let origin = pose_mean(&back).map_err(|source| LearnError::Average { what: "contact pose", source })?;
+    let angles = angles_to(&origin);
     let (class_angles, p_value) = classify_angles(&angles, params, |k, theta| {
         excluded.push(Exclusion {
             index: poses[kept[k]].0,

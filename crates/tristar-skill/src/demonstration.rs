@@ -15,7 +15,6 @@ use crate::format::{self, FORMAT_VERSION};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Demonstration {
     /// Format version; [`FORMAT_VERSION`] when written by this build.
-    #[serde(default = "format::current_version")]
     pub version: u32,
     /// The task's name (`"knocking"`, `"stirring"`, ...). All demonstrations of a skill share it.
     pub task: String,
@@ -89,7 +88,6 @@ impl Demonstration {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskConfig {
     /// Format version; [`FORMAT_VERSION`] when written by this build.
-    #[serde(default = "format::current_version")]
     pub version: u32,
     /// The manipulandum's perceived start pose.
     pub t_world_man_start: Pose,

@@ -35,8 +35,3 @@ pub(crate) fn to_ron<T: Serialize>(value: &T, what: &'static str) -> Result<Stri
     ron::ser::to_string_pretty(value, ron::ser::PrettyConfig::default())
         .map_err(|e| FormatError::Write { what, message: e.to_string() })
 }
-
-/// Serde default for the version field.
-pub(crate) fn current_version() -> u32 {
-    FORMAT_VERSION
-}

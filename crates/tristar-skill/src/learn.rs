@@ -60,7 +60,6 @@ pub struct LearnReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Skill {
     /// Format version; [`FORMAT_VERSION`] when written by this build.
-    #[serde(default = "format::current_version")]
     pub version: u32,
     /// The task's name.
     pub task: String,

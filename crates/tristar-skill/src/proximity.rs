@@ -171,17 +171,18 @@ mod tests {
 
     #[test]
     fn contact_area_of_a_plate_on_a_plate() {
-        // Tool: a 2 cm plate 1 mm above a 10 cm plate (the manipulandum, at z = 0).
+        // Tool: a 2 cm plate 1.5 mm above a 10 cm plate (the manipulandum, at z = 0), both sampled every 2 mm.
         let tool = grid(0.0, 0.01, 10);
         let man = grid(0.0, 0.05, 50);
         let cloud = Cloud::new(&man).unwrap();
-        let t_tool_man = Pose::translation(0.0, 0.0, -0.001);
+        let t_tool_man = Pose::translation(0.0, 0.0, -0.0015);
         let (t, m, d) = contact_area(&tool, &man, &cloud, &t_tool_man, &ProximityParams::default());
-        assert!((d - 0.001).abs() < 1e-9);
+        assert!((d - 0.0015).abs() < 1e-9);
         assert_eq!(t.len(), tool.len());
-        // Manipulandum points within 3 mm of the tool plate: the 2 cm square plus about 2 mm around it.
-        assert!(m.len() > 21 * 21 && m.len() < 27 * 27, "{}", m.len());
-        assert!(m.iter().all(|&i| man[i].x.abs() < 0.0131 && man[i].y.abs() < 0.0131));
+        // Manipulandum points within 3 mm of the tool plate (2.6 mm sideways at 1.5 mm below): the 11 × 11 points
+        // under the plate, one more ring around them, less the ring's four corners (2.8 mm away diagonally).
+        assert_eq!(m.len(), 13 * 13 - 4);
+        assert!(m.iter().all(|&i| man[i].x.abs() < 0.0121 && man[i].y.abs() < 0.0121));
     }
 
     #[test]

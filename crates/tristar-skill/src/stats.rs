@@ -168,7 +168,7 @@ mod tests {
 
     #[test]
     fn dbscan_on_a_line() {
-        let x = [0.0, 0.1, 0.2, 5.0, 5.1, 9.0];
+        let x = [0.0f64, 0.1, 0.2, 5.0, 5.1, 9.0];
         let labels = dbscan(x.len(), 2, |i, j| (x[i] - x[j]).abs() <= 0.15);
         assert_eq!(labels, vec![Some(0), Some(0), Some(0), Some(1), Some(1), None]);
         let single = dbscan(x.len(), 1, |i, j| (x[i] - x[j]).abs() <= 0.15);

@@ -6,6 +6,7 @@ use tristar_geom::{AxisTolerance, Pose, ScrewAxis, ScrewMotion, pose};
 
 use crate::Demonstration;
 use crate::stats::dbscan;
+use crate::trajectory::{v_agree, vector_angle};
 
 /// Where a task sits in the goal-based taxonomy (paper Figure 1B).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -78,7 +79,8 @@ pub fn moved(t_world_man_start: &Pose, t_world_man_goal: &Pose, params: &Taxonom
 }
 
 /// Whether two goal screws lie on the same line: ω parts (or translation directions) within tolerance once
-/// aligned in sign, and the moment parts of v (v minus its pitch component along ω) within tolerance.
+/// aligned in sign, and the moment parts of v (v minus its pitch component along ω) within tolerance (by angle,
+/// or closer than `zero_norm`).
 ///
 /// The pitch part is left out on purpose: a goal of several turns (a screw driven 3.7 turns) has a logarithm
 /// that wraps its angle into [0, π], which changes v's pitch part but not the line.
@@ -90,15 +92,7 @@ pub fn same_goal_line(a: &ScrewAxis, b: &ScrewAxis, tol: &AxisTolerance) -> bool
             let (wa, wb) = (*a.omega(), b.omega() * sign);
             let ma = a.v() - wa * wa.dot(a.v());
             let mb = (b.v() - b.omega() * b.omega().dot(b.v())) * sign;
-            let ang = |x: &nalgebra::Vector3<f64>, y: &nalgebra::Vector3<f64>| x.cross(y).norm().atan2(x.dot(y));
-            if ang(&wa, &wb) > tol.omega_angle {
-                return false;
-            }
-            match (ma.norm() < tol.zero_norm, mb.norm() < tol.zero_norm) {
-                (true, true) => true,
-                (false, false) => ang(&ma, &mb) <= tol.v_angle,
-                _ => false,
-            }
+            vector_angle(&wa, &wb) <= tol.omega_angle && v_agree(&ma, &mb, tol)
         }
         _ => false,
     }

@@ -3,6 +3,7 @@
 //!
 //! Every screw motion here is in the **body frame** of the pose where it begins: `t_world_b = t_world_a * exp([S] θ)`.
 
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use tristar_geom::{AxisTolerance, GeomError, Pose, ScrewAxis, ScrewMotion, pose, pose_mean, screw_motion_mean};
 
@@ -23,6 +24,18 @@ pub struct SegmentParams {
     pub still_angle: f64,
     /// See [`still_angle`](Self::still_angle) (m). Default 1 mm.
     pub still_distance: f64,
+    /// The hand noise of a keyframe's orientation (rad, standard deviation per axis). The angle between the axes of
+    /// two adjacent steps that rotate by θ, through three noisy keyframes (the middle one shared), has a standard
+    /// deviation of about √6·σ/θ, so the ω tolerance of short steps is widened to `noise_sigmas` times that, up to
+    /// [`widened_limit`](Self::widened_limit). Default 0.5°.
+    pub orientation_noise: f64,
+    /// The hand noise of a keyframe's position (m); widens the direction tolerance of a short translation the same
+    /// way. Default 1 mm.
+    pub position_noise: f64,
+    /// How many standard deviations of noise a tolerance is widened to. Default 3.
+    pub noise_sigmas: f64,
+    /// The widest a widened tolerance gets (rad). Default 20°.
+    pub widened_limit: f64,
     /// A part of a segment left over by the contact component of a Pose-Based task is dropped when it rotates
     /// less than this (rad) ... Default 3°.
     pub negligible_angle: f64,
@@ -37,6 +50,10 @@ impl Default for SegmentParams {
             translation_below: 5f64.to_radians(),
             still_angle: 0.5f64.to_radians(),
             still_distance: 1e-3,
+            orientation_noise: 0.5f64.to_radians(),
+            position_noise: 1e-3,
+            noise_sigmas: 3.0,
+            widened_limit: 20f64.to_radians(),
             negligible_angle: 3f64.to_radians(),
             negligible_distance: 5e-3,
         }
@@ -55,6 +72,10 @@ impl SegmentParams {
             self.translation_below,
             self.still_angle,
             self.still_distance,
+            self.orientation_noise,
+            self.position_noise,
+            self.noise_sigmas,
+            self.widened_limit,
             self.negligible_angle,
             self.negligible_distance,
         ];
@@ -92,6 +113,57 @@ pub fn step_motion(t_world_a: &Pose, t_world_b: &Pose, params: &SegmentParams) -
     ScrewMotion::between_body(t_world_a, t_world_b).map(|m| m.directed())
 }
 
+/// Whether two screw axes agree within `tol`, as [`ScrewAxis::agrees_with`] but without its cliff at
+/// `zero_norm`: two v parts also agree when they differ by less than `zero_norm` in absolute terms. (With
+/// tristar-geom's rule a v of norm 0.0099 and one of 0.0101 never agree, so a circle of 1 cm radius split into
+/// random segments; see docs/decisions.md.)
+pub(crate) fn axes_agree(a: &ScrewAxis, b: &ScrewAxis, tol: &AxisTolerance) -> bool {
+    match (a.is_translation(), b.is_translation()) {
+        (true, true) => vector_angle(a.v(), b.v()) <= tol.translation_angle,
+        (false, false) => vector_angle(a.omega(), b.omega()) <= tol.omega_angle && v_agree(a.v(), b.v(), tol),
+        _ => false,
+    }
+}
+
+/// The v-part rule of [`axes_agree`], also used for the moment parts of goal screws.
+pub(crate) fn v_agree(va: &Vector3<f64>, vb: &Vector3<f64>, tol: &AxisTolerance) -> bool {
+    let (na, nb) = (va.norm(), vb.norm());
+    if (na < tol.zero_norm && nb < tol.zero_norm) || (va - vb).norm() < tol.zero_norm {
+        return true;
+    }
+    na >= tol.zero_norm && nb >= tol.zero_norm && vector_angle(va, vb) <= tol.v_angle
+}
+
+/// The angle between two vectors, in [0, π].
+pub(crate) fn vector_angle(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// Whether two motions turn or slide the same way about the same axis ([`axes_agree`] on the directed motions).
+pub(crate) fn motions_agree(a: &ScrewMotion, b: &ScrewMotion, tol: &AxisTolerance) -> bool {
+    axes_agree(&a.directed().axis, &b.directed().axis, tol)
+}
+
+/// The merging tolerance for a segment of motion `a` and a step `b`: [`SegmentParams::tolerance`], with the ω
+/// (or translation-direction) angle widened for short motions whose axis is mostly hand noise.
+pub(crate) fn merge_tolerance(a: &ScrewMotion, b: &ScrewMotion, params: &SegmentParams) -> AxisTolerance {
+    let mut tol = params.tolerance;
+    let widen = |base: f64, noise: f64, size: f64| {
+        if size > 0.0 {
+            base.max((params.noise_sigmas * 6f64.sqrt() * noise / size).min(params.widened_limit))
+        } else {
+            base
+        }
+    };
+    let size = a.theta.abs().min(b.theta.abs());
+    if a.axis.is_translation() {
+        tol.translation_angle = widen(tol.translation_angle, params.position_noise, size);
+    } else {
+        tol.omega_angle = widen(tol.omega_angle, params.orientation_noise, size);
+    }
+    tol
+}
+
 /// The θ-weighted mean of axes of one kind (all rotational or all translational), renormalised.
 pub(crate) fn weighted_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis, GeomError> {
     let Some((first, _)) = axes.first() else { return Err(GeomError::Empty { what: "screw axis average" }) };
@@ -108,7 +180,7 @@ pub(crate) fn weighted_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis,
 
 /// Groups keyframes into segments (paper 2.2.1.1, the grouping stage): the motion between adjacent keyframes is
 /// merged into the running segment while its axis agrees with the segment's mean axis (a θ-weighted mean, since a
-/// short step's axis is mostly noise); angles are summed.
+/// short step's axis is mostly noise) within [`merge_tolerance`]; angles are summed.
 pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::new();
     let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
@@ -121,7 +193,11 @@ pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
             continue;
         };
         if let Some(seg) = open.as_mut()
-            && ScrewMotion::new(seg.motion.axis, 1.0).agrees_with(&step, &params.tolerance)
+            && motions_agree(
+                &ScrewMotion::new(seg.motion.axis, 1.0),
+                &step,
+                &merge_tolerance(&seg.motion, &step, params),
+            )
         {
             members.push((step.axis, step.theta));
             let axis = weighted_axis_mean(&members).unwrap_or(seg.motion.axis);
@@ -165,6 +241,9 @@ pub fn segments_needed(category: TaskCategory) -> usize {
     if category.is_pose_based() { 3 } else { 2 }
 }
 
+/// How finely a segment is searched for the functional start.
+const PROJECTION_STEPS: usize = 200;
+
 /// Distance between poses for locating the functional start on a segment: translation plus 0.1 m per radian.
 fn pose_gap(a: &Pose, b: &Pose) -> f64 {
     let (angle, dist) = pose::distance(a, b);
@@ -177,8 +256,8 @@ fn pose_gap(a: &Pose, b: &Pose) -> f64 {
 /// has no motion and every segment between is functional. Pose-Based: the contact pose is held while in contact, so
 /// `t_world_funcstart = t_world_man_start · t_world_man_goal⁻¹ · t_world_funcend`; the functional start is located
 /// on the segment path it lies closest to (the partial segment shared with the contact component), and the
-/// functional component is the rest of that segment, from the functional start, and every segment after it up to
-/// the finishing one.
+/// functional component is the rest of that segment (its axis, the remaining share of its angle: a segment of
+/// several turns cannot be recomputed from its end poses) and every segment after it up to the finishing one.
 pub fn components(
     demo: &Demonstration,
     index: usize,
@@ -204,23 +283,22 @@ pub fn components(
     } else {
         let t_world_funcstart = demo.t_world_man_start * demo.t_world_man_goal.inverse() * t_world_funcend;
         // Where on the segments between preparation and finishing the functional start lies.
-        let mut best = (f64::INFINITY, 1);
+        let mut best = (f64::INFINITY, 1, 0.0);
         for (j, seg) in segs.iter().enumerate().take(m - 1).skip(1) {
             let start = kf[seg.first_keyframe];
-            for s in 0..=50 {
-                let gap = pose_gap(&(start * seg.motion.exp_fraction(s as f64 / 50.0)), &t_world_funcstart);
+            for s in 0..=PROJECTION_STEPS {
+                let f = s as f64 / PROJECTION_STEPS as f64;
+                let gap = pose_gap(&(start * seg.motion.exp_fraction(f)), &t_world_funcstart);
                 if gap < best.0 {
-                    best = (gap, j);
+                    best = (gap, j, f);
                 }
             }
         }
-        let j = best.1;
+        let (_, j, f) = best;
         let mut functional = Vec::new();
-        let end_j = kf[segs[j].last_keyframe];
-        let (angle, dist) = pose::distance(&t_world_funcstart, &end_j);
-        if (angle >= params.negligible_angle || dist >= params.negligible_distance)
-            && let Some(rest) = step_motion(&t_world_funcstart, &end_j, params)
-        {
+        // The rest of segment j after the functional start: its own axis, the remaining share of its angle.
+        let rest = ScrewMotion::new(segs[j].motion.axis, segs[j].motion.theta * (1.0 - f));
+        if rest.rotation_angle() >= params.negligible_angle || rest.origin_path_length() >= params.negligible_distance {
             functional.push(rest);
         }
         functional.extend(segs[j + 1..m - 1].iter().map(|s| s.motion));
