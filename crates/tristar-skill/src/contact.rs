@@ -65,7 +65,8 @@ pub struct ContactParams {
     /// When two relative axes count as the same: only the angle between their directions is used (ω parts, or
     /// translation directions), up to sign. Default 10°.
     pub axis_tolerance: AxisTolerance,
-    /// The significance level of the Kolmogorov–Smirnov test: the angles are a range unless p < this. Default 0.05.
+    /// The significance level of the Kolmogorov–Smirnov test: the angles are a range unless p < this. Default 0.01:
+    /// truly uniform angles are then called discrete in 1% of skills (the code's p > 0.9 rule does so in 90%).
     pub significance: f64,
     /// A set of angles spread over less than this is never a range (rad). Default 20°.
     pub min_range_width: f64,
@@ -88,7 +89,7 @@ impl Default for ContactParams {
                 translation_angle: 10f64.to_radians(),
                 zero_norm: 0.01,
             },
-            significance: 0.05,
+            significance: 0.01,
             min_range_width: 20f64.to_radians(),
             min_test_samples: 5,
             cluster_eps: 10f64.to_radians(),

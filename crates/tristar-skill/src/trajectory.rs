@@ -34,8 +34,11 @@ pub struct SegmentParams {
     pub position_noise: f64,
     /// How many standard deviations of noise a tolerance is widened to. Default 3.
     pub noise_sigmas: f64,
-    /// The widest a widened tolerance gets (rad). Default 20°.
+    /// The widest a widened angle tolerance gets (rad). Default 20°.
     pub widened_limit: f64,
+    /// The widest the v tolerance of a rotation gets (m per rad; two v parts closer than the tolerance agree).
+    /// Default 0.05.
+    pub widened_v_limit: f64,
     /// A part of a segment left over by the contact component of a Pose-Based task is dropped when it rotates
     /// less than this (rad) ... Default 3°.
     pub negligible_angle: f64,
@@ -54,6 +57,7 @@ impl Default for SegmentParams {
             position_noise: 1e-3,
             noise_sigmas: 3.0,
             widened_limit: 20f64.to_radians(),
+            widened_v_limit: 0.05,
             negligible_angle: 3f64.to_radians(),
             negligible_distance: 5e-3,
         }
@@ -76,6 +80,7 @@ impl SegmentParams {
             self.position_noise,
             self.noise_sigmas,
             self.widened_limit,
+            self.widened_v_limit,
             self.negligible_angle,
             self.negligible_distance,
         ];
@@ -145,7 +150,8 @@ pub(crate) fn motions_agree(a: &ScrewMotion, b: &ScrewMotion, tol: &AxisToleranc
 }
 
 /// The merging tolerance for a segment of motion `a` and a step `b`: [`SegmentParams::tolerance`], with the ω
-/// (or translation-direction) angle widened for short motions whose axis is mostly hand noise.
+/// (or translation-direction) angle and the v distance widened for short motions whose axis is mostly hand
+/// noise.
 pub(crate) fn merge_tolerance(a: &ScrewMotion, b: &ScrewMotion, params: &SegmentParams) -> AxisTolerance {
     let mut tol = params.tolerance;
     let widen = |base: f64, noise: f64, size: f64| {
@@ -160,6 +166,11 @@ pub(crate) fn merge_tolerance(a: &ScrewMotion, b: &ScrewMotion, params: &Segment
         tol.translation_angle = widen(tol.translation_angle, params.position_noise, size);
     } else {
         tol.omega_angle = widen(tol.omega_angle, params.orientation_noise, size);
+        // v is the velocity of the origin per radian: position noise δ over θ makes it uncertain by √6·δ/θ.
+        if size > 0.0 {
+            let dv = params.noise_sigmas * 6f64.sqrt() * params.position_noise / size;
+            tol.zero_norm = tol.zero_norm.max(dv.min(params.widened_v_limit));
+        }
     }
     tol
 }

@@ -60,7 +60,7 @@ fn knocking_is_non_pose_based_with_a_range_of_headings() {
     let spread =
         kept.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - kept.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!((arc.width - spread).abs() < deg(2.0), "{} vs {}", arc.width.to_degrees(), spread.to_degrees());
-    assert!(skill.contact.ks_p_value.unwrap() >= 0.05);
+    assert!(skill.contact.ks_p_value.unwrap() >= 0.01);
     // The axis is the block's vertical, seen from the tool (whose z points down): ±z in the tool frame.
     assert!(skill.contact.axis.omega().z.abs() > deg(88.0).sin(), "{:?}", skill.contact.axis);
 

@@ -1,0 +1,158 @@
+//! Bad input gives typed errors that name the demonstration, the field and what was expected.
+
+mod common;
+
+use common::*;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion};
+use tristar_geom::{GeomError, Pose};
+use tristar_skill::{
+    ApplyError, ApplyParams, Demonstration, FormatError, IdField, LearnError, LearnParams, PoseField, Skill,
+    TaskCategory, TaskConfig,
+};
+
+fn learn(demos: &[Demonstration]) -> Result<Skill, LearnError> {
+    Skill::learn(demos, None, &LearnParams::default())
+}
+
+#[test]
+fn fewer_than_two_demonstrations() {
+    let (demos, _) = knocking(1, 1, None, 1.0);
+    assert_eq!(learn(&demos).unwrap_err(), LearnError::TooFewDemonstrations { found: 1 });
+    assert_eq!(learn(&[]).unwrap_err(), LearnError::TooFewDemonstrations { found: 0 });
+}
+
+#[test]
+fn mismatched_ids() {
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[2].tool = "hammer".into();
+    let err = learn(&demos).unwrap_err();
+    assert_eq!(
+        err,
+        LearnError::Mismatch {
+            index: 2,
+            field: IdField::Tool,
+            found: "hammer".into(),
+            expected: "knocking-tool".into()
+        }
+    );
+    assert!(err.to_string().contains("demonstration 2: tool is `hammer`"), "{err}");
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[3].task = "stirring".into();
+    assert!(matches!(learn(&demos).unwrap_err(), LearnError::Mismatch { index: 3, field: IdField::Task, .. }));
+}
+
+#[test]
+fn nan_and_non_orthonormal_poses() {
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[3].keyframes[2].translation.vector.y = f64::NAN;
+    let err = learn(&demos).unwrap_err();
+    assert_eq!(
+        err,
+        LearnError::InvalidPose {
+            index: 3,
+            field: PoseField::Keyframe(2),
+            source: GeomError::NonFinite { what: "translation" }
+        }
+    );
+    assert!(err.to_string().contains("demonstration 3, keyframes[2] (t_world_tool)"), "{err}");
+
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    let skewed = UnitQuaternion::new_unchecked(Quaternion::new(1.0, 0.2, 0.0, 0.0));
+    demos[1].t_world_man_goal = Pose::from_parts(Translation3::new(0.5, 0.0, 0.0), skewed);
+    let err = learn(&demos).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LearnError::InvalidPose {
+                index: 1,
+                field: PoseField::ManipulandumGoal,
+                source: GeomError::NotARotation { .. }
+            }
+        ),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn empty_and_motionless_keyframes() {
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[1].keyframes.clear();
+    assert_eq!(learn(&demos).unwrap_err(), LearnError::NoKeyframes { index: 1 });
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[2].keyframes = vec![trans(0.1, 0.2, 0.3); 5];
+    assert_eq!(learn(&demos).unwrap_err(), LearnError::NoMotion { index: 2, keyframes: 5 });
+}
+
+#[test]
+fn too_few_keyframes_for_the_category() {
+    // A knock with only a preparation (two keyframes): one segment, where preparation and finishing need two.
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[1].keyframes.truncate(2);
+    assert_eq!(
+        learn(&demos).unwrap_err(),
+        LearnError::TooFewSegments { index: 1, found: 1, needed: 2, category: TaskCategory::NonPoseBased }
+    );
+    // A push without its push: preparation and finishing only.
+    let mut demos = pushing(6, 2, 1.0);
+    let last = demos[4].keyframes.len() - 1;
+    demos[4].keyframes = vec![demos[4].keyframes[0], demos[4].keyframes[1], demos[4].keyframes[last]];
+    assert_eq!(
+        learn(&demos).unwrap_err(),
+        LearnError::TooFewSegments { index: 4, found: 2, needed: 3, category: TaskCategory::InfiniteGoal }
+    );
+}
+
+#[test]
+fn ron_versions() {
+    let (demos, _) = knocking(2, 1, None, 1.0);
+    let text = demos[0].to_ron().unwrap();
+    assert_eq!(Demonstration::from_ron(&text).unwrap(), demos[0]);
+    // Written with struct names, as a hand-edited file might be: still read.
+    let named = ron::ser::to_string_pretty(&demos[0], ron::ser::PrettyConfig::default().struct_names(true)).unwrap();
+    assert!(named.starts_with("Demonstration("), "{}", &named[..40]);
+    assert_eq!(Demonstration::from_ron(&named).unwrap(), demos[0]);
+    let future = text.replacen("version: 1", "version: 7", 1);
+    let err = Demonstration::from_ron(&future).unwrap_err();
+    assert_eq!(err, FormatError::UnsupportedVersion { what: "demonstration", found: 7, supported: 1 });
+    assert!(err.to_string().contains("format version 7 is not supported"), "{err}");
+    let none = text.replacen("version: 1,", "", 1);
+    assert_eq!(
+        Demonstration::from_ron(&none).unwrap_err(),
+        FormatError::MissingVersion { what: "demonstration", supported: 1 }
+    );
+    assert!(matches!(Demonstration::from_ron("(version: 1, task: 3)"), Err(FormatError::Parse { .. })));
+}
+
+#[test]
+fn apply_refuses_what_does_not_fit() {
+    let (demos, _) = knocking(8, 1, None, 1.0);
+    let knock = learn(&demos).unwrap();
+    let mut config = TaskConfig::at(trans(0.5, 0.0, 0.0));
+    config.circles = Some(2.0);
+    assert!(matches!(
+        knock.apply(&config, &ApplyParams::default()),
+        Err(ApplyError::InvalidParameter { name: "circles", .. })
+    ));
+    config.circles = None;
+    config.scale = Some(-1.0);
+    assert!(matches!(
+        knock.apply(&config, &ApplyParams::default()),
+        Err(ApplyError::InvalidParameter { name: "scale", .. })
+    ));
+    let mut config = TaskConfig::at(trans(0.5, 0.0, 0.0));
+    config.t_world_man_start.translation.vector.x = f64::INFINITY;
+    assert!(matches!(
+        knock.apply(&config, &ApplyParams::default()),
+        Err(ApplyError::InvalidPose { field: PoseField::ManipulandumStart, .. })
+    ));
+
+    let push = learn(&pushing(8, 2, 1.0)).unwrap();
+    let still = TaskConfig::at(trans(0.5, 0.0, 0.0));
+    assert_eq!(push.apply(&still, &ApplyParams::default()).unwrap_err(), ApplyError::NoMovingDirection);
+    let mut scaled = TaskConfig::new(trans(0.5, 0.0, 0.0), trans(0.7, 0.0, 0.0));
+    scaled.scale = Some(2.0);
+    assert!(matches!(
+        push.apply(&scaled, &ApplyParams::default()),
+        Err(ApplyError::InvalidParameter { name: "circles/scale/rotation", .. })
+    ));
+}
