@@ -91,7 +91,7 @@ fn matrix_power(a: &[f64], e_a: i32, m: usize, n: usize) -> (Vec<f64>, i32) {
     let (v, e_v) = matrix_power(a, e_a, m, n / 2);
     let b = matrix_multiply(&v, &v, m);
     let e_b = 2 * e_v;
-    let (mut v, mut e_v) = if n % 2 == 0 { (b, e_b) } else { (matrix_multiply(a, &b, m), e_a + e_b) };
+    let (mut v, mut e_v) = if n.is_multiple_of(2) { (b, e_b) } else { (matrix_multiply(a, &b, m), e_a + e_b) };
     if v[(m / 2) * m + m / 2] > 1e140 {
         v.iter_mut().for_each(|x| *x *= 1e-140);
         e_v += 140;
