@@ -117,8 +117,11 @@ pub(crate) fn least_distance(tool_points: &[Point3<f64>], man_cloud: &Cloud, t_m
 
 /// The touch adjustment of a Pose-Based contact pose (paper 2.2.2.2): how far to slide the tool along the unit
 /// world direction `direction` (m, negative = back) so that its contact points come to `target` of the
-/// manipulandum, approaching from `search` behind. Swept every millimetre, then refined by bisection to 0.01 mm.
-/// `None` when the tool already touches at `search` behind, or never comes that close within `search` ahead.
+/// manipulandum, approaching from `search` behind.
+///
+/// Sphere tracing: the least distance changes by at most the slide, so sliding by (distance − target) never passes
+/// the first touch; it stops within 0.01 mm of it. `None` when the tool is already that close at `search` behind,
+/// or never comes that close within `search` ahead.
 pub(crate) fn touch_offset(
     tool_contact: &[Point3<f64>],
     man_cloud: &Cloud,
@@ -133,23 +136,19 @@ pub(crate) fn touch_offset(
         let moved = Translation3::from(direction * s) * t_world_tool;
         least_distance(tool_contact, man_cloud, &(t_man_world * moved))
     };
-    let step = 1e-3;
-    let steps = (2.0 * search / step).ceil() as usize;
-    if at(-search) <= target {
+    let mut s = -search;
+    if at(s) <= target {
         return None;
     }
-    let mut lo = -search;
-    for k in 1..=steps {
-        let s = -search + k as f64 * step;
-        if at(s) <= target {
-            let mut hi = s;
-            while hi - lo > 1e-5 {
-                let mid = 0.5 * (lo + hi);
-                if at(mid) <= target { hi = mid } else { lo = mid }
-            }
-            return Some(hi);
+    for _ in 0..10_000 {
+        let gap = at(s) - target;
+        if gap <= 1e-5 {
+            return Some(s);
         }
-        lo = s;
+        s += gap.max(1e-5);
+        if s > search {
+            return None;
+        }
     }
     None
 }
@@ -195,6 +194,18 @@ mod tests {
         let t_world_man = Pose::translation(0.3, 0.2, 0.0);
         let s = touch_offset(&tool, &cloud, &t_world_man, &t_world_tool, &-Vector3::z(), 0.001, 0.05).unwrap();
         assert!((s - 0.019).abs() < 2e-5, "{s}");
+        // Sliding further would not find the first touch: from 5 cm back it is found again.
+        let again = touch_offset(
+            &tool,
+            &cloud,
+            &t_world_man,
+            &(Translation3::new(0.0, 0.0, 0.01) * t_world_tool),
+            &-Vector3::z(),
+            0.001,
+            0.05,
+        )
+        .unwrap();
+        assert!((again - 0.029).abs() < 2e-5, "{again}");
         // Already through the plate when pulled 5 cm back upwards? No: pulled back it is 7 cm away.
         assert!(touch_offset(&tool, &cloud, &t_world_man, &t_world_tool, &Vector3::x(), 0.001, 0.05).is_none());
     }
