@@ -215,6 +215,16 @@ pub enum FormatError {
         /// The version this build reads.
         supported: u32,
     },
+    /// The file parses but holds a value that is not valid (a non-unit quaternion, a NaN).
+    #[error("{what}: {field}: {problem}")]
+    Invalid {
+        /// The type being read.
+        what: &'static str,
+        /// The field.
+        field: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// The value could not be written.
     #[error("{what}: could not be written as RON: {message}")]
     Write {

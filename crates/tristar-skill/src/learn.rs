@@ -117,6 +117,13 @@ impl Skill {
             }
         }
         params.segment.check()?;
+        let t = &params.taxonomy;
+        if ![t.still_translation, t.still_rotation, t.goal_tolerance.omega_angle, t.goal_tolerance.v_angle]
+            .iter()
+            .all(|x| x.is_finite() && *x >= 0.0)
+        {
+            return Err(LearnError::InvalidParameter { name: "taxonomy", expected: "finite thresholds >= 0" });
+        }
         params.contact.check()?;
         if !(params.gravity.iter().all(|x| x.is_finite()) && params.gravity.norm() > 1e-9) {
             return Err(LearnError::InvalidParameter { name: "gravity", expected: "a finite non-zero direction" });
@@ -200,9 +207,56 @@ impl Skill {
         })
     }
 
-    /// Reads a skill from RON, refusing an unknown format version.
+    /// Reads a skill from RON, refusing an unknown format version and any pose that is not a valid pose.
     pub fn from_ron(text: &str) -> Result<Self, FormatError> {
-        format::from_ron(text, "skill")
+        let mut skill: Skill = format::from_ron(text, "skill")?;
+        let check = |field: &'static str, t: &Pose| {
+            tristar_geom::pose::validated(t).map_err(|e| FormatError::Invalid {
+                what: "skill",
+                field,
+                problem: e.to_string(),
+            })
+        };
+        let tpl = &mut skill.template;
+        tpl.t_funcstart_prepstart = check("template.t_funcstart_prepstart", &tpl.t_funcstart_prepstart)?;
+        tpl.t_funcstart_prepend = check("template.t_funcstart_prepend", &tpl.t_funcstart_prepend)?;
+        tpl.t_funcend_finend = check("template.t_funcend_finend", &tpl.t_funcend_finend)?;
+        skill.contact.t_tool_man_origin = check("contact.t_tool_man_origin", &skill.contact.t_tool_man_origin)?;
+        let finite = |x: &f64| x.is_finite();
+        if !tpl.functional.iter().all(|m| m.theta.is_finite()) {
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "template.functional",
+                problem: "a NaN angle".into(),
+            });
+        }
+        if !(skill.gravity.iter().all(finite) && skill.gravity.norm() > 1e-9) {
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "gravity",
+                problem: "not a finite non-zero direction".into(),
+            });
+        }
+        if let Some(g) = &skill.geometry
+            && g.check().is_err()
+        {
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "geometry",
+                problem: "empty or non-finite points".into(),
+            });
+        }
+        if let (Some(g), Some(a)) = (&skill.geometry, &skill.contact_areas)
+            && (a.tool.iter().any(|&i| i >= g.tool_points.len())
+                || a.manipulandum.iter().any(|&i| i >= g.manipulandum_points.len()))
+        {
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "contact_areas",
+                problem: "an index past the point set".into(),
+            });
+        }
+        Ok(skill)
     }
 
     /// Writes the skill as pretty RON.

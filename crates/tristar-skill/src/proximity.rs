@@ -185,6 +185,33 @@ mod tests {
     }
 
     #[test]
+    fn container_case_takes_the_tool_points_inside() {
+        // An open 10 cm box (bottom and two walls sampled) and a tool mostly inside it: the container case.
+        let mut bowl = grid(-0.05, 0.05, 20);
+        for p in grid(0.0, 0.05, 20) {
+            bowl.push(Point3::new(p.z - 0.05, p.x, p.y));
+            bowl.push(Point3::new(p.z + 0.05, p.x, p.y));
+        }
+        let cloud = Cloud::new(&bowl).unwrap();
+        // The tool: a 1 cm square rod along its z axis, 10 cm long, its tip 3 cm below the box's centre: 80% of it is
+        // inside the box.
+        let mut tool = Vec::new();
+        for k in 0..=100 {
+            for (x, y) in [(-0.005, -0.005), (-0.005, 0.005), (0.005, -0.005), (0.005, 0.005)] {
+                tool.push(Point3::new(x, y, 0.001 * k as f64));
+            }
+        }
+        let t_man_tool = Pose::translation(0.0, 0.0, -0.03);
+        let (t, m, _) = contact_area(&tool, &bowl, &cloud, &t_man_tool.inverse(), &ProximityParams::default());
+        let inside: Vec<usize> = (0..tool.len()).filter(|&i| (t_man_tool * tool[i]).z <= 0.05 + 1e-12).collect();
+        assert_eq!(inside.len(), 4 * 81);
+        assert_eq!(t, inside);
+        // The box's contact points: d_min is the 2 cm from the tip to the bottom, so the bottom points within
+        // 1.2 · 2 cm of the rod; the walls are 4.5 cm away.
+        assert!(!m.is_empty() && m.iter().all(|&i| bowl[i].z < -0.049), "{}", m.len());
+    }
+
+    #[test]
     fn touch_slides_the_tool_onto_the_manipulandum() {
         let tool = grid(0.0, 0.01, 10);
         let man = grid(0.0, 0.05, 50);

@@ -124,6 +124,16 @@ fn ron_versions() {
 }
 
 #[test]
+fn a_skill_file_with_a_bad_pose_is_refused() {
+    let (demos, _) = knocking(6, 1, None, 1.0);
+    let skill = learn(&demos).unwrap();
+    let mut bad = skill.clone();
+    bad.contact.t_tool_man_origin.rotation = UnitQuaternion::new_unchecked(Quaternion::new(2.0, 0.0, 0.0, 0.0));
+    let err = Skill::from_ron(&bad.to_ron().unwrap()).unwrap_err();
+    assert!(matches!(err, FormatError::Invalid { field: "contact.t_tool_man_origin", .. }), "{err:?}");
+}
+
+#[test]
 fn apply_refuses_what_does_not_fit() {
     let (demos, _) = knocking(8, 1, None, 1.0);
     let knock = learn(&demos).unwrap();
