@@ -1,5 +1,5 @@
 //! Learning contact poses (paper 2.1.2, 2.2.1.2): the class of equivalent manipulandum poses in the tool frame,
-//! {exp([S_cp] θ) · t_tool_man_origin : θ ∈ {θ}}, and the goal-based frame of Infinite-Goal tasks.
+//! {exp(\[S_cp\] θ) · t_tool_man_origin : θ ∈ {θ}}, and the goal-based frame of Infinite-Goal tasks.
 
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};

@@ -191,7 +191,8 @@ pub(crate) fn weighted_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis,
 
 /// Groups keyframes into segments (paper 2.2.1.1, the grouping stage): the motion between adjacent keyframes is
 /// merged into the running segment while its axis agrees with the segment's mean axis (a θ-weighted mean, since a
-/// short step's axis is mostly noise) within [`merge_tolerance`]; angles are summed.
+/// short step's axis is mostly noise) within a tolerance widened for the hand noise of short steps
+/// ([`SegmentParams::orientation_noise`]); angles are summed.
 pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::new();
     let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
