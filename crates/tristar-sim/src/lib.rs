@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod evaluate;
+pub mod letter;
 pub mod objects;
 pub mod task;
 pub mod world;
