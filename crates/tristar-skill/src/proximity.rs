@@ -100,10 +100,19 @@ pub(crate) fn contact_area(
         let r = (params.factor * d_min).max(params.tool_min_distance);
         (0..tool_points.len()).filter(|&i| dist[i] < r).collect()
     };
-    let man: Vec<usize> = match Cloud::new(&tool.iter().map(|&i| tool_in_man[i]).collect::<Vec<_>>()) {
+    let contact_points: Vec<Point3<f64>> = tool.iter().map(|&i| tool_in_man[i]).collect();
+    let man: Vec<usize> = match Cloud::new(&contact_points) {
         Some(contact) if !tool.is_empty() => {
             let r = (params.factor * d_min).max(params.manipulandum_min_distance);
-            (0..man_points.len()).filter(|&i| contact.nearest(&man_points[i]).0 < r).collect()
+            // Only points in the contact set's box, grown by r, can be within r of it.
+            let (lo, hi) = aabb(contact_points.iter().copied());
+            let (lo, hi) = (lo.add_scalar(-r), hi.add_scalar(r));
+            (0..man_points.len())
+                .filter(|&i| {
+                    let p = man_points[i].coords;
+                    (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]) && contact.nearest(&man_points[i]).0 < r
+                })
+                .collect()
         }
         _ => Vec::new(),
     };

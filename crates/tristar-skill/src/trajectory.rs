@@ -3,6 +3,8 @@
 //!
 //! Every screw motion here is in the **body frame** of the pose where it begins: `t_world_b = t_world_a * exp([S] θ)`.
 
+use std::f64::consts::TAU;
+
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use tristar_geom::{AxisTolerance, GeomError, Pose, ScrewAxis, ScrewMotion, pose, pose_mean, screw_motion_mean};
@@ -192,7 +194,8 @@ pub(crate) fn weighted_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis,
 /// Groups keyframes into segments (paper 2.2.1.1, the grouping stage): the motion between adjacent keyframes is
 /// merged into the running segment while its axis agrees with the segment's mean axis (a θ-weighted mean, since a
 /// short step's axis is mostly noise) within a tolerance widened for the hand noise of short steps
-/// ([`SegmentParams::orientation_noise`]); angles are summed.
+/// ([`SegmentParams::orientation_noise`]); angles are summed. Segments below the negligible thresholds are folded
+/// into their neighbour.
 pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::new();
     let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
@@ -224,6 +227,36 @@ pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
         open = Some(Segment { first_keyframe: k, last_keyframe: k + 1, motion: step });
     }
     out.extend(open);
+    absorb_negligible(out, params)
+}
+
+/// Folds segments that move less than the negligible thresholds (a last short step after a long motion, the hand
+/// settling) into the segment before them (the first one into the one after it): they are noise, and would
+/// otherwise count as a segment of their own.
+fn absorb_negligible(segs: Vec<Segment>, params: &SegmentParams) -> Vec<Segment> {
+    let negligible = |s: &Segment| {
+        s.motion.rotation_angle() < params.negligible_angle
+            && s.motion.origin_path_length() < params.negligible_distance
+    };
+    if segs.len() < 2 {
+        return segs;
+    }
+    let mut out: Vec<Segment> = Vec::with_capacity(segs.len());
+    let mut pending_first: Option<usize> = None;
+    for seg in segs {
+        if negligible(&seg) {
+            match out.last_mut() {
+                Some(prev) => prev.last_keyframe = seg.last_keyframe,
+                None => pending_first = Some(pending_first.unwrap_or(seg.first_keyframe)),
+            }
+            continue;
+        }
+        let mut seg = seg;
+        if let Some(first) = pending_first.take() {
+            seg.first_keyframe = first;
+        }
+        out.push(seg);
+    }
     out
 }
 
@@ -298,8 +331,10 @@ pub fn components(
         let mut best = (f64::INFINITY, 1, 0.0);
         for (j, seg) in segs.iter().enumerate().take(m - 1).skip(1) {
             let start = kf[seg.first_keyframe];
+            // Past the first turn of a segment of several, the tool's pose repeats: look within the first turn.
+            let reach = if seg.motion.rotation_angle() > TAU { TAU / seg.motion.rotation_angle() } else { 1.0 };
             for s in 0..=PROJECTION_STEPS {
-                let f = s as f64 / PROJECTION_STEPS as f64;
+                let f = reach * s as f64 / PROJECTION_STEPS as f64;
                 let gap = pose_gap(&(start * seg.motion.exp_fraction(f)), &t_world_funcstart);
                 if gap < best.0 {
                     best = (gap, j, f);

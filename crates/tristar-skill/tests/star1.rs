@@ -230,6 +230,19 @@ fn screw_driving_is_finite_goal_with_two_blade_angles() {
 }
 
 #[test]
+fn a_screw_demonstration_with_another_goal_axis_is_excluded() {
+    let (mut demos, _) = screw_driving(12, 8, 1.0);
+    // Demonstration 3's screw was perceived tilted 30° at the goal: its goal screw is off the common axis.
+    demos[3].t_world_man_goal *= rx(deg(30.0));
+    let skill = Skill::learn(&demos, None, &LearnParams::default()).unwrap();
+    assert_eq!(skill.category, TaskCategory::FiniteGoal);
+    assert_eq!(skill.report.taxonomy.outliers, vec![3]);
+    assert!(skill.report.excluded.iter().any(|e| e.index == 3 && e.stage == "taxonomy"));
+    assert!(!skill.report.template_from.contains(&3) && !skill.report.contact_from.contains(&3));
+    assert_eq!(skill.report.template_from.len(), 11, "{:?}", skill.report.excluded);
+}
+
+#[test]
 fn writing_scales_and_rotates_the_letter() {
     let (demos, letters) = writing(20, 6, Some(4), 1.0);
     let skill = Skill::learn(&demos, None, &LearnParams::default()).unwrap();
@@ -271,6 +284,11 @@ fn writing_scales_and_rotates_the_letter() {
     let expected_top = turn * Vector3::new(0.0, 0.04, 0.0) * 1.5;
     assert!((top - expected_top).norm() < 3.0 * MM, "top {top:?} vs {expected_top:?}");
     assert!(f.iter().all(|w| tip(&w.t_world_tool).z.abs() < 2.0 * MM));
+    // Sampled every millimetre / degree at most.
+    for w in f.windows(2) {
+        let (ang, dist) = pose::distance(&w[0].t_world_tool, &w[1].t_world_tool);
+        assert!(ang <= deg(1.0) + 1e-9 && dist <= 1.0 * MM + 1e-9, "{ang} {dist}");
+    }
 }
 
 #[test]
