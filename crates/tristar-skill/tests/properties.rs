@@ -86,3 +86,72 @@ fn every_task_is_learned_across_seeds() {
         assert!(s.report.excluded.len() <= 2, "writing {seed}: {:?}", s.report.excluded);
     }
 }
+
+/// Application at new configurations, over many seeds: the worst errors against the generator stay bounded.
+#[test]
+fn application_errors_across_seeds() {
+    use std::f64::consts::{PI, TAU};
+    use tristar_geom::pose::distance;
+    use tristar_skill::{ApplyParams, Component, TaskConfig};
+    let params = LearnParams::default();
+    let apply = ApplyParams::default();
+    let ends = |c: &tristar_skill::Candidate| {
+        let f = c.trajectory.component(Component::Functional);
+        (f[0].t_world_tool, f[f.len() - 1].t_world_tool)
+    };
+    let mut worst = [(0.0f64, 0.0f64); 4];
+    let mut note = |k: usize, (a, d): (f64, f64)| worst[k] = (worst[k].0.max(a), worst[k].1.max(d));
+    for seed in 200..210 {
+        let mut r = rng(seed + 1000);
+        // Pushing: start and end against the generator.
+        let skill = Skill::learn(&pushing(20, seed, 1.0), None, &params).unwrap();
+        let start = on_table(&mut r);
+        let d = Vector3::new(0.15, -0.1, 0.0);
+        let goal = Translation3::from(d) * start;
+        let c = &skill.apply(&tristar_skill::TaskConfig::new(start, goal), &apply).unwrap()[0];
+        let truth = push_frame(&start, &d) * push_contact();
+        let (s, e) = ends(c);
+        note(0, distance(&s, &truth));
+        note(0, distance(&e, &(Translation3::from(d) * truth)));
+        // Screw-driving: the end against the goal-implied pose.
+        let (screw, _) = screw_driving(20, seed, 1.0);
+        let skill = Skill::learn(&screw, None, &params).unwrap();
+        let man = on_table(&mut r) * trans(0.0, 0.0, 0.03);
+        let goal = man * screw_motion(2.7 * TAU);
+        for c in skill.apply(&TaskConfig::new(man, goal), &apply).unwrap() {
+            let (s, e) = ends(&c);
+            note(1, distance(&e, &(goal * man.inverse() * s)));
+        }
+        // Knocking: every candidate's strike end is 5 cm below its start, straight down the block's vertical.
+        let (knock, _) = knocking(20, seed, None, 1.0);
+        let skill = Skill::learn(&knock, None, &params).unwrap();
+        let block = on_table(&mut r);
+        for c in skill.apply(&TaskConfig::at(block), &apply).unwrap().iter().step_by(10) {
+            let (s, e) = ends(c);
+            let drop = s.translation.vector - e.translation.vector;
+            note(2, (drop.angle(&Vector3::z()), (drop.norm() - KNOCK_STRIKE).abs()));
+        }
+        // Writing at scale 0.8, rotated −20°: the letter's end.
+        let (write, letters) = writing(20, seed, None, 1.0);
+        let skill = Skill::learn(&write, None, &params).unwrap();
+        let board = on_table(&mut r);
+        let config = TaskConfig { scale: Some(0.8), rotation: Some(-20f64.to_radians()), ..TaskConfig::at(board) };
+        let c = &skill.apply(&config, &apply).unwrap()[0];
+        let letter = board * (write[0].t_world_man_start.inverse() * letters[0]);
+        let (s, e) = ends(c);
+        let tip = |p: &Pose| (letter.inverse() * nalgebra::Point3::from(p.translation.vector)).coords;
+        let expected = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -20f64.to_radians())
+            * Vector3::new(0.015, 0.0, 0.0)
+            * 0.8;
+        note(3, (0.0, (tip(&e) - tip(&s) - expected).norm()));
+        let _ = PI;
+    }
+    let names = ["pushing start/end", "screw end vs goal", "knocking strike", "writing letter end"];
+    for (n, w) in names.iter().zip(&worst) {
+        println!("{n}: worst {:.2}° {:.2} mm", w.0.to_degrees(), w.1 * 1e3);
+    }
+    assert!(worst[0].0 < 1.5f64.to_radians() && worst[0].1 < 3e-3, "pushing {:?}", worst[0]);
+    assert!(worst[1].0 < 1f64.to_radians() && worst[1].1 < 2.5e-3, "screw {:?}", worst[1]);
+    assert!(worst[2].0 < 2f64.to_radians() && worst[2].1 < 1e-3, "knocking {:?}", worst[2]);
+    assert!(worst[3].1 < 3e-3, "writing {:?}", worst[3]);
+}
