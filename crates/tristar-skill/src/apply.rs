@@ -258,3 +258,43 @@ impl Skill {
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tristar_geom::ScrewAxis;
+
+    #[test]
+    fn finite_goal_angle_of_a_translation_is_its_projection() {
+        let learned = ScrewMotion::new(ScrewAxis::translation(&Vector3::z()).unwrap(), 0.02);
+        let target = Pose::translation(0.001, -0.002, 0.035);
+        assert!((finite_goal_theta(&learned, &target) - 0.035).abs() < 1e-15);
+    }
+
+    #[test]
+    fn finite_goal_angle_counts_turns_from_the_depth() {
+        // A helix of 3 mm per turn; the goal: 3.3 turns. Its rotation alone says 0.3 turn (mod 1).
+        let pitch = 0.003 / TAU;
+        let axis = ScrewAxis::rotation(&Point3::origin(), &Vector3::z(), pitch).unwrap();
+        let learned = ScrewMotion::new(axis, 2.0 * TAU);
+        let target = ScrewMotion::new(axis, 3.3 * TAU).exp();
+        assert!((finite_goal_theta(&learned, &target) - 3.3 * TAU).abs() < 1e-9);
+        // Backwards too: −1.6 turns.
+        let target = ScrewMotion::new(axis, -1.6 * TAU).exp();
+        assert!((finite_goal_theta(&learned, &target) + 1.6 * TAU).abs() < 1e-9);
+        // Depth off by 1 mm (a third of a turn) still picks the right turn.
+        let target = Pose::translation(0.0, 0.0, 0.001) * ScrewMotion::new(axis, 3.3 * TAU).exp();
+        assert!((finite_goal_theta(&learned, &target) - 3.3 * TAU).abs() < 1e-9);
+    }
+
+    #[test]
+    fn finite_goal_angle_without_pitch_stays_near_the_demonstrated_turn() {
+        // A scoop-like rotation about an offset axis, no pitch: the turn nearest the learned angle.
+        let axis = ScrewAxis::rotation(&Point3::new(0.05, 0.0, 0.0), &Vector3::y(), 0.0).unwrap();
+        let learned = ScrewMotion::new(axis, 1.2);
+        let target = ScrewMotion::new(axis, 1.5).exp();
+        assert!((finite_goal_theta(&learned, &target) - 1.5).abs() < 1e-12);
+        let target = ScrewMotion::new(axis, -0.4).exp();
+        assert!((finite_goal_theta(&learned, &target) + 0.4).abs() < 1e-12);
+    }
+}

@@ -325,3 +325,38 @@ fn classify_angles(
     }
     (ContactAngles::Discrete(means), p_value)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn goal_based_frame_is_right_handed_with_z_along_gravity() {
+        let start = Pose::translation(0.5, 0.2, 0.0) * Pose::rotation(Vector3::z() * 1.0);
+        let goal = nalgebra::Translation3::new(0.0, 0.2, 0.0) * start;
+        let g = -Vector3::z();
+        let f = goal_based_frame(&start, &goal, &g).unwrap();
+        let r = f.rotation.to_rotation_matrix();
+        assert!((r * Vector3::x() - Vector3::y()).norm() < 1e-12, "x along the push");
+        assert!((r * Vector3::z() - g).norm() < 1e-12, "z along gravity");
+        assert!((r.matrix().determinant() - 1.0).abs() < 1e-12);
+        assert_eq!(f.translation, start.translation);
+        // Pushed straight down: the fallback keeps a right-handed frame with x down.
+        let down = nalgebra::Translation3::new(0.0, 0.0, -0.1) * start;
+        let f = goal_based_frame(&start, &down, &g).unwrap();
+        let r = f.rotation.to_rotation_matrix();
+        assert!((r * Vector3::x() - g).norm() < 1e-12);
+        assert!((r.matrix().determinant() - 1.0).abs() < 1e-12);
+        // Turning in place has no moving direction.
+        assert!(goal_based_frame(&start, &(start * Pose::rotation(Vector3::z() * 0.5)), &g).is_none());
+    }
+
+    #[test]
+    fn twist_angle_is_exact_at_half_a_turn() {
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI - 1e-9);
+        assert!((twist_angle(&q, &Vector3::z()).abs() - std::f64::consts::PI).abs() < 1e-8);
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -0.7);
+        assert!((twist_angle(&q, &Vector3::z()) + 0.7).abs() < 1e-12);
+        assert!((twist_angle(&q, &-Vector3::z()) - 0.7).abs() < 1e-12);
+    }
+}

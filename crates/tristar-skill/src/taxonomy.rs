@@ -135,3 +135,28 @@ pub fn categorize(demos: &[Demonstration], params: &TaxonomyParams) -> Categoriz
         outliers,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Point3, Vector3};
+    use std::f64::consts::TAU;
+
+    #[test]
+    fn goals_of_many_turns_lie_on_one_line() {
+        // A coarse lead screw (2 cm per radian) driven 1.3 and 3.7 turns: the logarithms wrap to opposite ω, and
+        // their v parts (pitch parts, d/θ along the axis) no longer match the reversed axis; yet it is one line.
+        let axis = ScrewAxis::rotation(&Point3::origin(), &-Vector3::z(), 0.02).unwrap();
+        let a = ScrewMotion::log(&ScrewMotion::new(axis, 1.3 * TAU).exp()).unwrap().axis;
+        let b = ScrewMotion::log(&ScrewMotion::new(axis, 3.7 * TAU).exp()).unwrap().axis;
+        assert!(a.omega().dot(b.omega()) < 0.0, "the logs wrap to opposite ω");
+        let tol = AxisTolerance::default();
+        assert!(!a.agrees_with(&b, &tol) && !a.agrees_with(&b.reversed(), &tol));
+        assert!(same_goal_line(&a, &b, &tol));
+        // A parallel line 5 cm away is another goal.
+        let c = ScrewAxis::rotation(&Point3::new(0.05, 0.0, 0.0), &-Vector3::z(), 0.0).unwrap();
+        assert!(!same_goal_line(&a, &c, &tol));
+        let x = ScrewAxis::translation(&Vector3::x()).unwrap();
+        assert!(!same_goal_line(&a, &x, &tol) && same_goal_line(&x, &x, &tol));
+    }
+}

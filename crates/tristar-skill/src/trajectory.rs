@@ -464,3 +464,48 @@ pub fn learn_template(
         kept.iter().map(|(i, _)| *i).collect(),
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Point3, UnitQuaternion};
+
+    #[test]
+    fn a_circle_in_eight_steps_is_one_segment_of_two_pi() {
+        let axis = ScrewAxis::rotation(&Point3::new(0.04, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
+        let start = Pose::translation(0.5, 0.1, 0.2);
+        let mut kf: Vec<Pose> =
+            (0..=8).map(|k| ScrewMotion::new(axis, TAU * k as f64 / 8.0).apply_body(&start)).collect();
+        // Then a straight lift, and a repeated keyframe in between.
+        let top = kf[8] * Pose::translation(0.0, 0.0, 0.1);
+        kf.push(kf[8]);
+        kf.push(top);
+        let segs = segments(&kf, &SegmentParams::default());
+        assert_eq!(segs.len(), 2);
+        assert_eq!((segs[0].first_keyframe, segs[0].last_keyframe), (0, 9));
+        assert!((segs[0].motion.theta - TAU).abs() < 1e-9);
+        assert!((segs[0].motion.axis.to_vector() - axis.to_vector()).norm() < 1e-9);
+        assert!(segs[1].motion.axis.is_translation() && (segs[1].motion.theta - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_small_rotation_with_a_move_is_a_translation() {
+        let a = Pose::identity();
+        let wobble = UnitQuaternion::from_scaled_axis(Vector3::new(0.02, 0.0, 0.0)); // 1.1°
+        let b = Pose::from_parts(nalgebra::Translation3::new(0.0, 0.03, 0.0), wobble);
+        let m = step_motion(&a, &b, &SegmentParams::default()).unwrap();
+        assert!(m.axis.is_translation());
+        assert!((m.theta - 0.03).abs() < 1e-15);
+        assert!(step_motion(&a, &Pose::translation(0.0005, 0.0, 0.0), &SegmentParams::default()).is_none());
+    }
+
+    #[test]
+    fn v_parts_near_the_zero_threshold_agree() {
+        let tol = AxisTolerance::default();
+        let r = |radius: f64| ScrewAxis::rotation(&Point3::new(radius, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
+        // |v| = 0.0099 and 0.0101: tristar-geom's rule says no, the absolute rule says yes.
+        assert!(!r(0.0099).agrees_with(&r(0.0101), &tol));
+        assert!(axes_agree(&r(0.0099), &r(0.0101), &tol));
+        assert!(!axes_agree(&r(0.0099), &r(-0.0101), &tol));
+    }
+}
