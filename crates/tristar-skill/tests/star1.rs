@@ -96,7 +96,17 @@ fn knocking_is_non_pose_based_with_a_range_of_headings() {
 #[test]
 fn stirring_repeats_the_circle_the_requested_number_of_times() {
     let demos = stirring(20, 2, 1.0);
-    let skill = Skill::learn(&demos, None, &LearnParams::default()).unwrap();
+    let geometry = stirring_geometry();
+    let skill = Skill::learn(&demos, Some(&geometry), &LearnParams::default()).unwrap();
+    // The contact area: the spatula's blade near its tip, and the bowl's floor under the stirring circle.
+    let areas = skill.contact_areas.as_ref().unwrap();
+    assert!(!areas.tool.is_empty() && areas.tool.iter().all(|&i| geometry.tool_points[i].z > -0.015), "{areas:?}");
+    assert!(!areas.manipulandum.is_empty());
+    assert!(areas.manipulandum.iter().all(|&i| {
+        let p = geometry.manipulandum_points[i];
+        let r = (p.x * p.x + p.y * p.y).sqrt();
+        (r - STIR_RADIUS).abs() < 0.025 && p.z < 0.03
+    }));
     assert_eq!(skill.category, TaskCategory::NonPoseBased);
     assert_eq!(skill.template.functional.len(), 1);
     let circle = skill.template.functional[0];

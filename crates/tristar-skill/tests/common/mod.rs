@@ -325,3 +325,27 @@ pub fn writing(n: usize, seed: u64, bad: Option<usize>, noise: f64) -> (Vec<Demo
         .collect();
     (demos, letters)
 }
+
+/// A spatula (blade 3 cm up from its tip, handle to 25 cm, the tool's z pointing down to the tip) and a
+/// hemispherical bowl of radius 8 cm standing on its frame's origin.
+pub fn stirring_geometry() -> ObjectGeometry {
+    let mut tool_points = Vec::new();
+    for k in 0..=30 {
+        for x in [-0.01, 0.0, 0.01] {
+            tool_points.push(Point3::new(x, 0.0, -0.001 * k as f64));
+        }
+    }
+    for k in 1..=55 {
+        tool_points.push(Point3::new(0.0, 0.0, -0.03 - 0.004 * k as f64));
+    }
+    let mut manipulandum_points = Vec::new();
+    for i in 0..=30 {
+        let polar = std::f64::consts::FRAC_PI_2 * i as f64 / 30.0;
+        for j in 0..72 {
+            let az = TAU * j as f64 / 72.0;
+            let r = 0.08 * polar.sin();
+            manipulandum_points.push(Point3::new(r * az.cos(), r * az.sin(), 0.08 - 0.08 * polar.cos()));
+        }
+    }
+    ObjectGeometry { tool_points, manipulandum_points }
+}
