@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
 
 use crate::error::ModelError;
-use crate::fk::Xf;
+use crate::fk::{X4, Xf};
 
 /// The kind of a movable joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -93,6 +93,9 @@ pub struct Chain {
     pub(crate) fast_prismatic: Vec<bool>,
     /// From the last internal frame (or the base) to the tip.
     pub(crate) fast_tip: Xf,
+    /// The same constants as 4x4 homogeneous columns, for the vectorised (FMA) path.
+    pub(crate) fast_origins4: Vec<X4>,
+    pub(crate) fast_tip4: X4,
     /// Per link: from its joint's internal frame (or the base) to the link.
     pub(crate) fast_links: Vec<Xf>,
 }
@@ -525,7 +528,22 @@ impl Chain {
             })
             .collect();
         let fast_prismatic = joints.iter().map(|j| j.kind == JointKind::Prismatic).collect();
-        Chain { robot_name, base, tip, joints, links, t_last_tip, fast_origins, fast_prismatic, fast_tip, fast_links }
+        let fast_origins4 = fast_origins.iter().map(X4::from_xf).collect();
+        let fast_tip4 = X4::from_xf(&fast_tip);
+        Chain {
+            robot_name,
+            base,
+            tip,
+            joints,
+            links,
+            t_last_tip,
+            fast_origins,
+            fast_prismatic,
+            fast_tip,
+            fast_links,
+            fast_origins4,
+            fast_tip4,
+        }
     }
 
     /// The URDF robot name.

@@ -79,6 +79,87 @@ impl Xf {
     }
 }
 
+/// A rigid transform as four homogeneous columns of four (x, y, z, w), 32-byte aligned: the layout of the
+/// vectorised path, where each column of a product is four 4-wide fused multiply-adds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct X4 {
+    pub c: [[f64; 4]; 4],
+}
+
+impl X4 {
+    pub const IDENTITY: X4 =
+        X4 { c: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]] };
+
+    pub fn from_xf(x: &Xf) -> X4 {
+        let r = &x.r;
+        X4 {
+            c: [
+                [r[(0, 0)], r[(1, 0)], r[(2, 0)], 0.0],
+                [r[(0, 1)], r[(1, 1)], r[(2, 1)], 0.0],
+                [r[(0, 2)], r[(1, 2)], r[(2, 2)], 0.0],
+                [x.p.x, x.p.y, x.p.z, 1.0],
+            ],
+        }
+    }
+
+    pub fn to_xf(self) -> Xf {
+        let c = &self.c;
+        Xf {
+            r: Matrix3::new(c[0][0], c[1][0], c[2][0], c[0][1], c[1][1], c[2][1], c[0][2], c[1][2], c[2][2]),
+            p: Vector3::new(c[3][0], c[3][1], c[3][2]),
+        }
+    }
+}
+
+/// Sine and cosine of up to 8 values at once, lane by lane without branches (vectorises under AVX2): the same
+/// reduction and polynomials as [`sin_cos`]; lanes with |x| >= 1e5 or NaN are redone with `f64::sin_cos`.
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // the published Cephes constants, digit for digit
+pub(crate) fn sin_cos_lanes(x: &[f64; 8]) -> ([f64; 8], [f64; 8]) {
+    const P1: f64 = 1.570_796_251_296_997_070_31;
+    const P2: f64 = 7.549_789_415_861_596_353_36e-8;
+    const P3: f64 = 5.390_302_858_158_119_052_90e-15;
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let mut s = [0.0; 8];
+    let mut c = [0.0; 8];
+    for i in 0..8 {
+        let xi = x[i];
+        let k = (xi * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT;
+        let r = (-k).mul_add(P3, (-k).mul_add(P2, (-k).mul_add(P1, xi)));
+        let z = r * r;
+        let ps = (((((1.589_623_015_765_465_680_60e-10f64).mul_add(z, -2.505_074_776_285_780_728_66e-8))
+            .mul_add(z, 2.755_731_362_138_572_452_13e-6))
+        .mul_add(z, -1.984_126_982_958_953_859_96e-4))
+        .mul_add(z, 8.333_333_333_322_118_588_78e-3))
+        .mul_add(z, -1.666_666_666_666_663_072_95e-1);
+        let sr = (r * z).mul_add(ps, r);
+        let pc = (((((-1.135_853_652_138_768_173_00e-11f64).mul_add(z, 2.087_570_084_197_473_167_78e-9))
+            .mul_add(z, -2.755_731_417_929_673_881_12e-7))
+        .mul_add(z, 2.480_158_728_885_170_453_48e-5))
+        .mul_add(z, -1.388_888_888_887_305_641_16e-3))
+        .mul_add(z, 4.166_666_666_666_659_292_18e-2);
+        let cr = (z * z).mul_add(pc, (-0.5f64).mul_add(z, 1.0));
+        // quadrant in floating point: q = k mod 4 in {0, 1, 2, 3}
+        let q = k - 4.0 * (k * 0.25).floor();
+        let half = (q * 0.5).floor(); // 0 for q = 0, 1; 1 for q = 2, 3
+        let swap = q - 2.0 * half; // 1 for odd quadrants
+        let q1 = q + 1.0 - 4.0 * ((q + 1.0) * 0.25).floor();
+        let sign_a = 1.0 - 2.0 * half;
+        let sign_b = 1.0 - 2.0 * (q1 * 0.5).floor();
+        let a = swap * cr + (1.0 - swap) * sr;
+        let b = swap * sr + (1.0 - swap) * cr;
+        s[i] = sign_a * a;
+        c[i] = sign_b * b;
+    }
+    for i in 0..8 {
+        if x[i].is_nan() || x[i].abs() >= 1e5 {
+            (s[i], c[i]) = x[i].sin_cos();
+        }
+    }
+    (s, c)
+}
+
 /// Sine and cosine together: Cody–Waite reduction by π/2 (three-part constant) and the Cephes minimax
 /// polynomials on [-π/4, π/4]; within 1 ulp or so of `f64::sin_cos` for |x| < 1e5 (falls back to it beyond) and
 /// several times faster than calling `sin` and `cos` separately.
@@ -161,17 +242,77 @@ impl Chain {
     #[inline]
     pub(crate) fn fk_xf(&self, q: &[f64]) -> Xf {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports FMA (checked on the line above), the only feature fk_xf_fma enables.
+        if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports FMA and AVX2 (checked on the line above), the features fk_xf_fma enables.
             return unsafe { self.fk_xf_fma(q) };
         }
         self.fk_xf_g::<false>(q)
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
+    #[target_feature(enable = "fma,avx2")]
     fn fk_xf_fma(&self, q: &[f64]) -> Xf {
-        self.fk_xf_g::<true>(q)
+        if self.fast_origins4.len().min(q.len()) > 8 {
+            return self.fk_xf_g::<true>(q);
+        }
+        self.sweep_avx(q, |_, _, _| {})
+    }
+
+    /// The vectorised sweep over the joints (at most 8): the running product as four 4-wide columns, each joint's
+    /// `(acc O_i) Rz(q_i)` in 16 vector operations with the sines and cosines of all joints computed up front.
+    /// `frame(i, z, p)` sees each joint's internal frame (axis `z` and origin `p` in the base frame).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma,avx2")]
+    #[inline]
+    pub(crate) fn sweep_avx(&self, q: &[f64], mut frame: impl FnMut(usize, [f64; 4], [f64; 4])) -> Xf {
+        use std::arch::x86_64::{
+            __m256d, _mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
+            _mm256_storeu_pd,
+        };
+        let n = self.fast_origins4.len().min(q.len()).min(8);
+        let mut xs = [0.0; 8];
+        xs[..n].copy_from_slice(&q[..n]);
+        let (sines, cosines) = sin_cos_lanes(&xs);
+        let load = |col: &[f64; 4]| -> __m256d {
+            // SAFETY: `col` is a valid, readable [f64; 4]; the unaligned load has no alignment requirement.
+            unsafe { _mm256_loadu_pd(col.as_ptr()) }
+        };
+        let store = |v: __m256d| -> [f64; 4] {
+            let mut out = [0.0; 4];
+            // SAFETY: `out` is a valid, writable [f64; 4]; the unaligned store has no alignment requirement.
+            unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) };
+            out
+        };
+        // acc * O, broadcasting O's entries (constants) from memory; O's row 3 is (0, 0, 0, 1)
+        let times = |acc: &[__m256d; 4], o: &X4| -> [__m256d; 4] {
+            let col = |oj: &[f64; 4], last: bool| {
+                let v = if last {
+                    _mm256_fmadd_pd(acc[2], _mm256_set1_pd(oj[2]), acc[3])
+                } else {
+                    _mm256_mul_pd(acc[2], _mm256_set1_pd(oj[2]))
+                };
+                let v = _mm256_fmadd_pd(acc[1], _mm256_set1_pd(oj[1]), v);
+                _mm256_fmadd_pd(acc[0], _mm256_set1_pd(oj[0]), v)
+            };
+            [col(&o.c[0], false), col(&o.c[1], false), col(&o.c[2], false), col(&o.c[3], true)]
+        };
+        let id = X4::IDENTITY;
+        let mut acc = [load(&id.c[0]), load(&id.c[1]), load(&id.c[2]), load(&id.c[3])];
+        for i in 0..n {
+            let p = times(&acc, &self.fast_origins4[i]);
+            if self.fast_prismatic[i] {
+                acc = [p[0], p[1], p[2], _mm256_fmadd_pd(p[2], _mm256_set1_pd(q[i]), p[3])];
+            } else {
+                let (s, c) = (_mm256_set1_pd(sines[i]), _mm256_set1_pd(cosines[i]));
+                // (acc O) Rz: column 0 = c p0 + s p1, column 1 = c p1 - s p0
+                let c0 = _mm256_fmadd_pd(p[1], s, _mm256_mul_pd(p[0], c));
+                let c1 = _mm256_fnmadd_pd(p[0], s, _mm256_mul_pd(p[1], c));
+                acc = [c0, c1, p[2], p[3]];
+            }
+            frame(i, store(acc[2]), store(acc[3]));
+        }
+        let t = times(&acc, &self.fast_tip4);
+        X4 { c: [store(t[0]), store(t[1]), store(t[2]), store(t[3])] }.to_xf()
     }
 
     #[inline(always)]
@@ -297,6 +438,23 @@ mod tests {
         let (s, c) = sin_cos(1e7);
         assert_eq!((s, c), 1e7f64.sin_cos());
         assert!(sin_cos(f64::NAN).0.is_nan());
+        // the lane version
+        let mut worst: f64 = 0.0;
+        let mut x = -50.0;
+        while x < 50.0 {
+            let xs: [f64; 8] = std::array::from_fn(|i| x + i as f64 * 0.37);
+            let (s, c) = sin_cos_lanes(&xs);
+            for i in 0..8 {
+                worst = worst.max((s[i] - xs[i].sin()).abs()).max((c[i] - xs[i].cos()).abs());
+            }
+            x += 0.0131;
+        }
+        assert!(worst < 5e-16, "lanes: worst error {worst:e}");
+        let (s, c) = sin_cos_lanes(&[1e7, f64::NAN, 0.0, -0.0, 3.0, -3.0, 1e-300, 2e5]);
+        assert_eq!((s[0], c[0]), 1e7f64.sin_cos());
+        assert!(s[1].is_nan() && c[1].is_nan());
+        assert_eq!((s[7], c[7]), 2e5f64.sin_cos());
+        assert!((s[4] - 3f64.sin()).abs() < 1e-16 && (c[5] - (-3f64).cos()).abs() < 1e-16);
     }
 
     #[test]
@@ -308,6 +466,13 @@ mod tests {
             let a = chain.fk_xf_g::<false>(&q);
             let b = chain.fk_xf_g::<true>(&q);
             assert!((a.p - b.p).amax() < 1e-14 && (a.r - b.r).amax() < 1e-14);
+            let c = chain.fk_xf(&q); // the dispatched (vectorised when available) path
+            assert!((a.p - c.p).amax() < 1e-14 && (a.r - c.r).amax() < 1e-14);
+            let mut j1 = nalgebra::Matrix6xX::zeros(6);
+            let mut j2 = nalgebra::Matrix6xX::zeros(6);
+            let t1 = chain.jacobian_xf_into(&q, crate::JacobianFrame::Space, &mut j1);
+            chain.jacobian_portable_into(&q, &mut j2);
+            assert!((j1 - j2).amax() < 1e-14 && (t1.p - a.p).amax() < 1e-14);
         }
     }
 }

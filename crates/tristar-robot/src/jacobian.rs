@@ -31,17 +31,38 @@ impl Chain {
     #[inline]
     pub(crate) fn jacobian_space_xf(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports FMA (checked on the line above), the only feature the function enables.
+        if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports FMA and AVX2 (checked on the line above), the features the function enables.
             return unsafe { self.jacobian_space_xf_fma(q, j) };
         }
         self.jacobian_space_xf_g::<false>(q, j)
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
+    #[target_feature(enable = "fma,avx2")]
     fn jacobian_space_xf_fma(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
-        self.jacobian_space_xf_g::<true>(q, j)
+        if self.fast_origins.len().min(q.len()) > 8 {
+            return self.jacobian_space_xf_g::<true>(q, j);
+        }
+        let prismatic = &self.fast_prismatic;
+        self.sweep_avx(q, |i, z, p| {
+            let z = Vector3::new(z[0], z[1], z[2]);
+            let mut col = j.column_mut(i);
+            if prismatic[i] {
+                col.fixed_rows_mut::<3>(0).fill(0.0);
+                col.fixed_rows_mut::<3>(3).copy_from(&z);
+            } else {
+                let v = Vector3::new(p[0], p[1], p[2]).cross(&z);
+                col.fixed_rows_mut::<3>(0).copy_from(&z);
+                col.fixed_rows_mut::<3>(3).copy_from(&v);
+            }
+        })
+    }
+
+    /// The portable (non-FMA) space Jacobian, for comparing the code paths in tests.
+    #[cfg(test)]
+    pub(crate) fn jacobian_portable_into(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
+        self.jacobian_space_xf_g::<false>(q, j)
     }
 
     #[inline(always)]
