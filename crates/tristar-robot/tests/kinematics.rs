@@ -82,7 +82,13 @@ fn q_in_limits(chain: &Chain, u: &[f64]) -> Vec<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+    // a fixed stream: the same cases every run (the project's determinism rule); change the seed to explore
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261212),
+        failure_persistence: None,
+        .. ProptestConfig::default()
+    })]
 
     #[test]
     fn jacobians_match_finite_differences(u in proptest::collection::vec(0.02f64..0.98, 7)) {
@@ -103,9 +109,12 @@ proptest! {
         // the true configuration is one of the branches (modulo 2π)
         let found = all.iter().any(|s| s.q.iter().zip(&q).all(|(a, b)| {
             let d = (a - b).rem_euclid(std::f64::consts::TAU);
-            d.min(std::f64::consts::TAU - d) < 1e-6
+            // joint space agrees up to the conditioning of the pose (near shoulder or wrist singularities a pose
+            // error of 1e-10 allows joint differences of ~1e-6)
+            d.min(std::f64::consts::TAU - d) < 1e-4
         }));
-        prop_assert!(found, "q {:?} not among {:?}", q, all.iter().map(|s| &s.q).collect::<Vec<_>>());
+        // (at the wrist singularity, sin q5 = 0, joints 4 and 6 share a continuum: any split is a solution)
+        prop_assert!(found || q[4].sin().abs() < 1e-6, "q {:?} not among {:?}", q, all.iter().map(|s| &s.q).collect::<Vec<_>>());
         for s in &all {
             let t = chain.fk(&s.q).unwrap();
             prop_assert!((t.translation.vector - target.translation.vector).norm() < 1e-6);

@@ -249,7 +249,9 @@ impl UrKinematics {
             for th5 in [base5, -base5] {
                 let s5 = th5.sin();
                 let w = r.transpose() * z1;
-                let th6 = if s5.abs() > 1e-10 { (-w.y / s5).atan2(w.x / s5) } else { hint6 };
+                // at (or within rounding of) the wrist singularity θ6 is free: take the hint; a θ5 below 1e-7 left
+                // over is absorbed by θ4 and removed by the caller's polish
+                let th6 = if s5.abs() > 1e-7 { (-w.y / s5).atan2(w.x / s5) } else { hint6 };
                 // T04 = T06 * Rz(th6)^-1 * A5^-1, A5 = Rz(th5) Tz(d5) Rx(-pi/2)
                 let a6inv = Xf { r: rz(-th6), p: Vector3::zeros() };
                 let a5 = Xf { r: rz(th5) * rx(-PI / 2.0), p: Vector3::new(0.0, 0.0, d5) };
