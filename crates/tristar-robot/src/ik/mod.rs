@@ -256,9 +256,17 @@ impl IkSolver {
             return Ok(full);
         }
         // position + tool axis (as many equations as joints), each hit carried on to the full pose
-        numeric
+        let partial = numeric
             .solve_goal_then(target, seed, IkGoal::PositionAndAxis { axis }, restarts, true)
-            .map_err(|b| IkError::Unreachable { best: Box::new(b) })
+            .map_err(|b| IkError::Unreachable { best: Box::new(b) })?;
+        if partial.reaches_pose() {
+            return Ok(partial);
+        }
+        // the full pose may still be reachable on a branch the axis descents did not visit
+        match numeric.solve_goal(target, seed, IkGoal::Pose, restarts) {
+            Ok(full) => Ok(full),
+            Err(_) => Ok(partial),
+        }
     }
 
     /// Several distinct solutions: every closed-form branch for UR-family chains (up to 8, nearest the seed
