@@ -481,8 +481,9 @@ impl Chain {
         Ok(Chain::assemble(robot.name.clone(), base.to_string(), tip.to_string(), joints, links, t_last_tip))
     }
 
-    /// Builds a chain directly from joints (base to tip), links and the tip pose in the last joint's child frame.
-    /// Axes are normalised; use this for chains that do not come from a URDF. Links may be empty.
+    /// Builds a chain directly from joints (base to tip), links and the tip pose in the last joint's child frame,
+    /// for chains that do not come from a URDF. Links may be empty. Refused (naming the joint or link): a zero or
+    /// non-finite axis, non-finite origins, `lower > upper` or NaN limits, a link after a joint that does not exist.
     pub fn from_parts(
         name: &str,
         base: &str,
@@ -490,12 +491,52 @@ impl Chain {
         mut joints: Vec<Joint>,
         links: Vec<Link>,
         t_last_tip: Pose,
-    ) -> Chain {
+    ) -> Result<Chain, ModelError> {
+        let bad = |item: &'static str, name: &str, field: &'static str, value: String, expected: &'static str| {
+            ModelError::BadNumber {
+                source_name: "chain parts".to_string(),
+                item,
+                name: name.to_string(),
+                field,
+                value,
+                expected,
+            }
+        };
+        let finite_pose = |t: &Pose| t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite());
         for j in &mut joints {
             let n = j.axis.norm();
-            j.axis = if n > 0.0 { j.axis / n } else { Vector3::z() };
+            if !(n.is_finite() && n > 1e-9) {
+                return Err(bad("joint", &j.name, "axis xyz", format!("{:?}", j.axis), "a finite, non-zero direction"));
+            }
+            j.axis /= n;
+            if !finite_pose(&j.t_prev_joint) {
+                return Err(bad("joint", &j.name, "origin", format!("{:?}", j.t_prev_joint), "finite numbers"));
+            }
+            if j.lower.is_nan() || j.upper.is_nan() || j.lower > j.upper {
+                return Err(bad(
+                    "joint",
+                    &j.name,
+                    "limit lower/upper",
+                    format!("{} / {}", j.lower, j.upper),
+                    "lower <= upper",
+                ));
+            }
         }
-        Chain::assemble(name.to_string(), base.to_string(), tip.to_string(), joints, links, t_last_tip)
+        for l in &links {
+            if l.after_joint.is_some_and(|i| i >= joints.len()) || !finite_pose(&l.t_joint_link) {
+                return Err(bad(
+                    "link",
+                    &l.name,
+                    "after_joint / t_joint_link",
+                    format!("{:?}", l.after_joint),
+                    "the index of an existing joint and a finite pose",
+                ));
+            }
+        }
+        if !finite_pose(&t_last_tip) {
+            return Err(bad("link", tip, "t_last_tip", format!("{t_last_tip:?}"), "finite numbers"));
+        }
+        Ok(Chain::assemble(name.to_string(), base.to_string(), tip.to_string(), joints, links, t_last_tip))
     }
 
     fn assemble(

@@ -197,3 +197,32 @@ fn continuous_joints_have_no_limits() {
     assert_eq!(c.joints()[1].lower, f64::NEG_INFINITY);
     assert!(c.within_limits(&[0.0, 100.0], 0.0));
 }
+
+#[test]
+fn chains_from_parts_are_checked() {
+    use tristar_geom::Pose;
+    use tristar_robot::{Joint, JointKind, Link};
+    let joint = |axis: Vector3<f64>, lower: f64| Joint {
+        name: "j".into(),
+        kind: JointKind::Revolute,
+        axis,
+        t_prev_joint: Pose::translation(0.0, 0.0, 0.1),
+        lower,
+        upper: 1.0,
+        velocity: 1.0,
+        child_link: "l".into(),
+    };
+    let c =
+        Chain::from_parts("t", "b", "tip", vec![joint(Vector3::new(0.0, 2.0, 0.0), -1.0)], vec![], Pose::identity())
+            .unwrap();
+    assert_eq!(c.joints()[0].axis, Vector3::y(), "axes are normalised");
+    let e =
+        Chain::from_parts("t", "b", "tip", vec![joint(Vector3::zeros(), -1.0)], vec![], Pose::identity()).unwrap_err();
+    assert!(matches!(e, ModelError::BadNumber { field: "axis xyz", .. }), "{e}");
+    let e = Chain::from_parts("t", "b", "tip", vec![joint(Vector3::z(), 2.0)], vec![], Pose::identity()).unwrap_err();
+    assert!(matches!(e, ModelError::BadNumber { field: "limit lower/upper", .. }), "{e}");
+    let link = Link { name: "x".into(), after_joint: Some(3), t_joint_link: Pose::identity(), collision: vec![] };
+    let e =
+        Chain::from_parts("t", "b", "tip", vec![joint(Vector3::z(), -1.0)], vec![link], Pose::identity()).unwrap_err();
+    assert!(matches!(&e, ModelError::BadNumber { name, .. } if name == "x"), "{e}");
+}

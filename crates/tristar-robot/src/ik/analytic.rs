@@ -351,7 +351,7 @@ mod tests {
         let (d, a, al) = prev;
         let tip = Pose::from_parts(Translation3::new(a, 0.0, d), UnitQuaternion::from_euler_angles(al, 0.0, 0.0))
             * Pose::translation(0.01, -0.02, 0.15); // a tool offset the solver must carry
-        Chain::from_parts("dh", "base", "tip", joints, Vec::new(), tip)
+        Chain::from_parts("dh", "base", "tip", joints, Vec::new(), tip).expect("valid test chain")
     }
 
     const H: f64 = PI / 2.0;
