@@ -16,7 +16,11 @@
 //! 5. otherwise as much of the other components as possible is executed: the preparation and contact poses are
 //!    tracked backwards from the functional start and the finishing poses forwards from its end, and each stops
 //!    at its first failing pose; what is cut is reported ([`Cut`]). The robot moves from the current configuration
-//!    straight (in joint space) to the first executed pose.
+//!    straight (in joint space) to the first executed pose; that transition is not collision-checked here (it is
+//!    a free move for a motion planner).
+//!
+//! Arms with fewer than 6 joints may execute waypoints with position and tool axis only (see
+//! [`PathOptions::accept_position_and_axis`]); each [`ExecutedWaypoint`] carries its orientation residual.
 
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
@@ -74,6 +78,9 @@ pub struct ExecutedWaypoint {
     pub t_base_ee: Pose,
     /// Joint values.
     pub q: Vec<f64>,
+    /// Angle between the reached and the wanted end-effector orientation (rad): zero up to the IK tolerance,
+    /// except where an arm with fewer than 6 joints reached only position and tool axis.
+    pub orientation_error: f64,
 }
 
 /// Part of a component that was not executed.
@@ -365,6 +372,7 @@ pub fn plan_execution(
             waypoint: dense[*k].waypoint,
             t_base_ee: dense[*k].pose,
             q: q.clone(),
+            orientation_error: chain.fk(q).map(|t| t.rotation.angle_to(&dense[*k].pose.rotation)).unwrap_or(f64::NAN),
         })
         .collect();
     Ok(ExecutionPlan { candidate, waypoints, joint_motion: plan.motion, cuts, reports })

@@ -301,6 +301,7 @@ fn youbot_executes_with_position_and_axis() {
         let za = t.rotation * Vector3::z();
         let zb = w.t_base_ee.rotation * Vector3::z();
         assert!(za.dot(&zb) > 1.0 - 1e-9, "tool axis kept");
+        assert!((w.orientation_error - t.rotation.angle_to(&w.t_base_ee.rotation)).abs() < 1e-9);
     }
 }
 
