@@ -252,3 +252,29 @@ fn same_query_same_answer() {
     let b = IkSolver::new(chain).solve(&target, &[0.0; 7]).unwrap();
     assert_eq!(a.q, b.q);
 }
+
+#[test]
+fn success_rates_on_random_reachable_targets() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
+    // UR5e, as in the peers' benchmark: q ~ U(-π, π), closed form with checks, from zero
+    let chain = ur5e();
+    let solver = IkSolver::new(chain.clone());
+    let mut ok = 0;
+    for _ in 0..500 {
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)).collect();
+        let t = chain.fk(&q).unwrap();
+        ok += solver.solve(&t, &[0.0; 6]).is_ok_and(|s| s.position_error < 1e-6 && s.orientation_error < 1e-6) as usize;
+    }
+    assert!(ok >= 498, "UR5e closed form: {ok} of 500");
+    // Baxter, numerical from zero
+    let chain = baxter();
+    let solver = IkSolver::new(chain.clone());
+    let mut ok = 0;
+    for _ in 0..200 {
+        let q: Vec<f64> = chain.joints().iter().map(|j| rng.random_range(j.lower..j.upper)).collect();
+        let t = chain.fk(&q).unwrap();
+        ok += solver.solve(&t, &[0.0; 7]).is_ok_and(|s| s.position_error < 1e-6 && s.orientation_error < 1e-6) as usize;
+    }
+    assert!(ok >= 198, "Baxter numerical: {ok} of 200");
+}
