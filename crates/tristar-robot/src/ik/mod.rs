@@ -290,18 +290,10 @@ impl IkSolver {
         for k in 1..8u64 {
             opts.rng_seed = self.options.rng_seed.wrapping_add(k.wrapping_mul(0x9e37_79b9_7f4a_7c15));
             let numeric = NumericIk::new(&self.chain, opts.clone());
-            let mut rng_seed_q = seed.to_vec();
-            // start from a random configuration rather than the seed
-            {
-                use rand::{Rng, SeedableRng};
-                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.rng_seed);
-                for (v, j) in rng_seed_q.iter_mut().zip(self.chain.joints()) {
-                    let lo = if j.lower.is_finite() { j.lower } else { -std::f64::consts::PI };
-                    let hi = if j.upper.is_finite() { j.upper } else { std::f64::consts::PI };
-                    *v = rng.random_range(lo..=hi);
-                }
-            }
-            if let Ok(s) = numeric.solve_goal(&target, &rng_seed_q, first.goal, 3)
+            // start from a random configuration of this stream rather than the seed
+            let mut start = seed.to_vec();
+            numeric.random_q(&mut rand::SeedableRng::seed_from_u64(opts.rng_seed), &mut start);
+            if let Ok(s) = numeric.solve_goal(&target, &start, first.goal, 3)
                 && !out.iter().any(|o| distance(&o.q, &s.q) < 1e-4)
             {
                 out.push(s);

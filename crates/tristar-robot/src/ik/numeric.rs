@@ -84,7 +84,8 @@ impl<'c> NumericIk<'c> {
         }
     }
 
-    fn random_q(&self, rng: &mut ChaCha8Rng, out: &mut [f64]) {
+    /// Fills `out` with a configuration drawn uniformly within the limits ([-π, π] for unlimited joints).
+    pub(crate) fn random_q(&self, rng: &mut ChaCha8Rng, out: &mut [f64]) {
         for (v, j) in out.iter_mut().zip(self.chain.joints()) {
             let lo = if j.lower.is_finite() { j.lower } else { -std::f64::consts::PI };
             let hi = if j.upper.is_finite() { j.upper } else { std::f64::consts::PI };
