@@ -1,17 +1,20 @@
 //! `cargo xtask`: the project's chores as a Rust program, so nothing needs a shell script.
 //!
 //! - `cargo xtask scenarios`: the end-to-end regression scenarios against `fixtures/golden/`.
+//! - `cargo xtask gen-demos`: regenerate the teacher's demonstrations in `fixtures/demos/`.
 //! - `cargo xtask gen-objects`: regenerate the object meshes and sidecars of `models/objects/`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod gen_demos;
 mod gen_objects;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("scenarios") => scenarios(),
+        Some("gen-demos") => report(gen_demos::run(&project_root().join("fixtures/demos"))),
         Some("gen-objects") => report(gen_objects::run(&project_root().join("models/objects"))),
         Some("help") | Some("--help") | Some("-h") | None => {
             print_help();
@@ -30,6 +33,7 @@ fn print_help() {
         "cargo xtask <task>\n\n\
          tasks:\n  \
          scenarios    run the end-to-end regression scenarios (Star 1, 2, 3) against fixtures/golden/\n  \
+         gen-demos    regenerate fixtures/demos/ (20 teacher demonstrations per task)\n  \
          gen-objects  regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim"
     );
 }

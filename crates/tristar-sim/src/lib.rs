@@ -9,6 +9,7 @@ pub mod evaluate;
 pub mod letter;
 pub mod objects;
 pub mod task;
+pub mod teacher;
 pub mod world;
 
 pub use task::Task;

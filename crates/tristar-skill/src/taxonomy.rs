@@ -98,6 +98,19 @@ pub fn same_goal_line(a: &ScrewAxis, b: &ScrewAxis, tol: &AxisTolerance) -> bool
     }
 }
 
+/// The screw axis of a goal in the manipulandum frame. A goal that turns less than
+/// [`TaxonomyParams::still_rotation`] is a pure translation: its rotation is perception noise, and the log of a
+/// noisy near-translation is a rotation about a line far away in a random direction, which would scatter goals that
+/// are one straight move (a scooped object lifted from any side) over many clusters.
+fn goal_axis(t_start_goal: &Pose, params: &TaxonomyParams) -> Option<ScrewAxis> {
+    let (angle, _) = pose::distance(&Pose::identity(), t_start_goal);
+    if angle < params.still_rotation {
+        ScrewAxis::translation(&t_start_goal.translation.vector).ok()
+    } else {
+        ScrewMotion::log(t_start_goal).map(|m| m.axis)
+    }
+}
+
 /// Infers the category of a task from its (validated) demonstrations (paper 2.2.1).
 ///
 /// Non-Pose-Based when no demonstration moves its manipulandum ([`TaxonomyParams::still_translation`],
@@ -116,9 +129,7 @@ pub fn categorize(demos: &[Demonstration], params: &TaxonomyParams) -> Categoriz
     }
     let axes: Vec<Option<ScrewAxis>> = demos
         .iter()
-        .map(|d| {
-            ScrewMotion::log(&goal_in_manipulandum_frame(&d.t_world_man_start, &d.t_world_man_goal)).map(|m| m.axis)
-        })
+        .map(|d| goal_axis(&goal_in_manipulandum_frame(&d.t_world_man_start, &d.t_world_man_goal), params))
         .collect();
     let labels = dbscan(demos.len(), params.min_cluster, |i, j| match (&axes[i], &axes[j]) {
         (Some(a), Some(b)) => moved[i] && moved[j] && same_goal_line(a, b, &params.goal_tolerance),
