@@ -9,11 +9,14 @@ use std::process::ExitCode;
 
 mod gen_demos;
 mod gen_objects;
+mod scenarios;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("scenarios") => scenarios(),
+        Some("scenarios") => {
+            report(scenarios::Options::parse(&args[1..]).and_then(|o| scenarios::run(&project_root(), &o)))
+        }
         Some("gen-demos") => report(gen_demos::run(&project_root().join("fixtures/demos"))),
         Some("gen-objects") => report(gen_objects::run(&project_root().join("models/objects"))),
         Some("help") | Some("--help") | Some("-h") | None => {
@@ -32,19 +35,10 @@ fn print_help() {
     println!(
         "cargo xtask <task>\n\n\
          tasks:\n  \
-         scenarios    run the end-to-end regression scenarios (Star 1, 2, 3) against fixtures/golden/\n  \
+         scenarios    the Star 1 scenario matrix against fixtures/golden/ [--update-golden] [--trials N] [--task NAME]\n  \
          gen-demos    regenerate fixtures/demos/ (20 teacher demonstrations per task)\n  \
          gen-objects  regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim"
     );
-}
-
-fn scenarios() -> ExitCode {
-    println!(
-        "tristar scenarios: no scenario exists yet.\n\
-         The simulation, the seven task evaluators and the scenario matrix of docs/ARCHITECTURE.md arrive with \
-         issue 6 (Star 1), issue 7 (Star 2) and issue 8 (Star 3). Nothing was run and nothing was compared."
-    );
-    ExitCode::SUCCESS
 }
 
 /// The workspace root: the parent of this crate's directory.

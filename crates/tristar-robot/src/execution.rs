@@ -227,12 +227,31 @@ fn plan_candidate(
     let mut first_failure: Option<(usize, FailureReason)> = None;
     let mut best: Option<CandidatePlan> = None;
     let strict = PathOptions { bound_first_step: true, ..opts.path.clone() };
+    let chain = solver.chain();
     for start in starts.iter().take(opts.max_start_solutions.max(1)) {
         if !opts.path.accept_position_and_axis && !start.reaches_pose() {
             continue;
         }
-        // functional component in full, from this start
-        let functional = plan_path(solver, collision, &poses[f0..=f1], &start.q, &strict);
+        // The functional component in full, from this start; if it runs into a limit, from the same configuration
+        // with the last joint a turn further either way (a joint with more than one turn of range reaches the same
+        // pose at q and q ± 2π, and a tool that turns, as in stirring or screw-driving, needs the right one).
+        let mut functional = plan_path(solver, collision, &poses[f0..=f1], &start.q, &strict);
+        if functional.failure.is_some()
+            && let Some(last) = chain.dof().checked_sub(1)
+        {
+            for shift in [std::f64::consts::TAU, -std::f64::consts::TAU] {
+                let mut q = start.q.clone();
+                q[last] += shift;
+                if !chain.joints()[last].within_limits(q[last], 1e-9) {
+                    continue;
+                }
+                let retry = plan_path(solver, collision, &poses[f0..=f1], &q, &strict);
+                if retry.failure.is_none() {
+                    functional = retry;
+                    break;
+                }
+            }
+        }
         if let Some(f) = &functional.failure {
             if first_failure.is_none() {
                 first_failure = Some((f0 + f.index, f.reason.clone()));

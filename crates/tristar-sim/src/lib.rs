@@ -8,6 +8,8 @@
 pub mod evaluate;
 pub mod letter;
 pub mod objects;
+pub mod report;
+pub mod scenario;
 pub mod task;
 pub mod teacher;
 pub mod world;

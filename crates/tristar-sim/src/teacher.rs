@@ -213,7 +213,9 @@ impl Teacher<'_> {
         let above = shifted(&start, &(up * rng.random_range(0.14..0.2)));
         let prep_start = wander(&above, rng, 0.05, 0.08, 15f64.to_radians());
         // The stir: turns about the container's axis, keyframes every 60-120°.
-        let circles = rng.random_range(2..=3) as f64;
+        // One or one and a half circles: an arm holding the tool rigidly turns its last joint once per circle, and a
+        // UR5e's wrist has two turns of range in all.
+        let circles = if rng.random_bool(0.5) { 1.0 } else { 1.5 };
         let axis = Unit::new_normalize(up);
         let mut keyframes = vec![prep_start, start];
         let total = circles * TAU;
@@ -385,8 +387,9 @@ impl Teacher<'_> {
         let engaged = place_point(r, &tip.point, &slot_world);
         let hover = shifted(&engaged, &(axis * rng.random_range(0.02..0.04)));
         let prep_start = wander(&shifted(&hover, &(axis * 0.08)), rng, 0.04, 0.05, 15f64.to_radians());
-        // Drive 1-2.5 turns, clockwise seen from above, advancing 1.5 mm per turn; keyframes every 90-180°.
-        let turns = rng.random_range(1.0..2.5);
+        // Drive half a turn to a turn and a half (what a wrist can turn without regrasping), clockwise seen from
+        // above, advancing 1.5 mm per turn; keyframes every 90-180°.
+        let turns = rng.random_range(0.5..1.5);
         let lead = 1.5e-3;
         let drive = |angle: f64| {
             let advance = Pose::from_parts(Translation3::from(-axis * lead * angle / TAU), UnitQuaternion::identity());

@@ -80,3 +80,16 @@ pub struct Outcome {
     /// The task's figures.
     pub metrics: BTreeMap<String, f64>,
 }
+
+/// Why an evaluation could not be made. (Placeholder until the evaluators land.)
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// Not written yet.
+    #[error("no evaluator for {0} yet")]
+    Missing(Task),
+}
+
+/// Scores a trial. (Placeholder until the evaluators land.)
+pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
+    Err(EvalError::Missing(trial.task))
+}
