@@ -71,12 +71,27 @@ fn alignment_signs(axes: &[ScrewAxis]) -> Vec<f64> {
 /// The average screw axis: each axis first flipped onto the side of the first one (an axis and its reverse are
 /// the same line), then the 6-vectors averaged, then the mean renormalised (which the authors' code forgot).
 pub fn screw_axis_mean(axes: &[ScrewAxis]) -> Result<ScrewAxis, GeomError> {
+    let weighted: Vec<_> = axes.iter().map(|&s| (s, 1.0)).collect();
+    weighted_screw_axis_mean(&weighted)
+}
+
+/// The weighted average screw axis (as [`screw_axis_mean`], each 6-vector weighted, e.g. by its segment's angle).
+/// Weights must be finite and non-negative with a positive sum.
+pub fn weighted_screw_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis, GeomError> {
     if axes.is_empty() {
         return Err(GeomError::Empty { what: "screw axis average" });
     }
-    let signs = alignment_signs(axes);
-    let sum: Vector6<f64> = axes.iter().zip(&signs).map(|(s, k)| s.to_vector() * *k).sum();
-    ScrewAxis::from_vector(&(sum / axes.len() as f64)).map_err(|e| match e {
+    if axes.iter().any(|(_, w)| !(w.is_finite() && *w >= 0.0)) {
+        return Err(GeomError::InvalidParameter { name: "weight", expected: "a finite weight >= 0" });
+    }
+    let total: f64 = axes.iter().map(|(_, w)| w).sum();
+    if total <= 0.0 {
+        return Err(GeomError::InvalidParameter { name: "weight", expected: "weights with a positive sum" });
+    }
+    let plain: Vec<ScrewAxis> = axes.iter().map(|(s, _)| *s).collect();
+    let signs = alignment_signs(&plain);
+    let sum: Vector6<f64> = axes.iter().zip(&signs).map(|((s, w), k)| s.to_vector() * (*k * w)).sum();
+    ScrewAxis::from_vector(&(sum / total)).map_err(|e| match e {
         GeomError::ZeroScrew => GeomError::Degenerate { what: "screw axis average" },
         other => other,
     })
@@ -138,6 +153,15 @@ mod tests {
         let m = screw_axis_mean(&[s1, s2]).unwrap();
         assert_relative_eq!(m.omega().norm(), 1.0, epsilon = 1e-15);
         assert_relative_eq!(*m.omega(), Vector3::z(), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn weighted_screw_axis_mean_leans_to_the_heavy_axis() {
+        let a = ScrewAxis::rotation(&Point3::origin(), &Vector3::z(), 0.0).unwrap();
+        let b = ScrewAxis::rotation(&Point3::origin(), &Vector3::x(), 0.0).unwrap();
+        let m = weighted_screw_axis_mean(&[(a, 3.0), (b, 1.0)]).unwrap();
+        assert_relative_eq!(*m.omega(), Vector3::new(1.0, 0.0, 3.0).normalize(), epsilon = 1e-15);
+        assert!(weighted_screw_axis_mean(&[(a, 0.0)]).is_err());
     }
 
     #[test]

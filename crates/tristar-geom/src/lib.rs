@@ -59,7 +59,9 @@ pub mod se3;
 pub mod so3;
 
 pub use angle::AngleArc;
-pub use average::{pose_mean, rotation_mean, screw_axis_mean, screw_motion_mean, weighted_rotation_mean};
+pub use average::{
+    pose_mean, rotation_mean, screw_axis_mean, screw_motion_mean, weighted_rotation_mean, weighted_screw_axis_mean,
+};
 pub use error::GeomError;
 pub use interpolation::{InterpolationStep, interpolate};
 pub use pose::Pose;

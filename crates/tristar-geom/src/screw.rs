@@ -54,6 +54,11 @@ impl TryFrom<RawScrewAxis> for ScrewAxis {
                 expected: "a normalised axis: |omega| = 1, or omega = 0 and |v| = 1",
             });
         }
+        // An axis that is already normalised to rounding is kept bit for bit, so files round-trip exactly.
+        let exact = |n: f64| (n - 1.0).abs() <= 4.0 * f64::EPSILON;
+        if (wn > NORM_TOLERANCE && exact(wn)) || (wn == 0.0 && exact(vn)) {
+            return Ok(ScrewAxis { omega, v });
+        }
         ScrewAxis::new(omega, v)
     }
 }
@@ -165,9 +170,9 @@ impl ScrewAxis {
 
     /// Whether two axes agree within `tol`, as the paper's merging of adjacent segments needs (2.1.2).
     ///
-    /// Rotational axes agree when their ω parts are within `tol.omega_angle` and their v parts are within
-    /// `tol.v_angle`, a v shorter than `tol.zero_norm` counting as zero (two zero v's agree, a zero and a non-zero
-    /// one do not). Pure translations agree when their directions are within `tol.translation_angle`. The test is
+    /// Rotational axes agree when their ω parts are within `tol.omega_angle` and their v parts are either closer
+    /// than `tol.zero_norm` as vectors, or both at least `tol.zero_norm` long and within `tol.v_angle` of each
+    /// other (a zero and a long v do not agree: the axes are far apart). Pure translations agree when their directions are within `tol.translation_angle`. The test is
     /// directional: an axis and its reverse do not agree.
     pub fn agrees_with(&self, other: &Self, tol: &AxisTolerance) -> bool {
         match (self.is_translation(), other.is_translation()) {
@@ -176,11 +181,14 @@ impl ScrewAxis {
                 if angle(&self.omega, &other.omega) > tol.omega_angle {
                     return false;
                 }
-                match (self.v.norm() < tol.zero_norm, other.v.norm() < tol.zero_norm) {
-                    (true, true) => true,
-                    (false, false) => angle(&self.v, &other.v) <= tol.v_angle,
-                    _ => false,
+                // v parts agree when they are close as vectors (which keeps the test continuous across
+                // `zero_norm`: a v just below it and one just above agree), or both non-zero and within the angle.
+                if (self.v - other.v).norm() < tol.zero_norm {
+                    return true;
                 }
+                self.v.norm() >= tol.zero_norm
+                    && other.v.norm() >= tol.zero_norm
+                    && angle(&self.v, &other.v) <= tol.v_angle
             }
             _ => false,
         }
@@ -421,6 +429,10 @@ mod tests {
         let far = ScrewAxis::rotation(&Point3::new(0.05, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
         assert!(z.agrees_with(&near, &tol));
         assert!(!z.agrees_with(&far, &tol));
+        // Continuous across zero_norm: offsets of 9.9 mm and 10.1 mm in the same direction agree.
+        let below = ScrewAxis::rotation(&Point3::new(0.0099, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
+        let above = ScrewAxis::rotation(&Point3::new(0.0101, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
+        assert!(below.agrees_with(&above, &tol) && above.agrees_with(&below, &tol));
         // v parts compared by angle: the same offset direction, a different distance, agrees.
         let farther = ScrewAxis::rotation(&Point3::new(0.08, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
         assert!(far.agrees_with(&farther, &tol));
@@ -454,6 +466,10 @@ mod tests {
         let text = ron::to_string(&m).unwrap();
         let back: ScrewMotion = ron::from_str(&text).unwrap();
         assert_eq!(back, m);
+        // Bit for bit, even when the stored norm is one only to rounding.
+        let odd = ScrewAxis::new(Vector3::new(0.1, 0.2, 0.3), Vector3::new(0.3, -0.7, 0.9)).unwrap();
+        let again: ScrewAxis = ron::from_str(&ron::to_string(&odd).unwrap()).unwrap();
+        assert_eq!(again.to_vector(), odd.to_vector());
         let bad = "(axis: (omega: (0.0, 0.0, 2.0), v: (0.0, 0.0, 0.0)), theta: 1.0)";
         let err = ron::from_str::<ScrewMotion>(bad).unwrap_err().to_string();
         assert!(err.contains("normalised"), "{err}");

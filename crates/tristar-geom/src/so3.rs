@@ -90,6 +90,19 @@ pub(crate) fn jacobian_coefficients(theta: f64) -> (f64, f64) {
     }
 }
 
+/// The twist angle of `q` about the unit `axis` (swing–twist decomposition): `q = swing * twist` with `twist` a
+/// rotation about `axis` and `swing` about an axis perpendicular to it. Returns the twist's angle in (−π, π\];
+/// 0 when `q` is a half turn about an axis perpendicular to `axis` (the twist is undefined there).
+pub fn twist_angle(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> f64 {
+    let p = q.imag().dot(axis);
+    let (w, p) = if q.w < 0.0 { (-q.w, -p) } else { (q.w, p) };
+    if w == 0.0 && p == 0.0 {
+        return 0.0;
+    }
+    let a = 2.0 * p.atan2(w);
+    if a > std::f64::consts::PI { a - 2.0 * std::f64::consts::PI } else { a }
+}
+
 /// The angle (rad, in \[0, π\]) of the rotation that takes `a` to `b`.
 pub fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
     log(&(a.inverse() * b)).norm()
@@ -147,6 +160,16 @@ mod tests {
         assert_relative_eq!(below, axis * (PI - 1e-9), epsilon = 1e-14);
         let above = log(&exp(&(axis * (PI + 1e-6))));
         assert_relative_eq!(above, -axis * (PI - 1e-6), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn twist_about_an_axis() {
+        let z = Vector3::z();
+        let twist = exp(&(z * 0.7));
+        let swing = exp(&(Vector3::new(1.0, 1.0, 0.0).normalize() * 0.4));
+        assert_relative_eq!(twist_angle(&(swing * twist), &z), 0.7, epsilon = 1e-12);
+        assert_relative_eq!(twist_angle(&exp(&(z * -2.5)), &z), -2.5, epsilon = 1e-12);
+        assert_eq!(twist_angle(&exp(&(Vector3::x() * PI)), &z), 0.0);
     }
 
     #[test]

@@ -503,8 +503,8 @@ mod tests {
     fn v_parts_near_the_zero_threshold_agree() {
         let tol = AxisTolerance::default();
         let r = |radius: f64| ScrewAxis::rotation(&Point3::new(radius, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
-        // |v| = 0.0099 and 0.0101: tristar-geom's rule says no, the absolute rule says yes.
-        assert!(!r(0.0099).agrees_with(&r(0.0101), &tol));
+        // |v| = 0.0099 and 0.0101: both tristar-geom's rule and the absolute rule say yes.
+        assert!(r(0.0099).agrees_with(&r(0.0101), &tol));
         assert!(axes_agree(&r(0.0099), &r(0.0101), &tol));
         assert!(!axes_agree(&r(0.0099), &r(-0.0101), &tol));
     }
