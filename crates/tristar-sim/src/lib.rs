@@ -8,6 +8,7 @@
 pub mod evaluate;
 pub mod letter;
 pub mod objects;
+pub mod physics;
 pub mod task;
 pub mod world;
 

@@ -1,0 +1,8 @@
+//! cutting (being written).
+
+use super::{EvalError, Outcome, Trial};
+
+/// Scores a trial.
+pub fn evaluate(_trial: &Trial) -> Result<Outcome, EvalError> {
+    todo!()
+}

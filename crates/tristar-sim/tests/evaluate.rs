@@ -1,0 +1,199 @@
+//! The seven task evaluators on hand-built executed trajectories with the shipped objects: a correct trial that
+//! scores well and wrong ones that score badly, for each task.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
+use tristar_geom::Pose;
+use tristar_sim::Task;
+use tristar_sim::evaluate::{EvalError, Outcome, Target, Trial, evaluate};
+use tristar_sim::world::SceneObject;
+
+fn object(name: &str) -> SceneObject {
+    SceneObject::shipped(name).expect("shipped object loads")
+}
+
+fn rot(axis: Vector3<f64>, angle: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
+}
+
+/// The tool pose with rotation `r` that puts the tool-frame point `p_tool` at the world point `p_world`.
+fn place(r: UnitQuaternion<f64>, p_tool: &Point3<f64>, p_world: &Point3<f64>) -> Pose {
+    Pose::from_parts(Translation3::from(p_world.coords - r * p_tool.coords), r)
+}
+
+/// A straight line of tool poses (rotation `r`) moving the tool point `p_tool` from `a` to `b`, 1 mm apart.
+fn line(r: UnitQuaternion<f64>, p_tool: &Point3<f64>, a: Point3<f64>, b: Point3<f64>) -> Vec<Pose> {
+    let n = ((b - a).norm() / 1e-3).ceil().max(1.0) as usize;
+    (0..=n).map(|k| place(r, p_tool, &(a + (b - a) * (k as f64 / n as f64)))).collect()
+}
+
+fn feature_point(o: &SceneObject, name: &str) -> Point3<f64> {
+    o.spec.feature(name).expect("feature").point
+}
+
+/// The pose of an object resting on the table (z = 0) at (x, y) with yaw.
+fn on_table(o: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
+    let (lo, _) = o.mesh.bounds();
+    Pose::from_parts(Translation3::new(x, y, -lo.z), rot(Vector3::z(), yaw))
+}
+
+fn run(task: Task, tool: &SceneObject, man: &SceneObject, start: Pose, executed: &[Pose], target: &Target) -> Outcome {
+    let trial = Trial { task, tool, manipulandum: man, t_world_man_start: start, executed, target };
+    evaluate(&trial).expect("evaluates")
+}
+
+fn m(o: &Outcome, name: &str) -> f64 {
+    o.metric(name).unwrap_or_else(|| panic!("no figure {name} in {:?}", o.metrics))
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Knocking
+
+/// The gavel's strike face (normal +x in the tool frame) turned to face down.
+fn gavel_down() -> UnitQuaternion<f64> {
+    rot(Vector3::y(), FRAC_PI_2)
+}
+
+fn knock(offset_x: f64, r: UnitQuaternion<f64>, contact_tool: Point3<f64>, direction: Vector3<f64>) -> Outcome {
+    let gavel = object("gavel");
+    let block = object("gavel_target");
+    let start = on_table(&block, 0.0, 0.0, 0.0);
+    let top = start * feature_point(&block, "target");
+    let hit = top + Vector3::new(offset_x, 0.0, 0.0);
+    let path = line(r, &contact_tool, hit - direction.normalize() * 0.05, hit + direction.normalize() * 0.003);
+    run(Task::Knocking, &gavel, &block, start, &path, &Target::Knock)
+}
+
+#[test]
+fn knocking_a_straight_blow_on_the_target_succeeds() {
+    let gavel = object("gavel");
+    let o = knock(0.0, gavel_down(), feature_point(&gavel, "strike_face"), -Vector3::z());
+    assert!(o.success, "{:?}", o.metrics);
+    assert_eq!(m(&o, "contact"), 1.0);
+    assert!(m(&o, "contact_error_mm") < 3.0, "{:?}", o.metrics);
+    assert!(m(&o, "strike_face_error_mm") < 3.0, "{:?}", o.metrics);
+    assert!(m(&o, "strike_direction_error_deg") < 1.0, "{:?}", o.metrics);
+}
+
+#[test]
+fn knocking_off_the_target_or_with_the_side_or_glancing_fails() {
+    let gavel = object("gavel");
+    let face = feature_point(&gavel, "strike_face");
+    // 25 mm off the target's centre, the whole face still on the block.
+    let o = knock(0.025, gavel_down(), face, -Vector3::z());
+    assert!(!o.success);
+    assert!((m(&o, "contact_error_mm") - 25.0).abs() < 3.0, "{:?}", o.metrics);
+    // With the side of the head: handle horizontal, the head's side (tool −y) facing down.
+    let side = face - Vector3::new(0.055, 0.022, 0.0);
+    let o = knock(0.0, rot(Vector3::x(), FRAC_PI_2), side, -Vector3::z());
+    assert!(!o.success);
+    assert!(m(&o, "contact_error_mm") < 5.0, "{:?}", o.metrics);
+    assert!(m(&o, "strike_face_error_mm") > 40.0, "{:?}", o.metrics);
+    // A glancing blow: the face down, but the motion 50° off the normal.
+    let o = knock(0.0, gavel_down(), face, Vector3::new(50f64.to_radians().tan(), 0.0, -1.0));
+    assert!(!o.success);
+    assert!((m(&o, "strike_direction_error_deg") - 50.0).abs() < 3.0, "{:?}", o.metrics);
+    // Never touching: 2 cm beside the block.
+    let gavel_obj = object("gavel");
+    let block = object("gavel_target");
+    let start = on_table(&block, 0.0, 0.0, 0.0);
+    let r = gavel_down();
+    let path = line(r, &face, Point3::new(0.09, 0.0, 0.1), Point3::new(0.09, 0.0, 0.03));
+    let o = run(Task::Knocking, &gavel_obj, &block, start, &path, &Target::Knock);
+    assert!(!o.success);
+    assert_eq!(m(&o, "contact"), 0.0);
+    assert!(o.metric("contact_error_mm").is_none());
+}
+
+#[test]
+fn malformed_trials_are_typed_errors() {
+    let gavel = object("gavel");
+    let block = object("gavel_target");
+    let puck = object("puck");
+    let start = on_table(&block, 0.0, 0.0, 0.0);
+    let trial = |man: &SceneObject, executed: &[Pose], target: &Target| {
+        evaluate(&Trial {
+            task: Task::Knocking,
+            tool: &gavel,
+            manipulandum: man,
+            t_world_man_start: start,
+            executed,
+            target,
+        })
+        .map(|_| ())
+    };
+    let poses = [Pose::identity()];
+    assert!(matches!(trial(&block, &[], &Target::Knock), Err(EvalError::EmptyTrajectory { .. })));
+    match trial(&puck, &poses, &Target::Knock) {
+        Err(EvalError::MissingFeature { object, feature, .. }) => {
+            assert_eq!(object, "puck");
+            assert_eq!(feature, "target");
+        }
+        other => panic!("expected a missing feature, got {other:?}"),
+    }
+    assert!(matches!(trial(&block, &poses, &Target::Scoop), Err(EvalError::WrongTarget { .. })));
+    let nan = [Pose::translation(f64::NAN, 0.0, 0.0)];
+    assert!(matches!(trial(&block, &nan, &Target::Knock), Err(EvalError::NonFinitePose { index: 0, .. })));
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Pushing
+
+/// The plunger lying along world x (its tip, the bell's face, towards `dir_sign` x), the bell's face centre at the
+/// puck's mid-height.
+fn plunger_push(from_x: f64, to_x: f64, facing: f64, goal_x: f64) -> Outcome {
+    let plunger = object("plunger");
+    let puck = object("puck");
+    let start = on_table(&puck, 0.0, 0.0, 0.0);
+    let r = rot(Vector3::y(), facing * FRAC_PI_2);
+    let tip = feature_point(&plunger, "tip");
+    let z = start.translation.vector.z;
+    let path = line(r, &tip, Point3::new(from_x, 0.0, z), Point3::new(to_x, 0.0, z));
+    let goal = on_table(&puck, goal_x, 0.0, 0.0);
+    run(Task::Pushing, &plunger, &puck, start, &path, &Target::Push { t_world_man_goal: goal })
+}
+
+#[test]
+fn pushing_the_puck_to_its_goal_succeeds() {
+    // The bell's face starts 2 cm short of the puck (radius 38 mm) and pushes it 10 cm along +x.
+    let o = plunger_push(-0.058, 0.062, 1.0, 0.10);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!(m(&o, "translation_error_cm") < 0.15, "{:?}", o.metrics);
+    assert!((m(&o, "pushed_distance_cm") - 10.0).abs() < 0.15, "{:?}", o.metrics);
+    assert!(m(&o, "residual_penetration_mm") < 0.1, "{:?}", o.metrics);
+}
+
+#[test]
+fn pushing_from_the_wrong_side_moves_nothing_or_the_wrong_way() {
+    // Behind the puck on the far side, moving away from it: nothing moves, no pulling.
+    let o = plunger_push(0.058, 0.178, -1.0, 0.10);
+    assert!(!o.success);
+    assert!(m(&o, "pushed_distance_cm") < 1e-9, "{:?}", o.metrics);
+    assert!((m(&o, "translation_error_cm") - 10.0).abs() < 1e-6, "{:?}", o.metrics);
+    // On the far side facing the puck and pushing: it goes the wrong way.
+    let o = plunger_push(0.058, -0.062, -1.0, 0.10);
+    assert!(!o.success);
+    assert!((m(&o, "translation_error_cm") - 20.0).abs() < 0.2, "{:?}", o.metrics);
+    // Stopping 3 cm short.
+    let o = plunger_push(-0.058, 0.032, 1.0, 0.10);
+    assert!(!o.success);
+    assert!((m(&o, "translation_error_cm") - 3.0).abs() < 0.15, "{:?}", o.metrics);
+}
+
+#[test]
+fn pushing_a_cube_off_centre_turns_it() {
+    let turner = object("turner");
+    let block = object("toy_block");
+    let start = on_table(&block, 0.0, 0.0, 0.0);
+    // The turner's blade edge-on (blade plane xz in the tool frame, tip along +z) pushes along +x at y = +2 cm.
+    let r = rot(Vector3::y(), FRAC_PI_2);
+    let tip = feature_point(&turner, "tip");
+    let z = 0.03;
+    let path = line(r, &tip, Point3::new(-0.05, 0.02, z), Point3::new(0.03, 0.02, z));
+    let goal = on_table(&block, 0.05, 0.0, 0.0);
+    let o = run(Task::Pushing, &turner, &block, start, &path, &Target::Push { t_world_man_goal: goal });
+    assert!(m(&o, "pushed_distance_cm") > 2.0, "{:?}", o.metrics);
+    assert!(m(&o, "yaw_error_deg") > 5.0, "{:?}", o.metrics);
+    let _ = PI;
+}
