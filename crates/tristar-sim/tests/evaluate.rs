@@ -197,3 +197,104 @@ fn pushing_a_cube_off_centre_turns_it() {
     assert!(m(&o, "yaw_error_deg") > 5.0, "{:?}", o.metrics);
     let _ = PI;
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// Writing
+
+/// The brush, tip down, tracing the letter at `trace_scale` and `trace_rotation`, `height` above the board
+/// (negative: pressed in), with an approach from above and a lift at the end.
+fn write(trace_scale: f64, trace_rotation: f64, height: f64, target_scale: f64, target_rotation: f64) -> Outcome {
+    let brush = object("writing_brush");
+    let board = object("writing_board");
+    let start = on_table(&board, 0.0, 0.0, 0.0);
+    let surface = start * feature_point(&board, "surface");
+    let t_world_letter = Pose::translation(-0.02, -0.03, surface.z);
+    let r = rot(Vector3::x(), PI);
+    let tip = feature_point(&brush, "tip");
+    let turn = nalgebra::Rotation2::new(trace_rotation);
+    let on = |p: nalgebra::Point2<f64>, h: f64| {
+        let q = turn * (p * trace_scale);
+        t_world_letter * Point3::new(q.x, q.y, h)
+    };
+    let pts = tristar_sim::letter::sample(1e-3 / trace_scale);
+    let mut path = line(r, &tip, on(pts[0], 0.03), on(pts[0], height));
+    path.extend(pts.iter().map(|p| place(r, &tip, &on(*p, height))));
+    let last = *pts.last().expect("letter points");
+    path.extend(line(r, &tip, on(last, height), on(last, 0.03)));
+    let target = Target::Write { t_world_letter, scale: target_scale, rotation: target_rotation };
+    run(Task::Writing, &brush, &board, start, &path, &target)
+}
+
+#[test]
+fn writing_the_letter_at_the_asked_scale_and_rotation_succeeds() {
+    let o = write(1.2, 0.3, -0.0005, 1.2, 0.3);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!(m(&o, "mean_deviation_mm") < 0.2, "{:?}", o.metrics);
+    assert!(m(&o, "max_deviation_mm") < 1.0, "{:?}", o.metrics);
+    assert!(m(&o, "coverage_pct") > 99.0, "{:?}", o.metrics);
+}
+
+#[test]
+fn writing_at_the_wrong_scale_rotation_or_above_the_board_fails() {
+    let o = write(1.0, 0.3, -0.0005, 1.2, 0.3);
+    assert!(!o.success);
+    assert!(m(&o, "mean_deviation_mm") > 2.0, "{:?}", o.metrics);
+    assert!(m(&o, "max_deviation_mm") > 8.0, "{:?}", o.metrics);
+    let o = write(1.2, 0.0, -0.0005, 1.2, 0.3);
+    assert!(!o.success);
+    assert!(m(&o, "max_deviation_mm") > 10.0, "{:?}", o.metrics);
+    // 1 cm above the board: nothing drawn.
+    let o = write(1.2, 0.3, 0.01, 1.2, 0.3);
+    assert!(!o.success);
+    assert_eq!(m(&o, "coverage_pct"), 0.0);
+    assert!(o.metric("mean_deviation_mm").is_none());
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Cutting
+
+/// The butcher knife, edge down and along world −x, its `edge_end` sliding from x = `from` to x = `to` with the
+/// edge `height` above the table, along the line y = 0; the intended cut runs across the putty along x.
+fn slice(from: f64, to: f64, height: f64, yaw: f64) -> Outcome {
+    let knife = object("butcher_knife");
+    let putty = object("square_putty");
+    let start = on_table(&putty, 0.0, 0.0, 0.0);
+    let r = rot(Vector3::z(), yaw) * rot(Vector3::y(), -FRAC_PI_2);
+    let end = feature_point(&knife, "edge_end");
+    let mut path = line(r, &end, Point3::new(from, 0.0, 0.05), Point3::new(from, 0.0, height));
+    path.extend(line(r, &end, Point3::new(from, 0.0, height), Point3::new(to, 0.0, height)));
+    let target = Target::Cut { start: Point3::new(-0.06, 0.0, 0.0), end: Point3::new(0.06, 0.0, 0.0) };
+    run(Task::Cutting, &knife, &putty, start, &path, &target)
+}
+
+#[test]
+fn cutting_through_the_putty_at_full_depth_succeeds() {
+    let o = slice(0.06, -0.06, 0.001, 0.0);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!(m(&o, "cut_pct") > 99.0, "{:?}", o.metrics);
+    assert!((m(&o, "intended_length_mm") - 80.0).abs() < 2.5, "{:?}", o.metrics);
+}
+
+#[test]
+fn cutting_short_above_the_putty_or_across_the_line_fails() {
+    // Stops when the blade's end reaches the putty's middle: about half the cut.
+    let o = slice(0.06, 0.0, 0.001, 0.0);
+    assert!(!o.success);
+    assert!((m(&o, "cut_pct") - 50.0).abs() < 4.0, "{:?}", o.metrics);
+    // Slides the whole way 2 cm above the table: no cut at full depth.
+    let o = slice(0.06, -0.06, 0.02, 0.0);
+    assert!(!o.success);
+    assert_eq!(m(&o, "cut_pct"), 0.0);
+    assert!((m(&o, "min_edge_height_mm") - 20.0).abs() < 0.5, "{:?}", o.metrics);
+    // A chop with the blade across the line (turned 90° about the vertical): a notch, not a cut.
+    let knife = object("butcher_knife");
+    let putty = object("square_putty");
+    let start = on_table(&putty, 0.0, 0.0, 0.0);
+    let r = rot(Vector3::z(), FRAC_PI_2) * rot(Vector3::y(), -FRAC_PI_2);
+    let end = feature_point(&knife, "edge_end");
+    let path = line(r, &end, Point3::new(0.0, -0.07, 0.05), Point3::new(0.0, -0.07, 0.001));
+    let target = Target::Cut { start: Point3::new(-0.06, 0.0, 0.0), end: Point3::new(0.06, 0.0, 0.0) };
+    let o = run(Task::Cutting, &knife, &putty, start, &path, &target);
+    assert!(!o.success);
+    assert!(m(&o, "cut_pct") < 1.0, "{:?}", o.metrics);
+}

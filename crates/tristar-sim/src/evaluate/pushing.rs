@@ -67,7 +67,8 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
 pub(crate) fn push_along(object: &mut PushedObject, tool: &Body, executed: &[Pose]) -> (f64, f64) {
     let mut deepest: f64 = 0.0;
     let mut residual: f64 = 0.0;
-    for_each_substep(tool, executed, |t| {
+    let (centre, radius) = tool.bounding_sphere();
+    for_each_substep(&centre, radius, executed, |t| {
         let r = object.step(tool, t);
         deepest = deepest.max(r.deepest);
         residual = residual.max(r.residual);
@@ -76,9 +77,13 @@ pub(crate) fn push_along(object: &mut PushedObject, tool: &Body, executed: &[Pos
 }
 
 /// Calls `f` for every executed pose, with poses interpolated in between where consecutive ones move any point of
-/// `tool`'s bounding sphere more than [`MAX_STEP`].
-pub(crate) fn for_each_substep(tool: &Body, executed: &[Pose], mut f: impl FnMut(&Pose)) {
-    let (centre, radius) = tool.bounding_sphere();
+/// the tool's bounding sphere (`centre`, `radius`, tool frame) more than [`MAX_STEP`].
+pub(crate) fn for_each_substep(
+    centre: &nalgebra::Point3<f64>,
+    radius: f64,
+    executed: &[Pose],
+    mut f: impl FnMut(&Pose),
+) {
     f(&executed[0]);
     for w in executed.windows(2) {
         let (a, b) = (&w[0], &w[1]);
