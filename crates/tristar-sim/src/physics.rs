@@ -33,6 +33,9 @@
 //!
 //! All of it is deterministic: fixed samples, fixed iteration order, no randomness at run time.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
+
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use tristar_geom::Pose;
 use tristar_percept::TriangleMesh;
@@ -46,7 +49,15 @@ pub const MAX_RESOLVE_ITERATIONS: usize = 12;
 /// Contacts whose push direction has a horizontal part below this are carried by the table, not pushed.
 pub const MIN_HORIZONTAL_NORMAL: f64 = 0.3;
 
+/// Edge of the cells of a body's lazy distance grid (m).
+const GRID_CELL: f64 = 0.006;
+
 /// A closed mesh with a fixed set of surface samples and its bounds, in its own frame.
+///
+/// It also keeps a lazily filled grid of signed distances at cell centres: a query point whose cell centre is
+/// outside and further from the surface than the cell's half-diagonal plus the query's margin is outside and beyond
+/// the margin too (the ball about the centre does not reach the surface), so it is skipped without a mesh query.
+/// The grid changes no result, only the cost.
 #[derive(Debug, Clone)]
 pub struct Body<'a> {
     mesh: &'a TriangleMesh,
@@ -55,6 +66,7 @@ pub struct Body<'a> {
     hi: Point3<f64>,
     centre: Point3<f64>,
     radius: f64,
+    grid: RefCell<HashMap<[i64; 3], f64>>,
 }
 
 impl<'a> Body<'a> {
@@ -76,7 +88,18 @@ impl<'a> Body<'a> {
         let (lo, hi) = mesh.bounds();
         let centre = nalgebra::center(&lo, &hi);
         let radius = 0.5 * (hi - lo).norm();
-        Ok(Self { mesh, samples, lo, hi, centre, radius })
+        Ok(Self { mesh, samples, lo, hi, centre, radius, grid: RefCell::new(HashMap::new()) })
+    }
+
+    /// Whether `p` (body frame) is certainly outside the body and further than `margin` from it, by the grid.
+    fn certainly_beyond(&self, p: &Point3<f64>, margin: f64) -> bool {
+        let key = [0, 1, 2].map(|i| (p[i] / GRID_CELL).floor() as i64);
+        let mut grid = self.grid.borrow_mut();
+        let sd = *grid.entry(key).or_insert_with(|| {
+            let c = Point3::from(Vector3::from(key.map(|k| (k as f64 + 0.5) * GRID_CELL)));
+            self.mesh.signed_distance(&c)
+        });
+        sd > 0.5 * 3f64.sqrt() * GRID_CELL + margin
     }
 
     /// The mesh.
@@ -126,7 +149,7 @@ pub fn touches(a: &Body, b: &Body, t_b_a: &Pose, margin: f64) -> Vec<Touch> {
     let mut out = Vec::new();
     for (i, s) in a.samples.iter().enumerate() {
         let p = t_b_a * s;
-        if !b.near_box(&p, margin) {
+        if !b.near_box(&p, margin) || b.certainly_beyond(&p, margin) {
             continue;
         }
         let cp = b.mesh.closest_point(&p);

@@ -1,7 +1,7 @@
 //! The seven task evaluators on hand-built executed trajectories with the shipped objects: a correct trial that
 //! scores well and wrong ones that score badly, for each task.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
@@ -297,4 +297,49 @@ fn cutting_short_above_the_putty_or_across_the_line_fails() {
     let o = run(Task::Cutting, &knife, &putty, start, &path, &target);
     assert!(!o.success);
     assert!(m(&o, "cut_pct") < 1.0, "{:?}", o.metrics);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Stirring
+
+/// The spatula held upright, blade down, its tip `height` above the bowl's floor, circling `turns` times at
+/// `radius` about the bowl's axis (1° steps), after a straight descent from above the bowl to the circle's start.
+fn stir(radius: f64, height: f64, turns: f64, asked: f64) -> Outcome {
+    let spatula = object("spatula");
+    let bowl = object("large_bowl");
+    let start = on_table(&bowl, 0.0, 0.0, 0.0);
+    let floor = start * feature_point(&bowl, "floor");
+    let r = rot(Vector3::x(), PI);
+    let tip = feature_point(&spatula, "tip");
+    let at = |a: f64| floor + Vector3::new(radius * a.cos(), radius * a.sin(), height);
+    let mut path = line(r, &tip, at(0.0) + Vector3::new(0.0, 0.0, 0.15), at(0.0));
+    let steps = (turns * 360.0).round() as usize;
+    path.extend((1..=steps).map(|k| place(r, &tip, &at((k as f64).to_radians()))));
+    path.extend(line(r, &tip, at(turns * TAU), at(turns * TAU) + Vector3::new(0.0, 0.0, 0.15)));
+    run(Task::Stirring, &spatula, &bowl, start, &path, &Target::Stir { circles: asked })
+}
+
+#[test]
+fn stirring_three_circles_inside_the_bowl_succeeds() {
+    let o = stir(0.03, 0.008, 3.0, 3.0);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!((m(&o, "circles") - 3.0).abs() < 0.01, "{:?}", o.metrics);
+    assert!(m(&o, "min_wall_clearance_mm") > 2.0, "{:?}", o.metrics);
+    assert!(m(&o, "floor_swept_pct") > 20.0, "{:?}", o.metrics);
+}
+
+#[test]
+fn stirring_through_the_wall_above_the_rim_or_too_few_circles_fails() {
+    // Circling too wide: the blade goes through the wall.
+    let o = stir(0.058, 0.008, 3.0, 3.0);
+    assert!(!o.success);
+    assert!(m(&o, "min_wall_clearance_mm") < -2.0, "{:?}", o.metrics);
+    // Circling above the rim: outside the bowl, no circle counts.
+    let o = stir(0.03, 0.12, 3.0, 3.0);
+    assert!(!o.success);
+    assert!(m(&o, "circles") < 0.01, "{:?}", o.metrics);
+    // Two circles when three were asked.
+    let o = stir(0.03, 0.008, 2.0, 3.0);
+    assert!(!o.success);
+    assert!((m(&o, "circles") - 2.0).abs() < 0.01, "{:?}", o.metrics);
 }
