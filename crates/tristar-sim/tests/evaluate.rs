@@ -343,3 +343,57 @@ fn stirring_through_the_wall_above_the_rim_or_too_few_circles_fails() {
     assert!(!o.success);
     assert!((m(&o, "circles") - 2.0).abs() < 0.01, "{:?}", o.metrics);
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// Scooping
+
+/// The scooper's cup lying at the table, opening towards +x (handle up), slid under the duck (its narrow side
+/// towards the cup); then `turn` degrees about the world y axis through the cavity point (90: opening up), then
+/// lifted by `lift`, then turned `extra` degrees more.
+fn scoop(turn: f64, lift: f64, extra: f64) -> Outcome {
+    let scooper = object("scooper");
+    let duck = object("duck");
+    let start = on_table(&duck, 0.0, 0.0, FRAC_PI_2);
+    let c = feature_point(&scooper, "cavity");
+    let r1 = rot(Vector3::x(), PI);
+    let low = Point3::new(-0.08, 0.0, 0.041);
+    let under = Point3::new(0.03, 0.0, 0.041);
+    let mut path = line(r1, &c, low, under);
+    let turned = |deg: f64| rot(Vector3::y(), -deg.to_radians()) * r1;
+    path.extend((1..=turn.round() as usize).map(|k| place(turned(k as f64), &c, &under)));
+    let up = under + Vector3::new(0.0, 0.0, lift);
+    path.extend(line(turned(turn), &c, under, up));
+    let steps = extra.round() as usize;
+    path.extend((1..=steps).map(|k| place(turned(turn + k as f64), &c, &up)));
+    run(Task::Scooping, &scooper, &duck, start, &path, &Target::Scoop)
+}
+
+#[test]
+fn scooping_the_duck_and_lifting_it_opening_up_rates_one() {
+    let o = scoop(90.0, 0.1, 0.0);
+    assert!(o.success, "{:?}", o.metrics);
+    assert_eq!(m(&o, "rating"), 1.0);
+    assert_eq!(m(&o, "carried"), 1.0);
+    assert!(m(&o, "final_tilt_deg") < 1.0, "{:?}", o.metrics);
+    // Lifted with the cup (taken up at 45° of tilt, then turned with it): most of the cup's 10 cm.
+    assert!((60.0..110.0).contains(&m(&o, "lift_height_mm")), "{:?}", o.metrics);
+    assert!(m(&o, "cavity_offset_mm") < 37.0, "{:?}", o.metrics);
+}
+
+#[test]
+fn scooping_upside_down_without_turning_or_left_on_the_table_rates_low() {
+    // Lifted, then turned upside down: it falls out.
+    let o = scoop(90.0, 0.1, 180.0);
+    assert!(!o.success);
+    assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
+    assert_eq!(m(&o, "carried"), 0.0);
+    assert!(m(&o, "lift_height_mm").abs() < 1e-9, "{:?}", o.metrics);
+    // Lifted with the opening still sideways: the duck stays on the table.
+    let o = scoop(0.0, 0.1, 0.0);
+    assert!(!o.success);
+    assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
+    // Slid under but neither turned nor lifted: partly in the cup.
+    let o = scoop(0.0, 0.0, 0.0);
+    assert!(!o.success);
+    assert_eq!(m(&o, "rating"), 0.5, "{:?}", o.metrics);
+}
