@@ -397,3 +397,63 @@ fn scooping_upside_down_without_turning_or_left_on_the_table_rates_low() {
     assert!(!o.success);
     assert_eq!(m(&o, "rating"), 0.5, "{:?}", o.metrics);
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// Screw-driving
+
+/// The screwdriver pointing down, its blade turned `roll` from the slot and its tip `offset` beside the axis
+/// (along the slot's normal), lowered onto the slot's bottom, then turned `turns` turns while advancing `advance`,
+/// then withdrawn.
+fn drive(roll: f64, offset: f64, turns: f64, advance: f64, asked: f64) -> Outcome {
+    let driver = object("flat_screwdriver");
+    let screw = object("slotted_screw");
+    let start = on_table(&screw, 0.0, 0.0, 0.0);
+    let bottom = start * feature_point(&screw, "slot") + Vector3::new(0.0, offset, 0.0);
+    let tip = feature_point(&driver, "tip");
+    let r = |a: f64| rot(Vector3::z(), roll + a) * rot(Vector3::x(), PI);
+    let mut path = line(r(0.0), &tip, bottom + Vector3::new(0.0, 0.0, 0.05), bottom);
+    let steps = 720;
+    path.extend((1..=steps).map(|k| {
+        let s = k as f64 / steps as f64;
+        place(r(-s * turns * TAU), &tip, &(bottom - Vector3::new(0.0, 0.0, advance * s)))
+    }));
+    let end = bottom - Vector3::new(0.0, 0.0, advance);
+    path.extend(line(r(-turns * TAU), &tip, end, end + Vector3::new(0.0, 0.0, 0.05)));
+    run(Task::ScrewDriving, &driver, &screw, start, &path, &Target::Screw { depth: asked })
+}
+
+#[test]
+fn screw_driving_seated_in_the_slot_to_depth_succeeds() {
+    let o = drive(0.0, 0.0, 2.0, 0.003, 0.003);
+    assert!(o.success, "{:?}", o.metrics);
+    assert_eq!(m(&o, "seated"), 1.0);
+    assert!(m(&o, "axis_error_deg") < 0.5, "{:?}", o.metrics);
+    assert!(m(&o, "roll_error_deg") < 0.5, "{:?}", o.metrics);
+    assert!(m(&o, "lateral_offset_mm") < 0.1, "{:?}", o.metrics);
+    assert!(m(&o, "depth_error_mm") < 0.1, "{:?}", o.metrics);
+    // Roll modulo 180°: the blade turned half a turn fits the slot as well.
+    let o = drive(PI, 0.0, 2.0, 0.003, 0.003);
+    assert!(o.success, "{:?}", o.metrics);
+}
+
+#[test]
+fn screw_driving_turned_90_beside_the_slot_or_too_shallow_fails() {
+    // Pressed down with the blade across the slot: it never enters it, the screw is not driven.
+    let o = drive(FRAC_PI_2, 0.0, 0.0, 0.003, 0.003);
+    assert!(!o.success);
+    assert_eq!(m(&o, "seated"), 0.0);
+    assert!((m(&o, "roll_error_deg") - 90.0).abs() < 0.5, "{:?}", o.metrics);
+    assert_eq!(m(&o, "depth_reached_mm"), 0.0);
+    // 3 mm beside the axis: on the head, not in the slot.
+    let o = drive(0.0, 0.003, 2.0, 0.003, 0.003);
+    assert!(!o.success);
+    assert!((m(&o, "lateral_offset_mm") - 3.0).abs() < 0.1, "{:?}", o.metrics);
+    // Seated but driven 1 mm of the 3 asked.
+    let o = drive(0.0, 0.0, 2.0, 0.001, 0.003);
+    assert!(!o.success);
+    assert!((m(&o, "depth_reached_mm") - 1.0).abs() < 0.1, "{:?}", o.metrics);
+    // Turned while pressing with the blade across the slot, the tip drops into it once aligned (as a real one
+    // does) and drives the screw: this one succeeds.
+    let o = drive(FRAC_PI_2, 0.0, 2.0, 0.003, 0.003);
+    assert!(o.success, "{:?}", o.metrics);
+}
