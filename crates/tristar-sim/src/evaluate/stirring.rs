@@ -134,10 +134,13 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
             }
             let (x, y) = (d.dot(&u), d.dot(&v));
             let (i, j) = (((x + floor_r) / CELL).floor(), ((y + floor_r) / CELL).floor());
-            if i >= 0.0 && j >= 0.0 && (i as usize) < cells_across && (j as usize) < cells_across {
-                if let Some(c) = floor_cells[i as usize * cells_across + j as usize].as_mut() {
-                    *c = true;
-                }
+            if i >= 0.0
+                && j >= 0.0
+                && (i as usize) < cells_across
+                && (j as usize) < cells_across
+                && let Some(c) = floor_cells[i as usize * cells_across + j as usize].as_mut()
+            {
+                *c = true;
             }
         }
     });

@@ -204,6 +204,7 @@ fn feature(name: &str, point: [f64; 3], direction: Option<[f64; 3]>) -> Feature 
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn model(
     name: &str,
     role: Role,
