@@ -2,7 +2,8 @@
 //! seven task evaluators, the paper's baselines and the scenario runner.
 //!
 //! This crate is being built (issue 6). Today it holds the object modeller and catalogue ([`objects`]), the world's
-//! objects ([`world`]) and the evaluators' interface ([`evaluate`]).
+//! objects ([`world`]), the object physics ([`physics`]: contacts, quasi-static pushing, carried objects) and the
+//! seven task evaluators ([`evaluate`]).
 #![warn(missing_docs)]
 
 pub mod evaluate;
