@@ -457,3 +457,84 @@ fn screw_driving_turned_90_beside_the_slot_or_too_shallow_fails() {
     let o = drive(FRAC_PI_2, 0.0, 2.0, 0.003, 0.003);
     assert!(o.success, "{:?}", o.metrics);
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// Every evaluator: malformed input is a typed error, and the same trial scores the same.
+
+#[test]
+fn every_evaluator_names_the_missing_feature_and_refuses_bad_input() {
+    let puck = object("puck");
+    let block = object("gavel_target");
+    let cases: [(Task, &str, Target, &str); 6] = [
+        (Task::Stirring, "spatula", Target::Stir { circles: 1.0 }, "floor"),
+        (Task::Scooping, "gavel", Target::Scoop, "cavity"),
+        (
+            Task::Cutting,
+            "gavel",
+            Target::Cut { start: Point3::new(-0.1, 0.0, 0.0), end: Point3::new(0.1, 0.0, 0.0) },
+            "edge_start",
+        ),
+        (Task::Writing, "gavel", Target::Write { t_world_letter: Pose::identity(), scale: 1.0, rotation: 0.0 }, "tip"),
+        (Task::ScrewDriving, "flat_screwdriver", Target::Screw { depth: 0.003 }, "slot"),
+        (Task::Knocking, "spatula", Target::Knock, "strike_face"),
+    ];
+    let poses = [Pose::translation(0.0, 0.0, 0.5)];
+    for (task, tool_name, target, feature) in cases {
+        let tool = object(tool_name);
+        let trial = |executed: &[Pose], target: &Target| {
+            evaluate(&Trial {
+                task,
+                tool: &tool,
+                manipulandum: &puck,
+                t_world_man_start: on_table(&puck, 0.0, 0.0, 0.0),
+                executed,
+                target,
+            })
+        };
+        match trial(&poses, &target) {
+            Err(EvalError::MissingFeature { feature: f, .. }) => assert_eq!(f, feature, "{task}"),
+            other => panic!("{task}: expected a missing {feature}, got {other:?}"),
+        }
+        assert!(matches!(trial(&[], &target), Err(EvalError::EmptyTrajectory { .. })), "{task}");
+        let other = if matches!(target, Target::Knock) { Target::Scoop } else { Target::Knock };
+        let wrong = trial(&poses, &other);
+        assert!(
+            matches!(wrong, Err(EvalError::WrongTarget { .. }) | Err(EvalError::MissingFeature { .. })),
+            "{task}: {wrong:?}"
+        );
+    }
+    // A cut line that misses the putty, and a letter at a negative scale.
+    let knife = object("butcher_knife");
+    let putty = object("square_putty");
+    let target = Target::Cut { start: Point3::new(0.2, 0.2, 0.0), end: Point3::new(0.3, 0.2, 0.0) };
+    let r = evaluate(&Trial {
+        task: Task::Cutting,
+        tool: &knife,
+        manipulandum: &putty,
+        t_world_man_start: on_table(&putty, 0.0, 0.0, 0.0),
+        executed: &poses,
+        target: &target,
+    });
+    assert!(matches!(r, Err(EvalError::InvalidTarget { .. })), "{r:?}");
+    let brush = object("writing_brush");
+    let target = Target::Write { t_world_letter: Pose::identity(), scale: -1.0, rotation: 0.0 };
+    let r = evaluate(&Trial {
+        task: Task::Writing,
+        tool: &brush,
+        manipulandum: &block,
+        t_world_man_start: Pose::identity(),
+        executed: &poses,
+        target: &target,
+    });
+    assert!(matches!(r, Err(EvalError::InvalidTarget { .. })), "{r:?}");
+}
+
+#[test]
+fn the_same_trial_scores_the_same() {
+    let a = plunger_push(-0.058, 0.062, 1.0, 0.10);
+    let b = plunger_push(-0.058, 0.062, 1.0, 0.10);
+    assert_eq!(a, b);
+    let a = scoop(90.0, 0.1, 0.0);
+    let b = scoop(90.0, 0.1, 0.0);
+    assert_eq!(a, b);
+}
