@@ -17,7 +17,7 @@
 //!
 //! 1. collect the penetrating samples both ways (tool samples inside the object, pushing it along the inward normal
 //!    of the object's surface; object samples inside the tool, pushing it along the tool's outward normal);
-//! 2. drop contacts whose push direction is within about 73° of vertical (`|n_xy| < 0.3`: a tool pressing down
+//! 2. drop contacts whose push direction is within about 17° of vertical (`|n_xy| < 0.3`: a tool pressing down
 //!    or lifting does not slide the object);
 //! 3. the push is the depth-weighted mean of the horizontal push directions `d`, the contact point `r` their
 //!    depth-weighted centroid, and the distance `s` the largest horizontal distance any contact needs to clear its

@@ -305,8 +305,12 @@ fn cutting_short_above_the_putty_or_across_the_line_fails() {
 /// The spatula held upright, blade down, its tip `height` above the bowl's floor, circling `turns` times at
 /// `radius` about the bowl's axis (1° steps), after a straight descent from above the bowl to the circle's start.
 fn stir(radius: f64, height: f64, turns: f64, asked: f64) -> Outcome {
-    let spatula = object("spatula");
-    let bowl = object("large_bowl");
+    stir_with("spatula", "large_bowl", radius, height, turns, asked)
+}
+
+fn stir_with(tool: &str, container: &str, radius: f64, height: f64, turns: f64, asked: f64) -> Outcome {
+    let spatula = object(tool);
+    let bowl = object(container);
     let start = on_table(&bowl, 0.0, 0.0, 0.0);
     let floor = start * feature_point(&bowl, "floor");
     let r = rot(Vector3::x(), PI);
@@ -333,7 +337,7 @@ fn stirring_through_the_wall_above_the_rim_or_too_few_circles_fails() {
     // Circling too wide: the blade goes through the wall.
     let o = stir(0.058, 0.008, 3.0, 3.0);
     assert!(!o.success);
-    assert!(m(&o, "min_wall_clearance_mm") < -2.0, "{:?}", o.metrics);
+    assert!(m(&o, "min_wall_clearance_mm") < -1.0, "{:?}", o.metrics);
     // Circling above the rim: outside the bowl, no circle counts.
     let o = stir(0.03, 0.12, 3.0, 3.0);
     assert!(!o.success);
@@ -342,6 +346,17 @@ fn stirring_through_the_wall_above_the_rim_or_too_few_circles_fails() {
     let o = stir(0.03, 0.008, 2.0, 3.0);
     assert!(!o.success);
     assert!((m(&o, "circles") - 2.0).abs() < 0.01, "{:?}", o.metrics);
+}
+
+#[test]
+fn stirring_a_thin_walled_mug_with_a_chopstick() {
+    let o = stir_with("chopstick", "mug", 0.02, 0.01, 2.0, 2.0);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!(m(&o, "min_wall_clearance_mm") > 5.0, "{:?}", o.metrics);
+    // Through the 5 mm wall.
+    let o = stir_with("chopstick", "mug", 0.042, 0.01, 2.0, 2.0);
+    assert!(!o.success);
+    assert!(m(&o, "min_wall_clearance_mm") < -1.0, "{:?}", o.metrics);
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -30,6 +30,8 @@ pub const ALIGNMENT_TOLERANCE: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Success: at least this share of the intended cut.
 pub const MIN_CUT: f64 = 0.95;
 const SAMPLE_STEP: f64 = 1e-3;
+/// The longest intended cut accepted (m).
+pub const MAX_CUT_LENGTH: f64 = 2.0;
 
 /// Scores a cut. Errors: an empty or non-finite trajectory, a target other than [`Target::Cut`] or one that misses
 /// the putty, a tool without `edge_start` and `edge_end`.
@@ -57,6 +59,12 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let t_man_world = t_world_man.inverse();
     let bottom = putty.vertices().iter().map(|v| (t_world_man * v).z).fold(f64::INFINITY, f64::min);
     let line = Vector2::new(end.x - start.x, end.y - start.y);
+    if line.norm() > MAX_CUT_LENGTH {
+        return Err(EvalError::InvalidTarget {
+            task,
+            message: format!("the intended cut is {} m long (at most {MAX_CUT_LENGTH} m)", line.norm()),
+        });
+    }
     let n = (line.norm() / SAMPLE_STEP).ceil().max(1.0) as usize;
     let inside: Vec<Vector2<f64>> = (0..=n)
         .map(|k| Vector2::new(start.x, start.y) + line * (k as f64 / n as f64))

@@ -21,8 +21,10 @@
 //! - `inside_share_pct`: share of the poses with the tip inside below the rim.
 //!
 //! Success: `circles >= circles_asked − 1/72` (5° of slack for the discretised start and end) and
-//! `min_wall_clearance_mm >= −2`. The 2 mm allows a tool that scrapes the wall or floor, as stirring does, within
-//! the meshes' accuracy (the polygonised container is accurate to about 1 mm); more means it went through.
+//! `min_wall_clearance_mm >= −1`. The 1 mm allows a tool that scrapes the wall or floor, as stirring does, within
+//! the meshes' accuracy (the polygonised container is accurate to about 0.75 mm); more means it went into the wall.
+//! It is kept small because the walls are thin: a sample can be at most half the wall's thickness (2.5 mm for the
+//! mug) inside it.
 
 use std::f64::consts::TAU;
 
@@ -35,7 +37,7 @@ use crate::physics::{Body, touches};
 /// Clearances beyond this are not measured (m).
 pub const CLEARANCE_HORIZON: f64 = 0.01;
 /// A signed clearance below minus this (m) is a pass through the wall.
-pub const PENETRATION_TOLERANCE: f64 = 0.002;
+pub const PENETRATION_TOLERANCE: f64 = 0.001;
 /// Slack on the circles (fraction of a circle).
 pub const CIRCLE_SLACK: f64 = 1.0 / 72.0;
 /// Floor grid cell (m).

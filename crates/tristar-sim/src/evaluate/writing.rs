@@ -36,18 +36,23 @@ pub const MEAN_TOLERANCE: f64 = 0.002;
 /// Success: largest deviation at most this (m).
 pub const MAX_TOLERANCE: f64 = 0.005;
 
-/// Scores a letter. Errors: an empty or non-finite trajectory, a target other than [`Target::Write`], a scale that
-/// is not positive, a tool without a `tip`.
+/// The smallest letter scale accepted (a 3 mm letter).
+pub const MIN_SCALE: f64 = 0.05;
+/// The largest letter scale accepted (a 1.2 m letter).
+pub const MAX_SCALE: f64 = 20.0;
+
+/// Scores a letter. Errors: an empty or non-finite trajectory, a target other than [`Target::Write`], a scale outside
+/// \[[`MIN_SCALE`], [`MAX_SCALE`]\], a tool without a `tip`.
 pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let task = trial.task;
     let executed = checked_trajectory(trial)?;
     let Target::Write { t_world_letter, scale, rotation } = *trial.target else {
         return Err(super::wrong_target(task, "Write", trial.target));
     };
-    if !(scale.is_finite() && scale > 0.0 && rotation.is_finite()) {
+    if !((MIN_SCALE..=MAX_SCALE).contains(&scale) && rotation.is_finite()) {
         return Err(EvalError::InvalidTarget {
             task,
-            message: format!("scale {scale} and rotation {rotation} must be finite, the scale positive"),
+            message: format!("scale {scale} must be in [{MIN_SCALE}, {MAX_SCALE}] and rotation {rotation} finite"),
         });
     }
     let tip = FeatureRef::get(task, trial.tool, "tip")?.point();
