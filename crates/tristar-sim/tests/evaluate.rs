@@ -553,3 +553,25 @@ fn the_same_trial_scores_the_same() {
     let b = scoop(90.0, 0.1, 0.0);
     assert_eq!(a, b);
 }
+
+#[test]
+fn scooping_with_a_frying_pan_whose_cavity_point_is_its_floor() {
+    let pan = object("frying_pan");
+    let penguin = object("penguin");
+    let start = on_table(&penguin, 0.0, 0.0, 0.0);
+    let c = feature_point(&pan, "cavity");
+    // Opening (+x of the tool) up, the handle (−z of the tool) along +x; slid under the penguin at the table
+    // (a resting object is not pushed) and lifted 146 mm.
+    let r = rot(Vector3::y(), -FRAC_PI_2);
+    let mut path = line(r, &c, Point3::new(-0.15, 0.0, 0.004), Point3::new(0.0, 0.0, 0.004));
+    path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
+    let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!((m(&o, "lift_height_mm") - 146.0).abs() < 2.0, "{:?}", o.metrics);
+    // The same pan carried upside down under the penguin and lifted: nothing is carried.
+    let r = rot(Vector3::y(), FRAC_PI_2);
+    let mut path = line(r, &c, Point3::new(-0.15, 0.0, 0.004), Point3::new(0.0, 0.0, 0.004));
+    path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
+    let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
+    assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
+}
