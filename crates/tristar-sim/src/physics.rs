@@ -377,4 +377,21 @@ mod tests {
         }
         assert_eq!(obj.pose(), start);
     }
+
+    #[test]
+    fn a_fallen_object_lands_upright_below_keeping_its_heading() {
+        let rest = Pose::translation(0.0, 0.0, 0.02);
+        let carried = Pose::from_parts(
+            Translation3::new(0.1, -0.05, 0.3),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.7)
+                * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.4),
+        );
+        let landed = fall_to_table(&carried, &rest);
+        let p = landed.translation.vector;
+        assert!((p - Vector3::new(0.1, -0.05, 0.02)).norm() < 1e-12);
+        assert!((yaw_relative(&landed, &rest) - 0.7).abs() < 1e-9);
+        // Upright again: its z axis is the world's.
+        assert!(((landed.rotation * Vector3::z()) - Vector3::z()).norm() < 1e-9);
+        assert!((yaw_relative(&planar_motion(&rest, &Vector2::new(0.01, 0.0), -0.3), &rest) + 0.3).abs() < 1e-12);
+    }
 }
