@@ -17,7 +17,7 @@
 //!
 //! 1. collect the penetrating samples both ways (tool samples inside the object, pushing it along the inward normal
 //!    of the object's surface; object samples inside the tool, pushing it along the tool's outward normal);
-//! 2. drop contacts whose push direction is within about 73° of vertical (`|n_xy| < 0.3`: a tool pressing down
+//! 2. drop contacts whose push direction is within about 17° of vertical (`|n_xy| < 0.3`: a tool pressing down
 //!    or lifting does not slide the object);
 //! 3. the push is the depth-weighted mean of the horizontal push directions `d`, the contact point `r` their
 //!    depth-weighted centroid, and the distance `s` the largest horizontal distance any contact needs to clear its
@@ -376,5 +376,22 @@ mod tests {
             obj.step(&tool, &Pose::translation(-0.036 - k as f64 * 1e-3, 0.0, 0.03));
         }
         assert_eq!(obj.pose(), start);
+    }
+
+    #[test]
+    fn a_fallen_object_lands_upright_below_keeping_its_heading() {
+        let rest = Pose::translation(0.0, 0.0, 0.02);
+        let carried = Pose::from_parts(
+            Translation3::new(0.1, -0.05, 0.3),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.7)
+                * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.4),
+        );
+        let landed = fall_to_table(&carried, &rest);
+        let p = landed.translation.vector;
+        assert!((p - Vector3::new(0.1, -0.05, 0.02)).norm() < 1e-12);
+        assert!((yaw_relative(&landed, &rest) - 0.7).abs() < 1e-9);
+        // Upright again: its z axis is the world's.
+        assert!(((landed.rotation * Vector3::z()) - Vector3::z()).norm() < 1e-9);
+        assert!((yaw_relative(&planar_motion(&rest, &Vector2::new(0.01, 0.0), -0.3), &rest) + 0.3).abs() < 1e-12);
     }
 }

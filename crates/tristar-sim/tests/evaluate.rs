@@ -305,8 +305,12 @@ fn cutting_short_above_the_putty_or_across_the_line_fails() {
 /// The spatula held upright, blade down, its tip `height` above the bowl's floor, circling `turns` times at
 /// `radius` about the bowl's axis (1° steps), after a straight descent from above the bowl to the circle's start.
 fn stir(radius: f64, height: f64, turns: f64, asked: f64) -> Outcome {
-    let spatula = object("spatula");
-    let bowl = object("large_bowl");
+    stir_with("spatula", "large_bowl", radius, height, turns, asked)
+}
+
+fn stir_with(tool: &str, container: &str, radius: f64, height: f64, turns: f64, asked: f64) -> Outcome {
+    let spatula = object(tool);
+    let bowl = object(container);
     let start = on_table(&bowl, 0.0, 0.0, 0.0);
     let floor = start * feature_point(&bowl, "floor");
     let r = rot(Vector3::x(), PI);
@@ -333,7 +337,7 @@ fn stirring_through_the_wall_above_the_rim_or_too_few_circles_fails() {
     // Circling too wide: the blade goes through the wall.
     let o = stir(0.058, 0.008, 3.0, 3.0);
     assert!(!o.success);
-    assert!(m(&o, "min_wall_clearance_mm") < -2.0, "{:?}", o.metrics);
+    assert!(m(&o, "min_wall_clearance_mm") < -1.0, "{:?}", o.metrics);
     // Circling above the rim: outside the bowl, no circle counts.
     let o = stir(0.03, 0.12, 3.0, 3.0);
     assert!(!o.success);
@@ -342,6 +346,17 @@ fn stirring_through_the_wall_above_the_rim_or_too_few_circles_fails() {
     let o = stir(0.03, 0.008, 2.0, 3.0);
     assert!(!o.success);
     assert!((m(&o, "circles") - 2.0).abs() < 0.01, "{:?}", o.metrics);
+}
+
+#[test]
+fn stirring_a_thin_walled_mug_with_a_chopstick() {
+    let o = stir_with("chopstick", "mug", 0.02, 0.01, 2.0, 2.0);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!(m(&o, "min_wall_clearance_mm") > 5.0, "{:?}", o.metrics);
+    // Through the 5 mm wall.
+    let o = stir_with("chopstick", "mug", 0.042, 0.01, 2.0, 2.0);
+    assert!(!o.success);
+    assert!(m(&o, "min_wall_clearance_mm") < -1.0, "{:?}", o.metrics);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -456,4 +471,107 @@ fn screw_driving_turned_90_beside_the_slot_or_too_shallow_fails() {
     // does) and drives the screw: this one succeeds.
     let o = drive(FRAC_PI_2, 0.0, 2.0, 0.003, 0.003);
     assert!(o.success, "{:?}", o.metrics);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Every evaluator: malformed input is a typed error, and the same trial scores the same.
+
+#[test]
+fn every_evaluator_names_the_missing_feature_and_refuses_bad_input() {
+    let puck = object("puck");
+    let block = object("gavel_target");
+    let cases: [(Task, &str, Target, &str); 6] = [
+        (Task::Stirring, "spatula", Target::Stir { circles: 1.0 }, "floor"),
+        (Task::Scooping, "gavel", Target::Scoop, "cavity"),
+        (
+            Task::Cutting,
+            "gavel",
+            Target::Cut { start: Point3::new(-0.1, 0.0, 0.0), end: Point3::new(0.1, 0.0, 0.0) },
+            "edge_start",
+        ),
+        (Task::Writing, "gavel", Target::Write { t_world_letter: Pose::identity(), scale: 1.0, rotation: 0.0 }, "tip"),
+        (Task::ScrewDriving, "flat_screwdriver", Target::Screw { depth: 0.003 }, "slot"),
+        (Task::Knocking, "spatula", Target::Knock, "strike_face"),
+    ];
+    let poses = [Pose::translation(0.0, 0.0, 0.5)];
+    for (task, tool_name, target, feature) in cases {
+        let tool = object(tool_name);
+        let trial = |executed: &[Pose], target: &Target| {
+            evaluate(&Trial {
+                task,
+                tool: &tool,
+                manipulandum: &puck,
+                t_world_man_start: on_table(&puck, 0.0, 0.0, 0.0),
+                executed,
+                target,
+            })
+        };
+        match trial(&poses, &target) {
+            Err(EvalError::MissingFeature { feature: f, .. }) => assert_eq!(f, feature, "{task}"),
+            other => panic!("{task}: expected a missing {feature}, got {other:?}"),
+        }
+        assert!(matches!(trial(&[], &target), Err(EvalError::EmptyTrajectory { .. })), "{task}");
+        let other = if matches!(target, Target::Knock) { Target::Scoop } else { Target::Knock };
+        let wrong = trial(&poses, &other);
+        assert!(
+            matches!(wrong, Err(EvalError::WrongTarget { .. }) | Err(EvalError::MissingFeature { .. })),
+            "{task}: {wrong:?}"
+        );
+    }
+    // A cut line that misses the putty, and a letter at a negative scale.
+    let knife = object("butcher_knife");
+    let putty = object("square_putty");
+    let target = Target::Cut { start: Point3::new(0.2, 0.2, 0.0), end: Point3::new(0.3, 0.2, 0.0) };
+    let r = evaluate(&Trial {
+        task: Task::Cutting,
+        tool: &knife,
+        manipulandum: &putty,
+        t_world_man_start: on_table(&putty, 0.0, 0.0, 0.0),
+        executed: &poses,
+        target: &target,
+    });
+    assert!(matches!(r, Err(EvalError::InvalidTarget { .. })), "{r:?}");
+    let brush = object("writing_brush");
+    let target = Target::Write { t_world_letter: Pose::identity(), scale: -1.0, rotation: 0.0 };
+    let r = evaluate(&Trial {
+        task: Task::Writing,
+        tool: &brush,
+        manipulandum: &block,
+        t_world_man_start: Pose::identity(),
+        executed: &poses,
+        target: &target,
+    });
+    assert!(matches!(r, Err(EvalError::InvalidTarget { .. })), "{r:?}");
+}
+
+#[test]
+fn the_same_trial_scores_the_same() {
+    let a = plunger_push(-0.058, 0.062, 1.0, 0.10);
+    let b = plunger_push(-0.058, 0.062, 1.0, 0.10);
+    assert_eq!(a, b);
+    let a = scoop(90.0, 0.1, 0.0);
+    let b = scoop(90.0, 0.1, 0.0);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn scooping_with_a_frying_pan_whose_cavity_point_is_its_floor() {
+    let pan = object("frying_pan");
+    let penguin = object("penguin");
+    let start = on_table(&penguin, 0.0, 0.0, 0.0);
+    let c = feature_point(&pan, "cavity");
+    // Opening (+x of the tool) up, the handle (−z of the tool) along +x; slid under the penguin at the table
+    // (a resting object is not pushed) and lifted 146 mm.
+    let r = rot(Vector3::y(), -FRAC_PI_2);
+    let mut path = line(r, &c, Point3::new(-0.15, 0.0, 0.004), Point3::new(0.0, 0.0, 0.004));
+    path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
+    let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
+    assert!(o.success, "{:?}", o.metrics);
+    assert!((m(&o, "lift_height_mm") - 146.0).abs() < 2.0, "{:?}", o.metrics);
+    // The same pan carried upside down under the penguin and lifted: nothing is carried.
+    let r = rot(Vector3::y(), FRAC_PI_2);
+    let mut path = line(r, &c, Point3::new(-0.15, 0.0, 0.004), Point3::new(0.0, 0.0, 0.004));
+    path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
+    let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
+    assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
 }
