@@ -51,7 +51,9 @@ pub struct ScenarioParams {
     pub robot: String,
     /// Standard deviation of the perceived start pose's position error (m per axis); 0 is perfect perception.
     pub perception_noise: f64,
-    /// Stirring: circles asked for. Default 1.5 (more than half the demonstrations show; see the teacher).
+    /// Stirring: circles asked for. Default 1: a whole number, because the winding of a part circle about the
+    /// container's axis depends on where the circle's centre lies, and one because a UR5e's last joint has two
+    /// turns of range in all (see the teacher).
     pub circles: f64,
     /// The step at which a range of contact angles is sampled into candidates (rad). The paper and the library
     /// default sample every 1°; the scenarios default to 5°, which keeps a knocking or stirring trial (a full turn
@@ -66,7 +68,7 @@ impl Default for ScenarioParams {
             seed: 2021,
             robot: "ur5e".to_string(),
             perception_noise: 0.0,
-            circles: 1.5,
+            circles: 1.0,
             range_step: 5f64.to_radians(),
         }
     }
@@ -379,19 +381,41 @@ pub fn run_trial(
         .map(|c| format!("{:?}: {} of {} waypoints", c.component, c.waypoints_cut, c.waypoints_total))
         .collect();
     let executed = arm.tool_poses(&plan.joint_trajectory(), &trial.t_ee_tool);
+    let target = match trial.target {
+        Target::Cut { .. } => cut_across(setup, trial, &executed).unwrap_or_else(|| trial.target.clone()),
+        _ => trial.target.clone(),
+    };
     let eval = Trial {
         task: setup.task,
         tool: &setup.tool,
         manipulandum: &setup.manipulandum,
         t_world_man_start: trial.t_world_man_start,
         executed: &executed,
-        target: &trial.target,
+        target: &target,
     };
     match evaluate(&eval) {
         Ok(o) => result.outcome = Some(o),
         Err(e) => result.aborted = Some(format!("evaluation failed: {e}")),
     }
     result
+}
+
+/// The intended cut of a trial: across the putty through its centre, along the direction the blade's edge had where
+/// it went deepest. Cutting is Non-Pose-Based, so any heading halves the putty; the robot chooses one among the
+/// candidates, and what is scored is whether the cut it made went all the way across, at full depth, through the
+/// centre. The direction is read from the executed trajectory (what a person watching would see), never from the
+/// plan. `None` when the tool has no edge or nothing was executed.
+fn cut_across(setup: &TaskSetup, trial: &TrialSetup, executed: &[Pose]) -> Option<Target> {
+    let a = setup.tool.spec.feature("edge_start")?.point;
+    let b = setup.tool.spec.feature("edge_end")?.point;
+    let deepest = executed
+        .iter()
+        .min_by(|p, q| (*p * nalgebra::center(&a, &b)).z.total_cmp(&(*q * nalgebra::center(&a, &b)).z))?;
+    let d = deepest * b - deepest * a;
+    let d = Vector3::new(d.x, d.y, 0.0).try_normalize(1e-9)?;
+    let c = trial.t_world_man_start.translation.vector;
+    let half = extent_xy(&setup.manipulandum);
+    Some(Target::Cut { start: (c - d * half).into(), end: (c + d * half).into() })
 }
 
 /// The paper's Star 1 baseline: a random demonstration's tool keyframes, re-anchored on the perceived start pose,

@@ -179,7 +179,8 @@ impl Teacher<'_> {
         let heading = rng.random_range(-PI..PI);
         let level = Vector3::new(heading.cos(), heading.sin(), 0.0);
         let r = align(&dir(&face), &dir(&handle), &-n, &level);
-        let strike = place_point(r, &face.point, &p);
+        // The hand aims 3 mm into the target, as a strike does (the target stops the tool; the keyframe is the intent).
+        let strike = place_point(r, &face.point, &(p - n * 0.003));
         let hover = shifted(&strike, &(n * rng.random_range(0.06..0.10)));
         let prep_start = wander(&hover, rng, 0.08, 0.12, 25f64.to_radians());
         let lift = shifted(&strike, &(n * rng.random_range(0.05..0.09)));

@@ -208,12 +208,25 @@ impl Skill {
                 }
             };
             let mut touch_offset_found = None;
-            if let Some((pts, centre, cloud, target)) = &touch
+            if let Some((pts, _centre, cloud, target)) = &touch
                 && let Some(first) = motions_from(&t_world_funcstart).first()
             {
                 let xi = first.twist();
                 let (w, v) = (Vector3::new(xi[0], xi[1], xi[2]), Vector3::new(xi[3], xi[4], xi[5]));
-                let velocity = t_world_funcstart.rotation * (v + w.cross(&centre.coords));
+                // The direction the contact area moves in: for a translation, the translation; for a rotation, the
+                // axis the tool advances along (its pitch's sense), not the contact area's tangential velocity, which
+                // for a screwdriver whose contact area is a little off the axis would slide it sideways out of the
+                // slot. A rotation without pitch advances nowhere: no touch adjustment.
+                let velocity = if w.norm() > 1e-9 {
+                    let pitch = w.dot(&v) / w.norm_squared();
+                    if pitch.abs() > 1e-9 {
+                        t_world_funcstart.rotation * (w.normalize() * pitch.signum())
+                    } else {
+                        Vector3::zeros()
+                    }
+                } else {
+                    t_world_funcstart.rotation * v
+                };
                 if let Some(d) = velocity.try_normalize(1e-12)
                     && let Some(s) = touch_offset(
                         pts,

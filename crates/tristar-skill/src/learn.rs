@@ -152,9 +152,11 @@ impl Skill {
         }
         let (template, template_from) = learn_template(&comps, category, &mut excluded)?;
 
-        // Contact poses: the manipulandum (or its goal-based frame) in the tool frame at the functional start.
+        // Contact poses: the manipulandum (or its goal-based frame) in the tool frame at the functional start, of the
+        // demonstrations the template kept: one the template excluded has its components wrong (a preparation that
+        // did not merge puts its functional start in mid-air), so its contact pose is wrong too.
         let mut frames: Vec<(usize, Pose)> = Vec::new();
-        for (i, c) in &comps {
+        for (i, c) in comps.iter().filter(|(i, _)| template_from.contains(i)) {
             let d = &demos[*i];
             let t_world_manref = if category == TaskCategory::InfiniteGoal {
                 goal_based_frame(&d.t_world_man_start, &d.t_world_man_goal, &params.gravity)

@@ -20,7 +20,8 @@
 //!   the tool's surface at most 10 mm above the floor;
 //! - `inside_share_pct`: share of the poses with the tip inside below the rim.
 //!
-//! Success: `circles >= circles_asked − 1/72` (5° of slack for the discretised start and end) and
+//! Success: `circles >= circles_asked − 0.05` (18° of slack: the way in and the way out also carry the tip some
+//! degrees round the axis, either way, and the start and end are discretised) and
 //! `min_wall_clearance_mm >= −1`. The 1 mm allows a tool that scrapes the wall or floor, as stirring does, within
 //! the meshes' accuracy (the polygonised container is accurate to about 0.75 mm); more means it went into the wall.
 //! It is kept small because the walls are thin: a sample can be at most half the wall's thickness (2.5 mm for the
@@ -39,7 +40,7 @@ pub const CLEARANCE_HORIZON: f64 = 0.01;
 /// A signed clearance below minus this (m) is a pass through the wall.
 pub const PENETRATION_TOLERANCE: f64 = 0.001;
 /// Slack on the circles (fraction of a circle).
-pub const CIRCLE_SLACK: f64 = 1.0 / 72.0;
+pub const CIRCLE_SLACK: f64 = 0.05;
 /// Floor grid cell (m).
 const CELL: f64 = 0.004;
 /// The tool sweeps the floor with the part of its surface at most this high above it (m).
