@@ -75,10 +75,10 @@ pub fn headline(task: Task) -> &'static [&'static str] {
         Task::Knocking => &["contact_error_mm", "direction_error_deg"],
         Task::Stirring => &["circles", "min_wall_clearance_mm"],
         Task::Pushing => &["translation_error_cm", "yaw_error_deg"],
-        Task::Scooping => &["rating"],
-        Task::Cutting => &["cut_percent"],
+        Task::Scooping => &["rating", "cavity_offset_mm"],
+        Task::Cutting => &["cut_pct", "min_edge_height_mm"],
         Task::Writing => &["mean_deviation_mm", "max_deviation_mm"],
-        Task::ScrewDriving => &["axis_error_deg", "depth_error_mm"],
+        Task::ScrewDriving => &["axis_error_deg", "roll_error_deg", "lateral_offset_mm", "depth_error_mm"],
     }
 }
 

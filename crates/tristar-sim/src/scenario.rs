@@ -400,10 +400,11 @@ pub fn run_trial(
     result
 }
 
-/// The intended cut of a trial: across the putty through its centre, along the direction the blade's edge had where
-/// it went deepest. Cutting is Non-Pose-Based, so any heading halves the putty; the robot chooses one among the
-/// candidates, and what is scored is whether the cut it made went all the way across, at full depth, through the
-/// centre. The direction is read from the executed trajectory (what a person watching would see), never from the
+/// The intended cut of a trial: across the putty, along the direction the blade's edge had where it went deepest,
+/// through the point below the edge's middle there when that lies within [`CUT_PLACEMENT`] of the putty's centre
+/// (else through the centre). Cutting is Non-Pose-Based, so any heading halves the putty; the robot chooses one
+/// among the candidates, and what is scored is whether the cut it made went all the way across at full depth, near
+/// the middle. The line is read from the executed trajectory (what a person watching would see), never from the
 /// plan. `None` when the tool has no edge or nothing was executed.
 fn cut_across(setup: &TaskSetup, trial: &TrialSetup, executed: &[Pose]) -> Option<Target> {
     let a = setup.tool.spec.feature("edge_start")?.point;
@@ -413,10 +414,17 @@ fn cut_across(setup: &TaskSetup, trial: &TrialSetup, executed: &[Pose]) -> Optio
         .min_by(|p, q| (*p * nalgebra::center(&a, &b)).z.total_cmp(&(*q * nalgebra::center(&a, &b)).z))?;
     let d = deepest * b - deepest * a;
     let d = Vector3::new(d.x, d.y, 0.0).try_normalize(1e-9)?;
-    let c = trial.t_world_man_start.translation.vector;
+    let centre = trial.t_world_man_start.translation.vector;
+    let mid = deepest * nalgebra::center(&a, &b);
+    let offset = Vector3::new(mid.x - centre.x, mid.y - centre.y, 0.0);
+    let across = offset - d * offset.dot(&d);
+    let c = if across.norm() <= CUT_PLACEMENT { centre + across } else { centre };
     let half = extent_xy(&setup.manipulandum);
     Some(Target::Cut { start: (c - d * half).into(), end: (c + d * half).into() })
 }
+
+/// How far from the putty's centre a cut may run and still count as the intended one (m).
+pub const CUT_PLACEMENT: f64 = 0.01;
 
 /// The paper's Star 1 baseline: a random demonstration's tool keyframes, re-anchored on the perceived start pose,
 /// executed as the end-effector path they had with the demonstrations' grasp (so the tool actually held with another

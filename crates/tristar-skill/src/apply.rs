@@ -213,20 +213,12 @@ impl Skill {
             {
                 let xi = first.twist();
                 let (w, v) = (Vector3::new(xi[0], xi[1], xi[2]), Vector3::new(xi[3], xi[4], xi[5]));
-                // The direction the contact area moves in: for a translation, the translation; for a rotation, the
-                // axis the tool advances along (its pitch's sense), not the contact area's tangential velocity, which
-                // for a screwdriver whose contact area is a little off the axis would slide it sideways out of the
-                // slot. A rotation without pitch advances nowhere: no touch adjustment.
-                let velocity = if w.norm() > 1e-9 {
-                    let pitch = w.dot(&v) / w.norm_squared();
-                    if pitch.abs() > 1e-9 {
-                        t_world_funcstart.rotation * (w.normalize() * pitch.signum())
-                    } else {
-                        Vector3::zeros()
-                    }
-                } else {
-                    t_world_funcstart.rotation * v
-                };
+                // The direction the tool moves in, to slide along until it touches (paper 2.2.2.2: "adjusted along
+                // the tool-moving direction"). Only a translation has one: a rotation (a screw driven, a scoop
+                // turned) would slide along the contact area's tangential velocity, sideways out of a slot, and a
+                // blade already in a slot touches its walls before its tip reaches the bottom. Rotations keep the
+                // learned contact pose.
+                let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
                 if let Some(d) = velocity.try_normalize(1e-12)
                     && let Some(s) = touch_offset(
                         pts,
