@@ -8,6 +8,8 @@
 pub mod evaluate;
 pub mod letter;
 pub mod objects;
+pub mod perception;
+pub mod sensor;
 pub mod task;
 pub mod world;
 

@@ -1,0 +1,461 @@
+//! Perception of an object's pose in a simulated [`Scene`]: perfect, or through the two simulated depth sensors and
+//! tristar-percept's scene processing (paper 2.1.3, the pose-estimation paragraph).
+//!
+//! **Perfect** ([`PerceptionMode::Perfect`]) returns the true pose.
+//!
+//! **Sensors** ([`PerceptionMode::Sensors`]) does what the paper's pipeline does, per sensor of the
+//! [`SensorRig`]:
+//! 1. render the background (the scene without the object) and the foreground (with it), each frame with its own
+//!    noise ([`frame_seed`]: frame 0 background, frame 1 foreground);
+//! 2. crop to the workspace box, remove the table with RANSAC (2 mm, 1000 hypotheses), subtract the background
+//!    (8 mm) and drop statistical outliers ([`tristar_percept::scene::segment_object`]);
+//! 3. register a uniform sample of the object's mesh to the remaining points: FPFH + RANSAC global registration,
+//!    then point-to-plane ICP ([`tristar_percept::scene::estimate_object_pose`]), at each voxel size of
+//!    [`PerceptionConfig::voxel_sizes`], and — unless turned off — also by ICP from upright starts at the cloud's
+//!    centroid ([`PerceptionConfig::upright_starts`]: the prior that a manipulandum rests on the table the right
+//!    way up); the candidate with the highest fitness is kept (ties: lower inlier RMSE), as the reference code keeps
+//!    the highest fitness over its voxel sweep.
+//!
+//! A sensor that sees fewer than [`PerceptionConfig::min_points`] object points gives no estimate. The two sensors'
+//! estimates are fused by tristar-percept's rule ([`tristar_percept::scene::fuse_two_sensors`]): the pose with the
+//! higher fitness (inlier correspondences over observed points) is taken, unless the two fitness values are within
+//! 5 % of the larger, in which case the poses are averaged (mean translation, slerp halfway) — provided they agree
+//! within 10° and 2 cm; two disagreeing poses are never averaged. With one sensor's estimate only, that one is
+//! used; with none, [`PerceptionError::NotSeen`].
+//!
+//! The estimate carries its error against the true pose ([`PoseError`]), for tests and reports only; nothing in
+//! the pipeline reads the true pose except the renderer. Objects with symmetries have poses that no sensor can tell
+//! apart ([`Symmetry`]); compare estimates modulo the object's symmetry.
+
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use tristar_percept::PerceptError;
+use tristar_percept::bbox::Aabb;
+use tristar_percept::registration::{IcpParams, evaluate_registration, icp_point_to_plane};
+use tristar_percept::sampling::sample_uniform;
+use tristar_percept::scene::{FusionRule, SceneParams, estimate_object_pose, fuse_two_sensors, segment_object};
+use tristar_percept::{KdTree, PointCloud};
+
+pub use crate::sensor::Scene;
+use crate::sensor::{CameraIntrinsics, DepthNoise, SensorError, SensorRig, frame_seed};
+
+/// How object poses are obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum PerceptionMode {
+    /// The true pose.
+    Perfect,
+    /// The two simulated depth sensors and registration to the mesh.
+    Sensors {
+        /// Standard deviation of the depth noise along each ray, m (the scenarios' "sensor noise": 0.002).
+        noise_sigma: f64,
+        /// Probability that a pixel gives no depth, in [0, 1).
+        #[serde(default)]
+        dropout: f64,
+    },
+}
+
+impl PerceptionMode {
+    /// Sensors with Gaussian depth noise of `noise_sigma` metres and no dropout.
+    pub fn sensors(noise_sigma: f64) -> Self {
+        Self::Sensors { noise_sigma, dropout: 0.0 }
+    }
+}
+
+/// Why a pose could not be estimated.
+#[derive(Debug, thiserror::Error)]
+pub enum PerceptionError {
+    /// The scene has no object with that index.
+    #[error("the scene has no object {index} (it has {count})")]
+    UnknownObject {
+        /// The index asked for.
+        index: usize,
+        /// The number of objects in the scene.
+        count: usize,
+    },
+    /// No sensor saw enough of the object.
+    #[error("object `{object}` is not seen: {points_per_sensor:?} object points per sensor, at least {needed} needed")]
+    NotSeen {
+        /// The object's name.
+        object: String,
+        /// The segmented object points of each sensor (0 when segmentation found nothing).
+        points_per_sensor: Vec<usize>,
+        /// The minimum.
+        needed: usize,
+    },
+    /// A parameter is out of range.
+    #[error("perception parameter `{name}`: {message}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// What was expected.
+        message: String,
+    },
+    /// The sensors failed.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
+    /// Point-cloud processing or registration failed.
+    #[error(transparent)]
+    Percept(#[from] PerceptError),
+}
+
+/// Settings of the sensor pipeline. The defaults follow the reference code (original implementation 6.5) where it
+/// gives a figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PerceptionConfig {
+    /// The cameras.
+    pub rig: SensorRig,
+    /// Scene processing: workspace crop, plane and background distances, outliers, fitness distance, model sample
+    /// size. `voxel_size` is overridden by each entry of `voxel_sizes`; `seed` by the call's seed.
+    pub scene: SceneParams,
+    /// Voxel sizes of the global-registration sweep, m (the reference sweeps 5-15 mm).
+    pub voxel_sizes: Vec<f64>,
+    /// Yaw starts (evenly spaced over 360°) of the upright ICP candidates; 0 turns them off.
+    pub upright_starts: usize,
+    /// A sensor needs at least this many segmented object points to give an estimate.
+    pub min_points: usize,
+    /// The two-sensor rule.
+    pub fusion: FusionRule,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        Self {
+            rig: SensorRig::default(),
+            scene: SceneParams {
+                workspace: Aabb { min: Point3::new(-0.4, -0.4, -0.03), max: Point3::new(0.4, 0.4, 0.4) },
+                fitness_distance: 0.004,
+                model_points: 4000,
+                ..SceneParams::default()
+            },
+            voxel_sizes: vec![0.005, 0.01],
+            upright_starts: 8,
+            min_points: 20,
+            fusion: FusionRule::default(),
+        }
+    }
+}
+
+impl PerceptionConfig {
+    /// The default pipeline with cameras of the given intrinsics (e.g. a coarser resolution for quick runs).
+    pub fn with_intrinsics(intrinsics: CameraIntrinsics) -> Result<Self, PerceptionError> {
+        Ok(Self { rig: SensorRig::two_sided(intrinsics)?, ..Self::default() })
+    }
+}
+
+/// The error of an estimate against the true pose (plain, without symmetry; see [`Symmetry`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseError {
+    /// Distance between the estimated and true origins, m.
+    pub translation: f64,
+    /// Angle of the rotation between the estimated and true orientations, rad.
+    pub rotation: f64,
+}
+
+impl PoseError {
+    /// The error of `estimate` against `truth`.
+    pub fn between(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> Self {
+        Self {
+            translation: (estimate.translation.vector - truth.translation.vector).norm(),
+            rotation: (estimate.rotation.inverse() * truth.rotation).angle(),
+        }
+    }
+}
+
+/// What one sensor contributed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorEstimate {
+    /// The camera's name.
+    pub camera: String,
+    /// Points of the foreground frame.
+    pub frame_points: usize,
+    /// Segmented object points (0 when segmentation left nothing).
+    pub object_points: usize,
+    /// The registered pose, when the sensor saw enough of the object.
+    pub t_world_object: Option<Isometry3<f64>>,
+    /// Its fitness (share of object points with a model point within the fitness distance).
+    pub fitness: f64,
+    /// Its inlier RMSE, m.
+    pub inlier_rmse: f64,
+}
+
+/// How the final pose was obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Fusion {
+    /// Perfect perception: the true pose.
+    Perfect,
+    /// Only this sensor (index into the rig) gave an estimate.
+    Single(usize),
+    /// Both gave one; this sensor's was taken (higher fitness, or the poses disagreed).
+    Best(usize),
+    /// Both gave close fitness and agreeing poses: the average.
+    Averaged,
+}
+
+/// An estimated object pose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseEstimate {
+    /// The object's name.
+    pub object: String,
+    /// Pose of the object's (mesh) frame in the world frame.
+    pub t_world_object: Isometry3<f64>,
+    /// Fitness of the pose (1 for perfect perception).
+    pub fitness: f64,
+    /// Inlier RMSE, m (0 for perfect perception).
+    pub inlier_rmse: f64,
+    /// How the sensors were combined.
+    pub fusion: Fusion,
+    /// Per sensor (empty for perfect perception).
+    pub sensors: Vec<SensorEstimate>,
+    /// The error against the true pose, when the truth is known (always, in the simulation).
+    pub error: Option<PoseError>,
+}
+
+/// The symmetry of an object's shape: the rotations (about the object's own z axis, or any for a sphere) that
+/// leave its surface unchanged, so that no registration can recover them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Symmetry {
+    /// None: the whole orientation is observable.
+    None,
+    /// `n`-fold about the object's z axis (a square block: 4; a slotted screw head: 2).
+    Cyclic(u32),
+    /// A solid of revolution about the object's z axis: only the axis is observable.
+    Revolution,
+    /// A sphere: no orientation is observable.
+    Sphere,
+}
+
+impl Symmetry {
+    /// The rotation error of `estimate` against `truth` modulo the symmetry, rad.
+    pub fn rotation_error(&self, estimate: &UnitQuaternion<f64>, truth: &UnitQuaternion<f64>) -> f64 {
+        match *self {
+            Symmetry::None => (estimate.inverse() * truth).angle(),
+            Symmetry::Cyclic(n) => {
+                let n = n.max(1);
+                (0..n)
+                    .map(|k| {
+                        let s = UnitQuaternion::from_axis_angle(
+                            &Vector3::z_axis(),
+                            k as f64 * std::f64::consts::TAU / n as f64,
+                        );
+                        (estimate.inverse() * truth * s).angle()
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            }
+            Symmetry::Revolution => (estimate * Vector3::z()).angle(&(truth * Vector3::z())),
+            Symmetry::Sphere => 0.0,
+        }
+    }
+}
+
+/// Estimates the pose of object `object` (an index into `scene.objects`) with the default [`PerceptionConfig`].
+pub fn estimate_pose(
+    scene: &Scene,
+    object: usize,
+    mode: PerceptionMode,
+    seed: u64,
+) -> Result<PoseEstimate, PerceptionError> {
+    estimate_pose_with(scene, object, mode, &PerceptionConfig::default(), seed)
+}
+
+/// Estimates the pose of object `object` (an index into `scene.objects`) with `config`; the same inputs and seed
+/// give the same estimate.
+pub fn estimate_pose_with(
+    scene: &Scene,
+    object: usize,
+    mode: PerceptionMode,
+    config: &PerceptionConfig,
+    seed: u64,
+) -> Result<PoseEstimate, PerceptionError> {
+    let placed = scene
+        .objects
+        .get(object)
+        .ok_or(PerceptionError::UnknownObject { index: object, count: scene.objects.len() })?;
+    let truth = placed.t_world_object;
+    let name = placed.name().to_string();
+    let (noise_sigma, dropout) = match mode {
+        PerceptionMode::Perfect => {
+            return Ok(PoseEstimate {
+                object: name,
+                t_world_object: truth,
+                fitness: 1.0,
+                inlier_rmse: 0.0,
+                fusion: Fusion::Perfect,
+                sensors: Vec::new(),
+                error: Some(PoseError { translation: 0.0, rotation: 0.0 }),
+            });
+        }
+        PerceptionMode::Sensors { noise_sigma, dropout } => (noise_sigma, dropout),
+    };
+    validate(config)?;
+    let noise = DepthNoise { sigma: noise_sigma, dropout };
+    noise.validate()?;
+    let background = scene.without(object);
+    let mesh = &placed.object.mesh;
+    let mut params = config.scene.clone();
+    params.seed = seed;
+    let model = sample_uniform(mesh, params.model_points, seed)?;
+    let model_tree = KdTree::new(model.points())?;
+
+    let mut sensors = Vec::with_capacity(config.rig.cameras.len());
+    let mut estimates = Vec::new();
+    for (i, camera) in config.rig.cameras.iter().enumerate() {
+        let bg = camera.capture(&background, &noise, frame_seed(seed, i, 0))?.cloud_world()?;
+        let fg_frame = camera.capture(scene, &noise, frame_seed(seed, i, 1))?;
+        let fg = fg_frame.cloud_world()?;
+        let observed = match segment_object(&fg, Some(&bg), &params) {
+            Ok(c) => c,
+            // nothing left after crop / table / background: the object is not seen by this sensor
+            Err(PerceptError::Empty { .. } | PerceptError::TooFewPoints { .. }) => PointCloud::default(),
+            Err(e) => return Err(e.into()),
+        };
+        let mut s = SensorEstimate {
+            camera: camera.name.clone(),
+            frame_points: fg_frame.len(),
+            object_points: observed.len(),
+            t_world_object: None,
+            fitness: 0.0,
+            inlier_rmse: 0.0,
+        };
+        if observed.len() >= config.min_points {
+            let est = register(&observed, mesh, &model, &model_tree, config, &params)?;
+            s.t_world_object = Some(est.t_world_object);
+            s.fitness = est.fitness;
+            s.inlier_rmse = est.inlier_rmse;
+            estimates.push((i, est));
+        }
+        sensors.push(s);
+    }
+    let (best, fusion) = match estimates.as_slice() {
+        [] => {
+            return Err(PerceptionError::NotSeen {
+                object: name,
+                points_per_sensor: sensors.iter().map(|s| s.object_points).collect(),
+                needed: config.min_points,
+            });
+        }
+        [(i, e)] => (*e, Fusion::Single(*i)),
+        [(ia, a), (ib, b), ..] => {
+            // more than two sensors: the two best by fitness are fused
+            let mut all: Vec<&(usize, tristar_percept::scene::PoseEstimate)> = estimates.iter().collect();
+            all.sort_by(|x, y| y.1.fitness.total_cmp(&x.1.fitness).then(x.0.cmp(&y.0)));
+            let ((ia, a), (ib, b)) = if estimates.len() > 2 { (*all[0], *all[1]) } else { ((*ia, *a), (*ib, *b)) };
+            let f = fuse_two_sensors(&a, &b, &config.fusion);
+            let how = if f == a {
+                Fusion::Best(ia)
+            } else if f == b {
+                Fusion::Best(ib)
+            } else {
+                Fusion::Averaged
+            };
+            (f, how)
+        }
+    };
+    Ok(PoseEstimate {
+        object: name,
+        t_world_object: best.t_world_object,
+        fitness: best.fitness,
+        inlier_rmse: best.inlier_rmse,
+        fusion,
+        sensors,
+        error: Some(PoseError::between(&best.t_world_object, &truth)),
+    })
+}
+
+fn validate(config: &PerceptionConfig) -> Result<(), PerceptionError> {
+    if config.voxel_sizes.is_empty() && config.upright_starts == 0 {
+        return Err(PerceptionError::InvalidParameter {
+            name: "voxel_sizes/upright_starts",
+            message: "need at least one voxel size or one upright start".into(),
+        });
+    }
+    if let Some(v) = config.voxel_sizes.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(PerceptionError::InvalidParameter {
+            name: "voxel_sizes",
+            message: format!("every voxel size must be finite and > 0 m, got {v}"),
+        });
+    }
+    if config.rig.cameras.is_empty() {
+        return Err(PerceptionError::InvalidParameter { name: "rig", message: "needs at least one camera".into() });
+    }
+    Ok(())
+}
+
+/// One sensor's registration: the global sweep plus the upright starts; the highest fitness wins (ties: the lower
+/// inlier RMSE, then the earlier candidate). Candidates whose registration fails are skipped; when all fail, the
+/// last error is returned.
+fn register(
+    observed: &PointCloud,
+    mesh: &tristar_percept::TriangleMesh,
+    model: &PointCloud,
+    model_tree: &KdTree,
+    config: &PerceptionConfig,
+    params: &SceneParams,
+) -> Result<tristar_percept::scene::PoseEstimate, PerceptionError> {
+    let mut best: Option<tristar_percept::scene::PoseEstimate> = None;
+    let mut last_err = None;
+    let consider = |e: tristar_percept::scene::PoseEstimate, best: &mut Option<_>| {
+        let better = match best {
+            None => true,
+            Some(b) => {
+                let b: &tristar_percept::scene::PoseEstimate = b;
+                e.fitness > b.fitness || (e.fitness == b.fitness && e.inlier_rmse < b.inlier_rmse)
+            }
+        };
+        if better {
+            *best = Some(e);
+        }
+    };
+    for &v in &config.voxel_sizes {
+        let p = SceneParams { voxel_size: v, ..params.clone() };
+        match estimate_object_pose(observed, mesh, None, &p) {
+            Ok(e) => consider(e, &mut best),
+            Err(e) => last_err = Some(e),
+        }
+    }
+    if config.upright_starts > 0 {
+        let model_n = tristar_percept::normals::with_estimated_normals(
+            model,
+            20,
+            tristar_percept::normals::NormalOrientation::Unoriented,
+        )?;
+        let centroid = observed.centroid().ok_or(PerceptError::Empty { what: "segmented object cloud" })?;
+        let (lo, hi) = mesh.bounds();
+        let centre = nalgebra::center(&lo, &hi);
+        for k in 0..config.upright_starts {
+            let yaw = k as f64 * std::f64::consts::TAU / config.upright_starts as f64;
+            let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
+            // upright (a turn about z keeps heights): the mesh's bounding-box centre over the cloud's centroid,
+            // its lowest vertex on the table
+            let c = rot * centre.coords;
+            let t_world_object =
+                Isometry3::from_parts(Vector3::new(centroid.x - c.x, centroid.y - c.y, -lo.z).into(), rot);
+            let icp = IcpParams {
+                max_correspondence_distance: 0.02,
+                max_iterations: 40,
+                fitness_distance: Some(params.fitness_distance),
+                ..Default::default()
+            };
+            match icp_point_to_plane(observed, &model_n, Some(model_tree), &t_world_object.inverse(), &icp) {
+                Ok(r) => {
+                    let t_object_world = r.t_target_source;
+                    let (fitness, inlier_rmse, _) =
+                        evaluate_registration(observed, model_tree, &t_object_world, params.fitness_distance);
+                    consider(
+                        tristar_percept::scene::PoseEstimate {
+                            t_world_object: t_object_world.inverse(),
+                            fitness,
+                            inlier_rmse,
+                        },
+                        &mut best,
+                    );
+                }
+                Err(e) => last_err = Some(e),
+            }
+        }
+    }
+    match (best, last_err) {
+        (Some(b), _) => Ok(b),
+        (None, Some(e)) => Err(e.into()),
+        (None, None) => Err(PerceptError::NoSolution("no registration candidate".into()).into()),
+    }
+}
