@@ -14,7 +14,13 @@
 //!    [`PerceptionConfig::voxel_sizes`], and — unless turned off — also by ICP from upright starts at the cloud's
 //!    centroid ([`PerceptionConfig::upright_starts`]: the prior that a manipulandum rests on the table the right
 //!    way up); the candidate with the highest fitness is kept (ties: lower inlier RMSE), as the reference code keeps
-//!    the highest fitness over its voxel sweep.
+//!    the highest fitness over its voxel sweep — except that among candidates within
+//!    [`PerceptionConfig::upright_tie`] (1 %) of the best fitness an upright one (z axis within 45° of world up) is
+//!    preferred: a block or a puck upside down fits the seen points as well, but puts its top-face features into
+//!    the table. The model is sampled at about 2 mm spacing ([`PerceptionConfig::model_spacing`]).
+//! 4. fuse the sensors (below), then, by default, refine the fused pose by ICP on both sensors' object points
+//!    together ([`PerceptionConfig::refine_on_union`]; kept only when it does not lower the fitness on those
+//!    points). This last step is ours, not the paper's: each sensor alone sees one side of a small object.
 //!
 //! A sensor that sees fewer than [`PerceptionConfig::min_points`] object points gives no estimate. The two sensors'
 //! estimates are fused by tristar-percept's rule ([`tristar_percept::scene::fuse_two_sensors`]): the pose with the
@@ -111,6 +117,15 @@ pub struct PerceptionConfig {
     pub voxel_sizes: Vec<f64>,
     /// Yaw starts (evenly spaced over 360°) of the upright ICP candidates; 0 turns them off.
     pub upright_starts: usize,
+    /// Candidates within this fitness of the best are near-ties, among which an upright pose is preferred (see
+    /// the module docs).
+    pub upright_tie: f64,
+    /// Spacing of the model sample, m: the mesh is sampled with `max(scene.model_points, area / spacing²)` points
+    /// (at most 40 000), so that fitness at a few millimetres is not limited by a sparse model on large objects.
+    pub model_spacing: f64,
+    /// After the two-sensor rule, refine the pose by ICP on both sensors' object points together (kept only when
+    /// it does not lower the fitness on those points). `false` gives the paper's rule alone.
+    pub refine_on_union: bool,
     /// A sensor needs at least this many segmented object points to give an estimate.
     pub min_points: usize,
     /// The two-sensor rule.
@@ -125,10 +140,16 @@ impl Default for PerceptionConfig {
                 workspace: Aabb { min: Point3::new(-0.4, -0.4, -0.03), max: Point3::new(0.4, 0.4, 0.4) },
                 fitness_distance: 0.004,
                 model_points: 4000,
+                // the simulated noise is Gaussian without flying pixels: a mild filter (3 SD, not percept's 2)
+                // keeps the silhouette points that fix a small object's orientation
+                outliers: Some((10, 3.0)),
                 ..SceneParams::default()
             },
             voxel_sizes: vec![0.005, 0.01],
             upright_starts: 8,
+            upright_tie: 0.01,
+            model_spacing: 0.002,
+            refine_on_union: true,
             min_points: 20,
             fusion: FusionRule::default(),
         }
@@ -204,6 +225,9 @@ pub struct PoseEstimate {
     pub inlier_rmse: f64,
     /// How the sensors were combined.
     pub fusion: Fusion,
+    /// True when the fused pose was refined on both sensors' points ([`PerceptionConfig::refine_on_union`]); the
+    /// fitness and RMSE are then those on both sensors' points.
+    pub refined: bool,
     /// Per sensor (empty for perfect perception).
     pub sensors: Vec<SensorEstimate>,
     /// The error against the true pose, when the truth is known (always, in the simulation).
@@ -280,6 +304,7 @@ pub fn estimate_pose_with(
                 fitness: 1.0,
                 inlier_rmse: 0.0,
                 fusion: Fusion::Perfect,
+                refined: false,
                 sensors: Vec::new(),
                 error: Some(PoseError { translation: 0.0, rotation: 0.0 }),
             });
@@ -293,11 +318,14 @@ pub fn estimate_pose_with(
     let mesh = &placed.object.mesh;
     let mut params = config.scene.clone();
     params.seed = seed;
+    let by_area = (mesh.area() / (config.model_spacing * config.model_spacing)).ceil().min(40_000.0) as usize;
+    params.model_points = params.model_points.max(by_area);
     let model = sample_uniform(mesh, params.model_points, seed)?;
     let model_tree = KdTree::new(model.points())?;
 
     let mut sensors = Vec::with_capacity(config.rig.cameras.len());
     let mut estimates = Vec::new();
+    let mut union = PointCloud::default();
     for (i, camera) in config.rig.cameras.iter().enumerate() {
         let bg = camera.capture(&background, &noise, frame_seed(seed, i, 0))?.cloud_world()?;
         let fg_frame = camera.capture(scene, &noise, frame_seed(seed, i, 1))?;
@@ -322,6 +350,7 @@ pub fn estimate_pose_with(
             s.fitness = est.fitness;
             s.inlier_rmse = est.inlier_rmse;
             estimates.push((i, est));
+            union.extend(&observed);
         }
         sensors.push(s);
     }
@@ -350,12 +379,40 @@ pub fn estimate_pose_with(
             (f, how)
         }
     };
+    let mut refined = false;
+    let mut best = best;
+    if config.refine_on_union && estimates.len() >= 2 {
+        let (f0, _, _) =
+            evaluate_registration(&union, &model_tree, &best.t_world_object.inverse(), params.fitness_distance);
+        let model_n = tristar_percept::normals::with_estimated_normals(
+            &model,
+            20,
+            tristar_percept::normals::NormalOrientation::Unoriented,
+        )?;
+        let icp = IcpParams {
+            max_correspondence_distance: 0.01,
+            max_iterations: 50,
+            fitness_distance: Some(params.fitness_distance),
+            ..Default::default()
+        };
+        let r = icp_point_to_plane(&union, &model_n, Some(&model_tree), &best.t_world_object.inverse(), &icp)?;
+        let (f1, rmse1, _) = evaluate_registration(&union, &model_tree, &r.t_target_source, params.fitness_distance);
+        if f1 >= f0 {
+            best = tristar_percept::scene::PoseEstimate {
+                t_world_object: r.t_target_source.inverse(),
+                fitness: f1,
+                inlier_rmse: rmse1,
+            };
+            refined = true;
+        }
+    }
     Ok(PoseEstimate {
         object: name,
         t_world_object: best.t_world_object,
         fitness: best.fitness,
         inlier_rmse: best.inlier_rmse,
         fusion,
+        refined,
         sensors,
         error: Some(PoseError::between(&best.t_world_object, &truth)),
     })
@@ -374,6 +431,12 @@ fn validate(config: &PerceptionConfig) -> Result<(), PerceptionError> {
             message: format!("every voxel size must be finite and > 0 m, got {v}"),
         });
     }
+    if !(config.model_spacing.is_finite() && config.model_spacing > 0.0) {
+        return Err(PerceptionError::InvalidParameter {
+            name: "model_spacing",
+            message: format!("must be finite and > 0 m, got {}", config.model_spacing),
+        });
+    }
     if config.rig.cameras.is_empty() {
         return Err(PerceptionError::InvalidParameter { name: "rig", message: "needs at least one camera".into() });
     }
@@ -381,8 +444,9 @@ fn validate(config: &PerceptionConfig) -> Result<(), PerceptionError> {
 }
 
 /// One sensor's registration: the global sweep plus the upright starts; the highest fitness wins (ties: the lower
-/// inlier RMSE, then the earlier candidate). Candidates whose registration fails are skipped; when all fail, the
-/// last error is returned.
+/// inlier RMSE, then the earlier candidate), except that among candidates within `upright_tie` of the best an
+/// upright one is preferred. Candidates whose registration fails are skipped; when all fail, the last error is
+/// returned.
 fn register(
     observed: &PointCloud,
     mesh: &tristar_percept::TriangleMesh,
@@ -391,24 +455,13 @@ fn register(
     config: &PerceptionConfig,
     params: &SceneParams,
 ) -> Result<tristar_percept::scene::PoseEstimate, PerceptionError> {
-    let mut best: Option<tristar_percept::scene::PoseEstimate> = None;
+    let mut candidates: Vec<tristar_percept::scene::PoseEstimate> = Vec::new();
     let mut last_err = None;
-    let consider = |e: tristar_percept::scene::PoseEstimate, best: &mut Option<_>| {
-        let better = match best {
-            None => true,
-            Some(b) => {
-                let b: &tristar_percept::scene::PoseEstimate = b;
-                e.fitness > b.fitness || (e.fitness == b.fitness && e.inlier_rmse < b.inlier_rmse)
-            }
-        };
-        if better {
-            *best = Some(e);
-        }
-    };
+    let consider = |e: tristar_percept::scene::PoseEstimate, all: &mut Vec<_>| all.push(e);
     for &v in &config.voxel_sizes {
         let p = SceneParams { voxel_size: v, ..params.clone() };
         match estimate_object_pose(observed, mesh, None, &p) {
-            Ok(e) => consider(e, &mut best),
+            Ok(e) => consider(e, &mut candidates),
             Err(e) => last_err = Some(e),
         }
     }
@@ -446,16 +499,33 @@ fn register(
                             fitness,
                             inlier_rmse,
                         },
-                        &mut best,
+                        &mut candidates,
                     );
                 }
                 Err(e) => last_err = Some(e),
             }
         }
     }
-    match (best, last_err) {
-        (Some(b), _) => Ok(b),
-        (None, Some(e)) => Err(e.into()),
-        (None, None) => Err(PerceptError::NoSolution("no registration candidate".into()).into()),
-    }
+    let Some(top) = candidates.iter().map(|c| c.fitness).reduce(f64::max) else {
+        return Err(match last_err {
+            Some(e) => e.into(),
+            None => PerceptError::NoSolution("no registration candidate".into()).into(),
+        });
+    };
+    // near-ties: prefer an upright pose (the object's z axis within 45° of world up), as a resting object's
+    // symmetric twin upside down (a block, a puck) fits the seen points as well
+    let upright =
+        |c: &tristar_percept::scene::PoseEstimate| (c.t_world_object.rotation * Vector3::z()).z > 0.5_f64.sqrt();
+    let ties: Vec<&tristar_percept::scene::PoseEstimate> =
+        candidates.iter().filter(|c| c.fitness >= top - config.upright_tie).collect();
+    let pool: Vec<&tristar_percept::scene::PoseEstimate> =
+        if ties.iter().any(|c| upright(c)) { ties.into_iter().filter(|c| upright(c)).collect() } else { ties };
+    let best =
+        pool.into_iter()
+            .reduce(|b, e| {
+                if e.fitness > b.fitness || (e.fitness == b.fitness && e.inlier_rmse < b.inlier_rmse) { e } else { b }
+            })
+            .copied()
+            .expect("the pool holds at least the top candidate");
+    Ok(best)
 }

@@ -5,8 +5,10 @@
 //! ([`CameraIntrinsics`]). The camera frame is the optical frame of depth cameras (Azure Kinect, OpenCV): z along the
 //! viewing direction, x to the right of the image, y down. `t_world_camera` is the camera's pose in the world (table)
 //! frame. Each pixel casts one ray through its centre. The defaults follow the Azure Kinect's NFOV unbinned depth
-//! mode that the paper used (640 x 576 pixels, 75° x 65°, ranges 0.5-3.86 m), decimated 4 x 4 to 160 x 144 rays, so
-//! a frame has about 20 k points, most of them on the table.
+//! mode that the paper used (640 x 576 pixels, 75° x 65°, ranges 0.5-3.86 m), decimated 3 x 3 to 213 x 192 rays: from
+//! the default placements a frame has about 20 k points, most of them on the table (the rest of the image looks
+//! past the table's edge or at table closer than the 0.5 m minimum range, and gives no depth). At 0.6 m a pixel
+//! then spans about 3.7 mm.
 //!
 //! **Scene.** The table is a finite axis-aligned slab whose top is the plane z = 0 ([`Table`]); objects are
 //! [`SceneObject`] meshes at poses `t_world_object`. Rays are moved into each object's frame (the meshes are never
@@ -224,9 +226,9 @@ impl CameraIntrinsics {
 }
 
 impl Default for CameraIntrinsics {
-    /// [`CameraIntrinsics::azure_kinect_nfov`] decimated 4 x 4: 160 x 144 rays.
+    /// [`CameraIntrinsics::azure_kinect_nfov`] decimated 3 x 3: 213 x 192 rays.
     fn default() -> Self {
-        Self::azure_kinect_nfov(4)
+        Self::azure_kinect_nfov(3)
     }
 }
 
