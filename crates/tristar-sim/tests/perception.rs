@@ -235,3 +235,43 @@ fn the_same_seed_gives_the_same_estimate() {
     let b = estimate_pose_with(&scene, 0, mode, &config, 9).unwrap();
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_sensor_that_misses_the_object_leaves_the_other_alone() {
+    let obj = shipped("gavel_target");
+    let mut scene = Scene::with_table();
+    let truth = resting_pose(&obj.mesh, 0.0, 0.0, 0.5);
+    scene.add(obj, truth);
+    let mut config = PerceptionConfig::default();
+    // the second camera looks at the far corner of the table, away from the block
+    let k = config.rig.cameras[1].intrinsics;
+    config.rig.cameras[1] =
+        DepthCamera::look_at("away", Point3::new(0.3, -0.5, 0.4), Point3::new(0.4, -0.6, 0.0), k).unwrap();
+    let e = estimate_pose_with(&scene, 0, PerceptionMode::sensors(0.002), &config, 5).unwrap();
+    assert_eq!(e.fusion, Fusion::Single(0));
+    assert!(!e.refined);
+    assert_eq!(e.sensors[1].object_points, 0);
+    assert!(e.sensors[1].t_world_object.is_none());
+    let dr = Symmetry::Cyclic(4).rotation_error(&e.t_world_object.rotation, &truth.rotation);
+    assert!(e.error.unwrap().translation < 0.005 && dr < 5f64.to_radians(), "{e:?}");
+}
+
+#[test]
+fn rotation_errors_modulo_symmetry() {
+    use nalgebra::UnitQuaternion;
+    let truth = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+    let yaw = |a: f64| truth * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a);
+    let tilt = truth * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05);
+    let d = |a: f64| a.to_degrees();
+    // a quarter turn about the object's own z: invisible for a square block, not for an asymmetric object
+    assert!(d(Symmetry::Cyclic(4).rotation_error(&yaw(std::f64::consts::FRAC_PI_2), &truth)) < 1e-6);
+    assert!((d(Symmetry::None.rotation_error(&yaw(std::f64::consts::FRAC_PI_2), &truth)) - 90.0).abs() < 1e-6);
+    assert!((d(Symmetry::Cyclic(2).rotation_error(&yaw(std::f64::consts::FRAC_PI_2), &truth)) - 90.0).abs() < 1e-6);
+    assert!(
+        (d(Symmetry::Cyclic(4).rotation_error(&yaw(1.0), &truth)) - d(std::f64::consts::FRAC_PI_2 - 1.0)).abs() < 1e-6
+    );
+    // any turn about z is invisible for a solid of revolution; a tilt is not
+    assert!(Symmetry::Revolution.rotation_error(&yaw(2.0), &truth) < 1e-9);
+    assert!((Symmetry::Revolution.rotation_error(&tilt, &truth) - 0.05).abs() < 1e-9);
+    assert_eq!(Symmetry::Sphere.rotation_error(&tilt, &truth), 0.0);
+}
