@@ -9,15 +9,16 @@
 //!    noise ([`frame_seed`]: frame 0 background, frame 1 foreground);
 //! 2. crop to the workspace box, remove the table with RANSAC (2 mm, 1000 hypotheses), subtract the background
 //!    (8 mm) and drop statistical outliers ([`tristar_percept::scene::segment_object`]);
-//! 3. register a uniform sample of the object's mesh to the remaining points: FPFH + RANSAC global registration,
-//!    then point-to-plane ICP ([`tristar_percept::scene::estimate_object_pose`]), at each voxel size of
-//!    [`PerceptionConfig::voxel_sizes`], and — unless turned off — also by ICP from upright starts at the cloud's
-//!    centroid ([`PerceptionConfig::upright_starts`]: the prior that a manipulandum rests on the table the right
-//!    way up); the candidate with the highest fitness is kept (ties: lower inlier RMSE), as the reference code keeps
-//!    the highest fitness over its voxel sweep — except that among candidates within
-//!    [`PerceptionConfig::upright_tie`] (1 %) of the best fitness an upright one (z axis within 45° of world up) is
-//!    preferred: a block or a puck upside down fits the seen points as well, but puts its top-face features into
-//!    the table. The model is sampled at about 2 mm spacing ([`PerceptionConfig::model_spacing`]).
+//! 3. register a uniform sample of the object's mesh (about 2 mm spacing, [`PerceptionConfig::model_spacing`]) to
+//!    the remaining points. First point-to-plane ICP from upright starts at the cloud's centroid
+//!    ([`PerceptionConfig::upright_starts`], 8 yaws: the prior that a manipulandum rests on the table the right way
+//!    up); then, when none of them reaches a fitness of [`PerceptionConfig::global_below`] (0.9), FPFH + RANSAC
+//!    global registration refined by ICP (as [`tristar_percept::scene::estimate_object_pose`]) at each voxel size of
+//!    [`PerceptionConfig::voxel_sizes`] (5 and 10 mm). The candidate with the highest fitness is kept (ties: lower
+//!    inlier RMSE), as the reference code keeps the highest fitness over its voxel sweep — except that among
+//!    candidates within [`PerceptionConfig::upright_tie`] (1 %) of the best an upright one (z axis within 45° of
+//!    world up) is preferred: a block or a puck upside down fits the seen points as well, but puts its top-face
+//!    features into the table.
 //! 4. fuse the sensors (below), then, by default, refine the fused pose by ICP on both sensors' object points
 //!    together ([`PerceptionConfig::refine_on_union`]; kept only when it does not lower the fitness on those
 //!    points). This last step is ours, not the paper's: each sensor alone sees one side of a small object.
@@ -37,9 +38,10 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_percept::PerceptError;
 use tristar_percept::bbox::Aabb;
+use tristar_percept::registration::global::{GlobalParams, register_global};
 use tristar_percept::registration::{IcpParams, evaluate_registration, icp_point_to_plane};
 use tristar_percept::sampling::sample_uniform;
-use tristar_percept::scene::{FusionRule, SceneParams, estimate_object_pose, fuse_two_sensors, segment_object};
+use tristar_percept::scene::{FusionRule, SceneParams, fuse_two_sensors, segment_object};
 use tristar_percept::{KdTree, PointCloud};
 
 pub use crate::sensor::Scene;
@@ -117,6 +119,9 @@ pub struct PerceptionConfig {
     pub voxel_sizes: Vec<f64>,
     /// Yaw starts (evenly spaced over 360°) of the upright ICP candidates; 0 turns them off.
     pub upright_starts: usize,
+    /// The global registration sweep runs only when the best upright candidate's fitness is below this (default
+    /// 0.9: a resting object found by the upright starts skips the costly global step; above 1 it always runs).
+    pub global_below: f64,
     /// Candidates within this fitness of the best are near-ties, among which an upright pose is preferred (see
     /// the module docs).
     pub upright_tie: f64,
@@ -147,6 +152,7 @@ impl Default for PerceptionConfig {
             },
             voxel_sizes: vec![0.005, 0.01],
             upright_starts: 8,
+            global_below: 0.9,
             upright_tie: 0.01,
             model_spacing: 0.002,
             refine_on_union: true,
@@ -322,6 +328,11 @@ pub fn estimate_pose_with(
     params.model_points = params.model_points.max(by_area);
     let model = sample_uniform(mesh, params.model_points, seed)?;
     let model_tree = KdTree::new(model.points())?;
+    let model_n = tristar_percept::normals::with_estimated_normals(
+        &model,
+        20,
+        tristar_percept::normals::NormalOrientation::Unoriented,
+    )?;
 
     let mut sensors = Vec::with_capacity(config.rig.cameras.len());
     let mut estimates = Vec::new();
@@ -345,7 +356,7 @@ pub fn estimate_pose_with(
             inlier_rmse: 0.0,
         };
         if observed.len() >= config.min_points {
-            let est = register(&observed, mesh, &model, &model_tree, config, &params)?;
+            let est = register(&observed, mesh, &model_n, &model_tree, config, &params)?;
             s.t_world_object = Some(est.t_world_object);
             s.fitness = est.fitness;
             s.inlier_rmse = est.inlier_rmse;
@@ -384,11 +395,6 @@ pub fn estimate_pose_with(
     if config.refine_on_union && estimates.len() >= 2 {
         let (f0, _, _) =
             evaluate_registration(&union, &model_tree, &best.t_world_object.inverse(), params.fitness_distance);
-        let model_n = tristar_percept::normals::with_estimated_normals(
-            &model,
-            20,
-            tristar_percept::normals::NormalOrientation::Unoriented,
-        )?;
         let icp = IcpParams {
             max_correspondence_distance: 0.01,
             max_iterations: 50,
@@ -450,30 +456,28 @@ fn validate(config: &PerceptionConfig) -> Result<(), PerceptionError> {
 fn register(
     observed: &PointCloud,
     mesh: &tristar_percept::TriangleMesh,
-    model: &PointCloud,
+    model_n: &PointCloud,
     model_tree: &KdTree,
     config: &PerceptionConfig,
     params: &SceneParams,
 ) -> Result<tristar_percept::scene::PoseEstimate, PerceptionError> {
     let mut candidates: Vec<tristar_percept::scene::PoseEstimate> = Vec::new();
     let mut last_err = None;
-    let consider = |e: tristar_percept::scene::PoseEstimate, all: &mut Vec<_>| all.push(e);
-    for &v in &config.voxel_sizes {
-        let p = SceneParams { voxel_size: v, ..params.clone() };
-        match estimate_object_pose(observed, mesh, None, &p) {
-            Ok(e) => consider(e, &mut candidates),
-            Err(e) => last_err = Some(e),
-        }
-    }
+    let scored = |t_object_world: Isometry3<f64>| {
+        let (fitness, inlier_rmse, _) =
+            evaluate_registration(observed, model_tree, &t_object_world, params.fitness_distance);
+        tristar_percept::scene::PoseEstimate { t_world_object: t_object_world.inverse(), fitness, inlier_rmse }
+    };
     if config.upright_starts > 0 {
-        let model_n = tristar_percept::normals::with_estimated_normals(
-            model,
-            20,
-            tristar_percept::normals::NormalOrientation::Unoriented,
-        )?;
         let centroid = observed.centroid().ok_or(PerceptError::Empty { what: "segmented object cloud" })?;
         let (lo, hi) = mesh.bounds();
         let centre = nalgebra::center(&lo, &hi);
+        let icp = IcpParams {
+            max_correspondence_distance: 0.02,
+            max_iterations: 40,
+            fitness_distance: Some(params.fitness_distance),
+            ..Default::default()
+        };
         for k in 0..config.upright_starts {
             let yaw = k as f64 * std::f64::consts::TAU / config.upright_starts as f64;
             let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
@@ -482,26 +486,19 @@ fn register(
             let c = rot * centre.coords;
             let t_world_object =
                 Isometry3::from_parts(Vector3::new(centroid.x - c.x, centroid.y - c.y, -lo.z).into(), rot);
-            let icp = IcpParams {
-                max_correspondence_distance: 0.02,
-                max_iterations: 40,
-                fitness_distance: Some(params.fitness_distance),
-                ..Default::default()
-            };
-            match icp_point_to_plane(observed, &model_n, Some(model_tree), &t_world_object.inverse(), &icp) {
-                Ok(r) => {
-                    let t_object_world = r.t_target_source;
-                    let (fitness, inlier_rmse, _) =
-                        evaluate_registration(observed, model_tree, &t_object_world, params.fitness_distance);
-                    consider(
-                        tristar_percept::scene::PoseEstimate {
-                            t_world_object: t_object_world.inverse(),
-                            fitness,
-                            inlier_rmse,
-                        },
-                        &mut candidates,
-                    );
-                }
+            match icp_point_to_plane(observed, model_n, Some(model_tree), &t_world_object.inverse(), &icp) {
+                Ok(r) => candidates.push(scored(r.t_target_source)),
+                Err(e) => last_err = Some(e),
+            }
+        }
+    }
+    let upright_best = candidates.iter().map(|c| c.fitness).fold(f64::NEG_INFINITY, f64::max);
+    if upright_best < config.global_below {
+        // global registration (FPFH + RANSAC, then point-to-plane ICP) as in
+        // tristar_percept::scene::estimate_object_pose, on the shared model sample
+        for &v in &config.voxel_sizes {
+            match register_global(observed, model_n, &GlobalParams::for_voxel(v, params.seed)) {
+                Ok(r) => candidates.push(scored(r.t_target_source)),
                 Err(e) => last_err = Some(e),
             }
         }

@@ -156,7 +156,8 @@ impl Scene {
 }
 
 /// The pose of an object resting on the table top (z = 0) in its mesh frame's upright orientation, turned by `yaw`
-/// about the world z axis, its bounding-box centre at `(x, y)`: the mesh's lowest vertex touches the table.
+/// about the world z axis, its frame's origin over `(x, y)` (the shipped meshes are centred on their bounding box):
+/// the mesh's lowest vertex touches the table.
 pub fn resting_pose(mesh: &TriangleMesh, x: f64, y: f64, yaw: f64) -> Isometry3<f64> {
     let (lo, _) = mesh.bounds();
     Isometry3::new(Vector3::new(x, y, -lo.z), Vector3::z() * yaw)

@@ -275,3 +275,37 @@ fn rotation_errors_modulo_symmetry() {
     assert!((Symmetry::Revolution.rotation_error(&tilt, &truth) - 0.05).abs() < 1e-9);
     assert_eq!(Symmetry::Sphere.rotation_error(&tilt, &truth), 0.0);
 }
+
+#[test]
+fn global_registration_finds_objects_without_the_upright_prior() {
+    // (a) the upright starts turned off: FPFH + RANSAC + ICP alone, on the resting duck and bowl (a block or a
+    // puck would do as well, but upside down is then as good a fit: the upright starts are what rule it out);
+    // (b) the duck lying on its side: the upright starts fit it poorly, so the global step runs by default
+    let on_side = |mesh: &tristar_percept::TriangleMesh| {
+        let r = nalgebra::UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.4);
+        let lowest = mesh.vertices().iter().map(|v| (r * v).z).fold(f64::INFINITY, f64::min);
+        Isometry3::from_parts(nalgebra::Translation3::new(0.02, 0.01, -lowest), r)
+    };
+    let global_only = PerceptionConfig { upright_starts: 0, ..PerceptionConfig::default() };
+    for (name, side, symmetry, config) in [
+        ("duck", false, Symmetry::None, &global_only),
+        ("large_bowl", false, Symmetry::Revolution, &global_only),
+        ("duck", true, Symmetry::None, &PerceptionConfig::default()),
+    ] {
+        let obj = shipped(name);
+        let truth = if side { on_side(&obj.mesh) } else { resting_pose(&obj.mesh, -0.02, 0.03, 1.1) };
+        let mut scene = Scene::with_table();
+        scene.add(obj, truth);
+        let e = estimate_pose_with(&scene, 0, PerceptionMode::sensors(0.002), config, 21).unwrap();
+        let dt = e.error.unwrap().translation;
+        let dr = symmetry.rotation_error(&e.t_world_object.rotation, &truth.rotation);
+        println!(
+            "{name} side {side}: {:.2} mm {:.2} deg fitness {:.3} {:?}",
+            dt * 1e3,
+            dr.to_degrees(),
+            e.fitness,
+            e.fusion
+        );
+        assert!(dt < 0.005 && dr < 8f64.to_radians(), "{name}: {:.2} mm {:.2} deg", dt * 1e3, dr.to_degrees());
+    }
+}
