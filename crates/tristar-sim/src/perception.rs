@@ -126,7 +126,7 @@ pub struct PerceptionConfig {
     /// the module docs).
     pub upright_tie: f64,
     /// Spacing of the model sample, m: the mesh is sampled with `max(scene.model_points, area / spacing²)` points
-    /// (at most 40 000), so that fitness at a few millimetres is not limited by a sparse model on large objects.
+    /// (at most 20 000), so that fitness at a few millimetres is not limited by a sparse model on large objects.
     pub model_spacing: f64,
     /// After the two-sensor rule, refine the pose by ICP on both sensors' object points together (kept only when
     /// it does not lower the fitness on those points). `false` gives the paper's rule alone.
@@ -324,7 +324,7 @@ pub fn estimate_pose_with(
     let mesh = &placed.object.mesh;
     let mut params = config.scene.clone();
     params.seed = seed;
-    let by_area = (mesh.area() / (config.model_spacing * config.model_spacing)).ceil().min(40_000.0) as usize;
+    let by_area = (mesh.area() / (config.model_spacing * config.model_spacing)).ceil().min(20_000.0) as usize;
     params.model_points = params.model_points.max(by_area);
     let model = sample_uniform(mesh, params.model_points, seed)?;
     let model_tree = KdTree::new(model.points())?;
