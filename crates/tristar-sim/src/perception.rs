@@ -28,7 +28,8 @@
 //! higher fitness (inlier correspondences over observed points) is taken, unless the two fitness values are within
 //! 5 % of the larger, in which case the poses are averaged (mean translation, slerp halfway) — provided they agree
 //! within 10° and 2 cm; two disagreeing poses are never averaged. With one sensor's estimate only, that one is
-//! used; with none, [`PerceptionError::NotSeen`].
+//! used; with none, [`PerceptionError::NotSeen`] (or the registration error, when a sensor saw enough points but
+//! could not register them).
 //!
 //! The estimate carries its error against the true pose ([`PoseError`]), for tests and reports only; nothing in
 //! the pipeline reads the true pose except the renderer. Objects with symmetries have poses that no sensor can tell
@@ -203,6 +204,8 @@ pub struct SensorEstimate {
     pub fitness: f64,
     /// Its inlier RMSE, m.
     pub inlier_rmse: f64,
+    /// Why registration failed, when the sensor saw enough points but no pose came out.
+    pub failure: Option<String>,
 }
 
 /// How the final pose was obtained.
@@ -337,6 +340,7 @@ pub fn estimate_pose_with(
     let mut sensors = Vec::with_capacity(config.rig.cameras.len());
     let mut estimates = Vec::new();
     let mut union = PointCloud::default();
+    let mut last_failure: Option<PerceptionError> = None;
     for (i, camera) in config.rig.cameras.iter().enumerate() {
         let bg = camera.capture(&background, &noise, frame_seed(seed, i, 0))?.cloud_world()?;
         let fg_frame = camera.capture(scene, &noise, frame_seed(seed, i, 1))?;
@@ -354,19 +358,31 @@ pub fn estimate_pose_with(
             t_world_object: None,
             fitness: 0.0,
             inlier_rmse: 0.0,
+            failure: None,
         };
         if observed.len() >= config.min_points {
-            let est = register(&observed, mesh, &model_n, &model_tree, config, &params)?;
-            s.t_world_object = Some(est.t_world_object);
-            s.fitness = est.fitness;
-            s.inlier_rmse = est.inlier_rmse;
-            estimates.push((i, est));
-            union.extend(&observed);
+            // a sensor whose registration fails gives no estimate; the other may still
+            match register(&observed, mesh, &model_n, &model_tree, config, &params) {
+                Ok(est) => {
+                    s.t_world_object = Some(est.t_world_object);
+                    s.fitness = est.fitness;
+                    s.inlier_rmse = est.inlier_rmse;
+                    estimates.push((i, est));
+                    union.extend(&observed);
+                }
+                Err(e) => {
+                    s.failure = Some(e.to_string());
+                    last_failure = Some(e);
+                }
+            }
         }
         sensors.push(s);
     }
     let (best, fusion) = match estimates.as_slice() {
         [] => {
+            if let Some(e) = last_failure {
+                return Err(e);
+            }
             return Err(PerceptionError::NotSeen {
                 object: name,
                 points_per_sensor: sensors.iter().map(|s| s.object_points).collect(),
