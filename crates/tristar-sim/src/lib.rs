@@ -9,9 +9,11 @@
 pub mod evaluate;
 pub mod letter;
 pub mod objects;
+pub mod perception;
 pub mod physics;
 pub mod report;
 pub mod scenario;
+pub mod sensor;
 pub mod task;
 pub mod teacher;
 pub mod world;
