@@ -56,6 +56,7 @@
 
 #![warn(missing_docs)]
 
+pub mod alignment;
 pub mod apply;
 pub mod contact;
 pub mod demonstration;
@@ -64,10 +65,12 @@ mod format;
 pub mod learn;
 pub mod proximity;
 pub mod stats;
+pub mod substitute;
 pub mod taxonomy;
 pub mod tool_trajectory;
 pub mod trajectory;
 
+pub use alignment::{AlignmentResult, AlignmentStep, ThreeStepAlignment};
 pub use apply::{ApplyParams, Candidate};
 pub use contact::{ContactAngles, ContactParams, ContactPoseClass};
 pub use demonstration::{Demonstration, ObjectGeometry, TaskConfig};
@@ -75,6 +78,7 @@ pub use error::{ApplyError, FormatError, IdField, LearnError, PoseField};
 pub use format::FORMAT_VERSION;
 pub use learn::{LearnParams, LearnReport, Skill};
 pub use proximity::{ContactAreas, ProximityParams};
+pub use substitute::{SubstituteError, Substitution, SubstitutionPlan};
 pub use taxonomy::{Categorization, TaskCategory, TaxonomyParams};
 pub use tool_trajectory::{Component, ToolTrajectory, ToolTrajectoryError, ToolWaypoint};
 pub use trajectory::{Exclusion, SegmentParams, TrajectoryTemplate};

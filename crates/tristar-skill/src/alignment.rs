@@ -1,0 +1,565 @@
+//! The three-step alignment of a source object onto a substitute (paper 2.3.1): the mapping `t_src_sub` (the
+//! substitute's frame in the source's) and the substitute's contact area.
+//!
+//! 1. **Global**: both point sets are centred and put into their minimum-volume boxes
+//!    ([`tristar_percept::bbox::min_volume_obb`]); each of the 24 proper orientations of the substitute's box onto
+//!    the source's (the authors' code tried 12) is tried with the substitute scaled per axis to the source's box,
+//!    and scored by the *symmetric* mean nearest-neighbour distance (see [`ThreeStepAlignment::score_points`]).
+//!    The best gives contact area 1: the substitute points within `contact_distance` (3 mm, the code's) of a
+//!    source contact point, kept when it has more than `min_contact_points` (5). The segment holding it is the
+//!    substitute's action part, or the contact area itself when no segment holds `action_part_share` (80 %) of it.
+//! 2. **Local**: the two action parts aligned with a uniform scale (ratio of the longest box sides) and
+//!    tristar-percept's registration (FPFH + RANSAC, then point-to-plane ICP), giving contact area 2.
+//! 3. **Choose**: the candidate whose contact area is the more similar to the source's (the symmetric mean
+//!    nearest-neighbour distance between the two contact areas under the candidate's scaled mapping; smaller is
+//!    better, a tie goes to step 1).
+//!
+//! The returned mapping is rigid: the candidate's rotation, translated so that the substitute's contact area
+//! centroid lands on the source's (the code's `step_7_align_tools`). Manipulanda ([`ObjectRole::Manipulandum`])
+//! use the contact area as the action part (paper; the code used the whole object).
+//!
+//! Why symmetric: a one-sided score (source → substitute, the code's) is small for any substitute that covers
+//! the source, however much of it sticks out where the source has nothing (a long blade mapped across a short
+//! head); the reverse alone forgives missing parts. After per-axis scaling both sets fill the same box, so a
+//! wrong orientation shows up in one of the two directions, and the symmetric (chamfer) mean sees both.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+use tristar_percept::bbox::{min_volume_obb, proper_axis_orderings};
+use tristar_percept::registration::{GlobalParams, IcpParams, register_global};
+use tristar_percept::{KdTree, PerceptError, PointCloud};
+
+/// Why an alignment could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum AlignmentError {
+    /// A point set is too small (a box needs 3 points; an area more than `min_contact_points`).
+    #[error("{object}: {found} points, need at least {needed}")]
+    TooFewPoints {
+        /// Which set.
+        object: &'static str,
+        /// Points given.
+        found: usize,
+        /// Points needed.
+        needed: usize,
+    },
+    /// A point holds a NaN or an infinite coordinate.
+    #[error("{object}: point {index} is not finite")]
+    NonFinite {
+        /// Which set.
+        object: &'static str,
+        /// The point.
+        index: usize,
+    },
+    /// Segment labels do not match the points.
+    #[error("{object}: {found} segment labels for {expected} points")]
+    SegmentLength {
+        /// Which object.
+        object: &'static str,
+        /// Labels given.
+        found: usize,
+        /// Points.
+        expected: usize,
+    },
+    /// A contact index past the point set.
+    #[error("source contact area: index {index} past the {len} source points")]
+    ContactIndex {
+        /// The bad index.
+        index: usize,
+        /// Number of source points.
+        len: usize,
+    },
+    /// Neither step found a contact area on the substitute with enough points.
+    #[error(
+        "no contact area on the substitute: step 1 found {global} points and step 2 {local} within {distance} m of \
+         the source's contact area (more than {needed} needed)"
+    )]
+    NoContactArea {
+        /// Points of contact area 1.
+        global: usize,
+        /// Points of contact area 2.
+        local: usize,
+        /// The proximity threshold, m.
+        distance: f64,
+        /// The least count.
+        needed: usize,
+    },
+    /// A parameter is out of range.
+    #[error("alignment parameter `{name}`: expected {expected}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// tristar-percept failed (a box or a k-d tree on a degenerate set).
+    #[error("perception: {0}")]
+    Percept(#[from] PerceptError),
+}
+
+/// Whether an object is a tool (action part: a segment) or a manipulandum (action part: the contact area).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ObjectRole {
+    /// A tool: the action part is the segment that holds the contact area.
+    Tool,
+    /// A manipulandum: the action part is the contact area (paper 2.3.1).
+    Manipulandum,
+}
+
+/// Which step of the alignment gave the chosen mapping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AlignmentStep {
+    /// Step 1, the whole objects in their boxes.
+    Global,
+    /// Step 2, the action parts registered.
+    Local,
+}
+
+/// Parameters of the local step's registration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LocalRegistration {
+    /// The voxel of the FPFH + RANSAC stage as a share of the source action part's longest box side. Default 1/50.
+    pub voxel_fraction: f64,
+    /// RANSAC hypothesis cap. Default 20,000 (the code: 400,000 at five voxel sizes).
+    pub ransac_iterations: usize,
+    /// ICP iterations of the refinement. Default 30.
+    pub icp_iterations: usize,
+    /// Seed of RANSAC.
+    pub seed: u64,
+}
+
+impl Default for LocalRegistration {
+    fn default() -> Self {
+        Self { voxel_fraction: 1.0 / 50.0, ransac_iterations: 20_000, icp_iterations: 30, seed: 0 }
+    }
+}
+
+/// The three-step alignment's parameters (paper 2.3.1; defaults from the authors' code where it has them).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ThreeStepAlignment {
+    /// A substitute point belongs to a contact area when it is this close to a source contact point (m).
+    /// Default 3 mm (the code's `_get_contact_surface`).
+    pub contact_distance: f64,
+    /// A contact area must have more than this many points. Default 5 (the code).
+    pub min_contact_points: usize,
+    /// The action part is the segment holding the contact area when it holds at least this share of it, otherwise
+    /// the contact area itself. Default 0.8 (the code).
+    pub action_part_share: f64,
+    /// How many points of each set (an even stride) score the 24 orientations of step 1; the best is then
+    /// re-scored on all points. Default 1,000.
+    pub score_points: usize,
+    /// Step 2.
+    pub local: LocalRegistration,
+}
+
+impl Default for ThreeStepAlignment {
+    fn default() -> Self {
+        Self {
+            contact_distance: 3e-3,
+            min_contact_points: 5,
+            action_part_share: 0.8,
+            score_points: 1000,
+            local: LocalRegistration::default(),
+        }
+    }
+}
+
+/// An object to align: surface points in its own frame and, optionally, a segment label per point (from
+/// [`tristar_percept::segmentation`]). Without labels the whole object is one segment.
+#[derive(Debug, Clone, Copy)]
+pub struct AlignmentObject<'a> {
+    /// Surface points, in the object's frame (m).
+    pub points: &'a [Point3<f64>],
+    /// A segment label per point.
+    pub segments: Option<&'a [usize]>,
+}
+
+impl<'a> AlignmentObject<'a> {
+    /// An object without segments.
+    pub fn new(points: &'a [Point3<f64>]) -> Self {
+        Self { points, segments: None }
+    }
+
+    /// An object with a segment label per point.
+    pub fn with_segments(points: &'a [Point3<f64>], segments: &'a [usize]) -> Self {
+        Self { points, segments: Some(segments) }
+    }
+
+    fn check(&self, object: &'static str) -> Result<(), AlignmentError> {
+        if self.points.len() < 3 {
+            return Err(AlignmentError::TooFewPoints { object, found: self.points.len(), needed: 3 });
+        }
+        if let Some(index) = self.points.iter().position(|p| !p.coords.iter().all(|x| x.is_finite())) {
+            return Err(AlignmentError::NonFinite { object, index });
+        }
+        if let Some(s) = self.segments
+            && s.len() != self.points.len()
+        {
+            return Err(AlignmentError::SegmentLength { object, found: s.len(), expected: self.points.len() });
+        }
+        Ok(())
+    }
+}
+
+/// A scaled mapping of substitute points into the source frame: `p_src = t_src_frame · (scale ⊙ (t_frame_sub ·
+/// p_sub))`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScaledMapping {
+    /// The scaled frame in the source frame.
+    pub t_src_frame: Pose,
+    /// Per-axis scale in the scaled frame (uniform for step 2).
+    pub scale: Vector3<f64>,
+    /// The substitute frame in the scaled frame.
+    pub t_frame_sub: Pose,
+}
+
+impl ScaledMapping {
+    /// A substitute point in the source frame.
+    pub fn apply(&self, p: &Point3<f64>) -> Point3<f64> {
+        self.t_src_frame * Point3::from((self.t_frame_sub * p).coords.component_mul(&self.scale))
+    }
+
+    /// The rotation part, substitute frame to source frame.
+    pub fn rotation(&self) -> UnitQuaternion<f64> {
+        self.t_src_frame.rotation * self.t_frame_sub.rotation
+    }
+}
+
+/// One step's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AlignmentCandidate {
+    /// Which step.
+    pub step: AlignmentStep,
+    /// The scaled mapping the step found.
+    pub mapping: ScaledMapping,
+    /// The rigid mapping: the mapping's rotation, with the contact centroids made to coincide.
+    pub t_src_sub: Pose,
+    /// The substitute's contact area (indices into its points, sorted).
+    pub contact: Vec<usize>,
+    /// The step's own alignment score: step 1 the symmetric mean NN distance of the whole objects, step 2 the
+    /// RMSE of the registration's inliers (m).
+    pub alignment_score: f64,
+    /// The similarity of the contact areas (m, smaller is better): the symmetric mean NN distance between the
+    /// source's contact area and this one under `mapping`. Infinite when the area is too small.
+    pub similarity: f64,
+}
+
+/// The outcome of [`ThreeStepAlignment::align`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AlignmentResult {
+    /// The substitute's frame in the source's: `t_srctool_subtool` or `t_srcman_subman`.
+    pub t_src_sub: Pose,
+    /// The substitute's contact area (indices into its points, sorted).
+    pub contact: Vec<usize>,
+    /// The step that was chosen.
+    pub chosen: AlignmentStep,
+    /// Step 1's candidate.
+    pub global: AlignmentCandidate,
+    /// Step 2's candidate, or why it failed.
+    pub local: Result<AlignmentCandidate, String>,
+    /// The source's action part (indices into its points).
+    pub source_action_part: Vec<usize>,
+    /// The substitute's action part (indices into its points).
+    pub substitute_action_part: Vec<usize>,
+}
+
+fn stride_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
+    if points.len() <= n {
+        return points.to_vec();
+    }
+    (0..n).map(|i| points[i * points.len() / n]).collect()
+}
+
+fn mean_nn(from: &[Point3<f64>], to: &KdTree) -> f64 {
+    from.iter().map(|p| to.nearest(p).distance_squared.max(0.0).sqrt()).sum::<f64>() / from.len().max(1) as f64
+}
+
+/// The symmetric mean nearest-neighbour distance between two non-empty point sets (m).
+pub fn symmetric_mean_distance(a: &[Point3<f64>], b: &[Point3<f64>]) -> Result<f64, AlignmentError> {
+    let ta = KdTree::new(a)?;
+    let tb = KdTree::new(b)?;
+    Ok(0.5 * (mean_nn(a, &tb) + mean_nn(b, &ta)))
+}
+
+fn centroid(points: impl Iterator<Item = Point3<f64>>) -> Point3<f64> {
+    let (s, n) = points.fold((Vector3::zeros(), 0usize), |(s, n), p| (s + p.coords, n + 1));
+    Point3::from(s / n.max(1) as f64)
+}
+
+fn longest_side(points: &[Point3<f64>]) -> Result<f64, AlignmentError> {
+    Ok(2.0 * min_volume_obb(points)?.half_extents.x)
+}
+
+impl ThreeStepAlignment {
+    fn check(&self) -> Result<(), AlignmentError> {
+        if !(self.contact_distance.is_finite() && self.contact_distance > 0.0) {
+            return Err(AlignmentError::InvalidParameter { name: "contact_distance", expected: "a distance > 0 m" });
+        }
+        if !(self.action_part_share > 0.0 && self.action_part_share <= 1.0) {
+            return Err(AlignmentError::InvalidParameter { name: "action_part_share", expected: "a share in (0, 1]" });
+        }
+        if self.score_points < 10 {
+            return Err(AlignmentError::InvalidParameter { name: "score_points", expected: "at least 10" });
+        }
+        let l = &self.local;
+        if !(l.voxel_fraction.is_finite() && l.voxel_fraction > 0.0) || l.ransac_iterations == 0 {
+            return Err(AlignmentError::InvalidParameter {
+                name: "local",
+                expected: "a voxel fraction > 0 and at least one RANSAC iteration",
+            });
+        }
+        Ok(())
+    }
+
+    /// The substitute points within `contact_distance` of a source contact point, with the substitute mapped.
+    fn contact_area(
+        &self,
+        source_contact: &[Point3<f64>],
+        mapped: &[Point3<f64>],
+        candidates: &[usize],
+    ) -> Result<Vec<usize>, AlignmentError> {
+        let pts: Vec<Point3<f64>> = candidates.iter().map(|&i| mapped[i]).collect();
+        let tree = KdTree::new(&pts)?;
+        let mut out: Vec<usize> = source_contact
+            .iter()
+            .filter_map(|p| tree.nearest_within(p, self.contact_distance).map(|n| candidates[n.index]))
+            .collect();
+        // Also every substitute point near the source area, so that a denser substitute gives a full area.
+        let src_tree = KdTree::new(source_contact)?;
+        out.extend(candidates.iter().copied().filter(|&i| src_tree.nearest_within(&mapped[i], self.contact_distance).is_some()));
+        out.sort_unstable();
+        out.dedup();
+        Ok(out)
+    }
+
+    /// The action part: the segment holding most of `contact` if it holds `action_part_share` of it, else the
+    /// contact area itself.
+    fn action_part(&self, object: &AlignmentObject, contact: &[usize], role: ObjectRole) -> Vec<usize> {
+        if role == ObjectRole::Manipulandum {
+            return contact.to_vec();
+        }
+        let Some(seg) = object.segments else { return (0..object.points.len()).collect() };
+        let mut counts: Vec<(usize, usize)> = Vec::new();
+        for &i in contact {
+            match counts.iter_mut().find(|(s, _)| *s == seg[i]) {
+                Some(c) => c.1 += 1,
+                None => counts.push((seg[i], 1)),
+            }
+        }
+        // Most points first, the smaller label on a tie.
+        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        match counts.first() {
+            Some(&(s, n)) if n as f64 >= self.action_part_share * contact.len() as f64 => {
+                (0..object.points.len()).filter(|&i| seg[i] == s).collect()
+            }
+            _ => contact.to_vec(),
+        }
+    }
+
+    fn similarity(&self, source_contact: &[Point3<f64>], mapped: &[Point3<f64>], contact: &[usize]) -> f64 {
+        if contact.len() <= self.min_contact_points {
+            return f64::INFINITY;
+        }
+        let sub: Vec<Point3<f64>> = contact.iter().map(|&i| mapped[i]).collect();
+        symmetric_mean_distance(source_contact, &sub).unwrap_or(f64::INFINITY)
+    }
+
+    fn rigid(
+        mapping: &ScaledMapping,
+        source_contact: &[Point3<f64>],
+        sub_points: &[Point3<f64>],
+        contact: &[usize],
+    ) -> Pose {
+        let r = mapping.rotation();
+        let c_src = centroid(source_contact.iter().copied());
+        let c_sub = if contact.is_empty() {
+            // No area: keep the mapping's own placement of the substitute's centroid.
+            let c = centroid(sub_points.iter().copied());
+            return Isometry3::from_parts(Translation3::from(mapping.apply(&c).coords - r * c.coords), r);
+        } else {
+            centroid(contact.iter().map(|&i| sub_points[i]))
+        };
+        Isometry3::from_parts(Translation3::from(c_src.coords - r * c_sub.coords), r)
+    }
+
+    /// Step 1: the 24 box orientations with per-axis scaling.
+    fn global_step(
+        &self,
+        source: &AlignmentObject,
+        source_contact: &[Point3<f64>],
+        substitute: &AlignmentObject,
+    ) -> Result<(ScaledMapping, f64, Vec<Point3<f64>>), AlignmentError> {
+        let obb_src = min_volume_obb(source.points)?;
+        let obb_sub = min_volume_obb(substitute.points)?;
+        let src_sub = stride_subset(source.points, self.score_points);
+        let sub_sub = stride_subset(substitute.points, self.score_points);
+        let src_tree_sub = KdTree::new(&src_sub)?;
+        let h_src = obb_src.half_extents;
+        let mut best: Option<(f64, ScaledMapping)> = None;
+        for r in proper_axis_orderings() {
+            // The substitute's box re-labelled by r: its axis j is the old axis that r maps onto j.
+            let t_sub_box = obb_sub.t_world_box
+                * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_rotation_matrix(&r));
+            let h = (r.matrix().transpose() * obb_sub.half_extents).abs();
+            let scale = h_src.zip_map(&h, |a, b| if b > 1e-12 { a / b } else { 1.0 });
+            let mapping = ScaledMapping { t_src_frame: obb_src.t_world_box, scale, t_frame_sub: t_sub_box.inverse() };
+            let mapped: Vec<Point3<f64>> = sub_sub.iter().map(|p| mapping.apply(p)).collect();
+            let tree = KdTree::new(&mapped)?;
+            let score = 0.5 * (mean_nn(&mapped, &src_tree_sub) + mean_nn(&src_sub, &tree));
+            if best.as_ref().is_none_or(|(s, _)| score < *s) {
+                best = Some((score, mapping));
+            }
+        }
+        let (_, mapping) = best.expect("24 orientations were scored");
+        let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping.apply(p)).collect();
+        let score = symmetric_mean_distance(source.points, &mapped)?;
+        let _ = source_contact;
+        Ok((mapping, score, mapped))
+    }
+
+    /// Step 2: the action parts, the substitute's scaled uniformly, registered globally then by ICP.
+    fn local_step(
+        &self,
+        source: &AlignmentObject,
+        source_action: &[usize],
+        substitute: &AlignmentObject,
+        sub_action: &[usize],
+    ) -> Result<(ScaledMapping, f64), AlignmentError> {
+        let a_src: Vec<Point3<f64>> = source_action.iter().map(|&i| source.points[i]).collect();
+        let a_sub: Vec<Point3<f64>> = sub_action.iter().map(|&i| substitute.points[i]).collect();
+        let l_src = longest_side(&a_src)?;
+        let l_sub = longest_side(&a_sub)?;
+        if !(l_src > 0.0 && l_sub > 0.0) {
+            return Err(AlignmentError::InvalidParameter { name: "action part", expected: "a part with extent" });
+        }
+        let sigma = l_src / l_sub;
+        let scaled: Vec<Point3<f64>> = a_sub.iter().map(|p| Point3::from(p.coords * sigma)).collect();
+        let voxel = l_src * self.local.voxel_fraction;
+        let mut gp = GlobalParams::for_voxel(voxel, self.local.seed);
+        gp.ransac.max_iterations = self.local.ransac_iterations;
+        gp.refine = Some(IcpParams {
+            max_correspondence_distance: 2.0 * voxel,
+            max_iterations: self.local.icp_iterations,
+            ..Default::default()
+        });
+        let reg = register_global(&PointCloud::new(scaled)?, &PointCloud::new(a_src)?, &gp)?;
+        let mapping = ScaledMapping {
+            t_src_frame: reg.t_target_source,
+            scale: Vector3::repeat(sigma),
+            t_frame_sub: Pose::identity(),
+        };
+        Ok((mapping, reg.inlier_rmse))
+    }
+
+    /// Aligns `substitute` onto `source`, whose contact area is `source_contact` (indices into its points).
+    pub fn align(
+        &self,
+        source: &AlignmentObject,
+        source_contact: &[usize],
+        substitute: &AlignmentObject,
+        role: ObjectRole,
+    ) -> Result<AlignmentResult, AlignmentError> {
+        self.check()?;
+        source.check("source")?;
+        substitute.check("substitute")?;
+        if let Some(&index) = source_contact.iter().find(|&&i| i >= source.points.len()) {
+            return Err(AlignmentError::ContactIndex { index, len: source.points.len() });
+        }
+        if source_contact.len() <= self.min_contact_points {
+            return Err(AlignmentError::TooFewPoints {
+                object: "source contact area",
+                found: source_contact.len(),
+                needed: self.min_contact_points + 1,
+            });
+        }
+        let src_contact: Vec<Point3<f64>> = source_contact.iter().map(|&i| source.points[i]).collect();
+        let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
+
+        // Step 1.
+        let (mapping1, score1, mapped1) = self.global_step(source, &src_contact, substitute)?;
+        let contact1 = self.contact_area(&src_contact, &mapped1, &all_sub)?;
+        let similarity1 = self.similarity(&src_contact, &mapped1, &contact1);
+        let global = AlignmentCandidate {
+            step: AlignmentStep::Global,
+            mapping: mapping1,
+            t_src_sub: Self::rigid(&mapping1, &src_contact, substitute.points, &contact1),
+            contact: contact1.clone(),
+            alignment_score: score1,
+            similarity: similarity1,
+        };
+        let source_action_part = self.action_part(source, source_contact, role);
+        let substitute_action_part =
+            if contact1.len() > self.min_contact_points { self.action_part(substitute, &contact1, role) } else { all_sub.clone() };
+
+        // Step 2.
+        let local = self
+            .local_step(source, &source_action_part, substitute, &substitute_action_part)
+            .and_then(|(mapping2, score2)| {
+                let mapped2: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping2.apply(p)).collect();
+                let contact2 = self.contact_area(&src_contact, &mapped2, &substitute_action_part)?;
+                let similarity2 = self.similarity(&src_contact, &mapped2, &contact2);
+                Ok(AlignmentCandidate {
+                    step: AlignmentStep::Local,
+                    mapping: mapping2,
+                    t_src_sub: Self::rigid(&mapping2, &src_contact, substitute.points, &contact2),
+                    contact: contact2,
+                    alignment_score: score2,
+                    similarity: similarity2,
+                })
+            })
+            .map_err(|e| e.to_string());
+
+        // Step 3.
+        let chosen = match &local {
+            Ok(l) if l.similarity < global.similarity => l,
+            _ => &global,
+        };
+        if !chosen.similarity.is_finite() {
+            return Err(AlignmentError::NoContactArea {
+                global: global.contact.len(),
+                local: local.as_ref().map(|l| l.contact.len()).unwrap_or(0),
+                distance: self.contact_distance,
+                needed: self.min_contact_points + 1,
+            });
+        }
+        Ok(AlignmentResult {
+            t_src_sub: chosen.t_src_sub,
+            contact: chosen.contact.clone(),
+            chosen: chosen.step,
+            global: global.clone(),
+            local: local.clone(),
+            source_action_part,
+            substitute_action_part,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scaled_mapping_composes_rotation_scale_and_translation() {
+        let m = ScaledMapping {
+            t_src_frame: Pose::translation(1.0, 0.0, 0.0),
+            scale: Vector3::new(2.0, 3.0, 4.0),
+            t_frame_sub: Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+            ),
+        };
+        // (1, 0, 0) turns to (0, 1, 0), scales to (0, 3, 0), moves to (1, 3, 0).
+        let p = m.apply(&Point3::new(1.0, 0.0, 0.0));
+        assert!((p - Point3::new(1.0, 3.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn symmetric_distance_sees_both_directions() {
+        let a: Vec<Point3<f64>> = (0..11).map(|i| Point3::new(i as f64 * 0.1, 0.0, 0.0)).collect();
+        // b covers only a's first half: a → b is large for the far half, b → a is zero.
+        let b: Vec<Point3<f64>> = a[..6].to_vec();
+        let d = symmetric_mean_distance(&a, &b).unwrap();
+        // a → b: distances 0 ×6, 0.1, 0.2, 0.3, 0.4, 0.5 → 1.5 / 11; b → a: 0.
+        assert!((d - 0.5 * 1.5 / 11.0).abs() < 1e-12, "{d}");
+    }
+}

@@ -1,0 +1,348 @@
+//! Tool trajectories for substitute tools and manipulanda (paper 2.3.2), the mappings that feed them
+//! ([`plan_substitution`], the three-step alignment of [`crate::alignment`]) and the Star 2 baseline
+//! ([`random_substitution`]).
+//!
+//! With the mappings `t_srctool_subtool` and `t_srcman_subman`, a substitute manipulandum at `t_world_subman`
+//! stands for the source manipulandum at `t_world_srcman = t_world_subman · t_srcman_subman⁻¹`; the source skill is
+//! applied there, and every tool pose is post-multiplied by `t_srctool_subtool`:
+//! `t_world_subtool = t_world_srctool · t_srctool_subtool`. For Non-Pose-Based tasks the functional component is
+//! first rescaled by the ratio of the manipulanda's longest box sides (θ of translations, v of rotations), on a
+//! copy: the stored skill is never changed (the authors' code rescaled it in place, compounding the scale).
+
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3, Vector4};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tristar_geom::{Pose, pose};
+use tristar_percept::bbox::min_volume_obb;
+
+use crate::alignment::{AlignmentError, AlignmentObject, AlignmentResult, ObjectRole, ThreeStepAlignment};
+use crate::error::ApplyError;
+use crate::{ApplyParams, Candidate, ContactAreas, ObjectGeometry, Skill, TaskCategory, TaskConfig};
+
+/// Why a substitution could not be planned or applied.
+#[derive(Debug, thiserror::Error)]
+pub enum SubstituteError {
+    /// The skill has no geometry or no contact areas, which the alignment needs.
+    #[error("the skill has no {0}; learn it with ObjectGeometry to substitute objects")]
+    MissingGeometry(&'static str),
+    /// The alignment of one object failed.
+    #[error("aligning the substitute {object}: {source}")]
+    Alignment {
+        /// `"tool"` or `"manipulandum"`.
+        object: &'static str,
+        /// Why.
+        source: AlignmentError,
+    },
+    /// A field of the substitution is unusable.
+    #[error("substitution, `{name}`: expected {expected}")]
+    InvalidParameter {
+        /// The field.
+        name: &'static str,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// Applying the source skill failed.
+    #[error(transparent)]
+    Apply(#[from] ApplyError),
+}
+
+/// Everything Star 2 needs to run a source skill with substitute objects.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Substitution {
+    /// The substitute tool's frame in the source tool's.
+    pub t_srctool_subtool: Pose,
+    /// The substitute manipulandum's frame in the source manipulandum's (identity for Infinite-Goal tasks).
+    pub t_srcman_subman: Pose,
+    /// Non-Pose-Based tasks: the functional component is rescaled by this (the substitute manipulandum's longest
+    /// box side over the source's). Ignored for Pose-Based tasks.
+    pub functional_scale: f64,
+    /// The substitutes' sampled surfaces, each in its own frame (`tool_points` in the substitute tool's frame,
+    /// `manipulandum_points` in the substitute manipulandum's), for the touch adjustment of Pose-Based tasks.
+    /// `None`: the source's geometry is used.
+    pub geometry: Option<ObjectGeometry>,
+    /// The substitutes' contact areas, indices into `geometry`.
+    pub contact_areas: Option<ContactAreas>,
+}
+
+impl Substitution {
+    /// The identity substitution (the source objects themselves).
+    pub fn identity() -> Self {
+        Self {
+            t_srctool_subtool: Pose::identity(),
+            t_srcman_subman: Pose::identity(),
+            functional_scale: 1.0,
+            geometry: None,
+            contact_areas: None,
+        }
+    }
+
+    fn validated(&self) -> Result<Self, SubstituteError> {
+        let t_srctool_subtool = pose::validated(&self.t_srctool_subtool).map_err(|_| {
+            SubstituteError::InvalidParameter { name: "t_srctool_subtool", expected: "a finite pose" }
+        })?;
+        let t_srcman_subman = pose::validated(&self.t_srcman_subman)
+            .map_err(|_| SubstituteError::InvalidParameter { name: "t_srcman_subman", expected: "a finite pose" })?;
+        if !(self.functional_scale.is_finite() && self.functional_scale > 0.0) {
+            return Err(SubstituteError::InvalidParameter { name: "functional_scale", expected: "a finite scale > 0" });
+        }
+        if let (Some(g), Some(a)) = (&self.geometry, &self.contact_areas)
+            && (a.tool.iter().any(|&i| i >= g.tool_points.len())
+                || a.manipulandum.iter().any(|&i| i >= g.manipulandum_points.len()))
+        {
+            return Err(SubstituteError::InvalidParameter {
+                name: "contact_areas",
+                expected: "indices into the substitutes' points",
+            });
+        }
+        if self.geometry.is_some() != self.contact_areas.is_some() {
+            return Err(SubstituteError::InvalidParameter {
+                name: "geometry/contact_areas",
+                expected: "both or neither",
+            });
+        }
+        Ok(Self { t_srctool_subtool, t_srcman_subman, ..self.clone() })
+    }
+}
+
+impl Skill {
+    /// Candidate trajectories of the substitute tool acting on the substitute manipulandum (paper 2.3.2).
+    ///
+    /// `config` holds the *substitute* manipulandum's start and goal poses (and the task's parameters). Each
+    /// candidate's trajectory is of the substitute tool (`t_world_subtool`), and its `t_tool_man` is
+    /// `t_subtool_subman = t_srctool_subtool⁻¹ · t_srctool_srcman · t_srcman_subman`.
+    pub fn substitute(
+        &self,
+        substitution: &Substitution,
+        config: &TaskConfig,
+        params: &ApplyParams,
+    ) -> Result<Vec<Candidate>, SubstituteError> {
+        let sub = substitution.validated()?;
+        let t_subman_srcman = sub.t_srcman_subman.inverse();
+        let mut src_config = config.clone();
+        src_config.t_world_man_start = config.t_world_man_start * t_subman_srcman;
+        src_config.t_world_man_goal = config.t_world_man_goal * t_subman_srcman;
+        let mut skill = self.clone();
+        if self.category == TaskCategory::NonPoseBased && sub.functional_scale != 1.0 {
+            skill.template.functional = self
+                .template
+                .functional
+                .iter()
+                .map(|m| m.rescaled(sub.functional_scale))
+                .collect::<Result<_, _>>()
+                .map_err(|_| SubstituteError::InvalidParameter {
+                    name: "functional_scale",
+                    expected: "a finite scale > 0",
+                })?;
+        }
+        if let (Some(g), Some(a)) = (&sub.geometry, &sub.contact_areas) {
+            // The substitutes' points in the source frames, so that the touch adjustment sees the substitutes.
+            skill.geometry = Some(ObjectGeometry {
+                tool_points: g.tool_points.iter().map(|p| sub.t_srctool_subtool * p).collect(),
+                manipulandum_points: g.manipulandum_points.iter().map(|p| sub.t_srcman_subman * p).collect(),
+            });
+            skill.contact_areas = Some(a.clone());
+        }
+        let candidates = skill.apply(&src_config, params)?;
+        candidates
+            .into_iter()
+            .map(|c| {
+                let waypoints = c
+                    .trajectory
+                    .waypoints()
+                    .iter()
+                    .map(|w| crate::ToolWaypoint {
+                        component: w.component,
+                        t_world_tool: w.t_world_tool * sub.t_srctool_subtool,
+                    })
+                    .collect();
+                Ok(Candidate {
+                    contact_angle: c.contact_angle,
+                    t_tool_man: sub.t_srctool_subtool.inverse() * c.t_tool_man * sub.t_srcman_subman,
+                    touch_offset: c.touch_offset,
+                    trajectory: crate::ToolTrajectory::new(waypoints).map_err(ApplyError::from)?,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The substitutes to plan for: their sampled surfaces (each in its own frame), optionally segmented, and the
+/// segment labels of the skill's source tool points when known.
+#[derive(Debug, Clone, Copy)]
+pub struct SubstituteObjects<'a> {
+    /// The substitute tool.
+    pub tool: AlignmentObject<'a>,
+    /// The substitute manipulandum.
+    pub manipulandum: AlignmentObject<'a>,
+    /// A segment label per point of the skill's `geometry.tool_points`.
+    pub source_tool_segments: Option<&'a [usize]>,
+}
+
+/// A planned substitution and the alignments it came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SubstitutionPlan {
+    /// What [`Skill::substitute`] takes.
+    pub substitution: Substitution,
+    /// The tool's alignment.
+    pub tool: AlignmentResult,
+    /// The manipulandum's alignment (`None` for Infinite-Goal tasks: the mapping is the identity).
+    pub manipulandum: Option<AlignmentResult>,
+}
+
+fn longest_side(points: &[Point3<f64>]) -> Result<f64, AlignmentError> {
+    Ok(2.0 * min_volume_obb(points)?.half_extents.x)
+}
+
+fn source_geometry(skill: &Skill) -> Result<(&ObjectGeometry, &ContactAreas), SubstituteError> {
+    let g = skill.geometry.as_ref().ok_or(SubstituteError::MissingGeometry("geometry"))?;
+    let a = skill.contact_areas.as_ref().ok_or(SubstituteError::MissingGeometry("contact areas"))?;
+    Ok((g, a))
+}
+
+/// The functional scale of Non-Pose-Based tasks: the substitute manipulandum's longest box side over the source's.
+pub fn functional_scale(source_man: &[Point3<f64>], substitute_man: &[Point3<f64>]) -> Result<f64, SubstituteError> {
+    let wrap = |source| SubstituteError::Alignment { object: "manipulandum", source };
+    let a = longest_side(source_man).map_err(wrap)?;
+    let b = longest_side(substitute_man).map_err(wrap)?;
+    if !(a > 0.0 && b > 0.0) {
+        return Err(SubstituteError::InvalidParameter { name: "manipulandum", expected: "objects with extent" });
+    }
+    Ok(b / a)
+}
+
+/// The three-step alignment of both substitutes against the skill's source objects (its geometry and contact
+/// areas): `t_srctool_subtool`, `t_srcman_subman` (identity for Infinite-Goal tasks) and the substitutes' contact
+/// areas, ready for [`Skill::substitute`].
+pub fn plan_substitution(
+    skill: &Skill,
+    objects: &SubstituteObjects,
+    params: &ThreeStepAlignment,
+) -> Result<SubstitutionPlan, SubstituteError> {
+    let (g, a) = source_geometry(skill)?;
+    let source_tool = AlignmentObject { points: &g.tool_points, segments: objects.source_tool_segments };
+    let tool = params
+        .align(&source_tool, &a.tool, &objects.tool, ObjectRole::Tool)
+        .map_err(|source| SubstituteError::Alignment { object: "tool", source })?;
+    let manipulandum = if skill.category == TaskCategory::InfiniteGoal {
+        None
+    } else {
+        let src = AlignmentObject::new(&g.manipulandum_points);
+        Some(
+            params
+                .align(&src, &a.manipulandum, &objects.manipulandum, ObjectRole::Manipulandum)
+                .map_err(|source| SubstituteError::Alignment { object: "manipulandum", source })?,
+        )
+    };
+    let functional_scale = functional_scale(&g.manipulandum_points, objects.manipulandum.points)?;
+    let substitution = Substitution {
+        t_srctool_subtool: tool.t_src_sub,
+        t_srcman_subman: manipulandum.as_ref().map(|m| m.t_src_sub).unwrap_or_else(Pose::identity),
+        functional_scale,
+        geometry: Some(ObjectGeometry {
+            tool_points: objects.tool.points.to_vec(),
+            manipulandum_points: objects.manipulandum.points.to_vec(),
+        }),
+        contact_areas: Some(ContactAreas {
+            tool: tool.contact.clone(),
+            manipulandum: manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default(),
+            contact_distance: a.contact_distance,
+        }),
+    };
+    Ok(SubstitutionPlan { substitution, tool, manipulandum })
+}
+
+/// A uniformly random rotation (a normalised 4-D Gaussian quaternion).
+fn random_rotation(rng: &mut ChaCha8Rng) -> UnitQuaternion<f64> {
+    loop {
+        // Box–Muller normals.
+        let mut n = [0.0; 4];
+        for pair in n.chunks_mut(2) {
+            let (u, v): (f64, f64) = (rng.random::<f64>().max(f64::MIN_POSITIVE), rng.random());
+            let r = (-2.0 * u.ln()).sqrt();
+            pair[0] = r * (std::f64::consts::TAU * v).cos();
+            pair[1] = r * (std::f64::consts::TAU * v).sin();
+        }
+        let q = Vector4::new(n[0], n[1], n[2], n[3]);
+        if q.norm() > 1e-6 {
+            return UnitQuaternion::from_quaternion(nalgebra::Quaternion::from_vector(q));
+        }
+    }
+}
+
+/// A random mapping of one substitute object (the Star 2 baseline, the code's `get_random_contact_pnt`): a
+/// uniformly random rotation, a random substitute point moved onto the mean source contact point, and as contact
+/// area the substitute points within `radius` (the code: 1 cm) of that point. Returns (`t_src_sub`, contact).
+pub fn random_mapping(
+    source_contact: &[Point3<f64>],
+    substitute: &[Point3<f64>],
+    radius: f64,
+    rng: &mut ChaCha8Rng,
+) -> Result<(Pose, Vec<usize>), SubstituteError> {
+    if source_contact.is_empty() || substitute.is_empty() {
+        return Err(SubstituteError::InvalidParameter { name: "points", expected: "non-empty point sets" });
+    }
+    let r = random_rotation(rng);
+    let k = rng.random_range(0..substitute.len());
+    let p = substitute[k];
+    let c = source_contact.iter().fold(Vector3::zeros(), |s, q| s + q.coords) / source_contact.len() as f64;
+    let t = Pose::from_parts(Translation3::from(c - r * p.coords), r);
+    let contact = (0..substitute.len()).filter(|&i| (substitute[i] - p).norm() <= radius).collect();
+    Ok((t, contact))
+}
+
+/// The Star 2 baseline for a skill: random mappings of the substitute tool and (except for Infinite-Goal tasks)
+/// manipulandum, seeded; the functional scale as TRI-STAR's.
+pub fn random_substitution(
+    skill: &Skill,
+    tool_points: &[Point3<f64>],
+    manipulandum_points: &[Point3<f64>],
+    seed: u64,
+) -> Result<Substitution, SubstituteError> {
+    let (g, a) = source_geometry(skill)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let src_tool: Vec<Point3<f64>> = a.tool.iter().map(|&i| g.tool_points[i]).collect();
+    let (t_srctool_subtool, tool) = random_mapping(&src_tool, tool_points, 0.01, &mut rng)?;
+    let (t_srcman_subman, man) = if skill.category == TaskCategory::InfiniteGoal || a.manipulandum.is_empty() {
+        (Pose::identity(), Vec::new())
+    } else {
+        let src_man: Vec<Point3<f64>> = a.manipulandum.iter().map(|&i| g.manipulandum_points[i]).collect();
+        random_mapping(&src_man, manipulandum_points, 0.01, &mut rng)?
+    };
+    Ok(Substitution {
+        t_srctool_subtool,
+        t_srcman_subman,
+        functional_scale: functional_scale(&g.manipulandum_points, manipulandum_points)?,
+        geometry: Some(ObjectGeometry {
+            tool_points: tool_points.to_vec(),
+            manipulandum_points: manipulandum_points.to_vec(),
+        }),
+        contact_areas: Some(ContactAreas { tool, manipulandum: man, contact_distance: a.contact_distance }),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn random_rotations_are_uniform_enough() {
+        // The mean of R·x over many uniform rotations is near zero.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let n = 4000;
+        let mean = (0..n).map(|_| random_rotation(&mut rng) * Vector3::x()).sum::<Vector3<f64>>() / n as f64;
+        assert!(mean.norm() < 0.05, "{mean}");
+    }
+
+    #[test]
+    fn random_mapping_puts_the_picked_point_on_the_source_centre() {
+        let src = vec![Point3::new(0.1, 0.0, 0.0), Point3::new(0.1, 0.02, 0.0)];
+        let sub: Vec<Point3<f64>> = (0..50).map(|i| Point3::new(0.0, 0.0, i as f64 * 0.004)).collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (t, contact) = random_mapping(&src, &sub, 0.01, &mut rng).unwrap();
+        // The area is a 1 cm ball around one substitute point, which the mapping puts on (0.1, 0.01, 0).
+        assert!((3..=5).contains(&contact.len()), "{}", contact.len());
+        let hit = sub.iter().any(|p| (t * p - Point3::new(0.1, 0.01, 0.0)).norm() < 1e-12);
+        assert!(hit);
+    }
+}
