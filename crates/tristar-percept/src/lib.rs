@@ -46,6 +46,7 @@ pub mod normals;
 pub mod registration;
 pub mod sampling;
 pub mod scene;
+pub mod segmentation;
 pub mod shapes;
 
 pub use cloud::PointCloud;

@@ -1,0 +1,359 @@
+//! Mesh segmentation by the shape diameter function (paper 2.3.1, as CGAL's `Surface_mesh_segmentation`): the SDF
+//! per face ([`sdf`]), a Gaussian mixture of k clusters on its log-normalised values ([`gmm`]), a graph cut with
+//! smoothness λ over the face adjacency ([`graphcut`], alpha-expansion on a max-flow of our own), then connected
+//! segments. [`sweep`] runs the paper's 49 settings (k = 2..8, λ = 0.1..0.7), fuses segments under 5 % of the
+//! surface into a neighbour, and picks the segmentation by the paper's rule.
+//!
+//! ```
+//! use nalgebra::{Point3, Vector3};
+//! use tristar_percept::segmentation::{SegmentParams, segment, voxel::voxel_boxes_mesh};
+//!
+//! // A 6 cm cube with a 1 cm thick, 12 cm long rod on top: two parts of very different thickness.
+//! let mesh = voxel_boxes_mesh(
+//!     &[(Point3::new(0.0, 0.0, 0.0), Vector3::repeat(0.06)), (Point3::new(0.0, 0.0, 0.09), Vector3::new(0.01, 0.01, 0.12))],
+//!     0.005,
+//! )?;
+//! let s = segment(&mesh, 2, 0.3, &SegmentParams::default())?;
+//! assert_eq!(s.count, 2);
+//! # Ok::<(), tristar_percept::PerceptError>(())
+//! ```
+//!
+//! Energy of the cut (CGAL's form): a face's cost for a cluster is −ln of its posterior probability; an edge
+//! between two faces of different labels costs λ · w, w = −ln(max(φ/π, 10⁻⁵)) · ℓ/ℓ̄ for the angle φ between
+//! the face normals (convex edges count φ × 0.08, so cuts run along concave creases) and edge length ℓ over the
+//! mean ℓ̄.
+
+pub mod gmm;
+pub mod graph;
+pub mod graphcut;
+pub mod sdf;
+pub mod voxel;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::Point3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub use gmm::{Gmm, GmmParams, fit_gmm};
+pub use graph::{FaceEdge, FaceGraph};
+pub use sdf::{SdfParams, SdfValues, log_normalize, sdf_values};
+
+use crate::error::{PerceptError, Result};
+use crate::mesh::TriangleMesh;
+
+/// Parameters of one segmentation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SegmentParams {
+    /// The SDF.
+    pub sdf: SdfParams,
+    /// The Gaussian mixture.
+    pub gmm: GmmParams,
+    /// Segments under this share of the surface area are fused into a neighbour. Default 0.05 (the code's
+    /// `remove_similar_segm`); 0 keeps every segment.
+    pub min_segment_share: f64,
+}
+
+impl Default for SegmentParams {
+    fn default() -> Self {
+        Self { sdf: SdfParams::default(), gmm: GmmParams::default(), min_segment_share: 0.05 }
+    }
+}
+
+/// A segmentation: a segment label per face, 0..count, numbered in the order of their first face.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Segmentation {
+    /// Label of each face.
+    pub labels: Vec<usize>,
+    /// Number of segments.
+    pub count: usize,
+}
+
+/// Convex edges' angle factor (CGAL's).
+const CONVEX_FACTOR: f64 = 0.08;
+
+/// The pairwise links of the graph cut, before λ.
+fn edge_weights(graph: &FaceGraph) -> Vec<(usize, usize, f64)> {
+    let mean_len = graph.edges.iter().map(|e| e.length).sum::<f64>() / graph.edges.len().max(1) as f64;
+    graph
+        .edges
+        .iter()
+        .map(|e| {
+            let phi = if e.convex { e.angle * CONVEX_FACTOR } else { e.angle };
+            let w = -(phi / std::f64::consts::PI).max(1e-5).ln() * e.length / mean_len.max(1e-300);
+            (e.a, e.b, w)
+        })
+        .collect()
+}
+
+/// The graph cut of one (mixture, λ): alpha-expansion from the most probable clusters, then connected segments,
+/// then the fusing of small ones.
+fn cut(
+    graph: &FaceGraph,
+    values: &[f64],
+    mixture: &Gmm,
+    weights: &[(usize, usize, f64)],
+    lambda: f64,
+    min_share: f64,
+) -> Segmentation {
+    let k = mixture.means.len();
+    let mut data = Vec::with_capacity(values.len() * k);
+    let mut init = Vec::with_capacity(values.len());
+    for &x in values {
+        let p = mixture.probabilities(x);
+        let best = (0..k).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0);
+        init.push(best);
+        data.extend(p.iter().map(|q| -q.max(1e-8).ln()));
+    }
+    let links: Vec<(usize, usize, f64)> = weights.iter().map(|&(a, b, w)| (a, b, lambda * w)).collect();
+    let clusters = graphcut::Potts { k, data: &data, links: &links }.alpha_expansion(init);
+    let seg = connected_segments(graph, &clusters);
+    fuse_small_segments(graph, seg, min_share)
+}
+
+/// Connected segments of a labelling: faces linked by an edge and of the same label share a segment.
+pub fn connected_segments(graph: &FaceGraph, labels: &[usize]) -> Segmentation {
+    let n = labels.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for e in &graph.edges {
+        if labels[e.a] == labels[e.b] {
+            let (ra, rb) = (find(&mut parent, e.a), find(&mut parent, e.b));
+            if ra != rb {
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let roots: Vec<usize> = (0..n).map(|i| find(&mut parent, i)).collect();
+    relabel(&roots)
+}
+
+/// Labels renumbered 0.. in the order of their first face.
+fn relabel(raw: &[usize]) -> Segmentation {
+    let mut map = std::collections::HashMap::new();
+    let labels: Vec<usize> = raw
+        .iter()
+        .map(|r| {
+            let next = map.len();
+            *map.entry(*r).or_insert(next)
+        })
+        .collect();
+    Segmentation { labels, count: map.len() }
+}
+
+/// Fuses, smallest first, every segment under `min_share` of the area into the neighbouring segment it shares
+/// the longest boundary with (ties: the lower label). A segment with no neighbour stays.
+pub fn fuse_small_segments(graph: &FaceGraph, seg: Segmentation, min_share: f64) -> Segmentation {
+    if min_share <= 0.0 || seg.count <= 1 {
+        return seg;
+    }
+    let total: f64 = graph.areas.iter().sum();
+    let mut labels = seg.labels;
+    let mut stuck: Vec<usize> = Vec::new();
+    loop {
+        let mut area = std::collections::HashMap::<usize, f64>::new();
+        for (f, &l) in labels.iter().enumerate() {
+            *area.entry(l).or_default() += graph.areas[f];
+        }
+        if area.len() <= 1 {
+            break;
+        }
+        let mut small: Vec<(usize, f64)> =
+            area.iter().filter(|(l, a)| **a < min_share * total && !stuck.contains(l)).map(|(l, a)| (*l, *a)).collect();
+        small.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let Some(&(s, _)) = small.first() else { break };
+        let mut border = std::collections::HashMap::<usize, f64>::new();
+        for e in &graph.edges {
+            let (la, lb) = (labels[e.a], labels[e.b]);
+            if la != lb && (la == s || lb == s) {
+                *border.entry(if la == s { lb } else { la }).or_default() += e.length;
+            }
+        }
+        let target = border.into_iter().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
+        match target {
+            Some((t, _)) => labels.iter_mut().filter(|l| **l == s).for_each(|l| *l = t),
+            None => stuck.push(s),
+        }
+    }
+    relabel(&labels)
+}
+
+fn check_lambda(lambda: f64) -> Result<()> {
+    if lambda.is_finite() && (0.0..=1.0).contains(&lambda) {
+        Ok(())
+    } else {
+        Err(PerceptError::InvalidParameter { name: "lambda", message: format!("must be in [0, 1], got {lambda}") })
+    }
+}
+
+/// One segmentation with `k` clusters and smoothness `lambda` (in [0, 1]).
+pub fn segment(mesh: &TriangleMesh, k: usize, lambda: f64, params: &SegmentParams) -> Result<Segmentation> {
+    check_lambda(lambda)?;
+    let graph = FaceGraph::new(mesh);
+    let sdf = sdf_values(mesh, &graph, &params.sdf)?;
+    segment_from_sdf(&graph, &sdf, k, lambda, params)
+}
+
+/// One segmentation from SDF values already computed.
+pub fn segment_from_sdf(
+    graph: &FaceGraph,
+    sdf: &SdfValues,
+    k: usize,
+    lambda: f64,
+    params: &SegmentParams,
+) -> Result<Segmentation> {
+    check_lambda(lambda)?;
+    let values = log_normalize(&sdf.normalized);
+    let g = fit_gmm(&values, k, &params.gmm)?;
+    Ok(cut(graph, &values, &g, &edge_weights(graph), lambda, params.min_segment_share))
+}
+
+/// Parameters of the paper's sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SweepParams {
+    /// One segmentation's parameters.
+    pub segment: SegmentParams,
+    /// Cluster counts, inclusive. Default 2..=8.
+    pub k_range: (usize, usize),
+    /// λ in tenths, inclusive: λ = l / 10. Default 1..=7 (the paper's 0.1..0.7; the code's float loop lost 0.7).
+    pub lambda_tenths: (u32, u32),
+    /// One segment is chosen only when it is this many times more frequent than the next count. Default 3 (the
+    /// code's `choose_segments.py`).
+    pub one_segment_factor: f64,
+}
+
+impl Default for SweepParams {
+    fn default() -> Self {
+        Self { segment: SegmentParams::default(), k_range: (2, 8), lambda_tenths: (1, 7), one_segment_factor: 3.0 }
+    }
+}
+
+/// One run of the sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepRun {
+    /// Clusters.
+    pub k: usize,
+    /// Smoothness.
+    pub lambda: f64,
+    /// The segmentation, after fusing.
+    pub segmentation: Segmentation,
+}
+
+/// The sweep's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepResult {
+    /// The SDF values.
+    pub sdf: SdfValues,
+    /// Every run, in (k, λ) order.
+    pub runs: Vec<SweepRun>,
+    /// How many runs gave each segment count: (count, runs), most frequent first (ties: fewer segments first).
+    pub histogram: Vec<(usize, usize)>,
+    /// The chosen segment count.
+    pub chosen_count: usize,
+    /// The index into `runs` of the chosen segmentation: the first run, in (k, λ) order, with the chosen count
+    /// (the paper picks one at random among them "due to similarity"; the first makes it deterministic).
+    pub chosen: usize,
+}
+
+impl SweepResult {
+    /// The chosen segmentation.
+    pub fn segmentation(&self) -> &Segmentation {
+        &self.runs[self.chosen].segmentation
+    }
+}
+
+/// The paper's sweep: the SDF once, a mixture per k, then every (k, λ) graph cut in parallel (rayon; the result
+/// does not depend on the thread count). `progress`, when given, is called with (runs done, runs in all) as runs
+/// finish.
+pub fn sweep(
+    mesh: &TriangleMesh,
+    params: &SweepParams,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<SweepResult> {
+    let (k0, k1) = params.k_range;
+    let (l0, l1) = params.lambda_tenths;
+    if k0 == 0 || k1 < k0 || l1 < l0 || l1 > 10 {
+        return Err(PerceptError::InvalidParameter {
+            name: "sweep",
+            message: "k range from 1 up, λ tenths within 0..=10, each range non-empty".into(),
+        });
+    }
+    if !(params.one_segment_factor.is_finite() && params.one_segment_factor >= 1.0) {
+        return Err(PerceptError::InvalidParameter { name: "one_segment_factor", message: "must be >= 1".into() });
+    }
+    let graph = FaceGraph::new(mesh);
+    let sdf = sdf_values(mesh, &graph, &params.segment.sdf)?;
+    let values = log_normalize(&sdf.normalized);
+    let weights = edge_weights(&graph);
+    let mixtures: Vec<Gmm> =
+        (k0..=k1).into_par_iter().map(|k| fit_gmm(&values, k, &params.segment.gmm)).collect::<Result<_>>()?;
+    let jobs: Vec<(usize, u32)> = (k0..=k1).flat_map(|k| (l0..=l1).map(move |l| (k, l))).collect();
+    let done = AtomicUsize::new(0);
+    let total = jobs.len();
+    let runs: Vec<SweepRun> = jobs
+        .par_iter()
+        .map(|&(k, l)| {
+            let lambda = l as f64 / 10.0;
+            let segmentation =
+                cut(&graph, &values, &mixtures[k - k0], &weights, lambda, params.segment.min_segment_share);
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = progress {
+                p(d, total);
+            }
+            SweepRun { k, lambda, segmentation }
+        })
+        .collect();
+    let mut histogram: Vec<(usize, usize)> = Vec::new();
+    for r in &runs {
+        match histogram.iter_mut().find(|h| h.0 == r.segmentation.count) {
+            Some(h) => h.1 += 1,
+            None => histogram.push((r.segmentation.count, 1)),
+        }
+    }
+    histogram.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let chosen_count = choose_count(&histogram, params.one_segment_factor);
+    let chosen = runs.iter().position(|r| r.segmentation.count == chosen_count).expect("the count came from a run");
+    Ok(SweepResult { sdf, runs, histogram, chosen_count, chosen })
+}
+
+/// The paper's rule on a histogram sorted most frequent first: the most frequent count, except that one segment
+/// needs `factor` times the runs of the next count.
+pub fn choose_count(histogram: &[(usize, usize)], factor: f64) -> usize {
+    match histogram {
+        [(1, n1), (c2, n2), ..] if (*n1 as f64) < factor * *n2 as f64 => *c2,
+        [(c, _), ..] => *c,
+        [] => 1,
+    }
+}
+
+/// The segment of each point: the label of the face closest to it (for point samples of the segmented mesh).
+pub fn label_points(mesh: &TriangleMesh, segmentation: &Segmentation, points: &[Point3<f64>]) -> Result<Vec<usize>> {
+    if segmentation.labels.len() != mesh.faces().len() {
+        return Err(PerceptError::LengthMismatch {
+            what: "segment labels",
+            got: segmentation.labels.len(),
+            expected: mesh.faces().len(),
+        });
+    }
+    Ok(points.par_iter().map(|p| segmentation.labels[mesh.closest_point(p).face]).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_count_rule() {
+        assert_eq!(choose_count(&[(2, 20), (3, 10), (1, 5)], 3.0), 2);
+        // One segment wins only with 3x the next count.
+        assert_eq!(choose_count(&[(1, 29), (2, 10)], 3.0), 2);
+        assert_eq!(choose_count(&[(1, 30), (2, 10)], 3.0), 1);
+        assert_eq!(choose_count(&[(1, 49)], 3.0), 1);
+    }
+}
