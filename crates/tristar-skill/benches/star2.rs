@@ -26,7 +26,12 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             pool.install(|| {
                 params
-                    .align(&AlignmentObject::new(black_box(&src)), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
+                    .align(
+                        &AlignmentObject::new(black_box(&src)),
+                        &contact,
+                        &AlignmentObject::new(&sub),
+                        ObjectRole::Tool,
+                    )
                     .expect("the hammer aligns")
             })
         })

@@ -326,7 +326,12 @@ impl ThreeStepAlignment {
             .collect();
         // Also every substitute point near the source area, so that a denser substitute gives a full area.
         let src_tree = KdTree::new(source_contact)?;
-        out.extend(candidates.iter().copied().filter(|&i| src_tree.nearest_within(&mapped[i], self.contact_distance).is_some()));
+        out.extend(
+            candidates
+                .iter()
+                .copied()
+                .filter(|&i| src_tree.nearest_within(&mapped[i], self.contact_distance).is_some()),
+        );
         out.sort_unstable();
         out.dedup();
         Ok(out)
@@ -488,8 +493,11 @@ impl ThreeStepAlignment {
             similarity: similarity1,
         };
         let source_action_part = self.action_part(source, source_contact, role);
-        let substitute_action_part =
-            if contact1.len() > self.min_contact_points { self.action_part(substitute, &contact1, role) } else { all_sub.clone() };
+        let substitute_action_part = if contact1.len() > self.min_contact_points {
+            self.action_part(substitute, &contact1, role)
+        } else {
+            all_sub.clone()
+        };
 
         // Step 2.
         let local = self

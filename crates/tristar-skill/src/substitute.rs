@@ -78,9 +78,8 @@ impl Substitution {
     }
 
     fn validated(&self) -> Result<Self, SubstituteError> {
-        let t_srctool_subtool = pose::validated(&self.t_srctool_subtool).map_err(|_| {
-            SubstituteError::InvalidParameter { name: "t_srctool_subtool", expected: "a finite pose" }
-        })?;
+        let t_srctool_subtool = pose::validated(&self.t_srctool_subtool)
+            .map_err(|_| SubstituteError::InvalidParameter { name: "t_srctool_subtool", expected: "a finite pose" })?;
         let t_srcman_subman = pose::validated(&self.t_srcman_subman)
             .map_err(|_| SubstituteError::InvalidParameter { name: "t_srcman_subman", expected: "a finite pose" })?;
         if !(self.functional_scale.is_finite() && self.functional_scale > 0.0) {

@@ -37,13 +37,17 @@ fn a_rotated_copy_is_recovered() {
             UnitQuaternion::from_euler_angles(rx, ry, rz),
         );
         let sub: Vec<Point3<f64>> = hammer_points(3000, 10 + k as u64).iter().map(|p| t_sub_src * p).collect();
-        let r = params
-            .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
-            .unwrap();
+        let r =
+            params.align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool).unwrap();
         let truth = t_sub_src.inverse();
         for cand in [Some(&r.global), r.local.as_ref().ok()].into_iter().flatten() {
             let (er, _) = pose_error(&cand.t_src_sub, &truth);
-            eprintln!("pose {k} {:?}: rotation error {:.3} deg, similarity {:.2} mm", cand.step, er.to_degrees(), cand.similarity * 1e3);
+            eprintln!(
+                "pose {k} {:?}: rotation error {:.3} deg, similarity {:.2} mm",
+                cand.step,
+                er.to_degrees(),
+                cand.similarity * 1e3
+            );
         }
         let (er, et) = pose_error(&r.t_src_sub, &truth);
         assert!(er.to_degrees() < 2.0 && et < 3e-3, "pose {k}: {} deg, {} mm", er.to_degrees(), et * 1e3);
@@ -190,7 +194,8 @@ fn substitute_trajectories_map_every_pose() {
     // x, then the offset (0.01, 0, −0.03) in its frame = (0.01, 0, +0.03) in the world, turned a quarter about z.
     let f0 = cands[0].trajectory.component(Component::Functional)[0].t_world_tool;
     assert!((f0.translation.vector - Vector3::new(0.61, 0.2, 0.13)).norm() < 1e-9, "{}", f0.translation.vector);
-    let expected_rot = UnitQuaternion::from_euler_angles(PI, 0.0, 0.0) * UnitQuaternion::from_euler_angles(0.0, 0.0, PI / 2.0);
+    let expected_rot =
+        UnitQuaternion::from_euler_angles(PI, 0.0, 0.0) * UnitQuaternion::from_euler_angles(0.0, 0.0, PI / 2.0);
     assert!(f0.rotation.angle_to(&expected_rot) < 1e-9);
     // t_tool_man now relates the two substitutes: subtool → subman.
     let t_world_subtool0 = f0;
@@ -221,7 +226,8 @@ fn plan_and_baseline_on_hammers() {
         .points()
         .to_vec();
     let tool_contact = striking_face(&tool);
-    let man_contact: Vec<usize> = (0..man.len()).filter(|&i| man[i].z > 0.0249 && man[i].x.abs() < 0.02 && man[i].y.abs() < 0.02).collect();
+    let man_contact: Vec<usize> =
+        (0..man.len()).filter(|&i| man[i].z > 0.0249 && man[i].x.abs() < 0.02 && man[i].y.abs() < 0.02).collect();
     skill.geometry = Some(ObjectGeometry { tool_points: tool.clone(), manipulandum_points: man.clone() });
     skill.contact_areas = Some(ContactAreas { tool: tool_contact, manipulandum: man_contact, contact_distance: 1e-3 });
     // The substitutes: the hammer 1.2 times larger and turned, a box 1.5 times larger.
@@ -240,7 +246,9 @@ fn plan_and_baseline_on_hammers() {
     );
     assert!(er.to_degrees() < 2.0, "{}", er.to_degrees());
     assert!((plan.substitution.functional_scale - 1.5).abs() < 0.01);
-    let cands = skill.substitute(&plan.substitution, &TaskConfig::at(Pose::translation(0.5, 0.0, 0.0)), &ApplyParams::default()).unwrap();
+    let cands = skill
+        .substitute(&plan.substitution, &TaskConfig::at(Pose::translation(0.5, 0.0, 0.0)), &ApplyParams::default())
+        .unwrap();
     assert!(!cands.is_empty());
     // The baseline: seeded, so the same seed gives the same mapping; two seeds differ.
     let a = random_substitution(&skill, &sub_tool, &sub_man, 1).unwrap();

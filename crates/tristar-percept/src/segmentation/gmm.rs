@@ -115,8 +115,8 @@ fn em(x: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
             }
             weights[c] = nc / n;
             means[c] = (0..x.len()).map(|i| resp[i * k + c] * x[i]).sum::<f64>() / nc;
-            vars[c] = ((0..x.len()).map(|i| resp[i * k + c] * (x[i] - means[c]).powi(2)).sum::<f64>() / nc)
-                .max(VAR_FLOOR);
+            vars[c] =
+                ((0..x.len()).map(|i| resp[i * k + c] * (x[i] - means[c]).powi(2)).sum::<f64>() / nc).max(VAR_FLOOR);
         }
         if it == params.max_iterations {
             break;
@@ -185,7 +185,13 @@ mod tests {
     fn two_separated_clusters_are_found() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let x: Vec<f64> = (0..600)
-            .map(|i| if i % 3 == 0 { 0.8 + 0.02 * (rng.random::<f64>() - 0.5) } else { 0.2 + 0.04 * (rng.random::<f64>() - 0.5) })
+            .map(|i| {
+                if i % 3 == 0 {
+                    0.8 + 0.02 * (rng.random::<f64>() - 0.5)
+                } else {
+                    0.2 + 0.04 * (rng.random::<f64>() - 0.5)
+                }
+            })
             .collect();
         let g = fit_gmm(&x, 2, &GmmParams::default()).unwrap();
         assert!((g.means[0] - 0.2).abs() < 0.01 && (g.means[1] - 0.8).abs() < 0.01, "{:?}", g.means);

@@ -18,7 +18,14 @@ const NONE: usize = usize::MAX;
 impl FlowGraph {
     /// A network of `n` nodes and no arcs.
     pub fn new(n: usize) -> Self {
-        Self { head: vec![NONE; n], next: Vec::new(), to: Vec::new(), cap: Vec::new(), level: vec![0; n], iter: vec![0; n] }
+        Self {
+            head: vec![NONE; n],
+            next: Vec::new(),
+            to: Vec::new(),
+            cap: Vec::new(),
+            level: vec![0; n],
+            iter: vec![0; n],
+        }
     }
 
     /// An arc pair: `u → v` with capacity `c_uv` and `v → u` with capacity `c_vu`.
@@ -209,7 +216,17 @@ mod tests {
     fn max_flow_of_a_small_network() {
         // CLRS figure 26.1: max flow 23.
         let mut g = FlowGraph::new(6);
-        for (u, v, c) in [(0, 1, 16.0), (0, 2, 13.0), (2, 1, 4.0), (1, 3, 12.0), (3, 2, 9.0), (2, 4, 14.0), (4, 3, 7.0), (3, 5, 20.0), (4, 5, 4.0)] {
+        for (u, v, c) in [
+            (0, 1, 16.0),
+            (0, 2, 13.0),
+            (2, 1, 4.0),
+            (1, 3, 12.0),
+            (3, 2, 9.0),
+            (2, 4, 14.0),
+            (4, 3, 7.0),
+            (3, 5, 20.0),
+            (4, 5, 4.0),
+        ] {
             g.add_edge(u, v, c, 0.0);
         }
         assert!((g.max_flow(0, 5) - 23.0).abs() < 1e-12);
@@ -225,7 +242,8 @@ mod tests {
         let data: Vec<f64> = (0..n * k).map(|x| ((x * 7919) % 13) as f64 / 5.0).collect();
         let links: Vec<(usize, usize, f64)> = (0..n - 1).map(|i| (i, i + 1, 0.9)).collect();
         let p = Potts { k, data: &data, links: &links };
-        let init: Vec<usize> = (0..n).map(|i| (0..k).min_by(|&a, &b| data[i * k + a].total_cmp(&data[i * k + b])).unwrap()).collect();
+        let init: Vec<usize> =
+            (0..n).map(|i| (0..k).min_by(|&a, &b| data[i * k + a].total_cmp(&data[i * k + b])).unwrap()).collect();
         let got = p.energy(&p.alpha_expansion(init));
         let mut best = f64::INFINITY;
         for code in 0..3usize.pow(n as u32) {

@@ -65,10 +65,8 @@ fn robust_mean(mut v: Vec<(f64, f64)>) -> Option<f64> {
     let median = if n % 2 == 1 { v[n / 2].0 } else { 0.5 * (v[n / 2 - 1].0 + v[n / 2].0) };
     let mean = v.iter().map(|x| x.0).sum::<f64>() / n as f64;
     let sd = (v.iter().map(|x| (x.0 - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
-    let (s, w) = v
-        .iter()
-        .filter(|x| (x.0 - median).abs() <= sd + 1e-15)
-        .fold((0.0, 0.0), |(s, w), x| (s + x.0 * x.1, w + x.1));
+    let (s, w) =
+        v.iter().filter(|x| (x.0 - median).abs() <= sd + 1e-15).fold((0.0, 0.0), |(s, w), x| (s + x.0 * x.1, w + x.1));
     if w > 0.0 { Some(s / w) } else { Some(median) }
 }
 
@@ -98,9 +96,8 @@ pub fn sdf_values(mesh: &TriangleMesh, graph: &FaceGraph, params: &SdfParams) ->
                 return None;
             }
             let axis = Unit::new_unchecked(-n);
-            let rot = Rotation3::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
-                Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-            });
+            let rot = Rotation3::rotation_between(&Vector3::z(), &axis)
+                .unwrap_or_else(|| Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
             let origin = graph.centroids[f] - n * eps;
             let mut hits = Vec::with_capacity(rays.len());
             for (d, w) in &rays {
@@ -117,12 +114,20 @@ pub fn sdf_values(mesh: &TriangleMesh, graph: &FaceGraph, params: &SdfParams) ->
         })
         .collect();
     let raw = fill_missing(graph, raw)?;
-    let smoothed = if params.smooth { smooth(graph, &raw) } else { raw.clone() };
+    let mut smoothed = raw.clone();
+    if params.smooth {
+        for _ in 0..SMOOTHING_PASSES {
+            smoothed = smooth(graph, &smoothed);
+        }
+    }
     let (mn, mx) = smoothed.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let span = mx - mn;
     let normalized = smoothed.iter().map(|x| if span > 0.0 { (x - mn) / span } else { 0.5 }).collect();
     Ok(SdfValues { raw, normalized, range: (mn, mx) })
 }
+
+/// Passes of the bilateral filter.
+const SMOOTHING_PASSES: usize = 3;
 
 /// Faces without a value take the mean of their neighbours that have one, repeated until all have one.
 fn fill_missing(graph: &FaceGraph, mut v: Vec<Option<f64>>) -> Result<Vec<f64>> {
