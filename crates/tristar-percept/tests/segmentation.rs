@@ -156,3 +156,33 @@ fn the_hammer_splits_into_handle_and_head() {
         }
     }
 }
+
+#[test]
+fn the_gavel_splits_into_handle_and_head() {
+    // models/objects/gavel.obj: a round handle along z (z < 0.077 m), a cylindrical head across it at z ≈ 0.1 m.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/objects/gavel.obj");
+    let m = tristar_percept::io::read_mesh(path).unwrap();
+    assert!(FaceGraph::new(&m).incident.iter().all(|e| e.len() == 3), "the gavel is closed");
+    let r = sweep(&m, &SweepParams::default(), None).unwrap();
+    eprintln!("gavel: {} faces, histogram {:?}, chosen {}", m.faces().len(), r.histogram, r.chosen_count);
+    let seg = r.segmentation();
+    // (label, area) of the faces in a region.
+    let region = |keep: &dyn Fn(Point3<f64>) -> bool| -> Vec<(usize, f64)> {
+        (0..m.faces().len()).filter(|&f| keep(centroid(&m, f))).map(|f| (seg.labels[f], m.face_area(f))).collect()
+    };
+    let share = |v: &[(usize, f64)], l: usize| {
+        v.iter().filter(|x| x.0 == l).map(|x| x.1).sum::<f64>() / v.iter().map(|x| x.1).sum::<f64>()
+    };
+    let handle = region(&|c| c.z < 0.05);
+    let head = region(&|c| c.z > 0.085);
+    let lh = handle[0].0;
+    eprintln!(
+        "handle area in its segment {:.3}, head area in the handle's segment {:.3}",
+        share(&handle, lh),
+        share(&head, lh)
+    );
+    assert!(share(&handle, lh) > 0.99);
+    // Measured: 25 % of the head (its back end) falls in the handle's segment; the rest is its own.
+    assert!(share(&head, lh) < 0.3);
+    assert!(r.chosen_count >= 2);
+}
