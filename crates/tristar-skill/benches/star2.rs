@@ -38,5 +38,20 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+fn parts(c: &mut Criterion) {
+    use tristar_percept::registration::{GlobalParams, register_global};
+    let mesh = shapes::hammer_mesh().expect("the hammer mesh is valid");
+    let src = sampling::sample_poisson_disk(&mesh, 5000, 1).expect("sampling works");
+    let sub = sampling::sample_poisson_disk(&mesh, 5000, 2).expect("sampling works");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool of one thread");
+    c.bench_function("part: min-volume OBB of 5,000 points", |b| {
+        b.iter(|| pool.install(|| tristar_percept::bbox::min_volume_obb(black_box(src.points())).expect("a box")))
+    });
+    let gp = GlobalParams::for_voxel(0.32 / 50.0, 0);
+    c.bench_function("part: register_global 5,000 points, 6.4 mm voxel", |b| {
+        b.iter(|| pool.install(|| register_global(black_box(&sub), &src, &gp).expect("registers")))
+    });
+}
+
+criterion_group!(benches, bench, parts);
 criterion_main!(benches);

@@ -26,7 +26,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
-use tristar_percept::bbox::{min_volume_obb, proper_axis_orderings};
+use tristar_percept::bbox::{Obb, min_volume_obb, proper_axis_orderings};
 use tristar_percept::registration::{GlobalParams, IcpParams, register_global};
 use tristar_percept::{KdTree, PerceptError, PointCloud};
 
@@ -118,9 +118,9 @@ pub enum AlignmentStep {
 /// Parameters of the local step's registration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LocalRegistration {
-    /// The voxel of the FPFH + RANSAC stage as a share of the source action part's longest box side. Default 1/50.
+    /// The voxel of the FPFH + RANSAC stage as a share of the source action part's longest box side. Default 1/30.
     pub voxel_fraction: f64,
-    /// RANSAC hypothesis cap. Default 20,000 (the code: 400,000 at five voxel sizes).
+    /// RANSAC hypothesis cap. Default 5,000 (the code: 400,000 at five voxel sizes).
     pub ransac_iterations: usize,
     /// ICP iterations of the refinement. Default 30.
     pub icp_iterations: usize,
@@ -130,7 +130,7 @@ pub struct LocalRegistration {
 
 impl Default for LocalRegistration {
     fn default() -> Self {
-        Self { voxel_fraction: 1.0 / 50.0, ransac_iterations: 20_000, icp_iterations: 30, seed: 0 }
+        Self { voxel_fraction: 1.0 / 30.0, ransac_iterations: 5_000, icp_iterations: 30, seed: 0 }
     }
 }
 
@@ -286,8 +286,39 @@ fn centroid(points: impl Iterator<Item = Point3<f64>>) -> Point3<f64> {
     Point3::from(s / n.max(1) as f64)
 }
 
+/// The minimum-volume box's axes from an even subset of at most `SUBSET_OBB` points (the box search is the costly
+/// part), with the centre and extents then measured on all points along those axes, longest first.
+pub fn fast_obb(points: &[Point3<f64>]) -> Result<Obb, AlignmentError> {
+    const SUBSET_OBB: usize = 1000;
+    let sub = stride_subset(points, SUBSET_OBB);
+    let obb = min_volume_obb(&sub)?;
+    if sub.len() == points.len() {
+        return Ok(obb);
+    }
+    let r = obb.t_world_box.rotation;
+    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    for p in points {
+        let l = r.inverse() * p.coords;
+        lo = lo.inf(&l);
+        hi = hi.sup(&l);
+    }
+    let half = (hi - lo) / 2.0;
+    let centre = r * ((hi + lo) / 2.0);
+    // The subset's order of the axes holds unless the full extents swap two of them; re-sort then.
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| half[b].total_cmp(&half[a]).then(a.cmp(&b)));
+    let m = r.to_rotation_matrix().into_inner();
+    let (a0, a1) = (m.column(idx[0]).into_owned(), m.column(idx[1]).into_owned());
+    let rm = nalgebra::Matrix3::from_columns(&[a0, a1, a0.cross(&a1)]);
+    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(rm));
+    Ok(Obb {
+        t_world_box: Isometry3::from_parts(Translation3::from(centre), rot),
+        half_extents: Vector3::new(half[idx[0]], half[idx[1]], half[idx[2]]),
+    })
+}
+
 fn longest_side(points: &[Point3<f64>]) -> Result<f64, AlignmentError> {
-    Ok(2.0 * min_volume_obb(points)?.half_extents.x)
+    Ok(2.0 * fast_obb(points)?.half_extents.x)
 }
 
 impl ThreeStepAlignment {
@@ -394,8 +425,8 @@ impl ThreeStepAlignment {
         source_contact: &[Point3<f64>],
         substitute: &AlignmentObject,
     ) -> Result<(ScaledMapping, f64, Vec<Point3<f64>>), AlignmentError> {
-        let obb_src = min_volume_obb(source.points)?;
-        let obb_sub = min_volume_obb(substitute.points)?;
+        let obb_src = fast_obb(source.points)?;
+        let obb_sub = fast_obb(substitute.points)?;
         let src_sub = stride_subset(source.points, self.score_points);
         let sub_sub = stride_subset(substitute.points, self.score_points);
         let src_tree_sub = KdTree::new(&src_sub)?;
