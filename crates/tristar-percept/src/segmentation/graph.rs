@@ -93,7 +93,7 @@ impl FaceGraph {
                 }
             }
         }
-        edges.sort_by(|x, y| (x.a, x.b).cmp(&(y.a, y.b)));
+        edges.sort_by_key(|e| (e.a, e.b));
         let mut incident = vec![Vec::new(); nf];
         for (k, e) in edges.iter().enumerate() {
             incident[e.a].push(k);
