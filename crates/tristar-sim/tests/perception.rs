@@ -309,3 +309,23 @@ fn global_registration_finds_objects_without_the_upright_prior() {
         assert!(dt < 0.005 && dr < 8f64.to_radians(), "{name}: {:.2} mm {:.2} deg", dt * 1e3, dr.to_degrees());
     }
 }
+
+#[test]
+fn other_objects_are_background_and_dropout_is_tolerated() {
+    // the puck between a block and a bowl; 20 % of the pixels give no depth
+    let (block, puck, bowl) = (shipped("gavel_target"), shipped("puck"), shipped("large_bowl"));
+    let mut scene = Scene::with_table();
+    scene.add(block.clone(), resting_pose(&block.mesh, 0.12, 0.1, 0.3));
+    let truth = resting_pose(&puck.mesh, 0.0, -0.02, 0.0);
+    let i = scene.add(puck, truth);
+    scene.add(bowl.clone(), resting_pose(&bowl.mesh, -0.15, -0.12, 0.0));
+    assert_eq!(scene.index_of("puck"), Some(i));
+    let mode = PerceptionMode::Sensors { noise_sigma: 0.002, dropout: 0.2 };
+    let e = estimate_pose_with(&scene, i, mode, &PerceptionConfig::default(), 8).unwrap();
+    let dt = e.error.unwrap().translation;
+    let dr = Symmetry::Revolution.rotation_error(&e.t_world_object.rotation, &truth.rotation);
+    assert!(dt < 0.005 && dr < 5f64.to_radians(), "{:.2} mm {:.2} deg", dt * 1e3, dr.to_degrees());
+    // only puck points were segmented: a puck is 76 mm across, the other objects are not in the cloud
+    assert!(e.sensors.iter().all(|s| s.object_points > 50 && s.object_points < 400), "{:?}", e.sensors);
+    assert!(e.fitness > 0.9);
+}
