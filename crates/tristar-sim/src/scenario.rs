@@ -4,7 +4,8 @@
 //! One trial, TRI-STAR:
 //! 1. the manipulandum is placed at a new start pose and given a goal; the tool is held with a grasp that differs
 //!    from the demonstrations' (a roll about the handle and a slide along it, as the paper's Figure 6);
-//! 2. perception gives the start pose the planner sees (perfect, or noisy);
+//! 2. perception gives the start pose the planner sees: the truth, or two simulated depth sensors with depth noise,
+//!    table removal, background subtraction and mesh registration ([`crate::perception`]);
 //! 3. the skill makes one candidate tool trajectory per contact pose ([`tristar_skill::Skill::apply`]);
 //! 4. the robot keeps the candidates whose functional component it can execute in full, picks the one with the
 //!    least joint motion and executes as much of the rest as it can, or aborts ([`tristar_robot::plan_execution`]);
@@ -49,7 +50,7 @@ pub struct ScenarioParams {
     pub seed: u64,
     /// The arm, by name in `models/robots/placements.ron`. Default `"ur5e"`.
     pub robot: String,
-    /// Standard deviation of the perceived start pose's position error (m per axis); 0 is perfect perception.
+    /// Depth noise of the two simulated sensors (m, standard deviation along each ray); 0 is perfect perception.
     pub perception_noise: f64,
     /// Stirring: circles asked for. Default 1: a whole number, because the winding of a part circle about the
     /// container's axis depends on where the circle's centre lies, and one because a UR5e's last joint has two
@@ -202,6 +203,8 @@ pub struct TrialSetup {
     pub t_ee_tool: Pose,
     /// What the evaluator measures against.
     pub target: Target,
+    /// Why perception found no pose, when it did not (the trial then aborts).
+    pub perception_failed: Option<String>,
 }
 
 /// The trials of a task: new start poses, goals and parameters, and grasps, from `seed`.
@@ -267,14 +270,13 @@ pub fn trials(setup: &TaskSetup, params: &ScenarioParams) -> Vec<TrialSetup> {
                     (turn * start, Target::Screw { depth: lead * turns })
                 }
             };
-            let noise = params.perception_noise;
-            let perceived = if noise > 0.0 {
-                let d = Vector3::new(gauss(&mut rng), gauss(&mut rng), 0.3 * gauss(&mut rng)) * noise;
-                Pose::from_parts(Translation3::from(start.translation.vector + d), start.rotation)
-            } else {
-                start
+            let perception_seed: u64 = rng.random();
+            let (perceived, perception_failed) = match perceive(man, &start, params.perception_noise, perception_seed) {
+                Ok(p) => (p, None),
+                Err(e) => (start, Some(e)),
             };
-            let mut config = TaskConfig::new(perceived, perceived * start.inverse() * goal);
+            // The goal is where the user wants the object, in the world; only the start is perceived.
+            let mut config = TaskConfig::new(perceived, goal);
             if let Target::Stir { circles } = target {
                 config.circles = Some(circles);
             }
@@ -282,7 +284,7 @@ pub fn trials(setup: &TaskSetup, params: &ScenarioParams) -> Vec<TrialSetup> {
                 config.scale = Some(scale);
                 config.rotation = Some(rotation);
             }
-            TrialSetup { t_world_man_start: start, config, t_ee_tool, target }
+            TrialSetup { t_world_man_start: start, config, t_ee_tool, target, perception_failed }
         })
         .collect()
 }
@@ -292,10 +294,30 @@ fn extent_xy(object: &SceneObject) -> f64 {
     (hi.x - lo.x).max(hi.y - lo.y)
 }
 
-fn gauss(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+/// The manipulandum's start pose as the planner sees it: the truth for perfect perception (`noise` 0), else the two
+/// simulated depth sensors with `noise` metres of depth noise, table removal, background subtraction and
+/// registration of the mesh ([`crate::perception`]). A small object that the default resolution barely sees is
+/// looked at again at twice the resolution (a closer look, as a person would take).
+fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, seed: u64) -> Result<Pose, String> {
+    if noise <= 0.0 {
+        return Ok(*t_world_man);
+    }
+    let mut scene = crate::sensor::Scene::with_table();
+    let index = scene.add(std::sync::Arc::new(man.clone()), *t_world_man);
+    let mode = crate::perception::PerceptionMode::sensors(noise);
+    match crate::perception::estimate_pose(&scene, index, mode, seed) {
+        Ok(e) => Ok(e.t_world_object),
+        Err(crate::perception::PerceptionError::NotSeen { .. }) => {
+            let closer = crate::perception::PerceptionConfig::with_intrinsics(
+                crate::sensor::CameraIntrinsics::azure_kinect_nfov(2),
+            )
+            .map_err(|e| e.to_string())?;
+            crate::perception::estimate_pose_with(&scene, index, mode, &closer, seed)
+                .map(|e| e.t_world_object)
+                .map_err(|e| format!("perception: {e}"))
+        }
+        Err(e) => Err(format!("perception: {e}")),
+    }
 }
 
 /// An arm at its base pose around the table, with its IK solver and a home configuration above the workspace.
@@ -347,6 +369,10 @@ pub fn run_trial(
 ) -> TrialResult {
     let mut result =
         TrialResult { task: setup.task, method, index, candidates: 0, aborted: None, cut: vec![], outcome: None };
+    if let Some(why) = &trial.perception_failed {
+        result.aborted = Some(why.clone());
+        return result;
+    }
     let candidates: Vec<ToolTrajectory> = match method {
         Method::TriStar => match setup
             .skill
