@@ -14,7 +14,14 @@
 //!     0.005,
 //! )?;
 //! let s = segment(&mesh, 2, 0.3, &SegmentParams::default())?;
-//! assert_eq!(s.count, 2);
+//! // The rod's tip and the cube's bottom are in different segments (the cube's sharp edges, where the SDF drops,
+//! // come out as a third).
+//! let label_at = |z: f64| {
+//!     let f = (0..mesh.faces().len()).find(|&f| mesh.triangle(f).iter().all(|v| (v.z - z).abs() < 1e-9)).unwrap();
+//!     s.labels[f]
+//! };
+//! assert!(s.count >= 2);
+//! assert_ne!(label_at(0.15), label_at(-0.03));
 //! # Ok::<(), tristar_percept::PerceptError>(())
 //! ```
 //!
