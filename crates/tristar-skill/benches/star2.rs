@@ -38,20 +38,24 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-fn parts(c: &mut Criterion) {
-    use tristar_percept::registration::{GlobalParams, register_global};
-    let mesh = shapes::hammer_mesh().expect("the hammer mesh is valid");
-    let src = sampling::sample_poisson_disk(&mesh, 5000, 1).expect("sampling works");
-    let sub = sampling::sample_poisson_disk(&mesh, 5000, 2).expect("sampling works");
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a pool of one thread");
-    c.bench_function("part: min-volume OBB of 5,000 points", |b| {
-        b.iter(|| pool.install(|| tristar_percept::bbox::min_volume_obb(black_box(src.points())).expect("a box")))
-    });
-    let gp = GlobalParams::for_voxel(0.32 / 50.0, 0);
-    c.bench_function("part: register_global 5,000 points, 6.4 mm voxel", |b| {
-        b.iter(|| pool.install(|| register_global(black_box(&sub), &src, &gp).expect("registers")))
-    });
+fn segmentation(c: &mut Criterion) {
+    use tristar_percept::segmentation::{FaceGraph, SdfParams, SweepParams, sdf_values, sweep, voxel::voxel_hammer};
+    // The project's hammer voxelised at 2.5 mm: a closed mesh of about 18k faces.
+    let mesh = voxel_hammer(0.0025).expect("the voxel hammer is valid");
+    let graph = FaceGraph::new(&mesh);
+    let mut g = c.benchmark_group(format!("segmentation, {} faces", mesh.faces().len()));
+    g.sample_size(10);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+        g.bench_function(format!("SDF, {threads} thread(s)"), |b| {
+            b.iter(|| pool.install(|| sdf_values(black_box(&mesh), &graph, &SdfParams::default()).expect("SDF")))
+        });
+        g.bench_function(format!("sweep of 49 (SDF included), {threads} thread(s)"), |b| {
+            b.iter(|| pool.install(|| sweep(black_box(&mesh), &SweepParams::default(), None).expect("sweep")))
+        });
+    }
+    g.finish();
 }
 
-criterion_group!(benches, bench, parts);
+criterion_group!(benches, bench, segmentation);
 criterion_main!(benches);
