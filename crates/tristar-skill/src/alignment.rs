@@ -130,7 +130,7 @@ pub struct LocalRegistration {
 
 impl Default for LocalRegistration {
     fn default() -> Self {
-        Self { voxel_fraction: 1.0 / 30.0, ransac_iterations: 5_000, icp_iterations: 30, seed: 0 }
+        Self { voxel_fraction: 1.0 / 30.0, ransac_iterations: 1_000, icp_iterations: 30, seed: 0 }
     }
 }
 
@@ -236,8 +236,8 @@ pub struct AlignmentCandidate {
     pub t_src_sub: Pose,
     /// The substitute's contact area (indices into its points, sorted).
     pub contact: Vec<usize>,
-    /// The step's own alignment score: step 1 the symmetric mean NN distance of the whole objects, step 2 the
-    /// RMSE of the registration's inliers (m).
+    /// The step's own alignment score: step 1 the symmetric mean NN distance of the whole objects (on the
+    /// `score_points` subsets), step 2 the RMSE of the registration's inliers (m).
     pub alignment_score: f64,
     /// The similarity of the contact areas (m, smaller is better): the symmetric mean NN distance between the
     /// source's contact area and this one under `mapping`. Infinite when the area is too small.
@@ -424,7 +424,7 @@ impl ThreeStepAlignment {
         source: &AlignmentObject,
         source_contact: &[Point3<f64>],
         substitute: &AlignmentObject,
-    ) -> Result<(ScaledMapping, f64, Vec<Point3<f64>>), AlignmentError> {
+    ) -> Result<(ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb), AlignmentError> {
         let obb_src = fast_obb(source.points)?;
         let obb_sub = fast_obb(substitute.points)?;
         let src_sub = stride_subset(source.points, self.score_points);
@@ -446,11 +446,10 @@ impl ThreeStepAlignment {
                 best = Some((score, mapping));
             }
         }
-        let (_, mapping) = best.expect("24 orientations were scored");
+        let (score, mapping) = best.expect("24 orientations were scored");
         let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping.apply(p)).collect();
-        let score = symmetric_mean_distance(source.points, &mapped)?;
         let _ = source_contact;
-        Ok((mapping, score, mapped))
+        Ok((mapping, score, mapped, obb_src, obb_sub))
     }
 
     /// Step 2: the action parts, the substitute's scaled uniformly, registered globally then by ICP.
@@ -460,11 +459,15 @@ impl ThreeStepAlignment {
         source_action: &[usize],
         substitute: &AlignmentObject,
         sub_action: &[usize],
+        (obb_src, obb_sub): (&Obb, &Obb),
     ) -> Result<(ScaledMapping, f64), AlignmentError> {
         let a_src: Vec<Point3<f64>> = source_action.iter().map(|&i| source.points[i]).collect();
         let a_sub: Vec<Point3<f64>> = sub_action.iter().map(|&i| substitute.points[i]).collect();
-        let l_src = longest_side(&a_src)?;
-        let l_sub = longest_side(&a_sub)?;
+        // The whole object's box is step 1's; a part needs its own.
+        let l_src =
+            if a_src.len() == source.points.len() { 2.0 * obb_src.half_extents.x } else { longest_side(&a_src)? };
+        let l_sub =
+            if a_sub.len() == substitute.points.len() { 2.0 * obb_sub.half_extents.x } else { longest_side(&a_sub)? };
         if !(l_src > 0.0 && l_sub > 0.0) {
             return Err(AlignmentError::InvalidParameter { name: "action part", expected: "a part with extent" });
         }
@@ -512,7 +515,7 @@ impl ThreeStepAlignment {
         let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
 
         // Step 1.
-        let (mapping1, score1, mapped1) = self.global_step(source, &src_contact, substitute)?;
+        let (mapping1, score1, mapped1, obb_src, obb_sub) = self.global_step(source, &src_contact, substitute)?;
         let contact1 = self.contact_area(&src_contact, &mapped1, &all_sub)?;
         let similarity1 = self.similarity(&src_contact, &mapped1, &contact1);
         let global = AlignmentCandidate {
@@ -532,7 +535,7 @@ impl ThreeStepAlignment {
 
         // Step 2.
         let local = self
-            .local_step(source, &source_action_part, substitute, &substitute_action_part)
+            .local_step(source, &source_action_part, substitute, &substitute_action_part, (&obb_src, &obb_sub))
             .and_then(|(mapping2, score2)| {
                 let mapped2: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping2.apply(p)).collect();
                 let contact2 = self.contact_area(&src_contact, &mapped2, &substitute_action_part)?;
