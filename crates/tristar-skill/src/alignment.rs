@@ -145,8 +145,7 @@ pub struct ThreeStepAlignment {
     /// The action part is the segment holding the contact area when it holds at least this share of it, otherwise
     /// the contact area itself. Default 0.8 (the code).
     pub action_part_share: f64,
-    /// How many points of each set (an even stride) score the 24 orientations of step 1; the best is then
-    /// re-scored on all points. Default 1,000.
+    /// How many points of each set (an even stride) score the 24 orientations of step 1. Default 500.
     pub score_points: usize,
     /// Step 2.
     pub local: LocalRegistration,
@@ -158,7 +157,7 @@ impl Default for ThreeStepAlignment {
             contact_distance: 3e-3,
             min_contact_points: 5,
             action_part_share: 0.8,
-            score_points: 1000,
+            score_points: 500,
             local: LocalRegistration::default(),
         }
     }
