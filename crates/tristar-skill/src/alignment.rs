@@ -118,7 +118,7 @@ pub enum AlignmentStep {
 /// Parameters of the local step's registration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LocalRegistration {
-    /// The voxel of the FPFH + RANSAC stage as a share of the source action part's longest box side. Default 1/30.
+    /// The voxel of the FPFH + RANSAC stage as a share of the source action part's longest box side. Default 1/22.
     pub voxel_fraction: f64,
     /// RANSAC hypothesis cap. Default 5,000 (the code: 400,000 at five voxel sizes).
     pub ransac_iterations: usize,
@@ -130,7 +130,7 @@ pub struct LocalRegistration {
 
 impl Default for LocalRegistration {
     fn default() -> Self {
-        Self { voxel_fraction: 1.0 / 30.0, ransac_iterations: 1_000, icp_iterations: 30, seed: 0 }
+        Self { voxel_fraction: 1.0 / 22.0, ransac_iterations: 1_000, icp_iterations: 30, seed: 0 }
     }
 }
 
