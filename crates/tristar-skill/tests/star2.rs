@@ -257,3 +257,41 @@ fn plan_and_baseline_on_hammers() {
     assert_eq!(a, b);
     assert!(a.t_srctool_subtool != c.t_srctool_subtool);
 }
+
+#[test]
+fn the_gavel_maps_onto_the_mallet_and_the_toy_hammer() {
+    // The project's objects: the gavel's strike face (its .ron feature) onto a larger mallet of the same shape and a
+    // smaller hammer with a box head, each turned. The gavel's head is symmetric end for end, so either end of the
+    // substitute's head is right; the substitute's area must sit on a head end, facing the source's strike face.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/objects/");
+    let load = |name: &str, seed: u64| {
+        let m = tristar_percept::io::read_mesh(format!("{dir}{name}.obj")).unwrap();
+        sampling::sample_poisson_disk(&m, 3000, seed).unwrap().points().to_vec()
+    };
+    let src = load("gavel", 1);
+    let face = Point3::new(0.0550208, 0.0, 0.098879);
+    let contact: Vec<usize> = (0..src.len()).filter(|&i| (src[i] - face).norm() < 0.008).collect();
+    let t = Isometry3::from_parts(Translation3::new(0.2, 0.1, 0.0), UnitQuaternion::from_euler_angles(0.4, -1.1, 2.2));
+    for (name, strike) in
+        [("mallet", Point3::new(0.0599947, 0.0, 0.1282296)), ("toy_hammer", Point3::new(0.0349912, 0.0, 0.0668981))]
+    {
+        let sub: Vec<Point3<f64>> = load(name, 2).iter().map(|p| t * p).collect();
+        let r = ThreeStepAlignment::default()
+            .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
+            .unwrap();
+        let c = t.inverse() * centroid(&sub, &r.contact);
+        let n = (r.t_src_sub * t).rotation * Vector3::x() * c.x.signum();
+        eprintln!(
+            "{name}: {:?} chosen, {} points, centre {:.1?} mm, face normal · source x = {:.4}",
+            r.chosen,
+            r.contact.len(),
+            (c.coords * 1e3).as_slice(),
+            n.x
+        );
+        assert!(
+            (c.x.abs() - strike.x).abs() < 0.006 && (c.z - strike.z).abs() < 0.01 && c.y.abs() < 0.01,
+            "{name}: {c}"
+        );
+        assert!(n.x > (5f64).to_radians().cos(), "{name}: {}", n.x);
+    }
+}
