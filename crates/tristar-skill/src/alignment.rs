@@ -262,6 +262,9 @@ pub struct AlignmentResult {
     pub substitute_action_part: Vec<usize>,
 }
 
+/// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
+type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb);
+
 fn stride_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     if points.len() <= n {
         return points.to_vec();
@@ -423,7 +426,7 @@ impl ThreeStepAlignment {
         source: &AlignmentObject,
         source_contact: &[Point3<f64>],
         substitute: &AlignmentObject,
-    ) -> Result<(ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb), AlignmentError> {
+    ) -> Result<GlobalStep, AlignmentError> {
         let obb_src = fast_obb(source.points)?;
         let obb_sub = fast_obb(substitute.points)?;
         let src_sub = stride_subset(source.points, self.score_points);
