@@ -186,3 +186,37 @@ fn the_gavel_splits_into_handle_and_head() {
     assert!(share(&head, lh) < 0.3);
     assert!(r.chosen_count >= 2);
 }
+
+/// Side by side with CGAL (../shared/peers/cgal_sdf.cpp with `--sdf-out`): run with
+/// `TRISTAR_SDF_MESH=mesh.obj TRISTAR_SDF_CGAL=values.txt cargo test --test segmentation -- --ignored cgal`.
+#[test]
+#[ignore = "needs CGAL's values from ../shared/peers"]
+fn cgal_comparison() {
+    let (Ok(mesh), Ok(values)) = (std::env::var("TRISTAR_SDF_MESH"), std::env::var("TRISTAR_SDF_CGAL")) else {
+        eprintln!("set TRISTAR_SDF_MESH and TRISTAR_SDF_CGAL");
+        return;
+    };
+    let m = tristar_percept::io::read_mesh(&mesh).unwrap();
+    let cgal: Vec<f64> = std::fs::read_to_string(&values).unwrap().lines().map(|l| l.trim().parse().unwrap()).collect();
+    assert_eq!(cgal.len(), m.faces().len());
+    let t = std::time::Instant::now();
+    let s = sdf_values(&m, &FaceGraph::new(&m), &SdfParams::default()).unwrap();
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    let ours = &s.normalized;
+    let n = ours.len() as f64;
+    let d: Vec<f64> = ours.iter().zip(&cgal).map(|(a, b)| (a - b).abs()).collect();
+    let within = d.iter().filter(|x| **x <= 0.05).count() as f64 / n;
+    let (ma, mb) = (ours.iter().sum::<f64>() / n, cgal.iter().sum::<f64>() / n);
+    let cov: f64 = ours.iter().zip(&cgal).map(|(a, b)| (a - ma) * (b - mb)).sum();
+    let va: f64 = ours.iter().map(|a| (a - ma).powi(2)).sum();
+    let vb: f64 = cgal.iter().map(|b| (b - mb).powi(2)).sum();
+    eprintln!(
+        "{} faces: SDF {ms:.0} ms (test profile); |ours - CGAL| mean {:.3}, within 0.05 for {:.1} % of faces; correlation {:.3}; raw range {:.2}–{:.2} mm",
+        m.faces().len(),
+        d.iter().sum::<f64>() / n,
+        100.0 * within,
+        cov / (va * vb).sqrt(),
+        s.range.0 * 1e3,
+        s.range.1 * 1e3
+    );
+}
