@@ -219,4 +219,23 @@ fn cgal_comparison() {
         s.range.0 * 1e3,
         s.range.1 * 1e3
     );
+    let mut sorted = ours.clone();
+    sorted.sort_by(f64::total_cmp);
+    let q = |p: f64| sorted[((n - 1.0) * p) as usize];
+    let mut cs = cgal.clone();
+    cs.sort_by(f64::total_cmp);
+    let qc = |p: f64| cs[((n - 1.0) * p) as usize];
+    eprintln!(
+        "ours mean {ma:.3} quantiles 1/10/50/90/99 % {:.3} {:.3} {:.3} {:.3} {:.3}; CGAL mean {mb:.3}: {:.3} {:.3} {:.3} {:.3} {:.3}",
+        q(0.01),
+        q(0.1),
+        q(0.5),
+        q(0.9),
+        q(0.99),
+        qc(0.01),
+        qc(0.1),
+        qc(0.5),
+        qc(0.9),
+        qc(0.99)
+    );
 }

@@ -63,8 +63,8 @@ fn robust_mean(mut v: Vec<(f64, f64)>) -> Option<f64> {
     v.sort_by(|a, b| a.0.total_cmp(&b.0));
     let n = v.len();
     let median = if n % 2 == 1 { v[n / 2].0 } else { 0.5 * (v[n / 2 - 1].0 + v[n / 2].0) };
-    let mean = v.iter().map(|x| x.0).sum::<f64>() / n as f64;
-    let sd = (v.iter().map(|x| (x.0 - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    // The deviation about the median (CGAL's `remove_outliers_and_calculate_weighted_mean`).
+    let sd = (v.iter().map(|x| (x.0 - median).powi(2)).sum::<f64>() / n as f64).sqrt();
     let (s, w) =
         v.iter().filter(|x| (x.0 - median).abs() <= sd + 1e-15).fold((0.0, 0.0), |(s, w), x| (s + x.0 * x.1, w + x.1));
     if w > 0.0 { Some(s / w) } else { Some(median) }
