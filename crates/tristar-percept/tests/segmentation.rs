@@ -219,6 +219,17 @@ fn cgal_comparison() {
         s.range.0 * 1e3,
         s.range.1 * 1e3
     );
+    let mut low: Vec<usize> = (0..ours.len()).collect();
+    low.sort_by(|&a, &b| s.raw[a].total_cmp(&s.raw[b]));
+    for &f in low.iter().step_by(ours.len() / 40).take(5) {
+        eprintln!(
+            "face {f}: raw {:.2} mm, CGAL {:.3}, centroid {:.1?} mm, normal {:.2?}",
+            s.raw[f] * 1e3,
+            cgal[f],
+            (centroid(&m, f).coords * 1e3).as_slice(),
+            m.face_normal(f).as_slice()
+        );
+    }
     let mut sorted = ours.clone();
     sorted.sort_by(f64::total_cmp);
     let q = |p: f64| sorted[((n - 1.0) * p) as usize];
