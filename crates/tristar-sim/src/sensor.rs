@@ -160,7 +160,10 @@ impl Scene {
 /// the mesh's lowest vertex touches the table.
 pub fn resting_pose(mesh: &TriangleMesh, x: f64, y: f64, yaw: f64) -> Isometry3<f64> {
     let (lo, _) = mesh.bounds();
-    Isometry3::new(Vector3::new(x, y, -lo.z), Vector3::z() * yaw)
+    Isometry3::from_parts(
+        nalgebra::Translation3::new(x, y, -lo.z),
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+    )
 }
 
 /// Pinhole intrinsics of a depth camera.

@@ -418,8 +418,7 @@ fn dir(f: &Feature) -> Vector3<f64> {
 
 /// An object resting on the table top at (x, y) with heading `yaw`: its lowest point on z = 0.
 pub fn resting_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
-    let (lo, _) = object.mesh.bounds();
-    Pose::from_parts(Translation3::new(x, y, -lo.z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
+    crate::sensor::resting_pose(&object.mesh, x, y, yaw)
 }
 
 /// A screw standing upright in the table (a pre-drilled board) with 12 mm of it above the top.
