@@ -28,7 +28,10 @@ use tristar_skill::{
 
 use crate::Task;
 use crate::evaluate::{Outcome, Target, Trial, evaluate};
-use crate::teacher::{TeacherParams, demo_seed, demonstrate, letter_frame, resting_pose, screw_pose, source_objects};
+use crate::teacher::{
+    SCREW_LEAD, TeacherParams, demo_seed, demonstrate, letter_frame, resting_pose, screw_drive, screw_pose,
+    source_objects,
+};
 use crate::world::{SceneObject, WorldError};
 
 /// The two methods of the paper's Star 1 experiments.
@@ -257,17 +260,11 @@ pub fn trials(setup: &TaskSetup, params: &ScenarioParams) -> Vec<TrialSetup> {
                 }
                 Task::ScrewDriving => {
                     let turns: f64 = rng.random_range(0.5..1.5);
-                    let lead = 1.5e-3;
                     let axis = start.rotation * Vector3::z();
                     let slot =
                         start * man.spec.feature("slot").map(|f| f.point).unwrap_or_else(nalgebra::Point3::origin);
-                    let q = UnitQuaternion::from_axis_angle(
-                        &nalgebra::Unit::new_normalize(axis),
-                        -turns * std::f64::consts::TAU,
-                    );
-                    let turn =
-                        Pose::from_parts(Translation3::from(slot.coords - q * slot.coords - axis * lead * turns), q);
-                    (turn * start, Target::Screw { depth: lead * turns })
+                    let turn = screw_drive(&slot, &axis, turns * std::f64::consts::TAU);
+                    (turn * start, Target::Screw { depth: SCREW_LEAD * turns })
                 }
             };
             let perception_seed: u64 = rng.random();

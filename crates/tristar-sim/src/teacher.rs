@@ -391,11 +391,7 @@ impl Teacher<'_> {
         // Drive half a turn to a turn and a half (what a wrist can turn without regrasping), clockwise seen from
         // above, advancing 1.5 mm per turn; keyframes every 90-180°.
         let turns = rng.random_range(0.5..1.5);
-        let lead = 1.5e-3;
-        let drive = |angle: f64| {
-            let advance = Pose::from_parts(Translation3::from(-axis * lead * angle / TAU), UnitQuaternion::identity());
-            advance * rotate_about(&slot_world, &axis, -angle)
-        };
+        let drive = |angle: f64| screw_drive(&slot_world, &axis, angle);
         let mut keyframes = vec![prep_start, hover, engaged];
         let total = turns * TAU;
         let mut angle = 0.0;
@@ -425,6 +421,16 @@ pub fn resting_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
 pub fn screw_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
     let (_, hi) = object.mesh.bounds();
     Pose::from_parts(Translation3::new(x, y, 0.012 - hi.z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
+}
+
+/// How far the slotted screw advances per turn (m).
+pub const SCREW_LEAD: f64 = 1.5e-3;
+
+/// Driving the screw by `angle` (rad, clockwise seen from where `axis` points): the world-frame motion that turns it
+/// about the line through `slot` along `axis` and advances it against `axis` by [`SCREW_LEAD`] per turn.
+pub fn screw_drive(slot: &Point3<f64>, axis: &Vector3<f64>, angle: f64) -> Pose {
+    let advance = Pose::from_parts(Translation3::from(-axis * SCREW_LEAD * angle / TAU), UnitQuaternion::identity());
+    advance * rotate_about(slot, axis, -angle)
 }
 
 /// The frame of the letter "R" on a board at `t_world_board`: on its `surface` feature, its x and y along the
