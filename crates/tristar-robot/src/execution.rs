@@ -28,7 +28,7 @@ use tristar_skill::{Component, ToolTrajectory};
 
 use crate::collision::CollisionModel;
 use crate::ik::{IkSolver, distance};
-use crate::path::{FailureReason, PathOptions, interpolate, plan_path};
+use crate::path::{FailureReason, PathOptions, interpolate, plan_path, plan_path_within};
 
 /// An arm standing in the world: its IK solver (which holds the chain), optional collision model and base pose.
 #[derive(Debug, Clone)]
@@ -106,11 +106,15 @@ pub struct CandidateReport {
     pub candidate: usize,
     /// Whether the functional component executes in full.
     pub viable: bool,
-    /// Joint motion of the best plan of this candidate (viable ones only).
+    /// Joint motion of the best plan found for this candidate (viable ones only; starts that could not beat the
+    /// chosen plan were not planned to the end).
     pub joint_motion: Option<f64>,
     /// For a candidate that is not viable: the tool-trajectory waypoint of the functional component that failed
-    /// first (from the best start) and why.
+    /// first (from the nearest start) and why.
     pub failure: Option<(usize, FailureReason)>,
+    /// The planner stopped before knowing whether this candidate is viable, because every plan it could have
+    /// needs more joint motion than the chosen one (branch and bound; never set when nothing is viable).
+    pub pruned: bool,
 }
 
 /// The chosen execution.
@@ -198,102 +202,152 @@ struct CandidatePlan {
     after_cut: Option<(usize, FailureReason)>,
 }
 
-fn plan_candidate(
-    robot: &Robot,
-    dense: &[Dense],
-    q_current: &[f64],
-    opts: &ExecutionOptions,
-) -> Result<CandidatePlan, (usize, FailureReason)> {
-    let func: Vec<usize> = (0..dense.len()).filter(|&k| dense[k].component == Component::Functional).collect();
-    let (Some(&f0), Some(&f1)) = (func.first(), func.last()) else {
+/// A candidate's densified end-effector path and where its functional component lies in it.
+struct Prepared {
+    dense: Vec<Dense>,
+    poses: Vec<Pose>,
+    f0: usize,
+    f1: usize,
+}
+
+fn prepare(dense: Vec<Dense>) -> Result<Prepared, (usize, FailureReason)> {
+    let is_functional = |d: &Dense| d.component == Component::Functional;
+    let (Some(f0), Some(f1)) = (dense.iter().position(is_functional), dense.iter().rposition(is_functional)) else {
         return Err((0, FailureReason::BadInput("no functional waypoint".to_string())));
     };
-    let solver = &robot.solver;
-    let collision = robot.collision.as_ref();
-    let poses: Vec<Pose> = dense.iter().map(|d| d.pose).collect();
-    let starts = match solver.solve_all(&poses[f0], q_current) {
+    let poses = dense.iter().map(|d| d.pose).collect();
+    Ok(Prepared { dense, poses, f0, f1 })
+}
+
+/// The starts of a candidate's functional path: the IK solutions of its first functional pose that the options
+/// accept, in the solver's order.
+fn starts_of(robot: &Robot, p: &Prepared, q_current: &[f64], opts: &ExecutionOptions) -> Result<Vec<Vec<f64>>, (usize, FailureReason)> {
+    let starts = match robot.solver.solve_all(&p.poses[p.f0], q_current) {
         Ok(s) => s,
         Err(crate::ik::IkError::Unreachable { best }) => {
             return Err((
-                f0,
+                p.f0,
                 FailureReason::Unreachable {
                     position_error: best.position_error,
                     orientation_error: best.orientation_error,
                 },
             ));
         }
-        Err(e) => return Err((f0, FailureReason::BadInput(e.to_string()))),
+        Err(e) => return Err((p.f0, FailureReason::BadInput(e.to_string()))),
     };
-    let mut first_failure: Option<(usize, FailureReason)> = None;
-    let mut best: Option<CandidatePlan> = None;
+    let out: Vec<Vec<f64>> = starts
+        .into_iter()
+        .take(opts.max_start_solutions.max(1))
+        .filter(|s| opts.path.accept_position_and_axis || s.reaches_pose())
+        .map(|s| s.q)
+        .collect();
+    if out.is_empty() {
+        return Err((p.f0, FailureReason::BadInput("no usable start solution".to_string())));
+    }
+    Ok(out)
+}
+
+/// What planning from one start gave.
+enum StartOutcome {
+    /// The functional component runs in full: the whole plan.
+    Viable(CandidatePlan),
+    /// The functional component fails at this dense index.
+    Failed(usize, FailureReason),
+    /// The plan would need more joint motion than `budget`: it cannot be the chosen one.
+    Pruned,
+}
+
+/// Plans one candidate from one start configuration, giving up once the joint motion provably exceeds `budget`.
+fn plan_from_start(
+    robot: &Robot,
+    p: &Prepared,
+    start: &[f64],
+    q_current: &[f64],
+    opts: &ExecutionOptions,
+    budget: f64,
+) -> StartOutcome {
+    let solver = &robot.solver;
+    let collision = robot.collision.as_ref();
     let strict = PathOptions { bound_first_step: true, ..opts.path.clone() };
     let chain = solver.chain();
-    for start in starts.iter().take(opts.max_start_solutions.max(1)) {
-        if !opts.path.accept_position_and_axis && !start.reaches_pose() {
-            continue;
+    let functional_poses = &p.poses[p.f0..=p.f1];
+    // The functional component in full, from this start; if it runs into a limit, from the same configuration
+    // with the last joint a turn further either way (a joint with more than one turn of range reaches the same
+    // pose at q and q ± 2π, and a tool that turns, as in stirring or screw-driving, needs the right one).
+    // The joint motion of any plan from a start `q` is at least `distance(q_current, q)` (the L1 triangle
+    // inequality over the preparation) plus the functional path's own motion: that is the bound pruned against.
+    let try_from = |q: &[f64]| {
+        let lower = distance(q_current, q);
+        if lower > budget {
+            return None;
         }
-        // The functional component in full, from this start; if it runs into a limit, from the same configuration
-        // with the last joint a turn further either way (a joint with more than one turn of range reaches the same
-        // pose at q and q ± 2π, and a tool that turns, as in stirring or screw-driving, needs the right one).
-        let mut functional = plan_path(solver, collision, &poses[f0..=f1], &start.q, &strict);
-        if functional.failure.is_some()
-            && let Some(last) = chain.dof().checked_sub(1)
-        {
-            for shift in [std::f64::consts::TAU, -std::f64::consts::TAU] {
-                let mut q = start.q.clone();
-                q[last] += shift;
-                if !chain.joints()[last].within_limits(q[last], 1e-9) {
-                    continue;
-                }
-                let retry = plan_path(solver, collision, &poses[f0..=f1], &q, &strict);
-                if retry.failure.is_none() {
-                    functional = retry;
-                    break;
-                }
+        plan_path_within(solver, collision, functional_poses, q, &strict, budget - lower)
+    };
+    let mut tries = vec![start.to_vec()];
+    if let Some(last) = chain.dof().checked_sub(1) {
+        for shift in [std::f64::consts::TAU, -std::f64::consts::TAU] {
+            let mut q = start.to_vec();
+            q[last] += shift;
+            if chain.joints()[last].within_limits(q[last], 1e-9) {
+                tries.push(q);
             }
-        }
-        if let Some(f) = &functional.failure {
-            if first_failure.is_none() {
-                first_failure = Some((f0 + f.index, f.reason.clone()));
-            }
-            continue;
-        }
-        // preparation + contact backwards from the functional start
-        let before_idx: Vec<usize> = (0..f0).rev().collect();
-        let before_poses: Vec<Pose> = before_idx.iter().map(|&k| poses[k]).collect();
-        let before = plan_path(solver, collision, &before_poses, &functional.q[0], &strict);
-        // finishing forwards from the functional end
-        let after_poses = &poses[f1 + 1..];
-        let last = functional.q.last().expect("a complete functional path has a configuration per pose");
-        let after = plan_path(solver, collision, after_poses, last, &strict);
-
-        let mut executed: Vec<(usize, Vec<f64>)> = Vec::new();
-        for (k, q) in before.q.iter().enumerate().rev() {
-            executed.push((before_idx[k], q.clone()));
-        }
-        for (k, q) in functional.q.iter().enumerate() {
-            executed.push((f0 + k, q.clone()));
-        }
-        for (k, q) in after.q.iter().enumerate() {
-            executed.push((f1 + 1 + k, q.clone()));
-        }
-        let mut motion = 0.0;
-        let mut prev = q_current;
-        for (_, q) in &executed {
-            motion += distance(prev, q);
-            prev = q;
-        }
-        let plan = CandidatePlan {
-            executed,
-            motion,
-            before_cut: before.failure.map(|f| (before_idx[f.index], f.reason)),
-            after_cut: after.failure.map(|f| (f1 + 1 + f.index, f.reason)),
-        };
-        if best.as_ref().is_none_or(|b| plan.motion < b.motion) {
-            best = Some(plan);
         }
     }
-    best.ok_or_else(|| first_failure.unwrap_or((f0, FailureReason::BadInput("no usable start solution".to_string()))))
+    let (mut pruned, mut failure, mut functional) = (false, None, None);
+    for q in &tries {
+        match try_from(q) {
+            None => pruned = true,
+            Some(path) => match &path.failure {
+                None => {
+                    functional = Some(path);
+                    break;
+                }
+                Some(f) => {
+                    failure.get_or_insert((p.f0 + f.index, f.reason.clone()));
+                }
+            },
+        }
+    }
+    let functional = match (functional, failure) {
+        (Some(f), _) => f,
+        _ if pruned => return StartOutcome::Pruned,
+        (None, Some((k, reason))) => return StartOutcome::Failed(k, reason),
+        (None, None) => return StartOutcome::Pruned,
+    };
+    // preparation + contact backwards from the functional start
+    let before_idx: Vec<usize> = (0..p.f0).rev().collect();
+    let before_poses: Vec<Pose> = before_idx.iter().map(|&k| p.poses[k]).collect();
+    let before = plan_path(solver, collision, &before_poses, &functional.q[0], &strict);
+    // finishing forwards from the functional end
+    let after_poses = &p.poses[p.f1 + 1..];
+    let last = functional.q.last().expect("a complete functional path has a configuration per pose");
+    let after = plan_path(solver, collision, after_poses, last, &strict);
+
+    let mut executed: Vec<(usize, Vec<f64>)> = Vec::with_capacity(before.q.len() + functional.q.len() + after.q.len());
+    for (k, q) in before.q.iter().enumerate().rev() {
+        executed.push((before_idx[k], q.clone()));
+    }
+    for (k, q) in functional.q.iter().enumerate() {
+        executed.push((p.f0 + k, q.clone()));
+    }
+    for (k, q) in after.q.iter().enumerate() {
+        executed.push((p.f1 + 1 + k, q.clone()));
+    }
+    let mut motion = 0.0;
+    let mut prev = q_current;
+    for (_, q) in &executed {
+        motion += distance(prev, q);
+        prev = q;
+    }
+    if motion > budget {
+        return StartOutcome::Pruned;
+    }
+    StartOutcome::Viable(CandidatePlan {
+        executed,
+        motion,
+        before_cut: before.failure.map(|f| (before_idx[f.index], f.reason)),
+        after_cut: after.failure.map(|f| (p.f1 + 1 + f.index, f.reason)),
+    })
 }
 
 fn cuts_of(traj: &ToolTrajectory, dense: &[Dense], plan: &CandidatePlan) -> Vec<Cut> {
@@ -353,32 +407,80 @@ pub fn plan_execution(
     }
     let t_tool_ee = t_ee_tool.inverse();
     let t_base_world = robot.t_world_base.inverse();
-    let mut reports = Vec::with_capacity(candidates.len());
-    let mut best: Option<(usize, Vec<Dense>, CandidatePlan)> = None;
+    // Branch and bound over (candidate, start) pairs, nearest starts first: a pair whose lower bound on joint
+    // motion exceeds the best plan found cannot be chosen, so it is not planned (or planned only until its
+    // motion passes the best). The choice is the same as planning every pair: least motion, ties to the lower
+    // (candidate, start) index.
+    let mut prepared: Vec<Option<Prepared>> = Vec::with_capacity(candidates.len());
+    let mut reports: Vec<CandidateReport> = (0..candidates.len())
+        .map(|c| CandidateReport { candidate: c, viable: false, joint_motion: None, failure: None, pruned: false })
+        .collect();
+    let mut queue: Vec<(f64, usize, usize, Vec<f64>)> = Vec::new();
     for (c, traj) in candidates.iter().enumerate() {
         let dense = densify(traj, &t_base_world, &t_tool_ee, options);
-        match plan_candidate(robot, &dense, q_current, options) {
-            Ok(plan) => {
-                reports.push(CandidateReport {
-                    candidate: c,
-                    viable: true,
-                    joint_motion: Some(plan.motion),
-                    failure: None,
-                });
-                if best.as_ref().is_none_or(|(_, _, b)| plan.motion < b.motion) {
-                    best = Some((c, dense, plan));
+        let p = match prepare(dense) {
+            Ok(p) => p,
+            Err((k, reason)) => {
+                reports[c].failure = Some((k, reason));
+                prepared.push(None);
+                continue;
+            }
+        };
+        match starts_of(robot, &p, q_current, options) {
+            Ok(starts) => {
+                for (s, q) in starts.into_iter().enumerate() {
+                    queue.push((distance(q_current, &q), c, s, q));
                 }
             }
-            Err((k, reason)) => {
-                reports.push(CandidateReport {
-                    candidate: c,
-                    viable: false,
-                    joint_motion: None,
-                    failure: Some((dense.get(k).map(|d| d.target).unwrap_or(0), reason)),
+            Err((k, reason)) => reports[c].failure = Some((p.dense.get(k).map(|d| d.target).unwrap_or(0), reason)),
+        }
+        prepared.push(Some(p));
+    }
+    queue.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut best: Option<(usize, usize, CandidatePlan)> = None;
+    for (lower, c, s, q) in &queue {
+        let Some(p) = prepared[*c].as_ref() else { continue };
+        let budget = best.as_ref().map_or(f64::INFINITY, |b| b.2.motion);
+        if *lower > budget {
+            if !reports[*c].viable {
+                reports[*c].pruned = true;
+            }
+            continue;
+        }
+        match plan_from_start(robot, p, q, q_current, options, budget) {
+            StartOutcome::Viable(plan) => {
+                let r = &mut reports[*c];
+                r.viable = true;
+                r.failure = None;
+                r.pruned = false;
+                r.joint_motion = Some(r.joint_motion.map_or(plan.motion, |m: f64| m.min(plan.motion)));
+                let better = best.as_ref().is_none_or(|(bc, bs, b)| {
+                    plan.motion < b.motion || (plan.motion == b.motion && (*c, *s) < (*bc, *bs))
                 });
+                if better {
+                    best = Some((*c, *s, plan));
+                }
+            }
+            StartOutcome::Failed(k, reason) => {
+                let r = &mut reports[*c];
+                if !r.viable && r.failure.is_none() {
+                    r.failure = Some((p.dense.get(k).map(|d| d.target).unwrap_or(0), reason));
+                }
+            }
+            StartOutcome::Pruned => {
+                if !reports[*c].viable {
+                    reports[*c].pruned = true;
+                }
             }
         }
     }
+    // A candidate that was pruned is not known to fail: drop a failure seen from one of its other starts.
+    for r in &mut reports {
+        if r.pruned {
+            r.failure = None;
+        }
+    }
+    let best = best.and_then(|(c, _, plan)| prepared[c].take().map(|p| (c, p.dense, plan)));
     let Some((candidate, dense, plan)) = best else {
         return Err(ExecutionError::NoViableCandidate { reports });
     };

@@ -150,6 +150,21 @@ pub fn plan_path(
     q_start: &[f64],
     options: &PathOptions,
 ) -> JointPath {
+    plan_path_within(solver, collision, poses, q_start, options, f64::INFINITY)
+        .expect("an infinite motion budget is never exceeded")
+}
+
+/// [`plan_path`] that gives up (`None`) as soon as the joint motion from `q_start` along the path exceeds
+/// `budget`: the execution planner's branch and bound, which needs no path longer than the best found so far.
+pub(crate) fn plan_path_within(
+    solver: &IkSolver,
+    collision: Option<&CollisionModel>,
+    poses: &[Pose],
+    q_start: &[f64],
+    options: &PathOptions,
+    budget: f64,
+) -> Option<JointPath> {
+    let mut motion = 0.0;
     let chain = solver.chain();
     let mut out = JointPath { q: Vec::with_capacity(poses.len()), max_orientation_error: 0.0, failure: None };
     let mut prev = q_start.to_vec();
@@ -163,18 +178,18 @@ pub fn plan_path(
                     position_error: best.position_error,
                     orientation_error: best.orientation_error,
                 });
-                return out;
+                return Some(out);
             }
             Err(e) => {
                 out.failure = fail(FailureReason::BadInput(e.to_string()));
-                return out;
+                return Some(out);
             }
         };
         if let IkGoal::PositionAndAxis { .. } = sol.goal
             && !options.accept_position_and_axis
         {
             out.failure = fail(FailureReason::OnlyPositionAndAxis { orientation_error: sol.orientation_error });
-            return out;
+            return Some(out);
         }
         if (index > 0 || options.bound_first_step)
             && let Some((joint, step)) =
@@ -182,21 +197,25 @@ pub fn plan_path(
             && step > options.max_joint_step
         {
             out.failure = fail(FailureReason::JointStep { joint, step, max: options.max_joint_step });
-            return out;
+            return Some(out);
         }
         if let Some(model) = collision {
             if let Err(e) = chain.link_poses_into(&sol.q, &mut link_poses) {
                 out.failure = fail(FailureReason::BadInput(e.to_string()));
-                return out;
+                return Some(out);
             }
             if let Some(c) = model.check_poses(chain, &link_poses) {
                 out.failure = fail(FailureReason::Collision(c));
-                return out;
+                return Some(out);
             }
+        }
+        motion += crate::ik::distance(&prev, &sol.q);
+        if motion > budget {
+            return None;
         }
         out.max_orientation_error = out.max_orientation_error.max(sol.orientation_error);
         prev.clone_from(&sol.q);
         out.q.push(sol.q);
     }
-    out
+    Some(out)
 }

@@ -200,10 +200,18 @@ fn the_viable_candidate_with_least_joint_motion_is_chosen() {
     let (w, why) = plan.reports[0].failure.clone().unwrap();
     assert_eq!(w, candidates[0].range(Component::Functional).start);
     assert!(matches!(why, FailureReason::Unreachable { .. }), "{why:?}");
-    assert!(plan.reports[1].viable && plan.reports[2].viable);
-    let m1 = plan.reports[1].joint_motion.unwrap();
-    let m2 = plan.reports[2].joint_motion.unwrap();
+    // Each reachable candidate planned alone gives its least motion; the joint plan must pick the smaller, and
+    // the branch and bound may leave the other unplanned (pruned), never wrongly viable or failed.
+    let alone = |c: usize| {
+        plan_execution(&robot, &candidates[c..=c], &grasp, &q_now, &ExecutionOptions::default()).unwrap().joint_motion
+    };
+    let (m1, m2) = (alone(1), alone(2));
     assert_eq!(plan.candidate, if m1 < m2 { 1 } else { 2 });
+    assert!((plan.joint_motion - m1.min(m2)).abs() < 1e-12);
+    let other = &plan.reports[if m1 < m2 { 2 } else { 1 }];
+    assert!(other.pruned || (other.viable && other.joint_motion.unwrap() >= plan.joint_motion), "{other:?}");
+    assert!(other.failure.is_none());
+    assert!(!plan.reports[plan.candidate].pruned && plan.reports[plan.candidate].viable);
     assert!(plan.cuts.is_empty(), "{:?}", plan.cuts);
     // the measure: sum of absolute joint changes from the current configuration
     let mut prev = q_now.to_vec();
