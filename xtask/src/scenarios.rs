@@ -1,33 +1,45 @@
-//! `cargo xtask scenarios`: the Star 1 scenario matrix of the paper (3.1) in the simulation, against golden values.
+//! `cargo xtask scenarios`: the paper's experiments (section 3) in the simulation, against golden values.
 //!
-//! Every task × {TRI-STAR, baseline} × {perfect perception, 2 mm perception noise}, `--trials` trials each
-//! (default 10) on the UR5e. Prints the table, writes it and every trial's result under `target/tristar-report/`,
-//! and fails when a figure leaves the tolerance band of its golden value in `fixtures/golden/star1.ron`.
-//! `--update-golden` rewrites the golden file instead (review its diff like code).
+//! Runs every scenario file of `fixtures/scenarios/` (`--only NAME,...` keeps those whose name is or starts with
+//! one of the names; `--task NAME` keeps one task), shows a progress bar, prints one table per scenario in the
+//! shape of the paper's results, writes `target/tristar-report/` (a Markdown report and every trial's JSON record
+//! under `trials/`), and fails when a figure leaves the tolerance band of its golden value in
+//! `fixtures/golden/<scenario>.ron`. `--update-golden` rewrites the golden files of the scenarios run instead
+//! (review their diff like code). `--trials N` runs fewer or more trials, and is then not compared.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, bail};
 use tristar_sim::Task;
-use tristar_sim::report::{GOLDEN_VERSION, Golden, Tolerance, compare, summarise, table};
-use tristar_sim::scenario::{Arm, ScenarioParams, TrialResult, run_task};
+use tristar_sim::report::{GOLDEN_VERSION, Golden, Tolerance, compare, summarise_scenario, table};
+use tristar_sim::scenario::{Scenario, ScenarioResult, TrialResult, run_scenarios};
 
 pub struct Options {
     pub update_golden: bool,
-    pub trials: usize,
+    pub trials: Option<usize>,
     pub tasks: Vec<Task>,
+    pub only: Vec<String>,
+    pub records: bool,
 }
+
+const USAGE: &str = "expected --only NAME[,NAME...], --task NAME, --trials N, --update-golden, --no-records";
 
 impl Options {
     pub fn parse(args: &[String]) -> anyhow::Result<Self> {
-        let mut o = Options { update_golden: false, trials: 10, tasks: Vec::new() };
+        let mut o = Options { update_golden: false, trials: None, tasks: Vec::new(), only: Vec::new(), records: true };
         let mut it = args.iter();
         while let Some(a) = it.next() {
             match a.as_str() {
                 "--update-golden" => o.update_golden = true,
+                "--no-records" => o.records = false,
                 "--trials" => {
-                    o.trials =
-                        it.next().context("--trials needs a number")?.parse().context("--trials needs a number")?
+                    let n = it.next().context("--trials needs a number")?;
+                    o.trials = Some(n.parse().with_context(|| format!("--trials needs a number, got `{n}`"))?);
+                }
+                "--only" => {
+                    let names = it.next().context("--only needs scenario names")?;
+                    o.only.extend(names.split(',').filter(|s| !s.is_empty()).map(str::to_string));
                 }
                 "--task" => {
                     let name = it.next().context("--task needs a task name")?;
@@ -36,94 +48,145 @@ impl Options {
                     })?;
                     o.tasks.push(task);
                 }
-                other => bail!("unknown option `{other}` (expected --update-golden, --trials N, --task NAME)"),
+                other => bail!("unknown option `{other}` ({USAGE})"),
             }
-        }
-        if o.tasks.is_empty() {
-            o.tasks = Task::ALL.to_vec();
         }
         Ok(o)
     }
-}
 
-/// The conditions of the matrix: a name and the perception noise (m).
-const CONDITIONS: [(&str, f64); 2] = [("perfect", 0.0), ("noise 2 mm", 0.002)];
+    /// Whether the run is a scenario file as written (so its golden values apply).
+    fn as_written(&self) -> bool {
+        self.trials.is_none() && self.tasks.is_empty()
+    }
+}
 
 pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let arm = Arm::shipped("ur5e")?;
-    let mut cells = Vec::new();
-    let mut all: Vec<(String, TrialResult)> = Vec::new();
-    for (condition, noise) in CONDITIONS {
-        let params = ScenarioParams { trials: opts.trials, perception_noise: noise, ..ScenarioParams::default() };
-        // The tasks are independent: run them on every core, then put them back in order.
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(opts.tasks.len()).max(1);
-        let chunks: Vec<Vec<Task>> =
-            (0..threads).map(|k| opts.tasks.iter().copied().skip(k).step_by(threads).collect()).collect();
-        let mut results: Vec<(Task, Vec<TrialResult>)> = std::thread::scope(|s| {
-            let handles: Vec<_> = chunks
-                .iter()
-                .map(|tasks| {
-                    let (arm, params) = (&arm, &params);
-                    s.spawn(move || tasks.iter().map(|&t| run_task(t, arm, params).map(|r| (t, r))).collect::<Vec<_>>())
-                })
-                .collect();
-            handles.into_iter().flat_map(|h| h.join().expect("a scenario thread panicked")).collect::<Result<_, _>>()
-        })?;
-        results.sort_by_key(|(t, _)| *t);
-        let flat: Vec<TrialResult> = results.into_iter().flat_map(|(_, r)| r).collect();
-        cells.extend(summarise(&flat, condition));
-        all.extend(flat.into_iter().map(|r| (condition.to_string(), r)));
+    let dir = root.join("fixtures/scenarios");
+    let mut scenarios = Scenario::all_in(&dir)?;
+    if !opts.only.is_empty() {
+        scenarios.retain(|s| opts.only.iter().any(|o| s.name.starts_with(o.as_str())));
+        if scenarios.is_empty() {
+            bail!("no scenario in {} matches --only {}", dir.display(), opts.only.join(","));
+        }
     }
-    let text = table(&cells);
-    println!("Star 1 (paper 3.1): {} trials per cell on the UR5e\n\n{text}", opts.trials);
+    for s in &mut scenarios {
+        if let Some(n) = opts.trials {
+            s.trials = n;
+        }
+        if !opts.tasks.is_empty() {
+            s.tasks.retain(|t| opts.tasks.contains(t));
+        }
+    }
+    scenarios.retain(|s| !s.tasks.is_empty());
+    if opts.update_golden && !opts.as_written() {
+        bail!("--update-golden needs the scenarios as written (no --trials, no --task)");
+    }
+
+    let total: usize = scenarios.iter().map(|s| s.tasks.len() * s.perception.len() * s.methods.len() * s.trials).sum();
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let failed = AtomicUsize::new(0);
+    let on_trial = |r: &TrialResult| {
+        if r.outcome.as_ref().is_none_or(|o| !o.success) {
+            failed.fetch_add(1, Ordering::Relaxed);
+        }
+        bar.inc(1);
+    };
+    let results = run_scenarios(&scenarios, &on_trial)?;
+    bar.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
 
     let report_dir = root.join("target/tristar-report");
     std::fs::create_dir_all(&report_dir)?;
-    std::fs::write(report_dir.join("star1.md"), format!("# Star 1\n\n{text}"))?;
-    let pretty = ron::ser::PrettyConfig::new();
-    std::fs::write(report_dir.join("star1_trials.ron"), ron::ser::to_string_pretty(&all, pretty.clone())?)?;
-    println!("report: {}", report_dir.join("star1.md").display());
-
-    let golden_path = root.join("fixtures/golden/star1.ron");
-    let full = opts.trials == 10 && opts.tasks.len() == Task::ALL.len();
-    if opts.update_golden {
-        if !full {
-            bail!("--update-golden needs the full matrix (all tasks, 10 trials)");
+    let mut markdown = format!(
+        "# tristar scenarios\n\n{} scenarios, {total} trials ({} not successful), {elapsed:.1} s.\n",
+        results.len(),
+        failed.load(Ordering::Relaxed)
+    );
+    let mut differences = Vec::new();
+    for r in &results {
+        let cells = summarise_scenario(r);
+        let text = table(&cells);
+        let heading =
+            format!("{} ({} trials per cell, {})", r.scenario.name, r.scenario.trials, r.scenario.robot.label());
+        println!("{heading}: {}\n\n{text}", r.scenario.description);
+        markdown.push_str(&format!("\n## {heading}\n\n{}\n\n{text}", r.scenario.description));
+        if opts.records {
+            write_records(&report_dir, r)?;
         }
-        let golden = Golden { version: GOLDEN_VERSION, cells };
-        std::fs::write(&golden_path, ron::ser::to_string_pretty(&golden, pretty)? + "\n")?;
-        println!("golden values rewritten: {} (review the diff)", golden_path.display());
+        let golden_path = root.join("fixtures/golden").join(format!("{}.ron", r.scenario.name));
+        if opts.update_golden {
+            let golden =
+                Golden { version: GOLDEN_VERSION, scenario: r.scenario.name.clone(), trials: r.scenario.trials, cells };
+            let pretty = ron::ser::PrettyConfig::new();
+            std::fs::write(&golden_path, ron::ser::to_string_pretty(&golden, pretty)? + "\n")?;
+            println!("golden values rewritten: {} (review the diff)\n", golden_path.display());
+        } else if opts.as_written() {
+            let text = std::fs::read_to_string(&golden_path).with_context(|| {
+                format!("{}: no golden values yet; review a run, then `--update-golden`", golden_path.display())
+            })?;
+            let golden: Golden =
+                ron::from_str(&text).with_context(|| format!("{}: not a golden file", golden_path.display()))?;
+            if golden.version != GOLDEN_VERSION {
+                bail!(
+                    "{}: golden format version {} (this build reads {GOLDEN_VERSION})",
+                    golden_path.display(),
+                    golden.version
+                );
+            }
+            differences.extend(
+                compare(&cells, &golden, &Tolerance::default())
+                    .into_iter()
+                    .map(|d| format!("{}: {d}", r.scenario.name)),
+            );
+        }
+    }
+    let md = report_dir.join("report.md");
+    std::fs::write(&md, markdown)?;
+    println!("report: {} ({elapsed:.1} s)", md.display());
+    if opts.update_golden {
         return Ok(());
     }
-    if !full {
-        println!("partial run ({:.0} s): not compared with the golden values", started.elapsed().as_secs_f64());
+    if !opts.as_written() {
+        println!("--trials or --task given: not compared with the golden values");
         return Ok(());
     }
-    let text = std::fs::read_to_string(&golden_path).with_context(|| {
-        format!("{}: no golden values yet; review a run, then `--update-golden`", golden_path.display())
-    })?;
-    let golden: Golden =
-        ron::from_str(&text).with_context(|| format!("{}: not a golden file", golden_path.display()))?;
-    if golden.version != GOLDEN_VERSION {
-        bail!(
-            "{}: golden format version {} (this build reads {GOLDEN_VERSION})",
-            golden_path.display(),
-            golden.version
-        );
-    }
-    let diffs = compare(&cells, &golden, &Tolerance::default());
-    if diffs.is_empty() {
-        println!(
-            "all figures within tolerance of {} ({:.0} s)",
-            golden_path.display(),
-            started.elapsed().as_secs_f64()
-        );
+    if differences.is_empty() {
+        println!("all figures within tolerance of fixtures/golden/");
         Ok(())
     } else {
-        for d in &diffs {
+        for d in &differences {
             eprintln!("  {d}");
         }
-        bail!("{} figure(s) left their golden band", diffs.len())
+        bail!("{} figure(s) left their golden band", differences.len())
     }
+}
+
+/// Every trial's record as `trials/<scenario>/<task>_<condition>_<method>_<index>.json`.
+fn write_records(report_dir: &Path, r: &ScenarioResult) -> anyhow::Result<()> {
+    let dir = report_dir.join("trials").join(&r.scenario.name);
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir)?;
+    }
+    std::fs::create_dir_all(&dir)?;
+    for c in &r.conditions {
+        for t in &c.trials {
+            let rec = &t.record;
+            let condition: String =
+                rec.condition.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' }).collect();
+            let method = match rec.method {
+                tristar_sim::scenario::Method::TriStar => "tristar",
+                tristar_sim::scenario::Method::Baseline => "baseline",
+            };
+            let path = dir.join(format!("{}_{condition}_{method}_{:02}.json", rec.task, rec.index));
+            let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
+            serde_json::to_writer(file, rec).with_context(|| path.display().to_string())?;
+        }
+    }
+    Ok(())
 }

@@ -221,7 +221,12 @@ fn prepare(dense: Vec<Dense>) -> Result<Prepared, (usize, FailureReason)> {
 
 /// The starts of a candidate's functional path: the IK solutions of its first functional pose that the options
 /// accept, in the solver's order.
-fn starts_of(robot: &Robot, p: &Prepared, q_current: &[f64], opts: &ExecutionOptions) -> Result<Vec<Vec<f64>>, (usize, FailureReason)> {
+fn starts_of(
+    robot: &Robot,
+    p: &Prepared,
+    q_current: &[f64],
+    opts: &ExecutionOptions,
+) -> Result<Vec<Vec<f64>>, (usize, FailureReason)> {
     let starts = match robot.solver.solve_all(&p.poses[p.f0], q_current) {
         Ok(s) => s,
         Err(crate::ik::IkError::Unreachable { best }) => {

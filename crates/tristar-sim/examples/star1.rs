@@ -3,7 +3,7 @@
 //! `cargo run --release -p tristar-sim --example star1 -- [TRIALS] [TASK ...]`
 
 use tristar_sim::Task;
-use tristar_sim::scenario::{Arm, Method, ScenarioParams, TaskSetup, run_trial, trials};
+use tristar_sim::scenario::{Arm, Method, ScenarioParams, TaskRun, TaskSetup, run_trial, trials};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -21,10 +21,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             setup.skill.template.functional.len(),
             t0.elapsed().as_secs_f64()
         );
-        for (i, trial) in trials(&setup, &params).iter().enumerate() {
+        let run = TaskRun::source(&setup);
+        for (i, trial) in trials(&run, &params).iter().enumerate() {
             for method in [Method::TriStar, Method::Baseline] {
                 let t = std::time::Instant::now();
-                let r = run_trial(&setup, &arm, trial, i, method, &params);
+                let r = run_trial(&run, &arm, trial, i, method, &params).result;
                 println!(
                     "  {i} {method:?}: {} candidates, {:.2} s, aborted: {:?}, cut: {:?}, outcome: {:?}",
                     r.candidates,

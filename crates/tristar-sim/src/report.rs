@@ -9,7 +9,7 @@ use crate::Task;
 use crate::scenario::{Method, TrialResult};
 
 /// The version of the golden-file format.
-pub const GOLDEN_VERSION: u32 = 1;
+pub const GOLDEN_VERSION: u32 = 2;
 
 /// One cell of the results table: a task, a method, a condition, and its figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,6 +28,20 @@ pub struct Cell {
     pub success_rate: f64,
     /// Per metric: mean and standard deviation over the trials that were scored.
     pub metrics: BTreeMap<String, (f64, f64)>,
+}
+
+/// Summarises a scenario's results into cells, one per (task, method, condition), in that order.
+pub fn summarise_scenario(result: &crate::scenario::ScenarioResult) -> Vec<Cell> {
+    let mut cells: Vec<Cell> = result
+        .conditions
+        .iter()
+        .flat_map(|c| {
+            let trials: Vec<TrialResult> = c.trials.iter().map(|t| t.result.clone()).collect();
+            summarise(&trials, &c.condition)
+        })
+        .collect();
+    cells.sort_by_key(|c| (c.task, c.method));
+    cells
 }
 
 /// Summarises trial results into cells, one per (task, method) for the given condition.
@@ -72,7 +86,7 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 /// The figure of each task that the paper reports, by metric name, for the table's headline column.
 pub fn headline(task: Task) -> &'static [&'static str] {
     match task {
-        Task::Knocking => &["contact_error_mm", "direction_error_deg"],
+        Task::Knocking => &["contact_error_mm", "strike_direction_error_deg"],
         Task::Stirring => &["circles", "min_wall_clearance_mm"],
         Task::Pushing => &["translation_error_cm", "yaw_error_deg"],
         Task::Scooping => &["rating", "cavity_offset_mm"],
@@ -106,11 +120,15 @@ pub fn table(cells: &[Cell]) -> String {
     out
 }
 
-/// Golden values: the cells of a reviewed run.
+/// Golden values: the cells of a reviewed run of one scenario (`fixtures/golden/<scenario>.ron`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Golden {
     /// Format version ([`GOLDEN_VERSION`]).
     pub version: u32,
+    /// The scenario's name.
+    pub scenario: String,
+    /// Trials per cell of the run.
+    pub trials: usize,
     /// The cells.
     pub cells: Vec<Cell>,
 }
@@ -199,7 +217,7 @@ mod tests {
         assert!((c.success_rate - 2.0 / 3.0).abs() < 1e-12);
         let (m, sd) = c.metrics["translation_error_cm"];
         assert!((m - 2.0).abs() < 1e-12 && (sd - 2f64.sqrt()).abs() < 1e-12);
-        let golden = Golden { version: GOLDEN_VERSION, cells: cells.clone() };
+        let golden = Golden { version: GOLDEN_VERSION, scenario: "test".into(), trials: 3, cells: cells.clone() };
         assert!(compare(&cells, &golden, &Tolerance::default()).is_empty());
         let mut worse = cells.clone();
         worse[0].metrics.insert("translation_error_cm".to_string(), (4.0, 0.0));

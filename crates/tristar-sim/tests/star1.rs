@@ -3,14 +3,15 @@
 //! The full matrix is `cargo xtask scenarios`.
 
 use tristar_sim::Task;
-use tristar_sim::scenario::{Arm, Method, ScenarioParams, TaskSetup, run_trial, trials};
+use tristar_sim::scenario::{Arm, Method, ScenarioParams, TaskRun, TaskSetup, run_trial, trials};
 
 fn one(task: Task, method: Method) -> tristar_sim::scenario::TrialResult {
     let arm = Arm::shipped("ur5e").expect("the shipped UR5e loads and reaches its home pose");
     let setup = TaskSetup::learn(task).expect("the task learns from the committed demonstrations");
     let params = ScenarioParams { trials: 1, ..ScenarioParams::default() };
-    let trial = &trials(&setup, &params)[0];
-    run_trial(&setup, &arm, trial, 0, method, &params)
+    let run = TaskRun::source(&setup);
+    let trial = &trials(&run, &params)[0];
+    run_trial(&run, &arm, trial, 0, method, &params).result
 }
 
 #[test]

@@ -1,0 +1,66 @@
+//! The simulated arm: a robot of tristar-robot at its base pose in the table frame, with a home configuration.
+
+use std::path::PathBuf;
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use tristar_geom::Pose;
+use tristar_robot::{IkSolver, Placements, Robot, shipped_models_dir};
+
+use super::{RobotSpec, ScenarioError};
+
+/// An arm at its base pose around the table, with its IK solver and a home configuration above the workspace.
+pub struct Arm {
+    /// The robot of tristar-robot.
+    pub robot: Robot,
+    /// Where every trial starts: the flange 0.3 m above the workspace centre, pointing down.
+    pub q_home: Vec<f64>,
+    /// The URDF file the chain came from.
+    pub urdf: PathBuf,
+}
+
+impl Arm {
+    /// Loads a shipped arm by its name in `models/robots/placements.ron`.
+    pub fn shipped(name: &str) -> Result<Self, ScenarioError> {
+        let dir = shipped_models_dir();
+        let placements =
+            Placements::from_file(dir.join("placements.ron")).map_err(|e| ScenarioError::Robot(e.to_string()))?;
+        let (chain, t_world_base) =
+            placements.load_chain(name, &dir).map_err(|e| ScenarioError::Robot(e.to_string()))?;
+        let urdf = dir.join(&placements.robot(name).map_err(|e| ScenarioError::Robot(e.to_string()))?.urdf);
+        Self::new(name, chain, t_world_base, urdf)
+    }
+
+    /// The arm a scenario names: shipped, or any URDF chain at a given base pose.
+    pub fn from_spec(spec: &RobotSpec) -> Result<Self, ScenarioError> {
+        match spec {
+            RobotSpec::Shipped(name) => Self::shipped(name),
+            RobotSpec::Urdf { path, base_link, tip_link, t_world_base } => {
+                let chain = tristar_robot::Chain::from_urdf_file(path, base_link, tip_link)
+                    .map_err(|e| ScenarioError::Robot(format!("{}: {e}", path.display())))?;
+                Self::new(&spec.label(), chain, t_world_base.to_pose(), path.clone())
+            }
+        }
+    }
+
+    fn new(name: &str, chain: tristar_robot::Chain, t_world_base: Pose, urdf: PathBuf) -> Result<Self, ScenarioError> {
+        let solver = IkSolver::new(chain);
+        let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
+        let seed = vec![0.0; solver.chain().dof()];
+        let q_home = solver
+            .solve(&(t_world_base.inverse() * t_world_home), &seed)
+            .map_err(|e| ScenarioError::Robot(format!("{name} cannot reach its home pose: {e}")))?
+            .q;
+        Ok(Self { robot: Robot { name: name.to_string(), solver, collision: None, t_world_base }, q_home, urdf })
+    }
+
+    /// The tool poses `t_world_tool` of an executed joint trajectory held with `t_ee_tool`.
+    pub fn tool_poses(&self, joints: &[Vec<f64>], t_ee_tool: &Pose) -> Vec<Pose> {
+        let chain = self.robot.solver.chain();
+        joints
+            .iter()
+            .filter_map(|q| chain.fk(q).ok())
+            .map(|t_base_ee| self.robot.t_world_base * t_base_ee * t_ee_tool)
+            .collect()
+    }
+}

@@ -1,0 +1,161 @@
+//! The record every trial leaves (`target/tristar-report/trials/*.json`, documented in `docs/formats.md`): enough
+//! for another simulator or a robot stack to replay exactly what tristar executed.
+//!
+//! Poses are written as a position (m) and a unit quaternion `[x, y, z, w]`; times are seconds from the trial's
+//! start at a stated nominal speed: the executed path is timed so that no step moves the tool's origin faster than
+//! [`NOMINAL_SPEED`], turns the tool faster than [`NOMINAL_ANGULAR_SPEED`], or moves any joint faster than
+//! [`NOMINAL_ANGULAR_SPEED`] (rad/s, or m/s for a prismatic joint). The joint trajectory starts at the arm's home
+//! configuration (component `"approach"`), as the arm did.
+
+use serde::{Deserialize, Serialize};
+use tristar_geom::Pose;
+
+use super::Method;
+use crate::Task;
+use crate::evaluate::Outcome;
+
+/// The format version of trial records.
+pub const RECORD_VERSION: u32 = 1;
+
+/// Nominal speed of the tool's origin (m/s).
+pub const NOMINAL_SPEED: f64 = 0.05;
+
+/// Nominal angular speed of the tool and of every joint (rad/s).
+pub const NOMINAL_ANGULAR_SPEED: f64 = 0.5;
+
+/// A pose for files other programs read: position (m) and unit quaternion `[x, y, z, w]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseJson {
+    /// Position (m).
+    pub position: [f64; 3],
+    /// Orientation as a unit quaternion, `[x, y, z, w]`.
+    pub quaternion_xyzw: [f64; 4],
+}
+
+impl From<&Pose> for PoseJson {
+    fn from(p: &Pose) -> Self {
+        let t = p.translation.vector;
+        let q = p.rotation.coords;
+        Self { position: [t.x, t.y, t.z], quaternion_xyzw: [q.x, q.y, q.z, q.w] }
+    }
+}
+
+/// The arm of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotRecord {
+    /// Its name.
+    pub name: String,
+    /// The URDF file (relative to the project root when it lies inside it).
+    pub urdf: String,
+    /// The chain's base link.
+    pub base_link: String,
+    /// The chain's tip link (the flange the grasp is relative to).
+    pub tip_link: String,
+    /// The base link's pose in the world (table) frame.
+    pub t_world_base: PoseJson,
+    /// The chain's moving joints, base to tip, in the order of every `q`.
+    pub joint_names: Vec<String>,
+}
+
+/// An object of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectRecord {
+    /// Its name (the file stem of its mesh and sidecar).
+    pub id: String,
+    /// `"tool"` or `"manipulandum"`.
+    pub role: String,
+    /// The mesh file (relative to the project root).
+    pub mesh: String,
+    /// Where it started in the world (the manipulandum; the tool is held at `t_ee_tool`).
+    pub t_world_start: Option<PoseJson>,
+    /// Where it was asked to go (the manipulandum of a Finite-Goal or Infinite-Goal task).
+    pub t_world_goal: Option<PoseJson>,
+}
+
+/// One executed configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointWaypoint {
+    /// Time from the trial's start (s).
+    pub time: f64,
+    /// Joint values, in `robot.joint_names` order (rad or m).
+    pub q: Vec<f64>,
+    /// The trajectory component it belongs to: `approach`, `preparation`, `contact`, `functional`, `finishing`.
+    pub component: String,
+}
+
+/// One tool pose of the executed trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimedPose {
+    /// Time from the trial's start (s).
+    pub time: f64,
+    /// The tool's pose in the world, `t_world_tool`.
+    pub pose: PoseJson,
+}
+
+/// Everything one trial did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialRecord {
+    /// Format version ([`RECORD_VERSION`]).
+    pub version: u32,
+    /// The scenario's name.
+    pub scenario: String,
+    /// The task.
+    pub task: Task,
+    /// The method.
+    pub method: Method,
+    /// The perception condition (`"perfect"`, `"noise 2 mm"`).
+    pub condition: String,
+    /// The trial's index.
+    pub index: usize,
+    /// The arm.
+    pub robot: RobotRecord,
+    /// The grasp: the tool's pose in the tip link's frame.
+    pub t_ee_tool: PoseJson,
+    /// The tool and the manipulandum.
+    pub objects: Vec<ObjectRecord>,
+    /// The manipulandum's start pose as perception gave it to the planner.
+    pub perceived_start: PoseJson,
+    /// Candidate trajectories offered to the robot.
+    pub candidates: usize,
+    /// The candidate executed (index into the candidates), if any.
+    pub chosen_candidate: Option<usize>,
+    /// The chosen candidate's contact pose: the manipulandum in the tool's frame, `t_tool_man` (TRI-STAR only).
+    pub chosen_contact: Option<PoseJson>,
+    /// The executed joint trajectory, from the home configuration.
+    pub joint_trajectory: Vec<JointWaypoint>,
+    /// The tool poses it gave (forward kinematics and the grasp), at the same times.
+    pub tool_trajectory: Vec<TimedPose>,
+    /// Why the trial aborted, if it did.
+    pub aborted: Option<String>,
+    /// The score.
+    pub outcome: Option<Outcome>,
+}
+
+/// Times of consecutive configurations and their tool poses at the nominal speeds (see the module docs).
+pub(crate) fn nominal_times(joints: &[Vec<f64>], tools: &[Pose]) -> Vec<f64> {
+    let mut t = 0.0;
+    let mut out = Vec::with_capacity(joints.len());
+    for k in 0..joints.len() {
+        if k > 0 {
+            let dq = joints[k].iter().zip(&joints[k - 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let (dp, dr) = match (tools.get(k - 1), tools.get(k)) {
+                (Some(a), Some(b)) => {
+                    ((b.translation.vector - a.translation.vector).norm(), a.rotation.angle_to(&b.rotation))
+                }
+                _ => (0.0, 0.0),
+            };
+            t += (dp / NOMINAL_SPEED).max(dr / NOMINAL_ANGULAR_SPEED).max(dq / NOMINAL_ANGULAR_SPEED);
+        }
+        out.push(t);
+    }
+    out
+}
+
+/// A path for a record: relative to the project root when it lies inside it.
+pub(crate) fn project_relative(path: &std::path::Path) -> String {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (Ok(p), Ok(r)) = (path.canonicalize(), root.canonicalize()) else {
+        return path.display().to_string();
+    };
+    p.strip_prefix(&r).map_or_else(|_| p.display().to_string(), |rel| rel.display().to_string())
+}

@@ -1,0 +1,410 @@
+//! Running trials, conditions and whole scenarios.
+
+use std::collections::BTreeMap;
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use tristar_geom::Pose;
+use tristar_robot::{ExecutionOptions, plan_execution};
+use tristar_skill::alignment::{AlignmentObject, ThreeStepAlignment};
+use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substitution, random_substitution};
+use tristar_skill::{ApplyParams, Candidate, Component, ToolTrajectory};
+
+use super::record::{
+    JointWaypoint, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord, nominal_times,
+    project_relative,
+};
+use super::setup::sample;
+use super::trials::extent_xy;
+use super::{
+    Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult, TrialSetup, baseline,
+    training_grasp, trials,
+};
+use crate::Task;
+use crate::evaluate::{Target, Trial, evaluate};
+use crate::teacher::demo_seed;
+use crate::world::SceneObject;
+
+/// A task as one scenario runs it: the learned skill, the tool held and the manipulandum acted on, and for
+/// substitutes the three-step alignment's plan.
+pub struct TaskRun<'a> {
+    /// The learned skill, with its source objects and demonstrations.
+    pub setup: &'a TaskSetup,
+    /// The tool held.
+    pub tool: SceneObject,
+    /// The manipulandum.
+    pub manipulandum: SceneObject,
+    /// The grasp of the held tool that the demonstrations imply ([`training_grasp`]); trials vary it.
+    pub training_grasp: Pose,
+    /// For substitute objects (Star 2): the alignment's plan and the substitutes' surfaces.
+    pub substitution: Option<Substitutes>,
+}
+
+/// The substitutes of a Star 2 task run.
+pub struct Substitutes {
+    /// The three-step alignment's mappings and contact areas.
+    pub plan: SubstitutionPlan,
+    /// The substitute tool's sampled surface, in its frame (the baseline draws its random contact from it).
+    pub tool_points: Vec<nalgebra::Point3<f64>>,
+    /// The substitute manipulandum's sampled surface, in its frame.
+    pub manipulandum_points: Vec<nalgebra::Point3<f64>>,
+}
+
+impl<'a> TaskRun<'a> {
+    /// The task with its source objects (Star 1 and Star 3).
+    pub fn source(setup: &'a TaskSetup) -> Self {
+        Self {
+            setup,
+            tool: setup.tool.clone(),
+            manipulandum: setup.manipulandum.clone(),
+            training_grasp: setup.training_grasp,
+            substitution: None,
+        }
+    }
+
+    /// The task with the objects `scenario` names; substitutes are aligned with the source objects here (once per
+    /// scenario and task: the alignment works on the object models, not on a trial's sensor data).
+    pub fn prepare(scenario: &Scenario, setup: &'a TaskSetup) -> Result<Self, ScenarioError> {
+        let task = setup.task;
+        if scenario.objects == Objects::Source {
+            return Ok(Self::source(setup));
+        }
+        let (tool, manipulandum) = scenario.objects_for(task)?;
+        if tool.spec.name == setup.tool.spec.name && manipulandum.spec.name == setup.manipulandum.spec.name {
+            return Ok(Self::source(setup));
+        }
+        let tool_points = sample(&tool, 21)?;
+        let man_points = sample(&manipulandum, 22)?;
+        let objects = SubstituteObjects {
+            tool: AlignmentObject::new(&tool_points),
+            manipulandum: AlignmentObject::new(&man_points),
+            source_tool_segments: None,
+        };
+        let plan = plan_substitution(&setup.skill, &objects, &ThreeStepAlignment::default())
+            .map_err(|source| ScenarioError::Substitute { task, source })?;
+        let training_grasp = training_grasp(&tool, &setup.demonstrations, &plan.substitution.t_srctool_subtool);
+        Ok(Self {
+            setup,
+            tool,
+            manipulandum,
+            training_grasp,
+            substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
+        })
+    }
+
+    /// The task.
+    pub fn task(&self) -> Task {
+        self.setup.task
+    }
+}
+
+/// A trial's result and its record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialRun {
+    /// The scored result.
+    pub result: TrialResult,
+    /// Everything it did, for replay.
+    pub record: TrialRecord,
+}
+
+/// The candidates of one trial, by method and objects.
+fn candidates_of(
+    run: &TaskRun,
+    trial: &TrialSetup,
+    index: usize,
+    method: Method,
+    params: &ScenarioParams,
+) -> Result<Vec<(ToolTrajectory, Option<Pose>)>, String> {
+    let apply = ApplyParams { range_step: params.range_step, ..ApplyParams::default() };
+    let skill = &run.setup.skill;
+    let keep = |c: Vec<Candidate>| c.into_iter().map(|c| (c.trajectory, Some(c.t_tool_man))).collect();
+    match (method, &run.substitution) {
+        (Method::TriStar, None) => {
+            skill.apply(&trial.config, &apply).map(keep).map_err(|e| format!("the skill could not be applied: {e}"))
+        }
+        (Method::TriStar, Some(sub)) => skill
+            .substitute(&sub.plan.substitution, &trial.config, &apply)
+            .map(keep)
+            .map_err(|e| format!("the skill could not be applied to the substitutes: {e}")),
+        (Method::Baseline, None) => baseline(run, trial, index)
+            .map(|t| vec![(t, None)])
+            .ok_or_else(|| "the replayed demonstration has too few keyframes".to_string()),
+        (Method::Baseline, Some(sub)) => {
+            let seed = params.seed ^ 0xba5e_0002 ^ (index as u64) << 8 ^ demo_seed(run.task());
+            let random = random_substitution(skill, &sub.tool_points, &sub.manipulandum_points, seed)
+                .map_err(|e| format!("no random substitution: {e}"))?;
+            skill
+                .substitute(&random, &trial.config, &apply)
+                .map(keep)
+                .map_err(|e| format!("the randomly substituted skill could not be applied: {e}"))
+        }
+    }
+}
+
+/// Runs one trial with one method: candidates, execution rules, execution, score, and the record.
+pub fn run_trial(
+    run: &TaskRun,
+    arm: &Arm,
+    trial: &TrialSetup,
+    index: usize,
+    method: Method,
+    params: &ScenarioParams,
+) -> TrialRun {
+    let task = run.task();
+    let mut result = TrialResult { task, method, index, candidates: 0, aborted: None, cut: vec![], outcome: None };
+    let mut record = empty_record(run, arm, trial, index, method);
+    let done = |result: TrialResult, mut record: TrialRecord| {
+        record.aborted.clone_from(&result.aborted);
+        record.outcome.clone_from(&result.outcome);
+        record.candidates = result.candidates;
+        TrialRun { result, record }
+    };
+    if let Some(why) = &trial.perception_failed {
+        result.aborted = Some(why.clone());
+        return done(result, record);
+    }
+    let candidates = match candidates_of(run, trial, index, method, params) {
+        Ok(c) => c,
+        Err(why) => {
+            result.aborted = Some(why);
+            return done(result, record);
+        }
+    };
+    result.candidates = candidates.len();
+    let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
+    let plan =
+        match plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &ExecutionOptions::default()) {
+            Ok(p) => p,
+            Err(e) => {
+                result.aborted = Some(e.to_string());
+                return done(result, record);
+            }
+        };
+    result.cut = plan
+        .cuts
+        .iter()
+        .map(|c| format!("{:?}: {} of {} waypoints", c.component, c.waypoints_cut, c.waypoints_total))
+        .collect();
+    let joints: Vec<Vec<f64>> = std::iter::once(arm.q_home.clone()).chain(plan.joint_trajectory()).collect();
+    let tools = arm.tool_poses(&joints, &trial.t_ee_tool);
+    let times = nominal_times(&joints, &tools);
+    record.chosen_candidate = Some(plan.candidate);
+    record.chosen_contact = candidates[plan.candidate].1.as_ref().map(PoseJson::from);
+    let components = std::iter::once("approach").chain(plan.waypoints.iter().map(|w| component_name(w.component)));
+    record.joint_trajectory = joints
+        .iter()
+        .zip(&times)
+        .zip(components)
+        .map(|((q, &time), c)| JointWaypoint { time, q: q.clone(), component: c.to_string() })
+        .collect();
+    record.tool_trajectory =
+        tools.iter().zip(&times).map(|(p, &time)| TimedPose { time, pose: PoseJson::from(p) }).collect();
+    // What is scored: the executed path, from the first executed waypoint (the free move from home is a motion
+    // planner's business, as in the paper).
+    let executed = &tools[1.min(tools.len())..];
+    let target = match trial.target {
+        Target::Cut { .. } => cut_across(run, trial, executed).unwrap_or_else(|| trial.target.clone()),
+        _ => trial.target.clone(),
+    };
+    let eval = Trial {
+        task,
+        tool: &run.tool,
+        manipulandum: &run.manipulandum,
+        t_world_man_start: trial.t_world_man_start,
+        executed,
+        target: &target,
+    };
+    match evaluate(&eval) {
+        Ok(o) => result.outcome = Some(o),
+        Err(e) => result.aborted = Some(format!("evaluation failed: {e}")),
+    }
+    done(result, record)
+}
+
+fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, method: Method) -> TrialRecord {
+    let chain = arm.robot.solver.chain();
+    let mesh =
+        |o: &SceneObject| project_relative(&crate::world::shipped_objects_dir().join(format!("{}.obj", o.spec.name)));
+    let goal = (trial.config.t_world_man_goal != trial.t_world_man_start)
+        .then(|| PoseJson::from(&trial.config.t_world_man_goal));
+    TrialRecord {
+        version: RECORD_VERSION,
+        scenario: String::new(),
+        task: run.task(),
+        method,
+        condition: String::new(),
+        index,
+        robot: RobotRecord {
+            name: arm.robot.name.clone(),
+            urdf: project_relative(&arm.urdf),
+            base_link: chain.base_link().to_string(),
+            tip_link: chain.tip_link().to_string(),
+            t_world_base: PoseJson::from(&arm.robot.t_world_base),
+            joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
+        },
+        t_ee_tool: PoseJson::from(&trial.t_ee_tool),
+        objects: vec![
+            ObjectRecord {
+                id: run.tool.spec.name.clone(),
+                role: "tool".to_string(),
+                mesh: mesh(&run.tool),
+                t_world_start: None,
+                t_world_goal: None,
+            },
+            ObjectRecord {
+                id: run.manipulandum.spec.name.clone(),
+                role: "manipulandum".to_string(),
+                mesh: mesh(&run.manipulandum),
+                t_world_start: Some(PoseJson::from(&trial.t_world_man_start)),
+                t_world_goal: goal,
+            },
+        ],
+        perceived_start: PoseJson::from(&trial.config.t_world_man_start),
+        candidates: 0,
+        chosen_candidate: None,
+        chosen_contact: None,
+        joint_trajectory: Vec::new(),
+        tool_trajectory: Vec::new(),
+        aborted: None,
+        outcome: None,
+    }
+}
+
+/// The intended cut of a trial: across the putty, along the direction the blade's edge had where it went deepest,
+/// through the point below the edge's middle there when that lies within [`CUT_PLACEMENT`] of the putty's centre
+/// (else through the centre). Cutting is Non-Pose-Based, so any heading halves the putty; the robot chooses one
+/// among the candidates, and what is scored is whether the cut it made went all the way across at full depth, near
+/// the middle. The line is read from the executed trajectory (what a person watching would see), never from the
+/// plan. `None` when the tool has no edge or nothing was executed.
+fn cut_across(run: &TaskRun, trial: &TrialSetup, executed: &[Pose]) -> Option<Target> {
+    let a = run.tool.spec.feature("edge_start")?.point;
+    let b = run.tool.spec.feature("edge_end")?.point;
+    let deepest = executed
+        .iter()
+        .min_by(|p, q| (*p * nalgebra::center(&a, &b)).z.total_cmp(&(*q * nalgebra::center(&a, &b)).z))?;
+    let d = deepest * b - deepest * a;
+    let d = Vector3::new(d.x, d.y, 0.0).try_normalize(1e-9)?;
+    let centre = trial.t_world_man_start.translation.vector;
+    let mid = deepest * nalgebra::center(&a, &b);
+    let offset = Vector3::new(mid.x - centre.x, mid.y - centre.y, 0.0);
+    let across = offset - d * offset.dot(&d);
+    let c = if across.norm() <= CUT_PLACEMENT { centre + across } else { centre };
+    let half = extent_xy(&run.manipulandum);
+    Some(Target::Cut { start: (c - d * half).into(), end: (c + d * half).into() })
+}
+
+/// How far from the putty's centre a cut may run and still count as the intended one (m).
+pub const CUT_PLACEMENT: f64 = 0.01;
+
+/// Every trial of one task under one condition, with each method, in (method, trial) order. Trials run in
+/// parallel on rayon's pool; the result does not depend on the number of threads.
+pub fn run_condition(run: &TaskRun, arm: &Arm, params: &ScenarioParams, methods: &[Method]) -> Vec<TrialRun> {
+    run_condition_with(run, arm, params, methods, &|_| {})
+}
+
+fn run_condition_with(
+    run: &TaskRun,
+    arm: &Arm,
+    params: &ScenarioParams,
+    methods: &[Method],
+    on_trial: &(dyn Fn(&TrialResult) + Sync),
+) -> Vec<TrialRun> {
+    let trials = trials(run, params);
+    let jobs: Vec<(Method, usize)> = methods.iter().flat_map(|&m| (0..trials.len()).map(move |i| (m, i))).collect();
+    jobs.into_par_iter()
+        .map(|(m, i)| {
+            let r = run_trial(run, arm, &trials[i], i, m, params);
+            on_trial(&r.result);
+            r
+        })
+        .collect()
+}
+
+/// Runs every trial of one task with its source objects and both methods (Star 1).
+pub fn run_task(task: Task, arm: &Arm, params: &ScenarioParams) -> Result<Vec<TrialResult>, ScenarioError> {
+    let setup = TaskSetup::learn(task)?;
+    let run = TaskRun::source(&setup);
+    Ok(run_condition(&run, arm, params, &[Method::TriStar, Method::Baseline]).into_iter().map(|r| r.result).collect())
+}
+
+/// The trials of one task under one perception condition of a scenario.
+#[derive(Debug, Clone)]
+pub struct ConditionResult {
+    /// The task.
+    pub task: Task,
+    /// The condition's label (`"perfect"`, `"noise 2 mm"`).
+    pub condition: String,
+    /// Every trial, in (method, trial) order.
+    pub trials: Vec<TrialRun>,
+}
+
+/// The results of one scenario.
+#[derive(Debug, Clone)]
+pub struct ScenarioResult {
+    /// The scenario as run.
+    pub scenario: Scenario,
+    /// Per task and condition, in the scenario's (task, condition) order.
+    pub conditions: Vec<ConditionResult>,
+}
+
+/// Runs scenarios: each task is learned once for all of them, then every (scenario, task, condition) and within it
+/// every trial runs on rayon's pool. `on_trial` is called as each trial finishes (for progress bars), from any
+/// thread. The results come in scenario, task, condition, method and trial order, and are the same for any number
+/// of threads.
+pub fn run_scenarios(
+    scenarios: &[Scenario],
+    on_trial: &(dyn Fn(&TrialResult) + Sync),
+) -> Result<Vec<ScenarioResult>, ScenarioError> {
+    let mut tasks: Vec<Task> = scenarios.iter().flat_map(|s| s.tasks.iter().copied()).collect();
+    tasks.sort();
+    tasks.dedup();
+    let learned: BTreeMap<Task, TaskSetup> = tasks
+        .par_iter()
+        .map(|&t| TaskSetup::learn(t).map(|s| (t, s)))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .collect();
+    let arms: Vec<Arm> = scenarios.iter().map(|s| Arm::from_spec(&s.robot)).collect::<Result<_, _>>()?;
+    let runs: Vec<Vec<TaskRun>> = scenarios
+        .iter()
+        .map(|s| s.tasks.par_iter().map(|t| TaskRun::prepare(s, &learned[t])).collect::<Result<Vec<_>, _>>())
+        .collect::<Result<_, _>>()?;
+    let jobs: Vec<(usize, usize, usize)> = scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(s, sc)| (0..sc.tasks.len()).flat_map(move |t| (0..sc.perception.len()).map(move |p| (s, t, p))))
+        .collect();
+    let results: Vec<ConditionResult> = jobs
+        .par_iter()
+        .map(|&(s, t, p)| {
+            let sc = &scenarios[s];
+            let perception = &sc.perception[p];
+            let params = ScenarioParams::of(sc, perception);
+            let condition = perception.label();
+            let mut trials = run_condition_with(&runs[s][t], &arms[s], &params, &sc.methods, on_trial);
+            for r in &mut trials {
+                r.record.scenario.clone_from(&sc.name);
+                r.record.condition.clone_from(&condition);
+            }
+            ConditionResult { task: sc.tasks[t], condition, trials }
+        })
+        .collect();
+    let mut results = results.into_iter();
+    Ok(scenarios
+        .iter()
+        .map(|sc| ScenarioResult {
+            scenario: sc.clone(),
+            conditions: results.by_ref().take(sc.tasks.len() * sc.perception.len()).collect(),
+        })
+        .collect())
+}
+
+/// Component labels of a trajectory, for reports.
+pub fn component_name(c: Component) -> &'static str {
+    match c {
+        Component::Preparation => "preparation",
+        Component::Contact => "contact",
+        Component::Functional => "functional",
+        Component::Finishing => "finishing",
+    }
+}

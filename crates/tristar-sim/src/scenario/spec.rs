@@ -1,0 +1,350 @@
+//! Scenario files (`fixtures/scenarios/*.ron`): what a scenario runs, in a form a user keeps and edits.
+//!
+//! ```ron
+//! (
+//!     version: 1,
+//!     name: "star2_pair1",
+//!     study: star2,
+//!     description: "Star 2 (paper 3.2): the first substitute pair of each task",
+//!     tasks: [knocking, stirring, pushing, scooping, cutting],
+//!     objects: substitute(pair: 1),
+//!     robot: shipped("ur5e"),
+//!     perception: [perfect, sensors(noise: 0.002)],
+//!     methods: [tri_star, baseline],
+//!     trials: 10,
+//!     seed: 2021,
+//! )
+//! ```
+//!
+//! Every field but `version`, `name`, `tasks`, `trials` and `seed` has a default (source objects, the UR5e,
+//! perfect perception, both methods, one stirring circle, contact ranges sampled every 5°). Unknown fields are
+//! refused, so a misspelt field is an error rather than a silent default. The golden values of a scenario live in
+//! `fixtures/golden/<name>.ron`.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::Task;
+use crate::objects::{Kind, Role};
+use crate::scenario::Method;
+use crate::world::{SceneObject, WorldError, shipped_objects_dir};
+
+/// The format version of scenario files this build reads.
+pub const SCENARIO_VERSION: u32 = 1;
+
+/// Which of the paper's experiments a scenario reproduces (it names the report section and the table's shape).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Study {
+    /// Star 1 (paper 3.1): the source tool and manipulandum, new configurations and grasps.
+    Star1,
+    /// Star 2 (paper 3.2): substitute tools and manipulanda.
+    Star2,
+    /// Star 3 (paper 3.3): other arms.
+    Star3,
+}
+
+/// The tool and manipulandum of every task of a scenario.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Objects {
+    /// The objects the demonstrations were taught with.
+    #[default]
+    Source,
+    /// The task's substitute pair (1, 2 or 3) of `models/objects/` (Star 2).
+    Substitute {
+        /// 1-based pair number.
+        pair: u8,
+    },
+    /// Objects named explicitly (a scenario of one task, or objects of a user's own).
+    Named {
+        /// The tool's name in `models/objects/`.
+        tool: String,
+        /// The manipulandum's name in `models/objects/`.
+        manipulandum: String,
+    },
+}
+
+/// The arm a scenario runs on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotSpec {
+    /// A robot of `models/robots/placements.ron`, by name.
+    Shipped(String),
+    /// Any serial arm described by a URDF file.
+    Urdf {
+        /// The URDF file (relative paths are relative to the scenario file's directory).
+        path: PathBuf,
+        /// The chain's base link.
+        base_link: String,
+        /// The chain's tip link (the tool flange).
+        tip_link: String,
+        /// The base link's pose in the table frame: position (m) and roll, pitch, yaw (rad).
+        t_world_base: tristar_robot::PoseRecord,
+    },
+}
+
+impl Default for RobotSpec {
+    fn default() -> Self {
+        RobotSpec::Shipped("ur5e".to_string())
+    }
+}
+
+impl RobotSpec {
+    /// A short name for tables: the shipped name or the URDF's file stem.
+    pub fn label(&self) -> String {
+        match self {
+            RobotSpec::Shipped(name) => name.clone(),
+            RobotSpec::Urdf { path, .. } => {
+                path.file_stem().map_or_else(|| "urdf".to_string(), |s| s.to_string_lossy().into_owned())
+            }
+        }
+    }
+}
+
+/// How the planner learns the manipulandum's start pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Perception {
+    /// The true pose.
+    Perfect,
+    /// The two simulated depth sensors with this depth noise, table removal, background subtraction and
+    /// registration of the mesh ([`crate::perception`]).
+    Sensors {
+        /// Standard deviation of the depth noise along each ray (m).
+        noise: f64,
+    },
+}
+
+impl Perception {
+    /// The condition's name in tables and golden files: `"perfect"`, `"noise 2 mm"`.
+    pub fn label(&self) -> String {
+        match self {
+            Perception::Perfect => "perfect".to_string(),
+            Perception::Sensors { noise } => format!("noise {} mm", fmt_mm(*noise)),
+        }
+    }
+
+    /// The depth noise (m); 0 for perfect perception.
+    pub fn noise(&self) -> f64 {
+        match self {
+            Perception::Perfect => 0.0,
+            Perception::Sensors { noise } => *noise,
+        }
+    }
+}
+
+fn fmt_mm(m: f64) -> String {
+    let mm = m * 1e3;
+    if (mm - mm.round()).abs() < 1e-9 { format!("{mm:.0}") } else { format!("{mm}") }
+}
+
+fn default_perception() -> Vec<Perception> {
+    vec![Perception::Perfect]
+}
+
+fn default_methods() -> Vec<Method> {
+    vec![Method::TriStar, Method::Baseline]
+}
+
+fn default_circles() -> f64 {
+    1.0
+}
+
+fn default_range_step() -> f64 {
+    5f64.to_radians()
+}
+
+/// A scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Format version ([`SCENARIO_VERSION`]).
+    pub version: u32,
+    /// The scenario's name: its file stem, and the stem of its golden file.
+    pub name: String,
+    /// The experiment it reproduces.
+    #[serde(default = "default_study")]
+    pub study: Study,
+    /// One line for people.
+    #[serde(default)]
+    pub description: String,
+    /// The tasks, each learned from its demonstrations in `fixtures/demos/<task>/`.
+    pub tasks: Vec<Task>,
+    /// The objects.
+    #[serde(default)]
+    pub objects: Objects,
+    /// The arm.
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// The perception conditions, each a column of results.
+    #[serde(default = "default_perception")]
+    pub perception: Vec<Perception>,
+    /// The methods compared.
+    #[serde(default = "default_methods")]
+    pub methods: Vec<Method>,
+    /// Trials per task, condition and method (the paper: 10).
+    pub trials: usize,
+    /// Seed of the trial configurations, grasps and sensor noise.
+    pub seed: u64,
+    /// Stirring: circles asked for (see [`crate::scenario::ScenarioParams::circles`]).
+    #[serde(default = "default_circles")]
+    pub circles: f64,
+    /// The step at which contact-angle ranges are sampled into candidates (rad).
+    #[serde(default = "default_range_step")]
+    pub range_step: f64,
+}
+
+fn default_study() -> Study {
+    Study::Star1
+}
+
+/// Why a scenario file is unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not a scenario.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A field holds an unusable value.
+    #[error("{path}: `{field}`: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The field.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// An object the scenario names could not be found or loaded.
+    #[error(transparent)]
+    World(#[from] WorldError),
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file; a relative URDF path is made relative to the file's directory.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, SpecError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io { path: path.into(), source })?;
+        let mut s = Self::from_ron_str(&text, path)?;
+        if let RobotSpec::Urdf { path: urdf, .. } = &mut s.robot
+            && urdf.is_relative()
+            && let Some(dir) = path.parent()
+        {
+            *urdf = dir.join(&*urdf);
+        }
+        Ok(s)
+    }
+
+    /// Parses and checks a scenario; `path` names it in errors.
+    pub fn from_ron_str(text: &str, path: &Path) -> Result<Self, SpecError> {
+        let s: Scenario =
+            ron::from_str(text).map_err(|e| SpecError::Parse { path: path.into(), message: e.to_string() })?;
+        let invalid = |field, message: String| SpecError::Invalid { path: path.into(), field, message };
+        if s.version != SCENARIO_VERSION {
+            return Err(invalid(
+                "version",
+                format!("{} is not supported (this build reads {SCENARIO_VERSION})", s.version),
+            ));
+        }
+        if s.name.is_empty() || !s.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            return Err(invalid("name", format!("`{}`: use letters, digits, `_` and `-` (it names files)", s.name)));
+        }
+        if s.tasks.is_empty() {
+            return Err(invalid("tasks", "at least one task".to_string()));
+        }
+        if s.trials == 0 {
+            return Err(invalid("trials", "at least one trial".to_string()));
+        }
+        if s.perception.is_empty() || s.methods.is_empty() {
+            return Err(invalid("perception/methods", "at least one of each".to_string()));
+        }
+        for p in &s.perception {
+            if !(p.noise().is_finite() && p.noise() >= 0.0) {
+                return Err(invalid("perception", format!("noise must be a finite number ≥ 0, got {}", p.noise())));
+            }
+        }
+        if !(s.circles.is_finite() && s.circles > 0.0) {
+            return Err(invalid("circles", format!("must be a finite number > 0, got {}", s.circles)));
+        }
+        if !(s.range_step.is_finite() && s.range_step > 0.0) {
+            return Err(invalid("range_step", format!("must be a finite angle > 0 (rad), got {}", s.range_step)));
+        }
+        if let Objects::Substitute { pair } = s.objects
+            && !(1..=3).contains(&pair)
+        {
+            return Err(invalid("objects", format!("substitute pair {pair}: expected 1, 2 or 3")));
+        }
+        Ok(s)
+    }
+
+    /// Every `*.ron` scenario in `dir`, sorted by name.
+    pub fn all_in(dir: impl AsRef<Path>) -> Result<Vec<Self>, SpecError> {
+        let dir = dir.as_ref();
+        let io = |source| SpecError::Io { path: dir.into(), source };
+        let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(io)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+            .collect();
+        paths.sort();
+        paths.iter().map(Self::from_file).collect()
+    }
+
+    /// The tool and manipulandum of `task` in this scenario, loaded from `models/objects/`.
+    pub fn objects_for(&self, task: Task) -> Result<(SceneObject, SceneObject), SpecError> {
+        match &self.objects {
+            Objects::Source => {
+                let (tool, man) = crate::teacher::source_objects(task);
+                Ok((SceneObject::shipped(tool)?, SceneObject::shipped(man)?))
+            }
+            Objects::Named { tool, manipulandum } => {
+                Ok((SceneObject::shipped(tool)?, SceneObject::shipped(manipulandum)?))
+            }
+            Objects::Substitute { pair } => {
+                let find = |role: Role| -> Result<SceneObject, SpecError> {
+                    let name = substitute_name(task, role, *pair)?.ok_or_else(|| SpecError::Invalid {
+                        path: PathBuf::from(format!("{}.ron", self.name)),
+                        field: "objects",
+                        message: format!("{task} has no substitute pair {pair} {role:?} in models/objects"),
+                    })?;
+                    Ok(SceneObject::shipped(&name)?)
+                };
+                Ok((find(Role::Tool)?, find(Role::Manipulandum)?))
+            }
+        }
+    }
+}
+
+/// The name of the shipped object that is `task`'s substitute `pair` in `role`, by the sidecars' fields.
+pub fn substitute_name(task: Task, role: Role, pair: u8) -> Result<Option<String>, SpecError> {
+    let dir = shipped_objects_dir();
+    let io = |source| SpecError::Io { path: dir.clone(), source };
+    let mut names: Vec<String> = Vec::new();
+    for entry in std::fs::read_dir(&dir).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        if path.extension().is_none_or(|x| x != "ron") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).map_err(|source| SpecError::Io { path: path.clone(), source })?;
+        let Ok(spec) = ron::from_str::<crate::objects::ObjectSpec>(&text) else { continue };
+        if spec.task == task && spec.role == role && spec.kind == (Kind::Substitute { pair }) {
+            names.push(spec.name);
+        }
+    }
+    names.sort();
+    Ok(names.into_iter().next())
+}

@@ -1,0 +1,143 @@
+//! The trials of a task: new configurations, goals, grasps, and what perception makes of them.
+
+use nalgebra::{Translation3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use tristar_geom::Pose;
+use tristar_skill::TaskConfig;
+
+use super::{ScenarioParams, TaskRun, varied_grasp};
+use crate::Task;
+use crate::evaluate::Target;
+use crate::teacher::{SCREW_LEAD, demo_seed, letter_frame, resting_pose, screw_drive, screw_pose};
+use crate::world::SceneObject;
+
+/// One trial's configuration: the truth the evaluator measures against and what the planner is told.
+#[derive(Debug, Clone)]
+pub struct TrialSetup {
+    /// The manipulandum's true start pose.
+    pub t_world_man_start: Pose,
+    /// What the planner is given (the perceived start, the goal, the task's parameters).
+    pub config: TaskConfig,
+    /// The grasp the tool is actually held with.
+    pub t_ee_tool: Pose,
+    /// What the evaluator measures against.
+    pub target: Target,
+    /// Why perception found no pose, when it did not (the trial then aborts).
+    pub perception_failed: Option<String>,
+}
+
+/// The trials of a task in a scenario (its held tool and manipulandum): new start poses, goals and parameters, and grasps, from `seed`.
+pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
+    let task = run.task();
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed ^ (0x51ed_u64 << 20) ^ demo_seed(task));
+    let man = &run.manipulandum;
+    (0..params.trials)
+        .map(|_| {
+            let (x, y, yaw) =
+                (rng.random_range(-0.07..0.07), rng.random_range(-0.07..0.07), rng.random_range(-3.1..3.1));
+            let roll = rng.random_range(10f64..30.0).to_radians() * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let slide = rng.random_range(-0.015..0.015);
+            let t_ee_tool = varied_grasp(&run.training_grasp, &run.tool, roll, slide);
+            let start =
+                if task == Task::ScrewDriving { screw_pose(man, x, y, yaw) } else { resting_pose(man, x, y, yaw) };
+            let (goal, target) = match task {
+                Task::Knocking => (start, Target::Knock),
+                Task::Stirring => (start, Target::Stir { circles: params.circles }),
+                Task::Pushing => {
+                    let a: f64 = rng.random_range(-3.1..3.1);
+                    let d = rng.random_range(0.08..0.14);
+                    let goal = Pose::from_parts(
+                        Translation3::from(start.translation.vector + Vector3::new(a.cos(), a.sin(), 0.0) * d),
+                        start.rotation,
+                    );
+                    (goal, Target::Push { t_world_man_goal: goal })
+                }
+                Task::Scooping => {
+                    let goal = Pose::from_parts(
+                        Translation3::from(start.translation.vector + Vector3::z() * rng.random_range(0.08..0.12)),
+                        start.rotation,
+                    );
+                    (goal, Target::Scoop)
+                }
+                Task::Cutting => {
+                    let c = start.translation.vector;
+                    let half = 0.5 * extent_xy(man);
+                    (
+                        start,
+                        Target::Cut { start: (c - Vector3::x() * half).into(), end: (c + Vector3::x() * half).into() },
+                    )
+                }
+                Task::Writing => {
+                    let t_world_letter = letter_frame(man, &start).unwrap_or(start);
+                    let (scale, rotation) = (rng.random_range(0.8..1.4), rng.random_range(-30f64..30.0).to_radians());
+                    (start, Target::Write { t_world_letter, scale, rotation })
+                }
+                Task::ScrewDriving => {
+                    let turns: f64 = rng.random_range(0.5..1.5);
+                    let axis = start.rotation * Vector3::z();
+                    let slot =
+                        start * man.spec.feature("slot").map(|f| f.point).unwrap_or_else(nalgebra::Point3::origin);
+                    let turn = screw_drive(&slot, &axis, turns * std::f64::consts::TAU);
+                    (turn * start, Target::Screw { depth: SCREW_LEAD * turns })
+                }
+            };
+            let perception_seed: u64 = rng.random();
+            // The goal is where the user wants the object, in the world; only the start is perceived (below).
+            let mut config = TaskConfig::new(start, goal);
+            if let Target::Stir { circles } = target {
+                config.circles = Some(circles);
+            }
+            if let Target::Write { scale, rotation, .. } = target {
+                config.scale = Some(scale);
+                config.rotation = Some(rotation);
+            }
+            (
+                TrialSetup { t_world_man_start: start, config, t_ee_tool, target, perception_failed: None },
+                perception_seed,
+            )
+        })
+        .collect::<Vec<_>>()
+        // Perception is the costly part and independent per trial: in parallel, in trial order.
+        .into_par_iter()
+        .map(|(mut trial, seed)| {
+            match perceive(man, &trial.t_world_man_start, params.perception_noise, seed) {
+                Ok(p) => trial.config.t_world_man_start = p,
+                Err(e) => trial.perception_failed = Some(e),
+            }
+            trial
+        })
+        .collect()
+}
+
+pub(crate) fn extent_xy(object: &SceneObject) -> f64 {
+    let (lo, hi) = object.mesh.bounds();
+    (hi.x - lo.x).max(hi.y - lo.y)
+}
+
+/// The manipulandum's start pose as the planner sees it: the truth for perfect perception (`noise` 0), else the two
+/// simulated depth sensors with `noise` metres of depth noise, table removal, background subtraction and
+/// registration of the mesh ([`crate::perception`]). A small object that the default resolution barely sees is
+/// looked at again at twice the resolution (a closer look, as a person would take).
+fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, seed: u64) -> Result<Pose, String> {
+    if noise <= 0.0 {
+        return Ok(*t_world_man);
+    }
+    let mut scene = crate::sensor::Scene::with_table();
+    let index = scene.add(std::sync::Arc::new(man.clone()), *t_world_man);
+    let mode = crate::perception::PerceptionMode::sensors(noise);
+    match crate::perception::estimate_pose(&scene, index, mode, seed) {
+        Ok(e) => Ok(e.t_world_object),
+        Err(crate::perception::PerceptionError::NotSeen { .. }) => {
+            let closer = crate::perception::PerceptionConfig::with_intrinsics(
+                crate::sensor::CameraIntrinsics::azure_kinect_nfov(2),
+            )
+            .map_err(|e| e.to_string())?;
+            crate::perception::estimate_pose_with(&scene, index, mode, &closer, seed)
+                .map(|e| e.t_world_object)
+                .map_err(|e| format!("perception: {e}"))
+        }
+        Err(e) => Err(format!("perception: {e}")),
+    }
+}
