@@ -21,6 +21,16 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Learn a skill from a folder of demonstrations.
+    Learn(commands::learn::Args),
+    /// Apply a skill to a task configuration: candidate tool trajectories, and with an arm the joint trajectory.
+    Apply(commands::apply::Args),
+    /// Map a skill onto a substitute tool and manipulandum (three-step alignment).
+    Substitute(commands::substitute::Args),
+    /// Run a skill on a robot: which task configurations the arm executes, in full, in part or not at all.
+    Transfer(commands::transfer::Args),
+    /// Segment a mesh by its shape diameter function (one run, or the paper's sweep).
+    Segment(commands::segment::Args),
     /// Forward kinematics: the tip pose of a URDF chain at given joint values.
     Fk(commands::fk::Args),
     /// Inverse kinematics: joint solutions of a URDF chain for a tip pose.
@@ -30,6 +40,11 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let outcome = match &cli.command {
+        Command::Learn(a) => commands::learn::run(a),
+        Command::Apply(a) => commands::apply::run(a),
+        Command::Substitute(a) => commands::substitute::run(a),
+        Command::Transfer(a) => commands::transfer::run(a),
+        Command::Segment(a) => commands::segment::run(a),
         Command::Fk(a) => commands::fk::run(a),
         Command::Ik(a) => commands::ik::run(a),
     };

@@ -1,7 +1,15 @@
 //! Subcommands and what they share: number-list parsing, pose formatting, the outcome and its exit code.
 
+pub mod apply;
+pub mod files;
 pub mod fk;
 pub mod ik;
+pub mod learn;
+pub mod robot;
+pub mod segment;
+pub mod substitute;
+pub mod svg;
+pub mod transfer;
 
 use std::path::PathBuf;
 
@@ -123,4 +131,46 @@ pub fn report_bad(format: Format, message: &str) -> Outcome {
         Format::Json => println!("{}", serde_json::json!({ "error": "bad_input", "message": message })),
     }
     Outcome::BadInput
+}
+
+/// Why a command stopped short: bad input (exit 2) or a valid request that cannot be met (exit 1). The message
+/// names the file, flag or line.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// Exit 2.
+    Bad(String),
+    /// Exit 1.
+    NotExecutable(String),
+}
+
+impl Failure {
+    /// Prints the message on stderr and returns the outcome.
+    pub fn report(&self) -> Outcome {
+        match self {
+            Failure::Bad(m) => {
+                eprintln!("tristar: {m}");
+                Outcome::BadInput
+            }
+            Failure::NotExecutable(m) => {
+                eprintln!("tristar: not executable: {m}");
+                Outcome::Unreachable
+            }
+        }
+    }
+}
+
+/// Maps a command's result onto its outcome, printing the failure.
+pub fn finish(result: Result<Outcome, Failure>) -> Outcome {
+    result.unwrap_or_else(|f| f.report())
+}
+
+/// Bad input.
+pub fn bad(message: impl Into<String>) -> Failure {
+    Failure::Bad(message.into())
+}
+
+impl From<String> for Failure {
+    fn from(m: String) -> Self {
+        Failure::Bad(m)
+    }
 }

@@ -1,0 +1,184 @@
+//! What `apply` and `transfer` share: choosing the arm (a shipped one by name, or any URDF chain), its base pose,
+//! its start configuration and the grasp, and running the execution rules of `tristar_robot::plan_execution` on a
+//! skill's candidates.
+//!
+//! The world frame is the frame of the task configurations and the demonstrations; for the shipped arms it is the
+//! table frame of `models/robots/placements.ron` (origin on the table top at the workspace centre, z up).
+
+use std::path::PathBuf;
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use tristar_geom::Pose;
+use tristar_robot::{
+    Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution,
+    shipped_models_dir,
+};
+use tristar_skill::{Candidate, Demonstration, Skill, ToolTrajectory};
+
+use super::{Failure, bad, parse_list, pose_from_values};
+
+/// The options that choose an arm and how it holds the tool.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArgs {
+    /// The arm's URDF file (any serial chain; give --base and --tip).
+    #[arg(long, value_name = "URDF", requires_all = ["base", "tip"], conflicts_with = "robot_name")]
+    pub robot: Option<PathBuf>,
+    /// The base link of --robot.
+    #[arg(long, value_name = "LINK", requires = "robot")]
+    pub base: Option<String>,
+    /// The tip (end-effector) link of --robot; the grasp is the tool's pose in this link's frame.
+    #[arg(long, value_name = "LINK", requires = "robot")]
+    pub tip: Option<String>,
+    /// The pose of --robot's base link in the world, x,y,z,qx,qy,qz,qw (m; quaternion x y z w). Default: the
+    /// identity.
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true, requires = "robot")]
+    pub base_pose: Option<String>,
+    /// A shipped arm by its name in the placements file (ur5e, baxter_left_arm, youbot_arm), at its base pose there.
+    #[arg(long, value_name = "NAME")]
+    pub robot_name: Option<String>,
+    /// The placements file for --robot-name. Default: the shipped models/robots/placements.ron.
+    #[arg(long, value_name = "FILE", requires = "robot_name")]
+    pub placements: Option<PathBuf>,
+    /// The grasp t_ee_tool: the tool's pose in the tip link's frame, x,y,z,qx,qy,qz,qw. Default: the scenarios'
+    /// training grasp, from the tool's sidecar in --objects (the gripper closes on its `handle` feature 0.15 m out
+    /// along the flange's z axis, turned so the flange points down the most along the trajectory).
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    pub grasp: Option<String>,
+    /// The arm's configuration before it moves, q1,q2,... (rad). Default: the flange 0.3 m above the world origin
+    /// pointing down (as the scenarios start), or zero clamped into the limits if that is out of reach.
+    #[arg(long, value_name = "JOINTS", allow_hyphen_values = true)]
+    pub start_joints: Option<String>,
+    /// The folder of object meshes and sidecars (<tool>.obj, <tool>.ron) for the default grasp. Default: the shipped
+    /// models/objects.
+    #[arg(long, value_name = "DIR")]
+    pub objects: Option<PathBuf>,
+}
+
+impl RobotArgs {
+    /// Whether an arm was asked for.
+    pub fn given(&self) -> bool {
+        self.robot.is_some() || self.robot_name.is_some()
+    }
+}
+
+/// An arm ready to execute.
+pub struct Arm {
+    /// The robot of tristar-robot.
+    pub robot: Robot,
+    /// Where it starts.
+    pub q_start: Vec<f64>,
+}
+
+impl Arm {
+    /// The chain.
+    pub fn chain(&self) -> &Chain {
+        self.robot.solver.chain()
+    }
+
+    /// The joint names, base to tip (from the URDF).
+    pub fn joint_names(&self) -> Vec<String> {
+        self.chain().joints().iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// The tool poses `t_world_tool` at joint values `q` holding the tool with `t_ee_tool`.
+    pub fn tool_pose(&self, q: &[f64], t_ee_tool: &Pose) -> Option<Pose> {
+        self.chain().fk(q).ok().map(|t_base_ee| self.robot.t_world_base * t_base_ee * t_ee_tool)
+    }
+}
+
+/// The flange 0.3 m above the world origin, pointing down (where the scenarios' arms start).
+fn home(solver: &IkSolver, t_world_base: &Pose) -> Vec<f64> {
+    let chain = solver.chain();
+    let zero: Vec<f64> = chain.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
+    solver.solve(&(t_world_base.inverse() * t_world_home), &zero).map(|s| s.q).unwrap_or(zero)
+}
+
+/// Loads the arm the options name; `None` when none was asked for.
+pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
+    let (chain, t_world_base, name) = if let Some(urdf) = &args.robot {
+        let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
+            return Err(bad("--robot needs --base LINK and --tip LINK"));
+        };
+        let chain = Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
+        let t_world_base = match &args.base_pose {
+            Some(t) => pose_from_values(&parse_list(t, "--base-pose")?, "--base-pose")?,
+            None => Pose::identity(),
+        };
+        let name = chain.robot_name().to_string();
+        (chain, t_world_base, name)
+    } else if let Some(name) = &args.robot_name {
+        let file = args.placements.clone().unwrap_or_else(|| shipped_models_dir().join("placements.ron"));
+        let placements = Placements::from_file(&file).map_err(|e| bad(format!("--placements: {e}")))?;
+        let known: Vec<&str> = placements.robots.iter().map(|r| r.name.as_str()).collect();
+        if placements.robot(name).is_err() {
+            return Err(bad(format!(
+                "--robot-name: no robot `{name}` in {}; known: {}",
+                file.display(),
+                known.join(", ")
+            )));
+        }
+        let dir = file.parent().map(PathBuf::from).unwrap_or_default();
+        let (chain, t_world_base) =
+            placements.load_chain(name, &dir).map_err(|e| bad(format!("--robot-name {name}: {e}")))?;
+        (chain, t_world_base, name.clone())
+    } else {
+        return Ok(None);
+    };
+    let solver = IkSolver::new(chain);
+    let q_start = match &args.start_joints {
+        Some(t) => {
+            let q = parse_list(t, "--start-joints").map_err(Failure::Bad)?;
+            let dof = solver.chain().dof();
+            if q.len() != dof {
+                return Err(bad(format!("--start-joints: expected {dof} joint values, got {}", q.len())));
+            }
+            q
+        }
+        None => home(&solver, &t_world_base),
+    };
+    Ok(Some(Arm { robot: Robot { name, solver, collision: None, t_world_base }, q_start }))
+}
+
+/// The grasp `t_ee_tool`: `--grasp`, or the scenarios' training grasp of the skill's tool over `candidates`.
+pub fn grasp(args: &RobotArgs, skill: &Skill, candidates: &[Candidate]) -> Result<Pose, Failure> {
+    if let Some(t) = &args.grasp {
+        return pose_from_values(&parse_list(t, "--grasp")?, "--grasp").map_err(Failure::Bad);
+    }
+    let dir = args.objects.clone().unwrap_or_else(tristar_sim::world::shipped_objects_dir);
+    let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool).map_err(|e| {
+        bad(format!(
+            "no --grasp given and the default grasp needs the tool `{}` in {}: {e}",
+            skill.tool,
+            dir.display()
+        ))
+    })?;
+    // The training grasp scores how far the flange points down over tool poses; the candidates' poses stand in
+    // for the demonstrations' keyframes (every 10th, for speed).
+    let keyframes: Vec<Pose> = candidates
+        .iter()
+        .flat_map(|c| c.trajectory.waypoints().iter().step_by(10).map(|w| w.t_world_tool))
+        .collect();
+    let demo = Demonstration::new(
+        skill.task.clone(),
+        skill.tool.clone(),
+        skill.manipulandum.clone(),
+        Pose::identity(),
+        Pose::identity(),
+        keyframes,
+    );
+    Ok(tristar_sim::scenario::training_grasp(&tool, &[demo]))
+}
+
+/// Plans the execution of `candidates` on `arm` (the paper's rules); an abort is [`Failure::NotExecutable`] with
+/// every candidate's reason.
+pub fn execute(arm: &Arm, candidates: &[ToolTrajectory], t_ee_tool: &Pose) -> Result<ExecutionPlan, Failure> {
+    plan_execution(&arm.robot, candidates, t_ee_tool, &arm.q_start, &ExecutionOptions::default()).map_err(|e| match e {
+        ExecutionError::BadInput(m) => bad(m),
+        ExecutionError::NoCandidates => {
+            Failure::NotExecutable("the skill gave no candidate trajectory for this configuration".into())
+        }
+        e @ ExecutionError::NoViableCandidate { .. } => Failure::NotExecutable(format!("{}: {e}", arm.robot.name)),
+    })
+}

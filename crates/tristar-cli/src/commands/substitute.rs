@@ -1,0 +1,269 @@
+//! `tristar substitute`: how a skill maps onto a substitute tool and manipulandum (Star 2, paper 2.3): the
+//! three-step alignment of each substitute against the skill's source object (`tristar_skill::plan_substitution`),
+//! printing `t_srctool_subtool`, `t_srcman_subman` (the identity for Infinite-Goal tasks), the functional scale and
+//! the contact areas; `--picture` draws them; `--save` keeps the substitution (RON) for `tristar apply
+//! --substitution`.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use nalgebra::Point3;
+use serde_json::{Value, json};
+use tristar_skill::alignment::{AlignmentObject, AlignmentResult, AlignmentStep, ThreeStepAlignment};
+use tristar_skill::substitute::{SubstituteObjects, plan_substitution};
+
+use super::files::{read_mesh, read_skill, write_atomic};
+use super::segment::SummaryFormat;
+use super::svg::{Panel, picture};
+use super::{Failure, Outcome, bad, finish, pose_values};
+
+/// Arguments of `tristar substitute`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:
+  tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj
+  tristar substitute --skill knocking.ron --tool models/objects/toy_hammer.obj \\
+      --manipulandum models/objects/gavel_target.obj --format json --picture mapping.svg
+  tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj \\
+      --segment 3,0.3 --source-tool models/objects/gavel.obj --save mallet.substitution.ron
+
+The skill must have been learned with --tool and --manipulandum meshes (it needs their contact areas). Poses are
+x,y,z,qx,qy,qz,qw (metres, quaternion x y z w); t_srctool_subtool is the substitute tool's frame in the source
+tool's.")]
+pub struct Args {
+    /// The skill (RON, learned with meshes).
+    #[arg(long, value_name = "SKILL.ron")]
+    pub skill: PathBuf,
+    /// The substitute tool's mesh (in its own frame, metres).
+    #[arg(long, value_name = "MESH")]
+    pub tool: PathBuf,
+    /// The substitute manipulandum's mesh.
+    #[arg(long, value_name = "MESH")]
+    pub manipulandum: PathBuf,
+    /// Points sampled on each substitute.
+    #[arg(long, default_value_t = 3000, value_name = "N")]
+    pub samples: usize,
+    /// Segment the substitute tool (and, with --source-tool, the source tool) with k clusters and smoothness λ,
+    /// K,LAMBDA, so the action part is the segment holding the contact area. Default: no segmentation (the
+    /// action part is the contact area).
+    #[arg(long, value_name = "K,LAMBDA")]
+    pub segment: Option<String>,
+    /// The source tool's mesh the skill was learned with, to segment its sampled points (with --segment).
+    #[arg(long, value_name = "MESH", requires = "segment")]
+    pub source_tool: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = SummaryFormat::Text)]
+    pub format: SummaryFormat,
+    /// Draw the source and substitute objects with their contact areas as SVG (atomically).
+    #[arg(long, value_name = "FILE.svg")]
+    pub picture: Option<PathBuf>,
+    /// Write the substitution (RON) for `tristar apply --substitution` (atomically).
+    #[arg(long, value_name = "FILE.ron")]
+    pub save: Option<PathBuf>,
+}
+
+fn sample(mesh: &tristar_percept::TriangleMesh, n: usize, seed: u64, flag: &str, path: &std::path::Path)
+-> Result<Vec<Point3<f64>>, Failure> {
+    tristar_percept::sampling::sample_uniform(mesh, n, seed)
+        .map(|c| c.points().to_vec())
+        .map_err(|e| bad(format!("{flag} {}: {e}", path.display())))
+}
+
+fn labels(
+    mesh: &tristar_percept::TriangleMesh,
+    points: &[Point3<f64>],
+    k: usize,
+    lambda: f64,
+    flag: &str,
+    path: &std::path::Path,
+) -> Result<Vec<usize>, Failure> {
+    use tristar_percept::segmentation::{SegmentParams, label_points, segment};
+    let at = |e: tristar_percept::PerceptError| bad(format!("{flag} {}: segmenting: {e}", path.display()));
+    let s = segment(mesh, k, lambda, &SegmentParams::default()).map_err(at)?;
+    label_points(mesh, &s, points).map_err(at)
+}
+
+fn centroid(points: &[Point3<f64>], idx: &[usize]) -> Option<[f64; 3]> {
+    if idx.is_empty() {
+        return None;
+    }
+    let c = idx.iter().fold(nalgebra::Vector3::zeros(), |s, &i| s + points[i].coords) / idx.len() as f64;
+    Some([c.x, c.y, c.z])
+}
+
+fn pose7(t: &tristar_geom::Pose) -> [f64; 7] {
+    let (p, q) = pose_values(t);
+    [p[0], p[1], p[2], q[0], q[1], q[2], q[3]]
+}
+
+fn step(s: AlignmentStep) -> &'static str {
+    match s {
+        AlignmentStep::Global => "global",
+        AlignmentStep::Local => "local",
+    }
+}
+
+fn finite(x: f64) -> Value {
+    if x.is_finite() { json!(x) } else { Value::Null }
+}
+
+fn alignment_json(a: &AlignmentResult, points: &[Point3<f64>]) -> Value {
+    json!({
+        "t_src_sub": pose7(&a.t_src_sub),
+        "chosen_step": step(a.chosen),
+        "contact_points": a.contact.len(),
+        "contact_centroid": centroid(points, &a.contact),
+        "global_similarity": finite(a.global.similarity),
+        "local_similarity": a.local.as_ref().ok().map(|l| finite(l.similarity)),
+        "local_failure": a.local.as_ref().err(),
+        "action_part_points": a.substitute_action_part.len(),
+    })
+}
+
+fn pose_text(t: &tristar_geom::Pose) -> String {
+    let v = pose7(t);
+    let angle = t.rotation.angle().to_degrees();
+    format!(
+        "{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4} (rotation {angle:.1} deg)",
+        v[0], v[1], v[2], v[3], v[4], v[5], v[6]
+    )
+}
+
+fn substitute(args: &Args) -> Result<Outcome, Failure> {
+    if args.samples == 0 {
+        return Err(bad("--samples: must be at least 1"));
+    }
+    let segment = match &args.segment {
+        None => None,
+        Some(t) => {
+            let parts: Vec<&str> = t.split(',').map(str::trim).collect();
+            let (Some(k), Some(l), 2) = (
+                parts.first().and_then(|s| s.parse::<usize>().ok()),
+                parts.get(1).and_then(|s| s.parse::<f64>().ok()),
+                parts.len(),
+            ) else {
+                return Err(bad(format!("--segment: expected K,LAMBDA (e.g. 3,0.3), got `{t}`")));
+            };
+            if k == 0 || !(0.0..=1.0).contains(&l) {
+                return Err(bad(format!("--segment: k must be >= 1 and λ within [0, 1], got `{t}`")));
+            }
+            Some((k, l))
+        }
+    };
+    let skill = read_skill(&args.skill)?;
+    let Some(geometry) = &skill.geometry else {
+        return Err(bad(format!(
+            "{}: the skill has no object geometry; learn it with --tool and --manipulandum meshes",
+            args.skill.display()
+        )));
+    };
+    let Some(source_areas) = &skill.contact_areas else {
+        return Err(bad(format!("{}: the skill has no contact areas", args.skill.display())));
+    };
+    let tool_mesh = read_mesh(&args.tool, "--tool")?;
+    let man_mesh = read_mesh(&args.manipulandum, "--manipulandum")?;
+    let tool_points = sample(&tool_mesh, args.samples, 21, "--tool", &args.tool)?;
+    let man_points = sample(&man_mesh, args.samples, 22, "--manipulandum", &args.manipulandum)?;
+    let (tool_labels, source_labels) = match segment {
+        None => (None, None),
+        Some((k, l)) => {
+            let t = labels(&tool_mesh, &tool_points, k, l, "--tool", &args.tool)?;
+            let s = match &args.source_tool {
+                Some(p) => {
+                    let m = read_mesh(p, "--source-tool")?;
+                    Some(labels(&m, &geometry.tool_points, k, l, "--source-tool", p)?)
+                }
+                None => None,
+            };
+            (Some(t), s)
+        }
+    };
+    let objects = SubstituteObjects {
+        tool: AlignmentObject { points: &tool_points, segments: tool_labels.as_deref() },
+        manipulandum: AlignmentObject::new(&man_points),
+        source_tool_segments: source_labels.as_deref(),
+    };
+    let plan = plan_substitution(&skill, &objects, &ThreeStepAlignment::default())
+        .map_err(|e| Failure::NotExecutable(format!("{}: {e}", args.tool.display())))?;
+    let sub = &plan.substitution;
+    if let Some(p) = &args.save {
+        let text = ron::ser::to_string_pretty(sub, ron::ser::PrettyConfig::default())
+            .map_err(|e| bad(format!("--save: {e}")))?;
+        write_atomic(p, text.as_bytes(), "--save")?;
+    }
+    if let Some(p) = &args.picture {
+        let man_contact = plan.manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default();
+        let panels = [
+            Panel { title: format!("source tool {}", skill.tool), points: &geometry.tool_points, contact: &source_areas.tool },
+            Panel { title: format!("substitute tool {}", args.tool.display()), points: &tool_points, contact: &plan.tool.contact },
+            Panel {
+                title: format!("source manipulandum {}", skill.manipulandum),
+                points: &geometry.manipulandum_points,
+                contact: &source_areas.manipulandum,
+            },
+            Panel {
+                title: format!("substitute manipulandum {}", args.manipulandum.display()),
+                points: &man_points,
+                contact: &man_contact,
+            },
+        ];
+        write_atomic(p, picture(&panels, 2).as_bytes(), "--picture")?;
+    }
+    match args.format {
+        SummaryFormat::Json => {
+            let v = json!({
+                "skill": args.skill.display().to_string(),
+                "task": skill.task,
+                "category": format!("{:?}", skill.category),
+                "t_srctool_subtool": pose7(&sub.t_srctool_subtool),
+                "t_srcman_subman": pose7(&sub.t_srcman_subman),
+                "functional_scale": sub.functional_scale,
+                "tool": alignment_json(&plan.tool, &tool_points),
+                "manipulandum": plan.manipulandum.as_ref().map(|m| alignment_json(m, &man_points)),
+                "source_contact_points": { "tool": source_areas.tool.len(), "manipulandum": source_areas.manipulandum.len() },
+            });
+            println!("{v}");
+        }
+        SummaryFormat::Text => {
+            let mut s = String::new();
+            let _ = writeln!(s, "{} ({:?}): {} -> {}", skill.task, skill.category, skill.tool, args.tool.display());
+            let _ = writeln!(s, "t_srctool_subtool {}", pose_text(&sub.t_srctool_subtool));
+            let t = &plan.tool;
+            let _ = writeln!(
+                s,
+                "  tool contact area: {} of {} points around {:?} (substitute frame), {} step chosen",
+                t.contact.len(),
+                tool_points.len(),
+                centroid(&tool_points, &t.contact).map(|c| c.map(|x| (x * 1e4).round() / 1e4)),
+                step(t.chosen)
+            );
+            match &plan.manipulandum {
+                Some(m) => {
+                    let _ = writeln!(s, "t_srcman_subman {}", pose_text(&sub.t_srcman_subman));
+                    let _ = writeln!(
+                        s,
+                        "  manipulandum contact area: {} of {} points, {} step chosen",
+                        m.contact.len(),
+                        man_points.len(),
+                        step(m.chosen)
+                    );
+                }
+                None => {
+                    let _ = writeln!(s, "t_srcman_subman identity (an Infinite-Goal task needs no manipulandum mapping)");
+                }
+            }
+            let _ = writeln!(s, "functional scale {:.3}", sub.functional_scale);
+            for (p, what) in [(&args.picture, "picture"), (&args.save, "substitution")] {
+                if let Some(p) = p {
+                    let _ = writeln!(s, "wrote the {what} {}", p.display());
+                }
+            }
+            print!("{s}");
+        }
+    }
+    Ok(Outcome::Success)
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Outcome {
+    finish(substitute(args))
+}
