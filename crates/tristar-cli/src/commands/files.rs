@@ -67,8 +67,12 @@ pub fn emit(out: Option<&Path>, text: &str) -> Result<(), Failure> {
     match out {
         Some(p) => write_atomic(p, text.as_bytes(), "-o"),
         None => {
-            print!("{text}");
-            Ok(())
+            // A closed pipe (`| head`) ends the output quietly.
+            let mut out = std::io::stdout().lock();
+            match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(bad(format!("stdout: {e}"))),
+                _ => Ok(()),
+            }
         }
     }
 }

@@ -10,6 +10,12 @@ use super::{ChainArgs, Format, Outcome, parse_list, pose_values, read_batch, rep
 
 /// Arguments of `tristar fk`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:
+  tristar fk --urdf models/robots/ur5e.urdf --base base --tip tool0 --joints -1.57,-1.2,1.4,-1.6,-1.57,0
+  tristar fk --urdf models/robots/youbot_arm.urdf --base arm_link_0 --tip tcp --joints 2.9,1.1,-2.5,1.7,2.9 --format json
+  tristar fk --urdf models/robots/ur5e.urdf --base base --tip tool0 --batch queries.jsonl --format json
+
+Prints the tip pose as x y z qx qy qz qw (metres, quaternion x y z w). Batch lines: {\"joints\": [q1, ...]}.")]
 pub struct Args {
     #[command(flatten)]
     pub chain: ChainArgs,

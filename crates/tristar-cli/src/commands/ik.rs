@@ -13,6 +13,13 @@ use super::{ChainArgs, Format, Outcome, parse_list, pose_from_values, read_batch
 
 /// Arguments of `tristar ik`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:
+  tristar ik --urdf models/robots/ur5e.urdf --base base --tip tool0 --pose -0.5,-0.2,0.4,1,0,0,0 --seed 0,-1,1,-1,1,0
+  tristar ik --urdf models/robots/baxter_left_arm.urdf --base base --tip left_gripper --pose 0.7,0.6,0.1,0,1,0,0 --format json
+  tristar ik --urdf models/robots/ur5e.urdf --base base --tip tool0 --batch poses.jsonl --format json
+
+Every solution found is printed, nearest the seed first. Exit 1 when the pose is out of reach (the residual of the
+closest configuration is printed). Batch lines: {\"pose\": [x,y,z,qx,qy,qz,qw], \"seed\": [q1, ...]}.")]
 pub struct Args {
     #[command(flatten)]
     pub chain: ChainArgs,

@@ -106,12 +106,20 @@ pub fn summary(skill: &Skill) -> String {
             }
         })
         .collect();
-    s += &format!(
-        "template: {} functional motion(s): {} (averaged over {} demonstrations)\n",
-        motions.len(),
-        motions.join("; "),
-        r.template_from.len()
-    );
+    if motions.is_empty() {
+        s += &format!(
+            "template: the functional component runs from the contact pose to the goal-implied pose (Pose-Based; \
+             preparation and finishing averaged over {} demonstrations)\n",
+            r.template_from.len()
+        );
+    } else {
+        s += &format!(
+            "template: {} functional motion(s): {} (averaged over {} demonstrations)\n",
+            motions.len(),
+            motions.join("; "),
+            r.template_from.len()
+        );
+    }
     let axis = skill.contact.axis.direction();
     s += &format!(
         "contact class: {} about axis ({:.3}, {:.3}, {:.3}) in the tool frame (from {} demonstrations{})\n",

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{
-    Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution,
+    CandidateReport, Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution,
     shipped_models_dir,
 };
 use tristar_skill::{Candidate, Demonstration, Skill, ToolTrajectory};
@@ -179,6 +179,25 @@ pub fn execute(arm: &Arm, candidates: &[ToolTrajectory], t_ee_tool: &Pose) -> Re
         ExecutionError::NoCandidates => {
             Failure::NotExecutable("the skill gave no candidate trajectory for this configuration".into())
         }
-        e @ ExecutionError::NoViableCandidate { .. } => Failure::NotExecutable(format!("{}: {e}", arm.robot.name)),
+        ExecutionError::NoViableCandidate { reports } => Failure::NotExecutable(abort_message(&arm.robot.name, &reports)),
     })
+}
+
+/// The reasons of an abort, short: the first few candidates' reasons and how many more there were.
+pub fn abort_message(robot: &str, reports: &[CandidateReport]) -> String {
+    const SHOWN: usize = 3;
+    let reasons: Vec<String> = reports
+        .iter()
+        .take(SHOWN)
+        .map(|r| match &r.failure {
+            Some((w, why)) => format!("candidate {}: tool waypoint {w}: {why}", r.candidate),
+            None => format!("candidate {}: not viable", r.candidate),
+        })
+        .collect();
+    let more = reports.len().saturating_sub(SHOWN);
+    format!(
+        "{robot} aborts: no candidate's functional component can be executed in full ({}{})",
+        reasons.join("; "),
+        if more > 0 { format!("; and {more} more candidates") } else { String::new() }
+    )
 }

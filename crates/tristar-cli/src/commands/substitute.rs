@@ -230,10 +230,12 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
             let t = &plan.tool;
             let _ = writeln!(
                 s,
-                "  tool contact area: {} of {} points around {:?} (substitute frame), {} step chosen",
+                "  tool contact area: {} of {} points, centred at {} m in the substitute's frame; {} step chosen",
                 t.contact.len(),
                 tool_points.len(),
-                centroid(&tool_points, &t.contact).map(|c| c.map(|x| (x * 1e4).round() / 1e4)),
+                centroid(&tool_points, &t.contact)
+                    .map(|c| format!("({:.4}, {:.4}, {:.4})", c[0], c[1], c[2]))
+                    .unwrap_or_else(|| "(none)".into()),
                 step(t.chosen)
             );
             match &plan.manipulandum {
