@@ -13,7 +13,20 @@ use clap::{Parser, Subcommand};
 
 /// Learn tool-use skills from demonstrations and run them with new tools, objects and robots.
 #[derive(Debug, Parser)]
-#[command(name = "tristar", version, about)]
+#[command(
+    name = "tristar",
+    version,
+    about,
+    after_help = "From demonstrations to a robot trajectory (docs/tutorial.md):
+  tristar learn fixtures/demos/knocking -o knocking.ron --tool models/objects/gavel.obj --manipulandum models/objects/gavel_target.obj
+  tristar apply knocking.ron --config fixtures/configs/knocking.ron --robot-name ur5e -o knocking_ur5e.csv
+  tristar transfer knocking.ron --robot-name baxter_left_arm --config fixtures/configs/knocking.ron
+  tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj
+  tristar segment models/objects/mallet.obj --k 3 --lambda 0.3 -o mallet_segments.ply
+
+Exit codes: 0 success, 1 a valid request the robot cannot carry out (the reason is printed), 2 bad input (the
+message names the file, flag or line). `tristar COMMAND --help` has examples for each command."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -72,7 +72,13 @@ fn every_tutorial_command_runs() {
         let args: Vec<&str> = s.args.iter().map(String::as_str).collect();
         let started = std::time::Instant::now();
         let (code, out, err) = run_in(&dir, &args);
-        assert_eq!(code, 0, "docs/tutorial.md line {}: tristar {}\nstdout: {out}\nstderr: {err}", s.line, args.join(" "));
+        assert_eq!(
+            code,
+            0,
+            "docs/tutorial.md line {}: tristar {}\nstdout: {out}\nstderr: {err}",
+            s.line,
+            args.join(" ")
+        );
         for e in &s.expect {
             assert!(out.contains(e.as_str()), "docs/tutorial.md line {}: stdout lacks `{e}`:\n{out}", s.line);
         }
@@ -119,7 +125,11 @@ fn every_tutorial_command_runs() {
     assert!(exec["trajectory"].as_array().is_some_and(|t| t.len() > 100));
 
     let baxter = read("baxter/knocking.csv");
-    assert!(baxter.lines().next().is_some_and(|h| h.contains("left_s0") && h.contains("left_w2")), "{}", &baxter[..200]);
+    assert!(
+        baxter.lines().next().is_some_and(|h| h.contains("left_s0") && h.contains("left_w2")),
+        "{}",
+        &baxter[..200]
+    );
 
     let svg = read("mallet.svg");
     assert!(svg.starts_with("<svg") && svg.contains("#d62728") && svg.trim_end().ends_with("</svg>"));

@@ -29,7 +29,11 @@ pub fn read_config(path: &Path) -> Result<TaskConfig, Failure> {
 
 /// Reads a mesh (OBJ, PLY or STL); `flag` names the option it came from.
 pub fn read_mesh(path: &Path, flag: &str) -> Result<TriangleMesh, Failure> {
-    tristar_percept::io::read_mesh(path).map_err(|e| bad(format!("{flag} {}: {e}", path.display())))
+    tristar_percept::io::read_mesh(path).map_err(|e| {
+        let m = e.to_string();
+        let p = path.display().to_string();
+        if m.contains(&p) { bad(format!("{flag}: {m}")) } else { bad(format!("{flag} {p}: {m}")) }
+    })
 }
 
 /// The temporary file an output is written to before the rename: hidden, beside the target (same file system).

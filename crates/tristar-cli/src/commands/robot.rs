@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{
-    CandidateReport, Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution,
-    shipped_models_dir,
+    CandidateReport, Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot,
+    plan_execution, shipped_models_dir,
 };
 use tristar_skill::{Candidate, Demonstration, Skill, ToolTrajectory};
 
@@ -148,18 +148,12 @@ pub fn grasp(args: &RobotArgs, skill: &Skill, candidates: &[Candidate]) -> Resul
     }
     let dir = args.objects.clone().unwrap_or_else(tristar_sim::world::shipped_objects_dir);
     let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool).map_err(|e| {
-        bad(format!(
-            "no --grasp given and the default grasp needs the tool `{}` in {}: {e}",
-            skill.tool,
-            dir.display()
-        ))
+        bad(format!("no --grasp given and the default grasp needs the tool `{}` in {}: {e}", skill.tool, dir.display()))
     })?;
     // The training grasp scores how far the flange points down over tool poses; the candidates' poses stand in
     // for the demonstrations' keyframes (every 10th, for speed).
-    let keyframes: Vec<Pose> = candidates
-        .iter()
-        .flat_map(|c| c.trajectory.waypoints().iter().step_by(10).map(|w| w.t_world_tool))
-        .collect();
+    let keyframes: Vec<Pose> =
+        candidates.iter().flat_map(|c| c.trajectory.waypoints().iter().step_by(10).map(|w| w.t_world_tool)).collect();
     let demo = Demonstration::new(
         skill.task.clone(),
         skill.tool.clone(),
@@ -179,7 +173,9 @@ pub fn execute(arm: &Arm, candidates: &[ToolTrajectory], t_ee_tool: &Pose) -> Re
         ExecutionError::NoCandidates => {
             Failure::NotExecutable("the skill gave no candidate trajectory for this configuration".into())
         }
-        ExecutionError::NoViableCandidate { reports } => Failure::NotExecutable(abort_message(&arm.robot.name, &reports)),
+        ExecutionError::NoViableCandidate { reports } => {
+            Failure::NotExecutable(abort_message(&arm.robot.name, &reports))
+        }
     })
 }
 

@@ -223,7 +223,10 @@ fn segment_cmd(args: &Args) -> Result<Outcome, Failure> {
             }
             if let Some((hist, k, lambda, runs)) = &sweep_info {
                 let h: Vec<String> = hist.iter().map(|(c, n)| format!("{c} segments x{n}")).collect();
-                println!("  sweep of {runs} runs: {}; chosen the first run with that count: k = {k}, λ = {lambda:.1}", h.join(", "));
+                println!(
+                    "  sweep of {runs} runs: {}; chosen the first run with that count: k = {k}, λ = {lambda:.1}",
+                    h.join(", ")
+                );
             }
             if let Some(p) = &args.output {
                 println!("wrote {}", p.display());

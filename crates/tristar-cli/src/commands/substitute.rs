@@ -61,8 +61,13 @@ pub struct Args {
     pub save: Option<PathBuf>,
 }
 
-fn sample(mesh: &tristar_percept::TriangleMesh, n: usize, seed: u64, flag: &str, path: &std::path::Path)
--> Result<Vec<Point3<f64>>, Failure> {
+fn sample(
+    mesh: &tristar_percept::TriangleMesh,
+    n: usize,
+    seed: u64,
+    flag: &str,
+    path: &std::path::Path,
+) -> Result<Vec<Point3<f64>>, Failure> {
     tristar_percept::sampling::sample_uniform(mesh, n, seed)
         .map(|c| c.points().to_vec())
         .map_err(|e| bad(format!("{flag} {}: {e}", path.display())))
@@ -193,8 +198,16 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
     if let Some(p) = &args.picture {
         let man_contact = plan.manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default();
         let panels = [
-            Panel { title: format!("source tool {}", skill.tool), points: &geometry.tool_points, contact: &source_areas.tool },
-            Panel { title: format!("substitute tool {}", args.tool.display()), points: &tool_points, contact: &plan.tool.contact },
+            Panel {
+                title: format!("source tool {}", skill.tool),
+                points: &geometry.tool_points,
+                contact: &source_areas.tool,
+            },
+            Panel {
+                title: format!("substitute tool {}", args.tool.display()),
+                points: &tool_points,
+                contact: &plan.tool.contact,
+            },
             Panel {
                 title: format!("source manipulandum {}", skill.manipulandum),
                 points: &geometry.manipulandum_points,
@@ -250,7 +263,8 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
                     );
                 }
                 None => {
-                    let _ = writeln!(s, "t_srcman_subman identity (an Infinite-Goal task needs no manipulandum mapping)");
+                    let _ =
+                        writeln!(s, "t_srcman_subman identity (an Infinite-Goal task needs no manipulandum mapping)");
                 }
             }
             let _ = writeln!(s, "functional scale {:.3}", sub.functional_scale);

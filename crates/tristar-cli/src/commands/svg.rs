@@ -87,7 +87,8 @@ mod tests {
 
     #[test]
     fn contact_points_are_red_and_inside_their_panel() {
-        let pts: Vec<Point3<f64>> = (0..10).map(|i| Point3::new(i as f64 * 0.01, 0.0, (i % 2) as f64 * 0.005)).collect();
+        let pts: Vec<Point3<f64>> =
+            (0..10).map(|i| Point3::new(i as f64 * 0.01, 0.0, (i % 2) as f64 * 0.005)).collect();
         let svg = picture(&[Panel { title: "a <b>".into(), points: &pts, contact: &[9] }], 2);
         assert!(svg.contains("a &lt;b&gt;"));
         let red = svg.split("#d62728").nth(1).unwrap();

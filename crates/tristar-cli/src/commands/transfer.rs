@@ -62,7 +62,15 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
     let mut worst = Outcome::Success;
     let mut rows = Vec::new();
     let mut text = String::new();
+    let bar = indicatif::ProgressBar::new(configs.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("planning on {msg} [{bar:30}] {pos}/{len} configurations ({elapsed})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(arm.robot.name.clone());
     for (path, config) in &configs {
+        bar.inc(1);
         let cands = candidates(&skill, config, args.range_step, None, path)?;
         let t_ee_tool = grasp(&args.robot, &skill, &cands)?;
         let trajectories: Vec<_> = cands.iter().map(|c| c.trajectory.clone()).collect();
@@ -116,6 +124,7 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
             Err(f) => return Err(f),
         }
     }
+    bar.finish_and_clear();
     match args.format {
         DataFormat::Json => println!(
             "{}",

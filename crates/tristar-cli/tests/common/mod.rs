@@ -24,7 +24,8 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// Runs `tristar args...` in `dir`: (exit code, stdout, stderr).
 pub fn run_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tristar")).args(args).current_dir(dir).output().expect("the binary runs");
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_tristar")).args(args).current_dir(dir).output().expect("the binary runs");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -1,0 +1,285 @@
+//! Error paths of the commands: bad input exits 2 and names the file or flag, a request the arm cannot carry out
+//! exits 1 with the reason, and no output file is left behind (or overwritten) on error.
+
+mod common;
+
+use std::path::Path;
+
+use common::{run_in, scratch};
+
+/// Learns the knocking skill (with meshes) and pushing (without) into `dir`.
+fn skills(dir: &Path) {
+    let (c, _, e) = run_in(
+        dir,
+        &[
+            "learn",
+            "fixtures/demos/knocking",
+            "-o",
+            "knocking.ron",
+            "--tool",
+            "models/objects/gavel.obj",
+            "--manipulandum",
+            "models/objects/gavel_target.obj",
+        ],
+    );
+    assert_eq!(c, 0, "{e}");
+    let (c, _, e) = run_in(dir, &["learn", "fixtures/demos/pushing", "-o", "pushing.ron"]);
+    assert_eq!(c, 0, "{e}");
+}
+
+/// The knocking configuration moved `dx` metres along x.
+fn moved_config(dir: &Path, name: &str, dx: f64) {
+    let text = std::fs::read_to_string(dir.join("fixtures/configs/knocking.ron")).unwrap();
+    let config = tristar_skill::TaskConfig::from_ron(&text).unwrap();
+    let mut c = config.clone();
+    c.t_world_man_start.translation.vector.x += dx;
+    c.t_world_man_goal = c.t_world_man_start;
+    std::fs::write(dir.join(name), c.to_ron().unwrap()).unwrap();
+}
+
+#[test]
+fn learn_names_the_bad_file_and_writes_nothing() {
+    let dir = scratch("learn-errors");
+    let (c, _, e) = run_in(&dir, &["learn", "no/such/folder", "-o", "s.ron"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("no/such/folder"), "{e}");
+
+    let demos = dir.join("demos");
+    std::fs::create_dir(&demos).unwrap();
+    for i in 0..5 {
+        let f = format!("demo_{i:02}.ron");
+        std::fs::copy(dir.join("fixtures/demos/knocking").join(&f), demos.join(&f)).unwrap();
+    }
+    std::fs::write(demos.join("demo_99.ron"), "(version: 1, task: \"knocking\", tool: 3)").unwrap();
+    let (c, _, e) = run_in(&dir, &["learn", "demos", "-o", "s.ron"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("demo_99.ron"), "{e}");
+    assert!(!dir.join("s.ron").exists());
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3, "no temporary file is left: fixtures, models, demos");
+
+    let (c, _, e) = run_in(
+        &dir,
+        &["learn", "fixtures/demos/knocking", "-o", "s.ron", "--tool", "missing.obj", "--manipulandum", "x.obj"],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("--tool") && e.contains("missing.obj"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn apply_and_transfer_exit_codes() {
+    let dir = scratch("apply-errors");
+    skills(&dir);
+    // A bad configuration: named, exit 2.
+    std::fs::write(dir.join("bad.ron"), "(version: 7, t_world_man_start: ())").unwrap();
+    let (c, _, e) = run_in(&dir, &["apply", "knocking.ron", "--config", "bad.ron"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("bad.ron") && e.contains("version 7"), "{e}");
+    let (c, _, e) = run_in(&dir, &["apply", "missing_skill.ron", "--config", "fixtures/configs/knocking.ron"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("missing_skill.ron"), "{e}");
+    // A skill file that is not one.
+    let (c, _, e) = run_in(&dir, &["apply", "bad.ron", "--config", "fixtures/configs/knocking.ron"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("bad.ron"), "{e}");
+    let (c, _, e) =
+        run_in(&dir, &["apply", "knocking.ron", "--config", "fixtures/configs/knocking.ron", "--robot-name", "r2d2"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("--robot-name") && e.contains("ur5e"), "{e}");
+    let (c, _, e) = run_in(
+        &dir,
+        &[
+            "apply",
+            "knocking.ron",
+            "--config",
+            "fixtures/configs/knocking.ron",
+            "--robot-name",
+            "ur5e",
+            "--grasp",
+            "0,0,x",
+        ],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("--grasp"), "{e}");
+
+    // The block 3 m away: no candidate is executable on the UR5e: exit 1 with the reason, and the existing output
+    // file is left as it was.
+    moved_config(&dir, "far.ron", 3.0);
+    std::fs::write(dir.join("out.csv"), "before").unwrap();
+    let far = ["apply", "knocking.ron", "--config", "far.ron", "--robot-name", "ur5e", "--range-step", "30"];
+    let (c, out, e) = run_in(&dir, &[&far[..], &["-o", "out.csv"]].concat());
+    assert_eq!(c, 1, "{out}{e}");
+    assert!(e.contains("ur5e aborts") && e.contains("unreachable"), "{e}");
+    assert_eq!(std::fs::read_to_string(dir.join("out.csv")).unwrap(), "before");
+    // Without an arm the same configuration is fine: the skill applies anywhere.
+    let (c, out, _) = run_in(&dir, &["apply", "knocking.ron", "--config", "far.ron", "--range-step", "30"]);
+    assert_eq!(c, 0);
+    assert!(out.contains("candidate tool trajectories"), "{out}");
+
+    // transfer: one configuration executes, the other aborts: exit 1, both reported.
+    let (c, out, e) = run_in(
+        &dir,
+        &[
+            "transfer",
+            "knocking.ron",
+            "--robot-name",
+            "ur5e",
+            "--config",
+            "fixtures/configs/knocking.ron",
+            "--config",
+            "far.ron",
+            "--range-step",
+            "30",
+            "--format",
+            "json",
+        ],
+    );
+    assert_eq!(c, 1, "{out}{e}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let status: Vec<&str> = v["configs"].as_array().unwrap().iter().map(|c| c["status"].as_str().unwrap()).collect();
+    assert_eq!(status, ["full", "aborted"]);
+    assert_eq!(v["joint_names"].as_array().unwrap().len(), 6);
+    // A bad file among them is reported before anything is planned.
+    let (c, _, e) = run_in(
+        &dir,
+        &["transfer", "knocking.ron", "--robot-name", "ur5e", "--config", "far.ron", "--config", "bad.ron"],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("bad.ron"), "{e}");
+    let (c, _, e) = run_in(&dir, &["transfer", "knocking.ron", "--config", "far.ron"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("--robot-name"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_urdf_arm_runs_the_same_path_as_a_shipped_one() {
+    let dir = scratch("urdf-arm");
+    skills(&dir);
+    let common = ["apply", "pushing.ron", "--config", "fixtures/configs/pushing.ron", "--format", "json"];
+    let grasp = ["--grasp", "0,0,0.15,1,0,0,0"];
+    let urdf = [
+        "--robot",
+        "models/robots/ur5e.urdf",
+        "--base",
+        "base_link",
+        "--tip",
+        "tool0",
+        "--base-pose",
+        "-0.45,0,0,0,0,0,1",
+    ];
+    let (c1, a, e) = run_in(&dir, &[&common[..], &urdf, &grasp].concat());
+    assert_eq!(c1, 0, "{e}");
+    let (c2, b, e) = run_in(&dir, &[&common[..], &["--robot-name", "ur5e"], &grasp].concat());
+    assert_eq!(c2, 0, "{e}");
+    let (a, b): (serde_json::Value, serde_json::Value) =
+        (serde_json::from_str(&a).unwrap(), serde_json::from_str(&b).unwrap());
+    // The same chain at the same base pose: the same joint trajectory (the name differs: the URDF's robot name).
+    assert_eq!(a["execution"]["trajectory"], b["execution"]["trajectory"]);
+    assert_eq!(a["execution"]["robot"], "ur5e");
+    // --robot without --base is a usage error (clap's exit code 2).
+    let (c, _, e) = run_in(&dir, &[&common[..], &["--robot", "models/robots/ur5e.urdf"]].concat());
+    assert_eq!(c, 2);
+    assert!(e.contains("--base"), "{e}");
+    // A bad URDF is named.
+    std::fs::write(dir.join("broken.urdf"), "<robot name=\"x\"><link name=\"a\"/>").unwrap();
+    let (c, _, e) =
+        run_in(&dir, &[&common[..], &["--robot", "broken.urdf", "--base", "a", "--tip", "b"], &grasp].concat());
+    assert_eq!(c, 2);
+    assert!(e.contains("broken.urdf"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn substitute_and_segment_errors() {
+    let dir = scratch("substitute-errors");
+    skills(&dir);
+    let (c, _, e) = run_in(
+        &dir,
+        &[
+            "substitute",
+            "--skill",
+            "pushing.ron",
+            "--tool",
+            "models/objects/rake.obj",
+            "--manipulandum",
+            "models/objects/dice.obj",
+        ],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("pushing.ron") && e.contains("geometry"), "{e}");
+    let (c, _, e) = run_in(
+        &dir,
+        &[
+            "substitute",
+            "--skill",
+            "knocking.ron",
+            "--tool",
+            "nothing.obj",
+            "--manipulandum",
+            "models/objects/dice.obj",
+        ],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("--tool") && e.contains("nothing.obj"), "{e}");
+    let (c, _, e) = run_in(
+        &dir,
+        &[
+            "substitute",
+            "--skill",
+            "knocking.ron",
+            "--tool",
+            "models/objects/mallet.obj",
+            "--manipulandum",
+            "models/objects/wood_block.obj",
+            "--segment",
+            "3",
+        ],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("--segment"), "{e}");
+
+    std::fs::write(dir.join("junk.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    let (c, _, e) = run_in(&dir, &["segment", "junk.obj", "--k", "2", "--lambda", "0.3", "-o", "junk.ply"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("junk.obj"), "{e}");
+    assert!(!dir.join("junk.ply").exists());
+    let (c, _, e) = run_in(&dir, &["segment", "models/objects/gavel.obj", "--k", "2", "--lambda", "1.5"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("--lambda"), "{e}");
+    let (c, _, e) = run_in(&dir, &["segment", "models/objects/gavel.obj"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("--sweep"), "{e}");
+    let (c, _, e) = run_in(&dir, &["segment", "models/objects/gavel.obj", "--sweep", "--k-range", "4,2"]);
+    assert_eq!(c, 2);
+    assert!(e.contains("--k-range"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn negative_numbers_read_as_values() {
+    let dir = scratch("negative");
+    let (c, out, e) = run_in(
+        &dir,
+        &[
+            "fk",
+            "--urdf",
+            "models/robots/ur5e.urdf",
+            "--base",
+            "base",
+            "--tip",
+            "tool0",
+            "--joints",
+            "-1.57,0,1.2,-0.5,-1.5,-3",
+        ],
+    );
+    assert_eq!(c, 0, "{e}");
+    assert_eq!(out.split_whitespace().count(), 7);
+    let (c, _, e) = run_in(
+        &dir,
+        &["fk", "--urdf", "models/robots/ur5e.urdf", "--base", "base", "--tip", "tool0", "--joints", "-1.57,zero,1.2"],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("--joints") && e.contains("item 2"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
