@@ -117,15 +117,10 @@ fn segment_stats(mesh: &TriangleMesh, seg: &Segmentation) -> Vec<(usize, f64)> {
     out
 }
 
-fn progress_bar(len: u64, message: &'static str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(len);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} ({elapsed})")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
-    pb.set_message(message);
-    pb
+fn bar_style() -> indicatif::ProgressStyle {
+    indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} ({elapsed})")
+        .expect("a valid template")
+        .progress_chars("=> ")
 }
 
 fn segment_cmd(args: &Args) -> Result<Outcome, Failure> {
@@ -149,19 +144,22 @@ fn segment_cmd(args: &Args) -> Result<Outcome, Failure> {
             return Err(bad("--k-range / --lambda-range: each range needs A <= B, and k starts at 1"));
         }
         let runs = ((k1 - k0 + 1) * (l1 - l0 + 1) as usize) as u64;
-        let spinner = indicatif::ProgressBar::new_spinner();
-        spinner.set_message(format!("shape diameter function of {} faces, then {runs} runs", mesh.faces().len()));
-        spinner.enable_steady_tick(std::time::Duration::from_millis(120));
-        let pb = progress_bar(runs, "segmentation sweep");
+        // One bar: a spinner while the SDF is computed, then the runs as they finish.
+        let pb = indicatif::ProgressBar::new_spinner();
+        pb.set_message(format!("shape diameter function of {} faces, then {runs} runs", mesh.faces().len()));
+        pb.enable_steady_tick(std::time::Duration::from_millis(120));
         let started = std::sync::atomic::AtomicBool::new(false);
-        let cb = |done: usize, _total: usize| {
+        let cb = |_done: usize, total: usize| {
             if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
-                spinner.finish_and_clear();
+                pb.disable_steady_tick();
+                pb.set_length(total as u64);
+                pb.set_message("segmentation sweep");
+                pb.set_style(bar_style());
             }
-            pb.set_position(done as u64);
+            // One call per finished run; runs finish out of order across threads, so count rather than set.
+            pb.inc(1);
         };
         let r: SweepResult = sweep(&mesh, &params, Some(&cb)).map_err(at)?;
-        spinner.finish_and_clear();
         pb.finish_and_clear();
         let chosen = &r.runs[r.chosen];
         let info = (r.histogram.clone(), chosen.k, chosen.lambda, r.runs.len());

@@ -19,8 +19,8 @@ use super::{Failure, Outcome, bad, finish};
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:
   tristar transfer knocking.ron --robot-name baxter_left_arm --config fixtures/configs/knocking.ron
-  tristar transfer pushing.ron --robot-name youbot_arm --config fixtures/configs/pushing.ron \\
-      --config fixtures/configs/pushing_far.ron --out-dir youbot/ --format json
+  tristar transfer pushing.ron --robot-name ur5e --config fixtures/configs/pushing.ron --out-dir ur5e/ --format json
+  tristar transfer cutting.ron --robot-name youbot_arm --config fixtures/configs/cutting.ron --grasp 0,0,0.12,0,0,0,1
   tristar transfer knocking.ron --robot my_arm.urdf --base base_link --tip flange --config fixtures/configs/knocking.ron
 
 Exit codes: 0 every configuration executes (in full or in part), 1 the arm aborts at least one (the reasons are
