@@ -146,6 +146,27 @@ fn apply_and_transfer_exit_codes() {
     );
     assert_eq!(c, 2);
     assert!(e.contains("bad.ron"), "{e}");
+    // A configuration the task cannot take (circles for knocking) is found before any trajectory is written.
+    let (c, _, e) = run_in(
+        &dir,
+        &[
+            "transfer",
+            "knocking.ron",
+            "--robot-name",
+            "ur5e",
+            "--config",
+            "fixtures/configs/knocking.ron",
+            "--config",
+            "fixtures/configs/stirring.ron",
+            "--out-dir",
+            "out",
+            "--range-step",
+            "30",
+        ],
+    );
+    assert_eq!(c, 2);
+    assert!(e.contains("stirring.ron") && e.contains("circles"), "{e}");
+    assert!(std::fs::read_dir(dir.join("out")).map(|d| d.count() == 0).unwrap_or(true), "no trajectory was written");
     let (c, _, e) = run_in(&dir, &["transfer", "knocking.ron", "--config", "far.ron"]);
     assert_eq!(c, 2);
     assert!(e.contains("--robot-name"), "{e}");

@@ -69,10 +69,16 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
             .progress_chars("=> "),
     );
     bar.set_message(arm.robot.name.clone());
+    // The skill is applied to every configuration and the grasps are found before anything is planned or
+    // written, so that bad input (a parameter the task does not take, a missing tool sidecar) leaves no files.
+    let mut prepared = Vec::with_capacity(configs.len());
     for (path, config) in &configs {
-        bar.inc(1);
         let cands = candidates(&skill, config, args.range_step, None, path)?;
         let t_ee_tool = grasp(&args.robot, &skill, &cands)?;
+        prepared.push((*path, cands, t_ee_tool));
+    }
+    for (path, cands, t_ee_tool) in prepared {
+        bar.inc(1);
         let trajectories: Vec<_> = cands.iter().map(|c| c.trajectory.clone()).collect();
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         match execute(&arm, &trajectories, &t_ee_tool) {
