@@ -13,7 +13,20 @@ use clap::{Parser, Subcommand};
 
 /// Learn tool-use skills from demonstrations and run them with new tools, objects and robots.
 #[derive(Debug, Parser)]
-#[command(name = "tristar", version, about)]
+#[command(
+    name = "tristar",
+    version,
+    about,
+    after_help = "From demonstrations to a robot trajectory (docs/tutorial.md):
+  tristar learn fixtures/demos/knocking -o knocking.ron --tool models/objects/gavel.obj --manipulandum models/objects/gavel_target.obj
+  tristar apply knocking.ron --config fixtures/configs/knocking.ron --robot-name ur5e -o knocking_ur5e.csv
+  tristar transfer knocking.ron --robot-name baxter_left_arm --config fixtures/configs/knocking.ron
+  tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj
+  tristar segment models/objects/mallet.obj --k 3 --lambda 0.3 -o mallet_segments.ply
+
+Exit codes: 0 success, 1 a valid request the robot cannot carry out (the reason is printed), 2 bad input (the
+message names the file, flag or line). `tristar COMMAND --help` has examples for each command."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -21,6 +34,16 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Learn a skill from a folder of demonstrations.
+    Learn(commands::learn::Args),
+    /// Apply a skill to a task configuration: candidate tool trajectories, and with an arm the joint trajectory.
+    Apply(commands::apply::Args),
+    /// Map a skill onto a substitute tool and manipulandum (three-step alignment).
+    Substitute(commands::substitute::Args),
+    /// Run a skill on a robot: which task configurations the arm executes, in full, in part or not at all.
+    Transfer(commands::transfer::Args),
+    /// Segment a mesh by its shape diameter function (one run, or the paper's sweep).
+    Segment(commands::segment::Args),
     /// Forward kinematics: the tip pose of a URDF chain at given joint values.
     Fk(commands::fk::Args),
     /// Inverse kinematics: joint solutions of a URDF chain for a tip pose.
@@ -30,6 +53,11 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let outcome = match &cli.command {
+        Command::Learn(a) => commands::learn::run(a),
+        Command::Apply(a) => commands::apply::run(a),
+        Command::Substitute(a) => commands::substitute::run(a),
+        Command::Transfer(a) => commands::transfer::run(a),
+        Command::Segment(a) => commands::segment::run(a),
         Command::Fk(a) => commands::fk::run(a),
         Command::Ik(a) => commands::ik::run(a),
     };
