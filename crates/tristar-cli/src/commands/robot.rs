@@ -162,7 +162,7 @@ pub fn grasp(args: &RobotArgs, skill: &Skill, candidates: &[Candidate]) -> Resul
         Pose::identity(),
         keyframes,
     );
-    Ok(tristar_sim::scenario::training_grasp(&tool, &[demo]))
+    Ok(tristar_sim::scenario::training_grasp(&tool, &[demo], &tristar_geom::Pose::identity()))
 }
 
 /// Plans the execution of `candidates` on `arm` (the paper's rules); an abort is [`Failure::NotExecutable`] with
