@@ -149,6 +149,19 @@ pub struct ThreeStepAlignment {
     pub score_points: usize,
     /// Step 2.
     pub local: LocalRegistration,
+    /// Manipulanda rest on the table in both the source's and the substitute's frames with this direction up
+    /// (in each object's own frame); when set, a manipulandum's mapping must keep it up within 45° (a bowl is not
+    /// aligned upside down, a drum not on its side). `None`: no constraint (the paper's purely geometric rule).
+    #[serde(default)]
+    pub manipulandum_up: Option<Vector3<f64>>,
+    /// When both objects have an [`AlignmentObject::anchor`], a mapping must bring the substitute's within this
+    /// share of the source's box diagonal of the source's anchor. Default 0.25.
+    #[serde(default = "default_anchor_share")]
+    pub anchor_share: f64,
+}
+
+fn default_anchor_share() -> f64 {
+    0.25
 }
 
 impl Default for ThreeStepAlignment {
@@ -159,6 +172,8 @@ impl Default for ThreeStepAlignment {
             action_part_share: 0.8,
             score_points: 500,
             local: LocalRegistration::default(),
+            manipulandum_up: None,
+            anchor_share: default_anchor_share(),
         }
     }
 }
@@ -171,17 +186,26 @@ pub struct AlignmentObject<'a> {
     pub points: &'a [Point3<f64>],
     /// A segment label per point.
     pub segments: Option<&'a [usize]>,
+    /// A point known to correspond between source and substitute, in the object's frame: for tools, where the
+    /// gripper holds it (both tools are grasped by their handles). When both objects have one, orientations that
+    /// put the substitute's anchor far from the source's are not considered (see [`ThreeStepAlignment`]).
+    pub anchor: Option<Point3<f64>>,
 }
 
 impl<'a> AlignmentObject<'a> {
     /// An object without segments.
     pub fn new(points: &'a [Point3<f64>]) -> Self {
-        Self { points, segments: None }
+        Self { points, segments: None, anchor: None }
     }
 
     /// An object with a segment label per point.
     pub fn with_segments(points: &'a [Point3<f64>], segments: &'a [usize]) -> Self {
-        Self { points, segments: Some(segments) }
+        Self { points, segments: Some(segments), anchor: None }
+    }
+
+    /// The same object with a known corresponding point (a tool's grasp point).
+    pub fn with_anchor(self, anchor: Point3<f64>) -> Self {
+        Self { anchor: Some(anchor), ..self }
     }
 
     fn check(&self, object: &'static str) -> Result<(), AlignmentError> {
@@ -345,6 +369,10 @@ impl ThreeStepAlignment {
     }
 
     /// The substitute points within `contact_distance` of a source contact point, with the substitute mapped.
+    /// The substitute points (among `candidates`) near the source's contact area under a mapping: each source
+    /// contact point's nearest within `contact_distance`, and every candidate within it of the area. When that
+    /// gives no more than `min_contact_points` (a substitute whose part is thinner than the source's, mapped by
+    /// its box), the distance doubles, up to 8 times `contact_distance`, before the area counts as missing.
     fn contact_area(
         &self,
         source_contact: &[Point3<f64>],
@@ -353,21 +381,22 @@ impl ThreeStepAlignment {
     ) -> Result<Vec<usize>, AlignmentError> {
         let pts: Vec<Point3<f64>> = candidates.iter().map(|&i| mapped[i]).collect();
         let tree = KdTree::new(&pts)?;
-        let mut out: Vec<usize> = source_contact
-            .iter()
-            .filter_map(|p| tree.nearest_within(p, self.contact_distance).map(|n| candidates[n.index]))
-            .collect();
-        // Also every substitute point near the source area, so that a denser substitute gives a full area.
         let src_tree = KdTree::new(source_contact)?;
-        out.extend(
-            candidates
+        let mut distance = self.contact_distance;
+        loop {
+            let mut out: Vec<usize> = source_contact
                 .iter()
-                .copied()
-                .filter(|&i| src_tree.nearest_within(&mapped[i], self.contact_distance).is_some()),
-        );
-        out.sort_unstable();
-        out.dedup();
-        Ok(out)
+                .filter_map(|p| tree.nearest_within(p, distance).map(|n| candidates[n.index]))
+                .collect();
+            // Also every substitute point near the source area, so that a denser substitute gives a full area.
+            out.extend(candidates.iter().copied().filter(|&i| src_tree.nearest_within(&mapped[i], distance).is_some()));
+            out.sort_unstable();
+            out.dedup();
+            if out.len() > self.min_contact_points || distance >= 8.0 * self.contact_distance {
+                return Ok(out);
+            }
+            distance *= 2.0;
+        }
     }
 
     /// The action part: the segment holding most of `contact` if it holds `action_part_share` of it, else the
@@ -420,12 +449,38 @@ impl ThreeStepAlignment {
         Isometry3::from_parts(Translation3::from(c_src.coords - r * c_sub.coords), r)
     }
 
-    /// Step 1: the 24 box orientations with per-axis scaling.
+    /// Whether a mapping keeps the priors: a manipulandum upright ([`Self::manipulandum_up`]), the anchors
+    /// together ([`AlignmentObject::anchor`]). `diagonal` is the source box's diagonal.
+    fn admissible(
+        &self,
+        mapping: &ScaledMapping,
+        source: &AlignmentObject,
+        substitute: &AlignmentObject,
+        role: ObjectRole,
+        diagonal: f64,
+    ) -> bool {
+        if role == ObjectRole::Manipulandum
+            && let Some(up) = self.manipulandum_up.and_then(|u| u.try_normalize(1e-12))
+            && (mapping.rotation() * up).dot(&up) < std::f64::consts::FRAC_1_SQRT_2
+        {
+            return false;
+        }
+        if let (Some(a_src), Some(a_sub)) = (source.anchor, substitute.anchor)
+            && (mapping.apply(&a_sub) - a_src).norm() > self.anchor_share * diagonal
+        {
+            return false;
+        }
+        true
+    }
+
+    /// Step 1: the 24 box orientations with per-axis scaling; the best admissible one, or the best of all when
+    /// none is admissible.
     fn global_step(
         &self,
         source: &AlignmentObject,
         source_contact: &[Point3<f64>],
         substitute: &AlignmentObject,
+        role: ObjectRole,
     ) -> Result<GlobalStep, AlignmentError> {
         let obb_src = fast_obb(source.points)?;
         let obb_sub = fast_obb(substitute.points)?;
@@ -433,7 +488,8 @@ impl ThreeStepAlignment {
         let sub_sub = stride_subset(substitute.points, self.score_points);
         let src_tree_sub = KdTree::new(&src_sub)?;
         let h_src = obb_src.half_extents;
-        let mut best: Option<(f64, ScaledMapping)> = None;
+        let diagonal = 2.0 * h_src.norm();
+        let mut best: Option<(bool, f64, ScaledMapping)> = None;
         for r in proper_axis_orderings() {
             // The substitute's box re-labelled by r: its axis j is the old axis that r maps onto j.
             let t_sub_box = obb_sub.t_world_box
@@ -444,11 +500,12 @@ impl ThreeStepAlignment {
             let mapped: Vec<Point3<f64>> = sub_sub.iter().map(|p| mapping.apply(p)).collect();
             let tree = KdTree::new(&mapped)?;
             let score = 0.5 * (mean_nn(&mapped, &src_tree_sub) + mean_nn(&src_sub, &tree));
-            if best.as_ref().is_none_or(|(s, _)| score < *s) {
-                best = Some((score, mapping));
+            let ok = self.admissible(&mapping, source, substitute, role, diagonal);
+            if best.as_ref().is_none_or(|(b_ok, s, _)| (ok && !b_ok) || (ok == *b_ok && score < *s)) {
+                best = Some((ok, score, mapping));
             }
         }
-        let (score, mapping) = best.expect("24 orientations were scored");
+        let (_, score, mapping) = best.expect("24 orientations were scored");
         let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping.apply(p)).collect();
         let _ = source_contact;
         Ok((mapping, score, mapped, obb_src, obb_sub))
@@ -517,7 +574,7 @@ impl ThreeStepAlignment {
         let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
 
         // Step 1.
-        let (mapping1, score1, mapped1, obb_src, obb_sub) = self.global_step(source, &src_contact, substitute)?;
+        let (mapping1, score1, mapped1, obb_src, obb_sub) = self.global_step(source, &src_contact, substitute, role)?;
         let contact1 = self.contact_area(&src_contact, &mapped1, &all_sub)?;
         let similarity1 = self.similarity(&src_contact, &mapped1, &contact1);
         let global = AlignmentCandidate {
@@ -539,6 +596,12 @@ impl ThreeStepAlignment {
         let local = self
             .local_step(source, &source_action_part, substitute, &substitute_action_part, (&obb_src, &obb_sub))
             .and_then(|(mapping2, score2)| {
+                if !self.admissible(&mapping2, source, substitute, role, 2.0 * obb_src.half_extents.norm()) {
+                    return Err(AlignmentError::InvalidParameter {
+                        name: "local registration",
+                        expected: "a mapping that keeps the manipulandum upright and the anchors together",
+                    });
+                }
                 let mapped2: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping2.apply(p)).collect();
                 let contact2 = self.contact_area(&src_contact, &mapped2, &substitute_action_part)?;
                 let similarity2 = self.similarity(&src_contact, &mapped2, &contact2);

@@ -176,6 +176,9 @@ pub struct SubstituteObjects<'a> {
     pub manipulandum: AlignmentObject<'a>,
     /// A segment label per point of the skill's `geometry.tool_points`.
     pub source_tool_segments: Option<&'a [usize]>,
+    /// Where the source tool is grasped, in its frame (see [`AlignmentObject::anchor`]); used with the
+    /// substitute tool's anchor.
+    pub source_tool_anchor: Option<Point3<f64>>,
 }
 
 /// A planned substitution and the alignments it came from.
@@ -219,7 +222,11 @@ pub fn plan_substitution(
     params: &ThreeStepAlignment,
 ) -> Result<SubstitutionPlan, SubstituteError> {
     let (g, a) = source_geometry(skill)?;
-    let source_tool = AlignmentObject { points: &g.tool_points, segments: objects.source_tool_segments };
+    let source_tool = AlignmentObject {
+        points: &g.tool_points,
+        segments: objects.source_tool_segments,
+        anchor: objects.source_tool_anchor,
+    };
     let tool = params
         .align(&source_tool, &a.tool, &objects.tool, ObjectRole::Tool)
         .map_err(|source| SubstituteError::Alignment { object: "tool", source })?;

@@ -238,6 +238,7 @@ fn plan_and_baseline_on_hammers() {
         tool: AlignmentObject::new(&sub_tool),
         manipulandum: AlignmentObject::new(&sub_man),
         source_tool_segments: None,
+        source_tool_anchor: None,
     };
     let plan = plan_substitution(&skill, &objects, &ThreeStepAlignment::default()).unwrap();
     let (er, _) = pose_error(
@@ -294,4 +295,44 @@ fn the_gavel_maps_onto_the_mallet_and_the_toy_hammer() {
         );
         assert!(n.x > (5f64).to_radians().cos(), "{name}: {}", n.x);
     }
+}
+
+#[test]
+fn a_manipulandum_stays_upright_and_a_tool_keeps_its_handle_in_hand() {
+    // A flat box whose top is the contact area, and a tall box as its substitute: with per-axis scaling every box
+    // orientation fits a box equally well, so only the upright prior keeps the contact on the substitute's top.
+    let flat = sampling::sample_poisson_disk(&shapes::box_mesh(&Vector3::new(0.1, 0.08, 0.04)).unwrap(), 2000, 3)
+        .unwrap()
+        .points()
+        .to_vec();
+    let tall = sampling::sample_poisson_disk(&shapes::box_mesh(&Vector3::new(0.05, 0.06, 0.12)).unwrap(), 2000, 4)
+        .unwrap()
+        .points()
+        .to_vec();
+    let top: Vec<usize> = (0..flat.len()).filter(|&i| flat[i].z > 0.0199).collect();
+    let upright = ThreeStepAlignment { manipulandum_up: Some(Vector3::z()), ..ThreeStepAlignment::default() };
+    let r = upright
+        .align(&AlignmentObject::new(&flat), &top, &AlignmentObject::new(&tall), ObjectRole::Manipulandum)
+        .unwrap();
+    let c = centroid(&tall, &r.contact);
+    assert!(c.z > 0.055 && c.x.abs() < 0.01 && c.y.abs() < 0.01, "contact centroid {c}");
+    assert!((r.t_src_sub.rotation * Vector3::z()).z > 0.7);
+
+    // The hammer and a copy: the anchor (the handle's end, where the gripper holds it) rules out the orientations
+    // that would put the substitute's handle where the source's head is.
+    let src = hammer_points(2000, 8);
+    let face = striking_face(&src);
+    let handle = Point3::new(0.0, 0.0, src.iter().map(|p| p.z).fold(f64::INFINITY, f64::min) + 0.02);
+    let flipped = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_euler_angles(PI, 0.0, 0.0));
+    let sub: Vec<Point3<f64>> = hammer_points(2000, 9).iter().map(|p| flipped * p).collect();
+    let r = ThreeStepAlignment::default()
+        .align(
+            &AlignmentObject::new(&src).with_anchor(handle),
+            &face,
+            &AlignmentObject::new(&sub).with_anchor(flipped * handle),
+            ObjectRole::Tool,
+        )
+        .unwrap();
+    let mapped_handle = r.t_src_sub * (flipped * handle);
+    assert!((mapped_handle - handle).norm() < 0.05, "the substitute's handle lands at {mapped_handle}");
 }

@@ -183,9 +183,10 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
         }
     };
     let objects = SubstituteObjects {
-        tool: AlignmentObject { points: &tool_points, segments: tool_labels.as_deref() },
+        tool: AlignmentObject { points: &tool_points, segments: tool_labels.as_deref(), anchor: None },
         manipulandum: AlignmentObject::new(&man_points),
         source_tool_segments: source_labels.as_deref(),
+        source_tool_anchor: None,
     };
     let plan = plan_substitution(&skill, &objects, &ThreeStepAlignment::default())
         .map_err(|e| Failure::NotExecutable(format!("{}: {e}", args.tool.display())))?;

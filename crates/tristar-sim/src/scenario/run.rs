@@ -75,12 +75,19 @@ impl<'a> TaskRun<'a> {
         }
         let tool_points = sample(&tool, 21)?;
         let man_points = sample(&manipulandum, 22)?;
+        // The robot knows where it holds each tool (at its handle) and that the manipulanda rest upright on the
+        // table: the alignment uses both (see ThreeStepAlignment::manipulandum_up, AlignmentObject::anchor).
+        let handle = |o: &SceneObject| o.spec.feature("handle").map(|f| f.point);
+        let mut tool_object = AlignmentObject::new(&tool_points);
+        tool_object.anchor = handle(&tool);
         let objects = SubstituteObjects {
-            tool: AlignmentObject::new(&tool_points),
+            tool: tool_object,
             manipulandum: AlignmentObject::new(&man_points),
             source_tool_segments: None,
+            source_tool_anchor: handle(&setup.tool),
         };
-        let plan = plan_substitution(&setup.skill, &objects, &ThreeStepAlignment::default())
+        let params = ThreeStepAlignment { manipulandum_up: Some(Vector3::z()), ..ThreeStepAlignment::default() };
+        let plan = plan_substitution(&setup.skill, &objects, &params)
             .map_err(|source| ScenarioError::Substitute { task, source })?;
         let training_grasp = training_grasp(&tool, &setup.demonstrations, &plan.substitution.t_srctool_subtool);
         Ok(Self {
