@@ -8,8 +8,9 @@
 //!
 //! Figures:
 //! - `contact_error_mm`: distance from the contact point on the manipulandum to its `target` feature;
-//! - `strike_face_error_mm`: distance from the contact point on the tool to its `strike_face` feature (the knock
-//!   must land with the tool's contact area, not with its handle);
+//! - `strike_face_error_mm`: distance from the contact point on the tool to its `strike_face` feature, or to its
+//!   `strike_face_back` when it has one and that is nearer (a head symmetric end for end strikes with either end);
+//!   the knock must land with the tool's contact area, not with its handle;
 //! - `strike_direction_error_deg`: angle between the motion of the tool's contact point over the last
 //!   [`APPROACH_WINDOW`] before the contact and the target's inward normal (the reversed `target` direction);
 //! - `contact`: 1 when the tool touched the manipulandum at all; when it did not, the three errors are left out and
@@ -48,6 +49,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
         return Err(super::wrong_target(task, "Knock", trial.target));
     }
     let face = FeatureRef::get(task, trial.tool, "strike_face")?;
+    let back = trial.tool.spec.feature("strike_face_back").map(|f| f.point);
     let target = FeatureRef::get(task, trial.manipulandum, "target")?;
     let target_normal = target.direction()?;
     let mesh_err = |object: &str| {
@@ -86,7 +88,10 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
         let contact_man = man.mesh().closest_point(&on_man).point;
         let contact_tool_local = tool.mesh().closest_point(&(t_tool_man * on_tool)).point;
         let contact_error = (contact_man - target.point()).norm();
-        let face_error = (contact_tool_local - face.point()).norm();
+        let face_error = back
+            .iter()
+            .map(|b| (contact_tool_local - b).norm())
+            .fold((contact_tool_local - face.point()).norm(), f64::min);
         // Motion of the tool's contact point before the contact, in the world.
         let here = t_world_tool * contact_tool_local;
         let mut motion = Vector3::zeros();

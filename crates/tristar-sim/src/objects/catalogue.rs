@@ -238,8 +238,10 @@ fn model(
 fn hammer(handle_r: f64, handle_len: f64, head: Solid, head_half_x: f64, head_r: f64) -> (Solid, Vec<Feature>) {
     let zc = handle_len + head_r * 0.9;
     let solid = Solid::Union(vec![rod(handle_r, 0.0, handle_len + 0.5 * head_r), at(head, 0.0, 0.0, zc)]);
+    // The head is symmetric end for end, so both of its ends are striking faces.
     let features = vec![
         feature("strike_face", [head_half_x, 0.0, zc], Some([1.0, 0.0, 0.0])),
+        feature("strike_face_back", [-head_half_x, 0.0, zc], Some([-1.0, 0.0, 0.0])),
         feature("handle", [0.0, 0.0, 0.4 * handle_len], Some([0.0, 0.0, 1.0])),
     ];
     (solid, features)
