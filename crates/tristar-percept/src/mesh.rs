@@ -203,10 +203,18 @@ impl TriangleMesh {
         self.shape.contains_local_point(pv(p))
     }
 
+    /// [`Self::closest_point`] and [`Self::contains`] from one projection (the inside test reads the oriented
+    /// pseudo-normal at the closest point, as `contains` does), at the cost of one query instead of two.
+    pub fn closest_point_and_inside(&self, p: &Point3<f64>) -> (ClosestPoint, bool) {
+        let (proj, (face, _)) = self.shape.project_local_point_and_get_location(pv(p), false);
+        let point = np(proj.point);
+        (ClosestPoint { point, face: face as usize, distance: (point - p).norm() }, proj.is_inside)
+    }
+
     /// Signed distance: negative inside, positive outside, m.
     pub fn signed_distance(&self, p: &Point3<f64>) -> f64 {
-        let d = self.closest_point(p).distance;
-        if self.contains(p) { -d } else { d }
+        let (cp, inside) = self.closest_point_and_inside(p);
+        if inside { -cp.distance } else { cp.distance }
     }
 
     /// The first hit of the ray `origin + t * direction` (direction need not be unit; `distance` is in metres
@@ -266,6 +274,29 @@ mod tests {
         assert!(!m.contains(&Point3::new(0.6, 0.0, 0.0)));
         assert_relative_eq!(m.signed_distance(&Point3::new(0.0, 0.0, 0.3)), -0.2, epsilon = 1e-12);
         assert_relative_eq!(m.signed_distance(&Point3::new(0.0, 0.0, 0.7)), 0.2, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn one_projection_agrees_with_closest_point_and_contains() {
+        // On the hammer (concave corners, edges and vertices as closest features) over a grid around it.
+        let m = crate::shapes::hammer_mesh().unwrap();
+        let (lo, hi) = m.bounds();
+        let mut inside = 0;
+        for i in 0..12 {
+            for j in 0..12 {
+                for k in 0..12 {
+                    let t = Vector3::new(i as f64, j as f64, k as f64) / 11.0;
+                    let p = Point3::from(
+                        lo.coords - Vector3::repeat(0.01) + (hi - lo + Vector3::repeat(0.02)).component_mul(&t),
+                    );
+                    let (cp, is_in) = m.closest_point_and_inside(&p);
+                    assert_eq!(is_in, m.contains(&p), "at {p}");
+                    assert_relative_eq!(cp.distance, m.closest_point(&p).distance, epsilon = 1e-12);
+                    inside += usize::from(is_in);
+                }
+            }
+        }
+        assert!(inside > 10, "the grid reaches inside the hammer ({inside} points)");
     }
 
     #[test]

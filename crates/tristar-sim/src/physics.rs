@@ -67,6 +67,8 @@ pub struct Body<'a> {
     centre: Point3<f64>,
     radius: f64,
     grid: RefCell<HashMap<[i64; 3], f64>>,
+    /// The samples, for the region queries of [`touches`].
+    tree: std::sync::Arc<tristar_percept::kdtree::KdTree>,
 }
 
 impl<'a> Body<'a> {
@@ -88,7 +90,8 @@ impl<'a> Body<'a> {
         let (lo, hi) = mesh.bounds();
         let centre = nalgebra::center(&lo, &hi);
         let radius = 0.5 * (hi - lo).norm();
-        Ok(Self { mesh, samples, lo, hi, centre, radius, grid: RefCell::new(HashMap::new()) })
+        let tree = std::sync::Arc::new(tristar_percept::kdtree::KdTree::new(&samples)?);
+        Ok(Self { mesh, samples, lo, hi, centre, radius, grid: RefCell::new(HashMap::new()), tree })
     }
 
     /// Whether `p` (body frame) is certainly outside the body and further than `margin` from it, by the grid.
@@ -139,21 +142,25 @@ pub struct Touch {
 }
 
 /// The samples of `a`, posed in `b`'s frame by `t_b_a`, that are inside `b` or within `margin` (m) of its surface,
-/// in sample order.
+/// in the (deterministic) order of a region query of `a`'s samples.
 pub fn touches(a: &Body, b: &Body, t_b_a: &Pose, margin: f64) -> Vec<Touch> {
     let (ca, ra) = a.bounding_sphere();
     let (cb, rb) = b.bounding_sphere();
     if ((t_b_a * ca) - cb).norm() > ra + rb + margin {
         return Vec::new();
     }
+    // Only `a`'s samples that can lie in `b`'s box grown by `margin`: those within the box's circumscribed
+    // sphere, grown by the margin's diagonal (a region query instead of a pass over every sample; same result).
+    let mut near = Vec::new();
+    a.tree.within_unsorted_into(&(t_b_a.inverse() * cb), rb + margin * 3f64.sqrt(), &mut near);
     let mut out = Vec::new();
-    for (i, s) in a.samples.iter().enumerate() {
+    for i in near {
+        let s = &a.samples[i];
         let p = t_b_a * s;
         if !b.near_box(&p, margin) || b.certainly_beyond(&p, margin) {
             continue;
         }
-        let cp = b.mesh.closest_point(&p);
-        let inside = b.mesh.contains(&p);
+        let (cp, inside) = b.mesh.closest_point_and_inside(&p);
         if !inside && cp.distance > margin {
             continue;
         }
