@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation, Ray, RayCast};
-use parry3d_f64::shape::{FeatureId, TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
 
 use crate::cloud::{PointCloud, check_finite_points};
@@ -217,10 +217,9 @@ impl TriangleMesh {
         let ray = Ray::new(pv(origin), PVec::new(d.x, d.y, d.z));
         let hit = self.shape.cast_local_ray_and_get_normal(&ray, max_distance, false)?;
         let n = Vector3::new(hit.normal.x, hit.normal.y, hit.normal.z);
-        let face = match hit.feature {
-            FeatureId::Face(f) => Some(f as usize % self.faces.len()),
-            _ => None,
-        };
+        // The triangle's index is the hit's sub-shape; its `feature` is the triangle's own (front or back side).
+        let face = (hit.subshape as usize) < self.faces.len();
+        let face = face.then_some(hit.subshape as usize);
         Some(RayHit { distance: hit.time_of_impact, point: origin + d * hit.time_of_impact, normal: n, face })
     }
 

@@ -44,7 +44,9 @@ use serde::{Deserialize, Serialize};
 
 pub use gmm::{Gmm, GmmParams, fit_gmm};
 pub use graph::{FaceEdge, FaceGraph};
-pub use sdf::{SdfParams, SdfValues, log_normalize, sdf_values};
+pub use sdf::{
+    SdfComparison, SdfParams, SdfValues, compare_sdf, log_normalize, read_sdf_values, sdf_values, write_sdf_values,
+};
 
 use crate::error::{PerceptError, Result};
 use crate::mesh::TriangleMesh;
