@@ -38,6 +38,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         s = Some(r);
     }
     let s = s.expect("three runs");
+    pool.install(|| {
+        let t = std::time::Instant::now();
+        let g = FaceGraph::new(&mesh);
+        let tg = t.elapsed().as_secs_f64() * 1e3;
+        let t = std::time::Instant::now();
+        let _ = sdf_values(&mesh, &g, &SdfParams { smooth: false, ..SdfParams::default() });
+        let tr = t.elapsed().as_secs_f64() * 1e3;
+        println!("  graph {tg:.1} ms, rays {tr:.1} ms");
+    });
     println!(
         "{}: {} faces, SDF {best:.1} ms (graph included, {} threads), range {:.3}–{:.3} mm",
         pos[0],

@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation, Ray, RayCast};
-use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{CompositeShapeRef, TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
 
 use crate::cloud::{PointCloud, check_finite_points};
@@ -221,6 +221,14 @@ impl TriangleMesh {
         let face = (hit.subshape as usize) < self.faces.len();
         let face = face.then_some(hit.subshape as usize);
         Some(RayHit { distance: hit.time_of_impact, point: origin + d * hit.time_of_impact, normal: n, face })
+    }
+
+    /// The first face the ray `origin + t * direction` (`direction` unit) meets with `t <= max_distance`, front or
+    /// back, and its `t`: the cheaper query for many rays (no normal, no hit point).
+    pub fn first_hit(&self, origin: &Point3<f64>, direction: &Vector3<f64>, max_distance: f64) -> Option<(usize, f64)> {
+        let ray = Ray::new(pv(origin), PVec::new(direction.x, direction.y, direction.z));
+        let (face, t) = CompositeShapeRef(&self.shape).cast_local_ray(&ray, max_distance, false)?;
+        Some((face as usize, t))
     }
 
     /// Axis-aligned bounds `(min, max)` of the vertices.

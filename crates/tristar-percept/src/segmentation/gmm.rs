@@ -91,9 +91,9 @@ fn kmeanspp(x: &[f64], k: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
     centres
 }
 
-fn em(x: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
+fn em(x: &[f64], wx: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
     let k = means.len();
-    let n = x.len() as f64;
+    let n: f64 = wx.iter().sum();
     // Start: hard assignment to the nearest centre.
     let mut resp = vec![0.0; x.len() * k];
     for (i, v) in x.iter().enumerate() {
@@ -107,16 +107,17 @@ fn em(x: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
     for it in 0..=params.max_iterations {
         // M step.
         for c in 0..k {
-            let nc: f64 = (0..x.len()).map(|i| resp[i * k + c]).sum();
+            let nc: f64 = (0..x.len()).map(|i| wx[i] * resp[i * k + c]).sum();
             if nc < 1e-12 {
                 weights[c] = 1e-12;
                 vars[c] = 1.0;
                 continue;
             }
             weights[c] = nc / n;
-            means[c] = (0..x.len()).map(|i| resp[i * k + c] * x[i]).sum::<f64>() / nc;
+            means[c] = (0..x.len()).map(|i| wx[i] * resp[i * k + c] * x[i]).sum::<f64>() / nc;
             vars[c] =
-                ((0..x.len()).map(|i| resp[i * k + c] * (x[i] - means[c]).powi(2)).sum::<f64>() / nc).max(VAR_FLOOR);
+                ((0..x.len()).map(|i| wx[i] * resp[i * k + c] * (x[i] - means[c]).powi(2)).sum::<f64>() / nc)
+                    .max(VAR_FLOOR);
         }
         if it == params.max_iterations {
             break;
@@ -134,9 +135,9 @@ fn em(x: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
                 for c in 0..k {
                     resp[i * k + c] /= s;
                 }
-                ll += s.ln();
+                ll += wx[i] * s.ln();
             } else {
-                ll += -745.0;
+                ll += -745.0 * wx[i];
             }
         }
         ll /= n;
@@ -155,6 +156,29 @@ fn em(x: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
     }
 }
 
+/// Bins of the EM: the values' range cut into this many equal bins.
+const BINS: usize = 4096;
+
+/// The values gathered into [`BINS`] bins over their range: each non-empty bin as (mean of its values, count). EM
+/// on these weighted bin means costs per bin, not per value (20,992 faces → at most 4,096 bins); the bins are
+/// 1/4096 of the range wide, far below any component's spread, so the fit is that of the values. Fewer values than
+/// bins are used as they are.
+fn bins(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    if x.len() <= BINS || hi <= lo {
+        return (x.to_vec(), vec![1.0; x.len()]);
+    }
+    let mut sum = vec![0.0; BINS];
+    let mut count = vec![0.0; BINS];
+    for &v in x {
+        let b = (((v - lo) / (hi - lo)) * BINS as f64) as usize;
+        let b = b.min(BINS - 1);
+        sum[b] += v;
+        count[b] += 1.0;
+    }
+    (0..BINS).filter(|&b| count[b] > 0.0).map(|b| (sum[b] / count[b], count[b])).unzip()
+}
+
 /// Fits a `k`-component mixture to the values. Same values and seed, same fit.
 pub fn fit_gmm(x: &[f64], k: usize, params: &GmmParams) -> Result<Gmm> {
     if k == 0 || params.starts == 0 {
@@ -166,10 +190,11 @@ pub fn fit_gmm(x: &[f64], k: usize, params: &GmmParams) -> Result<Gmm> {
     if x.iter().any(|v| !v.is_finite()) {
         return Err(PerceptError::InvalidParameter { name: "values", message: "a non-finite value".into() });
     }
+    let (bx, bw) = bins(x);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let mut best: Option<Gmm> = None;
     for _ in 0..params.starts {
-        let g = em(x, kmeanspp(x, k, &mut rng), params);
+        let g = em(&bx, &bw, kmeanspp(x, k, &mut rng), params);
         if best.as_ref().is_none_or(|b| g.log_likelihood > b.log_likelihood) {
             best = Some(g);
         }

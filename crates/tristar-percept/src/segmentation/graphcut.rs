@@ -1,7 +1,10 @@
-//! Minimum cuts: a max-flow of our own (Dinic's blocking flows on a residual graph) and alpha-expansion
+//! Minimum cuts: Dinic's max-flow (kept as the reference the Boykov–Kolmogorov one in [`super::bk`] is tested
+//! against) and alpha-expansion on the Boykov–Kolmogorov max-flow
 //! (Boykov, Veksler, Zabih 2001) for a Potts energy over the face graph, as CGAL's segmentation minimises.
 
 use std::collections::VecDeque;
+
+use super::bk::BkGraph;
 
 /// A flow network with residual capacities (Dinic's algorithm).
 pub struct FlowGraph {
@@ -150,58 +153,56 @@ impl Potts<'_> {
         d + p
     }
 
-    /// Alpha-expansion from `labels`: every label in turn may expand over any set of nodes (one minimum cut),
-    /// until a full cycle lowers the energy by no more than a relative 1e-9 (or 10 cycles). With two labels one
-    /// expansion is exact.
+    /// Alpha-expansion from `labels`: every label in turn may expand over any set of nodes (one minimum cut on
+    /// the Boykov–Kolmogorov max-flow), until no label's expansion lowers the energy (or 10 rounds). With two labels
+    /// one expansion is exact.
     pub fn alpha_expansion(&self, mut labels: Vec<usize>) -> Vec<usize> {
         let n = labels.len();
         let mut energy = self.energy(&labels);
-        for _cycle in 0..10 {
-            let start = energy;
-            for alpha in 0..self.k {
-                let (s, t) = (n, n + 1);
-                let mut g = FlowGraph::new(n + 2);
-                let mut a0 = vec![0.0; n];
-                let mut a1 = vec![0.0; n];
-                for i in 0..n {
-                    a0[i] = self.data[i * self.k + labels[i]];
-                    a1[i] = self.data[i * self.k + alpha];
-                }
-                for &(i, j, w) in self.links {
-                    let (fi, fj) = (labels[i], labels[j]);
-                    let e00 = if fi != fj { w } else { 0.0 };
-                    let e01 = if fi != alpha { w } else { 0.0 };
-                    let e10 = if alpha != fj { w } else { 0.0 };
-                    // E = e00 + (e10 - e00) x_i + (0 - e10) x_j + (e01 + e10 - e00) (1 - x_i) x_j
-                    a1[i] += e10 - e00;
-                    a0[i] += 0.0;
-                    a1[j] -= e10;
-                    let c = e01 + e10 - e00;
-                    if c > 0.0 {
-                        g.add_edge(i, j, c, 0.0);
-                    }
-                }
-                for i in 0..n {
-                    let m = a0[i].min(a1[i]);
-                    // x_i = 1 (take alpha) puts i on the sink side and cuts s → i; x_i = 0 cuts i → t.
-                    if a1[i] - m > 0.0 {
-                        g.add_edge(s, i, a1[i] - m, 0.0);
-                    }
-                    if a0[i] - m > 0.0 {
-                        g.add_edge(i, t, a0[i] - m, 0.0);
-                    }
-                }
-                g.max_flow(s, t);
-                let side = g.source_side(s);
-                let proposal: Vec<usize> = (0..n).map(|i| if side[i] { labels[i] } else { alpha }).collect();
-                let e = self.energy(&proposal);
-                if e < energy - 1e-12 * energy.abs() {
-                    labels = proposal;
-                    energy = e;
+        let mut g = BkGraph::new(n);
+        let mut a0 = vec![0.0; n];
+        let mut a1 = vec![0.0; n];
+        // Labels are tried in turn, 0, 1, ..., k − 1, 0, ...; the search stops after k attempts in a row that did
+        // not lower the energy (each of them would fail again: its labels have not changed since), or after 10
+        // rounds.
+        let mut failures = 0;
+        for attempt in 0..10 * self.k {
+            if failures >= self.k {
+                break;
+            }
+            let alpha = attempt % self.k;
+            g.reset(n);
+            for i in 0..n {
+                a0[i] = self.data[i * self.k + labels[i]];
+                a1[i] = self.data[i * self.k + alpha];
+            }
+            for &(i, j, w) in self.links {
+                let (fi, fj) = (labels[i], labels[j]);
+                let e00 = if fi != fj { w } else { 0.0 };
+                let e01 = if fi != alpha { w } else { 0.0 };
+                let e10 = if alpha != fj { w } else { 0.0 };
+                // E = e00 + (e10 - e00) x_i + (0 - e10) x_j + (e01 + e10 - e00) (1 - x_i) x_j
+                a1[i] += e10 - e00;
+                a1[j] -= e10;
+                let c = e01 + e10 - e00;
+                if c > 0.0 {
+                    g.add_edge(i, j, c, 0.0);
                 }
             }
-            if energy >= start - 1e-9 * start.abs() {
-                break;
+            for i in 0..n {
+                let m = a0[i].min(a1[i]);
+                // x_i = 1 (take alpha) puts i on the sink side and cuts s → i; x_i = 0 cuts i → t.
+                g.add_tweights(i, a1[i] - m, a0[i] - m);
+            }
+            g.max_flow();
+            let proposal: Vec<usize> = (0..n).map(|i| if g.is_source(i) { labels[i] } else { alpha }).collect();
+            let e = self.energy(&proposal);
+            if e < energy - 1e-12 * energy.abs() {
+                labels = proposal;
+                energy = e;
+                failures = 0;
+            } else {
+                failures += 1;
             }
         }
         labels

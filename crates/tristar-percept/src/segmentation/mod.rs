@@ -25,11 +25,11 @@
 //! # Ok::<(), tristar_percept::PerceptError>(())
 //! ```
 //!
-//! Energy of the cut (CGAL's form): a face's cost for a cluster is −ln of its posterior probability; an edge
-//! between two faces of different labels costs λ · w, w = −ln(max(φ/π, 10⁻⁵)) · ℓ/ℓ̄ for the angle φ between
-//! the face normals (convex edges count φ × 0.08, so cuts run along concave creases) and edge length ℓ over the
-//! mean ℓ̄.
+//! Energy of the cut (CGAL 5.5's): a face's cost for a cluster is −ln max(p, 5·10⁻⁶) of its posterior
+//! probability; an edge between two faces of different labels costs 100 λ · w, w = −ln(max(φ/π, 5·10⁻⁶)) for the
+//! angle φ between the face normals (convex edges count φ × 0.08, so cuts run along concave creases).
 
+pub mod bk;
 pub mod gmm;
 pub mod graph;
 pub mod graphcut;
@@ -78,19 +78,24 @@ pub struct Segmentation {
     pub count: usize,
 }
 
-/// Convex edges' angle factor (CGAL's).
+/// Convex edges' angle factor (CGAL's `CGAL_CONVEX_FACTOR`).
 const CONVEX_FACTOR: f64 = 0.08;
+/// λ's scale in the graph cut (CGAL's `CGAL_SMOOTHING_LAMBDA_MULTIPLIER`).
+const LAMBDA_MULTIPLIER: f64 = 100.0;
+/// Floor of probabilities and angle terms before the logarithm (CGAL's epsilon).
+const LOG_FLOOR: f64 = 5e-6;
 
-/// The pairwise links of the graph cut, before λ.
+/// The pairwise links of the graph cut, before λ (CGAL's `calculate_and_log_normalize_dihedral_angles`):
+/// −ln(max(φ/π, ε)) for the angle φ between the face normals, φ × 0.08 on convex edges, so cuts run along
+/// concave creases. Edge length does not enter (as in CGAL).
 fn edge_weights(graph: &FaceGraph) -> Vec<(usize, usize, f64)> {
-    let mean_len = graph.edges.iter().map(|e| e.length).sum::<f64>() / graph.edges.len().max(1) as f64;
     graph
         .edges
         .iter()
         .map(|e| {
-            let phi = if e.convex { e.angle * CONVEX_FACTOR } else { e.angle };
-            let w = -(phi / std::f64::consts::PI).max(1e-5).ln() * e.length / mean_len.max(1e-300);
-            (e.a, e.b, w)
+            let a = e.angle / std::f64::consts::PI;
+            let a = if e.convex { a * CONVEX_FACTOR } else { a };
+            (e.a, e.b, -a.max(LOG_FLOOR).ln())
         })
         .collect()
 }
@@ -112,9 +117,10 @@ fn cut(
         let p = mixture.probabilities(x);
         let best = (0..k).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0);
         init.push(best);
-        data.extend(p.iter().map(|q| -q.max(1e-8).ln()));
+        data.extend(p.iter().map(|q| -q.max(LOG_FLOOR).ln()));
     }
-    let links: Vec<(usize, usize, f64)> = weights.iter().map(|&(a, b, w)| (a, b, lambda * w)).collect();
+    let scale = lambda * LAMBDA_MULTIPLIER;
+    let links: Vec<(usize, usize, f64)> = weights.iter().map(|&(a, b, w)| (a, b, scale * w)).collect();
     let clusters = graphcut::Potts { k, data: &data, links: &links }.alpha_expansion(init);
     let seg = connected_segments(graph, &clusters);
     fuse_small_segments(graph, seg, min_share)

@@ -186,12 +186,11 @@ fn raw_values(mesh: &TriangleMesh, params: &SdfParams) -> Vec<Option<f64>> {
                 let dir = n * cn + (b1 * (sn * x) + b2 * (sn * y));
                 let Some(d) = dir.try_normalize(0.0) else { continue };
                 let origin = centre + d * eps;
-                if let Some(h) = mesh.cast_ray(&origin, &d, diag)
-                    && let Some(hf) = h.face
+                if let Some((hf, t)) = mesh.first_hit(&origin, &d, diag)
                     && hf != f
                     && outward[hf].dot(&d) > 0.0
                 {
-                    hits.push((h.distance + eps, w));
+                    hits.push((t + eps, w));
                 }
             }
             robust_mean(&hits)
