@@ -27,14 +27,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mesh = tristar_percept::io::read_mesh(&pos[0])?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let mut best = f64::INFINITY;
+    let mut best_cpu = f64::INFINITY;
     let mut s = None;
     for _ in 0..3 {
+        let c0 = cpu_seconds();
         let t = std::time::Instant::now();
         let r = pool.install(|| {
             let g = FaceGraph::new(&mesh);
             sdf_values(&mesh, &g, &SdfParams::default())
         })?;
         best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        best_cpu = best_cpu.min((cpu_seconds() - c0) * 1e3);
         s = Some(r);
     }
     let s = s.expect("three runs");
@@ -48,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  graph {tg:.1} ms, rays {tr:.1} ms");
     });
     println!(
-        "{}: {} faces, SDF {best:.1} ms (graph included, {} threads), range {:.3}–{:.3} mm",
+        "{}: {} faces, SDF {best:.1} ms wall, {best_cpu:.0} ms CPU (graph included, {} threads), range {:.3}–{:.3} mm",
         pos[0],
         mesh.faces().len(),
         pool.current_num_threads(),
@@ -102,4 +105,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+/// CPU time of the whole process (all threads, user + system), s, from /proc/self/stat (10 ms ticks).
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let t = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (t(11) + t(12)) / 100.0
 }

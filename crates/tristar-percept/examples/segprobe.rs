@@ -3,7 +3,7 @@
 
 use nalgebra::{Point3, Vector3};
 use tristar_percept::segmentation::voxel::voxel_boxes_mesh;
-use tristar_percept::segmentation::{SweepParams, sweep};
+use tristar_percept::segmentation::SweepParams;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -39,12 +39,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tristar_percept::io::write_obj(&o, &mesh)?;
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let c0 = cpu_seconds();
     let t = std::time::Instant::now();
-    let r = pool.install(|| sweep(&mesh, &SweepParams::default(), None))?;
+    let g = tristar_percept::segmentation::FaceGraph::new(&mesh);
+    let sdf = pool.install(|| {
+        tristar_percept::segmentation::sdf_values(&mesh, &g, &tristar_percept::segmentation::SdfParams::default())
+    })?;
+    let (t_sdf, c_sdf) = (t.elapsed().as_secs_f64() * 1e3, (cpu_seconds() - c0) * 1e3);
+    let c0 = cpu_seconds();
+    let t = std::time::Instant::now();
+    let r = pool.install(|| tristar_percept::segmentation::sweep_from_sdf(&g, sdf, &SweepParams::default(), None))?;
+    let (t_sw, c_sw) = (t.elapsed().as_secs_f64() * 1e3, (cpu_seconds() - c0) * 1e3);
+    println!("SDF {t_sdf:.0} ms wall / {c_sdf:.0} ms CPU; sweep (SDF excluded) {t_sw:.0} ms wall / {c_sw:.0} ms CPU");
     println!(
-        "{} faces, sweep {:.1} ms (SDF included, {} threads), histogram {:?}, chosen {} (run {})",
+        "{} faces, {} threads, histogram {:?}, chosen {} (run {})",
         mesh.faces().len(),
-        t.elapsed().as_secs_f64() * 1e3,
         pool.current_num_threads(),
         r.histogram,
         r.chosen_count,
@@ -56,4 +65,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("k={k}: {}", counts.join(" "));
     }
     Ok(())
+}
+
+/// CPU time of the whole process (all threads, user + system), s, from /proc/self/stat (10 ms ticks).
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let t = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (t(11) + t(12)) / 100.0
 }

@@ -304,8 +304,33 @@ pub fn sweep(
     }
     let graph = FaceGraph::new(mesh);
     let sdf = sdf_values(mesh, &graph, &params.segment.sdf)?;
+    sweep_from_sdf(&graph, sdf, params, progress)
+}
+
+/// The sweep on SDF values already computed (for the mesh `graph` was built from).
+pub fn sweep_from_sdf(
+    graph: &FaceGraph,
+    sdf: SdfValues,
+    params: &SweepParams,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<SweepResult> {
+    let (k0, k1) = params.k_range;
+    let (l0, l1) = params.lambda_tenths;
+    if k0 == 0 || k1 < k0 || l1 < l0 || l1 > 10 {
+        return Err(PerceptError::InvalidParameter {
+            name: "sweep",
+            message: "k range from 1 up, λ tenths within 0..=10, each range non-empty".into(),
+        });
+    }
+    if sdf.normalized.len() != graph.faces() {
+        return Err(PerceptError::LengthMismatch {
+            what: "SDF values",
+            got: sdf.normalized.len(),
+            expected: graph.faces(),
+        });
+    }
     let values = log_normalize(&sdf.normalized);
-    let weights = edge_weights(&graph);
+    let weights = edge_weights(graph);
     let mixtures: Vec<Gmm> =
         (k0..=k1).into_par_iter().map(|k| fit_gmm(&values, k, &params.segment.gmm)).collect::<Result<_>>()?;
     let jobs: Vec<(usize, u32)> = (k0..=k1).flat_map(|k| (l0..=l1).map(move |l| (k, l))).collect();
@@ -316,7 +341,7 @@ pub fn sweep(
         .map(|&(k, l)| {
             let lambda = l as f64 / 10.0;
             let segmentation =
-                cut(&graph, &values, &mixtures[k - k0], &weights, lambda, params.segment.min_segment_share);
+                cut(graph, &values, &mixtures[k - k0], &weights, lambda, params.segment.min_segment_share);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(d, total);
