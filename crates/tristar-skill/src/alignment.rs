@@ -27,7 +27,11 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
 use tristar_percept::bbox::{Obb, min_volume_obb, proper_axis_orderings};
-use tristar_percept::registration::{GlobalParams, IcpParams, register_global};
+use tristar_percept::filter::voxel_down_sample;
+use tristar_percept::normals::{NormalOrientation, with_estimated_normals};
+use tristar_percept::registration::{
+    Fpfh, FpfhParams, IcpParams, RansacParams, compute_fpfh, icp_point_to_plane, register_ransac,
+};
 use tristar_percept::{KdTree, PerceptError, PointCloud};
 
 /// Why an alignment could not be computed.
@@ -262,6 +266,11 @@ pub struct AlignmentResult {
     pub substitute_action_part: Vec<usize>,
 }
 
+/// Neighbours per FPFH descriptor in step 2 (the nearest within the radius; `register_global` takes 100). On
+/// clouds down-sampled at 1/22 of the part, 40 neighbours of a 5-voxel radius still span the part's local
+/// shape, and the features cost less than half.
+const FPFH_NEIGHBOURS: usize = 40;
+
 /// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
 type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb);
 
@@ -291,7 +300,7 @@ fn centroid(points: impl Iterator<Item = Point3<f64>>) -> Point3<f64> {
 /// The minimum-volume box's axes from an even subset of at most `SUBSET_OBB` points (the box search is the costly
 /// part), with the centre and extents then measured on all points along those axes, longest first.
 pub fn fast_obb(points: &[Point3<f64>]) -> Result<Obb, AlignmentError> {
-    const SUBSET_OBB: usize = 1000;
+    const SUBSET_OBB: usize = 600;
     let sub = stride_subset(points, SUBSET_OBB);
     let obb = min_volume_obb(&sub)?;
     if sub.len() == points.len() {
@@ -429,23 +438,39 @@ impl ThreeStepAlignment {
     ) -> Result<GlobalStep, AlignmentError> {
         let obb_src = fast_obb(source.points)?;
         let obb_sub = fast_obb(substitute.points)?;
-        let src_sub = stride_subset(source.points, self.score_points);
-        let sub_sub = stride_subset(substitute.points, self.score_points);
-        let src_tree_sub = KdTree::new(&src_sub)?;
         let h_src = obb_src.half_extents;
+        let mappings: Vec<ScaledMapping> = proper_axis_orderings()
+            .into_iter()
+            .map(|r| {
+                // The substitute's box re-labelled by r: its axis j is the old axis that r maps onto j.
+                let t_sub_box = obb_sub.t_world_box
+                    * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_rotation_matrix(&r));
+                let h = (r.matrix().transpose() * obb_sub.half_extents).abs();
+                let scale = h_src.zip_map(&h, |a, b| if b > 1e-12 { a / b } else { 1.0 });
+                ScaledMapping { t_src_frame: obb_src.t_world_box, scale, t_frame_sub: t_sub_box.inverse() }
+            })
+            .collect();
+        // Coarse to fine: all 24 on subsets of a fifth of `score_points`, then the best `FINE_CANDIDATES` again
+        // on `score_points` (a wrong orientation is off by a centimetre or more, the subsets' spacing is a few
+        // millimetres; ties go to the earlier orientation).
+        let score = |n: usize, m: &ScaledMapping| -> Result<f64, AlignmentError> {
+            let src = stride_subset(source.points, n);
+            let mapped: Vec<Point3<f64>> = stride_subset(substitute.points, n).iter().map(|p| m.apply(p)).collect();
+            let (ts, tm) = (KdTree::new(&src)?, KdTree::new(&mapped)?);
+            Ok(0.5 * (mean_nn(&mapped, &ts) + mean_nn(&src, &tm)))
+        };
+        const FINE_CANDIDATES: usize = 4;
+        let coarse_n = (self.score_points / 5).max(10);
+        let mut coarse: Vec<(f64, usize)> =
+            mappings.iter().enumerate().map(|(i, m)| Ok((score(coarse_n, m)?, i))).collect::<Result<_, AlignmentError>>()?;
+        coarse.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut best: Option<(f64, ScaledMapping)> = None;
-        for r in proper_axis_orderings() {
-            // The substitute's box re-labelled by r: its axis j is the old axis that r maps onto j.
-            let t_sub_box = obb_sub.t_world_box
-                * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_rotation_matrix(&r));
-            let h = (r.matrix().transpose() * obb_sub.half_extents).abs();
-            let scale = h_src.zip_map(&h, |a, b| if b > 1e-12 { a / b } else { 1.0 });
-            let mapping = ScaledMapping { t_src_frame: obb_src.t_world_box, scale, t_frame_sub: t_sub_box.inverse() };
-            let mapped: Vec<Point3<f64>> = sub_sub.iter().map(|p| mapping.apply(p)).collect();
-            let tree = KdTree::new(&mapped)?;
-            let score = 0.5 * (mean_nn(&mapped, &src_tree_sub) + mean_nn(&src_sub, &tree));
-            if best.as_ref().is_none_or(|(s, _)| score < *s) {
-                best = Some((score, mapping));
+        let mut finalists: Vec<usize> = coarse.iter().take(FINE_CANDIDATES).map(|c| c.1).collect();
+        finalists.sort_unstable();
+        for i in finalists {
+            let s = score(self.score_points, &mappings[i])?;
+            if best.as_ref().is_none_or(|(b, _)| s < *b) {
+                best = Some((s, mappings[i]));
             }
         }
         let (score, mapping) = best.expect("24 orientations were scored");
@@ -476,14 +501,34 @@ impl ThreeStepAlignment {
         let sigma = l_src / l_sub;
         let scaled: Vec<Point3<f64>> = a_sub.iter().map(|p| Point3::from(p.coords * sigma)).collect();
         let voxel = l_src * self.local.voxel_fraction;
-        let mut gp = GlobalParams::for_voxel(voxel, self.local.seed);
-        gp.ransac.max_iterations = self.local.ransac_iterations;
-        gp.refine = Some(IcpParams {
+        let (scaled, a_src) = (PointCloud::new(scaled)?, PointCloud::new(a_src)?);
+        // Coarse: FPFH + RANSAC on clouds down-sampled at `voxel` (what `register_global` does).
+        let prep = |c: &PointCloud| -> Result<(PointCloud, Vec<Fpfh>), PerceptError> {
+            let d = with_estimated_normals(&voxel_down_sample(c, voxel)?, 20, NormalOrientation::AwayFromCentroid)?;
+            let f = compute_fpfh(&d, &FpfhParams { radius: 5.0 * voxel, max_neighbors: FPFH_NEIGHBOURS })?;
+            Ok((d, f))
+        };
+        let (sd, sf) = prep(&scaled)?;
+        let (td, tf) = prep(&a_src)?;
+        let ransac = RansacParams {
+            max_correspondence_distance: 1.5 * voxel,
+            max_iterations: self.local.ransac_iterations,
+            seed: self.local.seed,
+            ..Default::default()
+        };
+        let coarse = register_ransac(&sd, &td, &sf, &tf, &ransac)?;
+        // Fine: point-to-plane ICP on clouds down-sampled at half the voxel, so that the target's normals (k = 10)
+        // and the correspondence searches stay cheap; on the bench's pair the full clouds moved the result by
+        // less than 0.1°.
+        let fine = voxel / 2.0;
+        let fs = voxel_down_sample(&scaled, fine)?;
+        let ft = with_estimated_normals(&voxel_down_sample(&a_src, fine)?, 10, NormalOrientation::Unoriented)?;
+        let icp = IcpParams {
             max_correspondence_distance: 2.0 * voxel,
             max_iterations: self.local.icp_iterations,
             ..Default::default()
-        });
-        let reg = register_global(&PointCloud::new(scaled)?, &PointCloud::new(a_src)?, &gp)?;
+        };
+        let reg = icp_point_to_plane(&fs, &ft, None, &coarse.t_target_source, &icp)?;
         let mapping = ScaledMapping {
             t_src_frame: reg.t_target_source,
             scale: Vector3::repeat(sigma),
