@@ -67,7 +67,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             text.lines().map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect()).collect();
         if rows[0].len() == 5 {
             // Centroid, raw, [0, 1]: match the faces by centroid (CGAL's reader may reorder them).
-            let key = |x: f64, y: f64, z: f64| [(x * 1e7).round() as i64, (y * 1e7).round() as i64, (z * 1e7).round() as i64];
+            let key =
+                |x: f64, y: f64, z: f64| [(x * 1e7).round() as i64, (y * 1e7).round() as i64, (z * 1e7).round() as i64];
             let map: std::collections::HashMap<[i64; 3], Vec<f64>> =
                 rows.iter().map(|r| (key(r[0], r[1], r[2]), vec![r[3], r[4]])).collect();
             rows = (0..mesh.faces().len())

@@ -2,8 +2,8 @@
 //! Prints the SDF and sweep times and the sweep's segment counts per (k, λ).
 
 use nalgebra::{Point3, Vector3};
-use tristar_percept::segmentation::voxel::voxel_boxes_mesh;
 use tristar_percept::segmentation::SweepParams;
+use tristar_percept::segmentation::voxel::voxel_boxes_mesh;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -1,8 +1,12 @@
-//! Segmentation on meshes with known answers: a thick cube with a thin rod, and a voxelised hammer.
+//! Segmentation on meshes with known answers: a thick cube with a thin rod, voxelised hammers, the gavel, and
+//! CGAL's SDF values on the gavel.
 
 use nalgebra::{Point3, Vector3};
 use tristar_percept::segmentation::voxel::{voxel_boxes_mesh, voxel_hammer};
-use tristar_percept::segmentation::{FaceGraph, SdfParams, SegmentParams, SweepParams, sdf_values, segment, sweep};
+use tristar_percept::segmentation::{
+    FaceGraph, SdfParams, SegmentParams, SweepParams, compare_sdf, read_sdf_values, sdf_values, segment, sweep,
+    write_sdf_values,
+};
 use tristar_percept::{TriangleMesh, sampling};
 
 fn cube_and_rod() -> TriangleMesh {
@@ -60,10 +64,8 @@ fn sdf_measures_thickness() {
 fn cube_and_rod_split_in_two() {
     let m = cube_and_rod();
     let s = segment(&m, 2, 0.3, &SegmentParams::default()).unwrap();
-    // The rod, and the cube; the cube's edges (where half the cone reaches the next wall, so the SDF drops) come
-    // out as a third segment.
-    eprintln!("cube+rod k = 2, λ = 0.3: {} segments", s.count);
-    assert!((2..=3).contains(&s.count));
+    // Exactly two segments: the rod and the cube (CGAL's energy: cuts run along the concave crease at the joint).
+    assert_eq!(s.count, 2);
     rod_is_one_segment(&m, &s.labels);
 }
 
@@ -96,26 +98,28 @@ fn the_sweep_separates_the_rod_and_does_not_depend_on_threads() {
     assert_eq!(calls.load(std::sync::atomic::Ordering::Relaxed), 49);
     assert!((r.runs.last().unwrap().lambda - 0.7).abs() < 1e-15 && r.runs.last().unwrap().k == 8);
     eprintln!("cube+rod histogram {:?}", r.histogram);
-    assert!(r.chosen_count >= 2);
-    // Every two-cluster run keeps the rod whole (the chosen run, of more clusters, splits the cube's edges and
-    // corners off too, and cuts the rod near the joint).
-    for run in r.runs.iter().filter(|run| run.k == 2) {
+    // Every one of the 49 runs gives the rod and the cube.
+    assert_eq!(r.histogram, vec![(2, 49)]);
+    assert_eq!(r.chosen_count, 2);
+    for run in &r.runs {
         rod_is_one_segment(&m, &run.segmentation.labels);
     }
+    // The deterministic choice among equal results: the first run in (k, λ) order.
+    assert_eq!((r.chosen, r.runs[r.chosen].k, r.runs[r.chosen].lambda), (0, 2, 0.1));
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let r1 = one.install(|| sweep(&m, &params, None)).unwrap();
     assert_eq!(r1, r);
 }
 
 #[test]
-#[ignore = "known weak (see the README): the SDF's box-edge strips win over the handle/head split"]
 fn the_hammer_splits_into_handle_and_head() {
     // The project's hammer (handle 25 × 35 mm, head 35 × 40 mm across) is nearly as thick in the handle as in the
-    // head, and its SDF does not split (CGAL's neither, ../shared/peers). A mallet-like hammer with a 15 mm
-    // handle under a 40 mm head does.
+    // head, and its SDF does not split it (CGAL's neither, ../shared/peers): one segment wins the sweep.
     let flat = voxel_hammer(0.005).unwrap();
     let rf = sweep(&flat, &SweepParams::default(), None).unwrap();
     eprintln!("project hammer: {} faces, histogram {:?}", flat.faces().len(), rf.histogram);
+    assert_eq!(rf.chosen_count, 1);
+    // A mallet-like hammer, a 15 mm handle under a 40 mm head, splits into the two.
     let m = voxel_boxes_mesh(
         &[
             (Point3::new(0.0, 0.0, -0.05), Vector3::new(0.015, 0.015, 0.25)),
@@ -125,11 +129,11 @@ fn the_hammer_splits_into_handle_and_head() {
     )
     .unwrap();
     let r = sweep(&m, &SweepParams::default(), None).unwrap();
-    eprintln!("hammer: {} faces, histogram {:?}", m.faces().len(), r.histogram);
-    let seg = &r.runs.iter().find(|run| run.k == 2 && (run.lambda - 0.3).abs() < 1e-12).unwrap().segmentation;
-    eprintln!("k = 2, λ = 0.3: {} segments; chosen count {}", seg.count, r.chosen_count);
-    // The handle's lower part and the head's far end (x < -2 cm) are in different segments.
-    let handle = (0..m.faces().len()).filter(|&f| centroid(&m, f).z < -0.05).map(|f| seg.labels[f]).collect::<Vec<_>>();
+    eprintln!("hammer: {} faces, histogram {:?}, chosen count {}", m.faces().len(), r.histogram, r.chosen_count);
+    assert_eq!(r.chosen_count, 2);
+    let seg = r.segmentation();
+    // The handle (below the head) and the head's far end (x < -2 cm) are in different segments, each whole.
+    let handle = (0..m.faces().len()).filter(|&f| centroid(&m, f).z < 0.06).map(|f| seg.labels[f]).collect::<Vec<_>>();
     let head = (0..m.faces().len())
         .filter(|&f| centroid(&m, f).z > 0.08 && centroid(&m, f).x < -0.02)
         .map(|f| seg.labels[f])
@@ -146,7 +150,7 @@ fn the_hammer_splits_into_handle_and_head() {
         100.0 * nh as f64 / handle.len() as f64,
         100.0 * nd as f64 / head.len() as f64
     );
-    assert!(lh != ld && nh as f64 > 0.9 * handle.len() as f64 && nd as f64 > 0.9 * head.len() as f64);
+    assert!(lh != ld && nh == handle.len() && nd == head.len());
     // Point labels follow the faces.
     let pts = sampling::sample_uniform(&m, 500, 1).unwrap();
     let lp = tristar_percept::segmentation::label_points(&m, seg, pts.points()).unwrap();
@@ -157,37 +161,50 @@ fn the_hammer_splits_into_handle_and_head() {
     }
 }
 
+fn gavel() -> TriangleMesh {
+    tristar_percept::io::read_mesh(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/objects/gavel.obj")).unwrap()
+}
+
 #[test]
-fn the_gavel_splits_into_handle_and_head() {
+fn the_gavel_is_one_segment_as_in_cgal() {
     // models/objects/gavel.obj: a round handle along z (z < 0.077 m), a cylindrical head across it at z ≈ 0.1 m.
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/objects/gavel.obj");
-    let m = tristar_percept::io::read_mesh(path).unwrap();
+    // CGAL 5.5 gives one segment for all 49 settings on this mesh (its SDF is identical to ours, see
+    // `the_sdf_equals_cgals_on_the_gavel`; its mixture and cut differ in detail); so does the sweep here, and
+    // the paper's rule keeps one segment.
+    let m = gavel();
     assert!(FaceGraph::new(&m).incident.iter().all(|e| e.len() == 3), "the gavel is closed");
     let r = sweep(&m, &SweepParams::default(), None).unwrap();
     eprintln!("gavel: {} faces, histogram {:?}, chosen {}", m.faces().len(), r.histogram, r.chosen_count);
-    let seg = r.segmentation();
-    // (label, area) of the faces in a region.
-    let region = |keep: &dyn Fn(Point3<f64>) -> bool| -> Vec<(usize, f64)> {
-        (0..m.faces().len()).filter(|&f| keep(centroid(&m, f))).map(|f| (seg.labels[f], m.face_area(f))).collect()
-    };
-    let share = |v: &[(usize, f64)], l: usize| {
-        v.iter().filter(|x| x.0 == l).map(|x| x.1).sum::<f64>() / v.iter().map(|x| x.1).sum::<f64>()
-    };
-    let handle = region(&|c| c.z < 0.05);
-    let head = region(&|c| c.z > 0.085);
-    let lh = handle[0].0;
-    eprintln!(
-        "handle area in its segment {:.3}, head area in the handle's segment {:.3}",
-        share(&handle, lh),
-        share(&head, lh)
-    );
-    assert!(share(&handle, lh) > 0.99);
-    // Measured: 25 % of the head (its back end) falls in the handle's segment; the rest is its own.
-    assert!(share(&head, lh) < 0.3);
-    assert!(r.chosen_count >= 2);
+    assert_eq!(r.histogram[0].0, 1);
+    assert!(r.histogram[0].1 >= 40);
+    assert_eq!(r.chosen_count, 1);
+    assert!(r.segmentation().labels.iter().all(|&l| l == 0));
 }
 
-/// Side by side with CGAL (../shared/peers/cgal_sdf.cpp with `--sdf-out`): run with
+/// CGAL 5.5.1's `sdf_values` on the gavel (defaults: 2π/3, 25 rays, post-processing), written by
+/// `../shared/peers/cgal_sdf models/objects/gavel.obj 1 --sdf-out tests/data/cgal_sdf_gavel.txt`.
+#[test]
+fn the_sdf_equals_cgals_on_the_gavel() {
+    let m = gavel();
+    let cgal = read_sdf_values(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/cgal_sdf_gavel.txt")).unwrap();
+    let s = sdf_values(&m, &FaceGraph::new(&m), &SdfParams::default()).unwrap();
+    let c = compare_sdf(&s.normalized, &cgal).unwrap();
+    eprintln!("gavel vs CGAL: {c:?}; raw range {:.3}–{:.3} mm", s.range.0 * 1e3, s.range.1 * 1e3);
+    // Same algorithm, same rays: equal to rounding (the faces' values differ from CGAL's by < 1e-9).
+    assert_eq!(c.within_5_percent, 1.0);
+    let worst = s.normalized.iter().zip(&cgal).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
+    // CGAL's range of the smoothed values (its return value, printed by cgal_sdf): 5.08596625–44.4472676 mm.
+    assert!((s.range.0 - 0.00508596625).abs() < 1e-11 && (s.range.1 - 0.0444472676).abs() < 1e-10);
+    // The file round trip keeps every value.
+    let dir = std::env::temp_dir().join(format!("tristar-sdf-gavel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_sdf_values(dir.join("v.txt"), &s.normalized).unwrap();
+    assert_eq!(read_sdf_values(dir.join("v.txt")).unwrap(), s.normalized);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Side by side with CGAL on any mesh (../shared/peers/cgal_sdf.cpp with `--sdf-out`): run with
 /// `TRISTAR_SDF_MESH=mesh.obj TRISTAR_SDF_CGAL=values.txt cargo test --test segmentation -- --ignored cgal`.
 #[test]
 #[ignore = "needs CGAL's values from ../shared/peers"]
@@ -197,56 +214,9 @@ fn cgal_comparison() {
         return;
     };
     let m = tristar_percept::io::read_mesh(&mesh).unwrap();
-    let cgal: Vec<f64> = std::fs::read_to_string(&values).unwrap().lines().map(|l| l.trim().parse().unwrap()).collect();
-    assert_eq!(cgal.len(), m.faces().len());
-    let t = std::time::Instant::now();
+    let cgal = read_sdf_values(&values).unwrap();
     let s = sdf_values(&m, &FaceGraph::new(&m), &SdfParams::default()).unwrap();
-    let ms = t.elapsed().as_secs_f64() * 1e3;
-    let ours = &s.normalized;
-    let n = ours.len() as f64;
-    let d: Vec<f64> = ours.iter().zip(&cgal).map(|(a, b)| (a - b).abs()).collect();
-    let within = d.iter().filter(|x| **x <= 0.05).count() as f64 / n;
-    let (ma, mb) = (ours.iter().sum::<f64>() / n, cgal.iter().sum::<f64>() / n);
-    let cov: f64 = ours.iter().zip(&cgal).map(|(a, b)| (a - ma) * (b - mb)).sum();
-    let va: f64 = ours.iter().map(|a| (a - ma).powi(2)).sum();
-    let vb: f64 = cgal.iter().map(|b| (b - mb).powi(2)).sum();
-    eprintln!(
-        "{} faces: SDF {ms:.0} ms (test profile); |ours - CGAL| mean {:.3}, within 0.05 for {:.1} % of faces; correlation {:.3}; raw range {:.2}–{:.2} mm",
-        m.faces().len(),
-        d.iter().sum::<f64>() / n,
-        100.0 * within,
-        cov / (va * vb).sqrt(),
-        s.range.0 * 1e3,
-        s.range.1 * 1e3
-    );
-    let mut low: Vec<usize> = (0..ours.len()).collect();
-    low.sort_by(|&a, &b| s.raw[a].total_cmp(&s.raw[b]));
-    for &f in low.iter().step_by(ours.len() / 40).take(5) {
-        eprintln!(
-            "face {f}: raw {:.2} mm, CGAL {:.3}, centroid {:.1?} mm, normal {:.2?}",
-            s.raw[f] * 1e3,
-            cgal[f],
-            (centroid(&m, f).coords * 1e3).as_slice(),
-            m.face_normal(f).as_slice()
-        );
-    }
-    let mut sorted = ours.clone();
-    sorted.sort_by(f64::total_cmp);
-    let q = |p: f64| sorted[((n - 1.0) * p) as usize];
-    let mut cs = cgal.clone();
-    cs.sort_by(f64::total_cmp);
-    let qc = |p: f64| cs[((n - 1.0) * p) as usize];
-    eprintln!(
-        "ours mean {ma:.3} quantiles 1/10/50/90/99 % {:.3} {:.3} {:.3} {:.3} {:.3}; CGAL mean {mb:.3}: {:.3} {:.3} {:.3} {:.3} {:.3}",
-        q(0.01),
-        q(0.1),
-        q(0.5),
-        q(0.9),
-        q(0.99),
-        qc(0.01),
-        qc(0.1),
-        qc(0.5),
-        qc(0.9),
-        qc(0.99)
-    );
+    let c = compare_sdf(&s.normalized, &cgal).unwrap();
+    eprintln!("{} faces vs CGAL: {c:?}", m.faces().len());
+    assert!(c.within_5_percent > 0.99, "{c:?}");
 }

@@ -461,8 +461,11 @@ impl ThreeStepAlignment {
         };
         const FINE_CANDIDATES: usize = 4;
         let coarse_n = (self.score_points / 5).max(10);
-        let mut coarse: Vec<(f64, usize)> =
-            mappings.iter().enumerate().map(|(i, m)| Ok((score(coarse_n, m)?, i))).collect::<Result<_, AlignmentError>>()?;
+        let mut coarse: Vec<(f64, usize)> = mappings
+            .iter()
+            .enumerate()
+            .map(|(i, m)| Ok((score(coarse_n, m)?, i)))
+            .collect::<Result<_, AlignmentError>>()?;
         coarse.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut best: Option<(f64, ScaledMapping)> = None;
         let mut finalists: Vec<usize> = coarse.iter().take(FINE_CANDIDATES).map(|c| c.1).collect();

@@ -115,9 +115,8 @@ fn em(x: &[f64], wx: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
             }
             weights[c] = nc / n;
             means[c] = (0..x.len()).map(|i| wx[i] * resp[i * k + c] * x[i]).sum::<f64>() / nc;
-            vars[c] =
-                ((0..x.len()).map(|i| wx[i] * resp[i * k + c] * (x[i] - means[c]).powi(2)).sum::<f64>() / nc)
-                    .max(VAR_FLOOR);
+            vars[c] = ((0..x.len()).map(|i| wx[i] * resp[i * k + c] * (x[i] - means[c]).powi(2)).sum::<f64>() / nc)
+                .max(VAR_FLOOR);
         }
         if it == params.max_iterations {
             break;

@@ -14,13 +14,12 @@
 //!     0.005,
 //! )?;
 //! let s = segment(&mesh, 2, 0.3, &SegmentParams::default())?;
-//! // The rod's tip and the cube's bottom are in different segments (the cube's sharp edges, where the SDF drops,
-//! // come out as a third).
+//! // Two segments: the rod and the cube.
 //! let label_at = |z: f64| {
 //!     let f = (0..mesh.faces().len()).find(|&f| mesh.triangle(f).iter().all(|v| (v.z - z).abs() < 1e-9)).unwrap();
 //!     s.labels[f]
 //! };
-//! assert!(s.count >= 2);
+//! assert_eq!(s.count, 2);
 //! assert_ne!(label_at(0.15), label_at(-0.03));
 //! # Ok::<(), tristar_percept::PerceptError>(())
 //! ```
@@ -238,14 +237,19 @@ pub struct SweepParams {
     pub k_range: (usize, usize),
     /// λ in tenths, inclusive: λ = l / 10. Default 1..=7 (the paper's 0.1..0.7; the code's float loop lost 0.7).
     pub lambda_tenths: (u32, u32),
-    /// One segment is chosen only when it is this many times more frequent than the next count. Default 3 (the
-    /// code's `choose_segments.py`).
+    /// One segment is chosen only when it is this many times more frequent than the next count. Default
+    /// [`ONE_SEGMENT_FACTOR`] (3, the code's `choose_segments.py`).
     pub one_segment_factor: f64,
 }
 
 impl Default for SweepParams {
     fn default() -> Self {
-        Self { segment: SegmentParams::default(), k_range: (2, 8), lambda_tenths: (1, 7), one_segment_factor: 3.0 }
+        Self {
+            segment: SegmentParams::default(),
+            k_range: (2, 8),
+            lambda_tenths: (1, 7),
+            one_segment_factor: ONE_SEGMENT_FACTOR,
+        }
     }
 }
 
@@ -349,18 +353,29 @@ pub fn sweep_from_sdf(
             SweepRun { k, lambda, segmentation }
         })
         .collect();
-    let mut histogram: Vec<(usize, usize)> = Vec::new();
-    for r in &runs {
-        match histogram.iter_mut().find(|h| h.0 == r.segmentation.count) {
-            Some(h) => h.1 += 1,
-            None => histogram.push((r.segmentation.count, 1)),
-        }
-    }
-    histogram.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let histogram = count_histogram(runs.iter().map(|r| r.segmentation.count));
     let chosen_count = choose_count(&histogram, params.one_segment_factor);
     let chosen = runs.iter().position(|r| r.segmentation.count == chosen_count).expect("the count came from a run");
     Ok(SweepResult { sdf, runs, histogram, chosen_count, chosen })
 }
+
+/// How many runs gave each segment count: (count, runs), most frequent first, ties to fewer segments (so the rule
+/// below prefers the simpler segmentation when two counts are equally frequent).
+pub fn count_histogram(counts: impl IntoIterator<Item = usize>) -> Vec<(usize, usize)> {
+    let mut histogram: Vec<(usize, usize)> = Vec::new();
+    for c in counts {
+        match histogram.iter_mut().find(|h| h.0 == c) {
+            Some(h) => h.1 += 1,
+            None => histogram.push((c, 1)),
+        }
+    }
+    histogram.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    histogram
+}
+
+/// The factor of the paper's rule: one segment is chosen only when it has at least this many times the runs of
+/// the next most frequent count (the authors' `choose_segments.py`: 3).
+pub const ONE_SEGMENT_FACTOR: f64 = 3.0;
 
 /// The paper's rule on a histogram sorted most frequent first: the most frequent count, except that one segment
 /// needs `factor` times the runs of the next count.
@@ -395,5 +410,20 @@ mod tests {
         assert_eq!(choose_count(&[(1, 29), (2, 10)], 3.0), 2);
         assert_eq!(choose_count(&[(1, 30), (2, 10)], 3.0), 1);
         assert_eq!(choose_count(&[(1, 49)], 3.0), 1);
+        assert_eq!(choose_count(&[], 3.0), 1);
+    }
+
+    #[test]
+    fn the_histogram_breaks_ties_towards_fewer_segments() {
+        // 3 and 2 segments equally often: 2 comes first and is chosen; the order of the runs does not matter.
+        let h = count_histogram([3, 2, 3, 5, 2, 1]);
+        assert_eq!(h, vec![(2, 2), (3, 2), (1, 1), (5, 1)]);
+        assert_eq!(count_histogram([2, 3, 1, 5, 3, 2]), h);
+        assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 2);
+        // One segment most frequent but under 3x the next: the next count.
+        let h = count_histogram([1, 1, 1, 1, 1, 4, 4]);
+        assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 4);
+        let h = count_histogram([1, 1, 1, 1, 1, 1, 4, 4]);
+        assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 1);
     }
 }
