@@ -58,6 +58,44 @@ fn a_rotated_copy_is_recovered() {
 }
 
 #[test]
+fn the_peers_pair_scaled_per_axis_and_turned() {
+    // The substitute of ../shared/peers/bench_alignment.py: the hammer scaled per axis by (1.3, 0.8, 1.1), turned
+    // 70° about (0.6, −0.3, 0.74), 5,000 points each. The hammer has no symmetry, so the rotation is determined;
+    // the peers' Open3D pipeline came out 6° off in step 1 and 91° off in step 2 on it.
+    let src = hammer_points(5000, 1);
+    let contact = striking_face(&src);
+    let scale = Vector3::new(1.3, 0.8, 1.1);
+    let r_sub = UnitQuaternion::from_axis_angle(
+        &nalgebra::Unit::new_normalize(Vector3::new(0.6, -0.3, 0.74)),
+        70f64.to_radians(),
+    );
+    let t_sub = Isometry3::from_parts(Translation3::new(0.05, 0.02, -0.03), r_sub);
+    let sub: Vec<Point3<f64>> =
+        hammer_points(5000, 2).iter().map(|p| t_sub * Point3::from(p.coords.component_mul(&scale))).collect();
+    let r = ThreeStepAlignment::default()
+        .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
+        .unwrap();
+    let err = |q: &UnitQuaternion<f64>| (q * r_sub).angle().to_degrees();
+    eprintln!(
+        "peers' pair: chosen {:?}, rotation error {:.3}° (step 1 {:.3}°, step 2 {:?}°)",
+        r.chosen,
+        err(&r.t_src_sub.rotation),
+        err(&r.global.t_src_sub.rotation),
+        r.local.as_ref().map(|l| err(&l.t_src_sub.rotation))
+    );
+    assert!(err(&r.t_src_sub.rotation) < 2.0);
+    // Step 1 finds the per-axis scale, the inverse of the substitute's (in the source box's axis order).
+    let mut got: Vec<f64> = r.global.mapping.scale.iter().copied().collect();
+    let mut want: Vec<f64> = scale.iter().map(|s| 1.0 / s).collect();
+    got.sort_by(f64::total_cmp);
+    want.sort_by(f64::total_cmp);
+    assert!(got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 0.02), "{got:?} vs {want:?}");
+    // The area is the substitute's striking face (x = 0.13 in its own scaled frame, and a rim of 3 mm × 1.3).
+    assert!(r.contact.iter().all(|&i| (t_sub.inverse() * sub[i]).x > 0.125));
+    assert!(r.contact.len() as f64 > 0.7 * contact.len() as f64);
+}
+
+#[test]
 fn a_scaled_copy_maps_face_onto_face() {
     let src = hammer_points(3000, 2);
     let contact = striking_face(&src);
