@@ -104,6 +104,25 @@ impl BkGraph {
 
     /// The maximum flow value.
     pub fn max_flow(&mut self) -> f64 {
+        // Paths of length three first, source → i → j → sink, in one pass over the arcs: on the segmentation's
+        // graphs (every node tied to a terminal) they carry much of the flow, and pushing them here is cheaper
+        // than finding them by growing the trees.
+        for i in 0..self.nodes.len() {
+            let mut a = self.nodes[i].first;
+            while a != NONE && self.nodes[i].tr_cap > 0.0 {
+                let arc = self.arcs[a as usize];
+                let j = arc.head as usize;
+                if arc.r_cap > 0.0 && self.nodes[j].tr_cap < 0.0 {
+                    let b = self.nodes[i].tr_cap.min(arc.r_cap).min(-self.nodes[j].tr_cap);
+                    self.nodes[i].tr_cap -= b;
+                    self.nodes[j].tr_cap += b;
+                    self.arcs[a as usize].r_cap -= b;
+                    self.arcs[(a ^ 1) as usize].r_cap += b;
+                    self.flow += b;
+                }
+                a = arc.next;
+            }
+        }
         for i in 0..self.nodes.len() {
             let n = &mut self.nodes[i];
             if n.tr_cap != 0.0 {

@@ -156,11 +156,11 @@ fn em(x: &[f64], wx: &[f64], mut means: Vec<f64>, params: &GmmParams) -> Gmm {
 }
 
 /// Bins of the EM: the values' range cut into this many equal bins.
-const BINS: usize = 4096;
+const BINS: usize = 1024;
 
 /// The values gathered into [`BINS`] bins over their range: each non-empty bin as (mean of its values, count). EM
-/// on these weighted bin means costs per bin, not per value (20,992 faces → at most 4,096 bins); the bins are
-/// 1/4096 of the range wide, far below any component's spread, so the fit is that of the values. Fewer values than
+/// on these weighted bin means costs per bin, not per value (20,992 faces → at most 1,024 bins); the bins are
+/// 1/1024 of the range wide, far below any component's spread, so the fit is that of the values. Fewer values than
 /// bins are used as they are.
 fn bins(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let (lo, hi) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));

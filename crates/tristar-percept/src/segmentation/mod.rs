@@ -340,9 +340,15 @@ pub fn sweep_from_sdf(
     let jobs: Vec<(usize, u32)> = (k0..=k1).flat_map(|k| (l0..=l1).map(move |l| (k, l))).collect();
     let done = AtomicUsize::new(0);
     let total = jobs.len();
-    let runs: Vec<SweepRun> = jobs
+    // The costly runs (more clusters) start first, so that the threads finish together; the runs are then put
+    // back in (k, λ) order, and each is computed the same way whatever thread runs it.
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| jobs[b].0.cmp(&jobs[a].0).then(a.cmp(&b)));
+    let mut indexed: Vec<(usize, SweepRun)> = order
         .par_iter()
-        .map(|&(k, l)| {
+        .with_max_len(1)
+        .map(|&idx| {
+            let (k, l) = jobs[idx];
             let lambda = l as f64 / 10.0;
             let segmentation =
                 cut(graph, &values, &mixtures[k - k0], &weights, lambda, params.segment.min_segment_share);
@@ -350,9 +356,11 @@ pub fn sweep_from_sdf(
             if let Some(p) = progress {
                 p(d, total);
             }
-            SweepRun { k, lambda, segmentation }
+            (idx, SweepRun { k, lambda, segmentation })
         })
         .collect();
+    indexed.sort_by_key(|r| r.0);
+    let runs: Vec<SweepRun> = indexed.into_iter().map(|r| r.1).collect();
     let histogram = count_histogram(runs.iter().map(|r| r.segmentation.count));
     let chosen_count = choose_count(&histogram, params.one_segment_factor);
     let chosen = runs.iter().position(|r| r.segmentation.count == chosen_count).expect("the count came from a run");
