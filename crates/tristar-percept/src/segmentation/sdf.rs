@@ -108,7 +108,7 @@ fn median(v: &mut [f64]) -> f64 {
     let h = n / 2;
     let (lower, m, _) = v.select_nth_unstable_by(h, f64::total_cmp);
     let mut med = *m;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         med = 0.5 * (med + lower.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     }
     med
@@ -407,7 +407,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("tristar-sdf-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("v.txt");
-        let v = vec![0.0, 0.123456789012345678, 1.0, 1e-300];
+        let v = vec![0.0, 1.0 / 3.0, 1.0, 1e-300, std::f64::consts::PI];
         write_sdf_values(&p, &v).unwrap();
         assert_eq!(read_sdf_values(&p).unwrap(), v);
         std::fs::write(&p, "0.5\nnan\n").unwrap();
