@@ -14,22 +14,21 @@
 //!     0.005,
 //! )?;
 //! let s = segment(&mesh, 2, 0.3, &SegmentParams::default())?;
-//! // The rod's tip and the cube's bottom are in different segments (the cube's sharp edges, where the SDF drops,
-//! // come out as a third).
+//! // Two segments: the rod and the cube.
 //! let label_at = |z: f64| {
 //!     let f = (0..mesh.faces().len()).find(|&f| mesh.triangle(f).iter().all(|v| (v.z - z).abs() < 1e-9)).unwrap();
 //!     s.labels[f]
 //! };
-//! assert!(s.count >= 2);
+//! assert_eq!(s.count, 2);
 //! assert_ne!(label_at(0.15), label_at(-0.03));
 //! # Ok::<(), tristar_percept::PerceptError>(())
 //! ```
 //!
-//! Energy of the cut (CGAL's form): a face's cost for a cluster is −ln of its posterior probability; an edge
-//! between two faces of different labels costs λ · w, w = −ln(max(φ/π, 10⁻⁵)) · ℓ/ℓ̄ for the angle φ between
-//! the face normals (convex edges count φ × 0.08, so cuts run along concave creases) and edge length ℓ over the
-//! mean ℓ̄.
+//! Energy of the cut (CGAL 5.5's): a face's cost for a cluster is −ln max(p, 5·10⁻⁶) of its posterior
+//! probability; an edge between two faces of different labels costs 100 λ · w, w = −ln(max(φ/π, 5·10⁻⁶)) for the
+//! angle φ between the face normals (convex edges count φ × 0.08, so cuts run along concave creases).
 
+pub mod bk;
 pub mod gmm;
 pub mod graph;
 pub mod graphcut;
@@ -44,7 +43,9 @@ use serde::{Deserialize, Serialize};
 
 pub use gmm::{Gmm, GmmParams, fit_gmm};
 pub use graph::{FaceEdge, FaceGraph};
-pub use sdf::{SdfParams, SdfValues, log_normalize, sdf_values};
+pub use sdf::{
+    SdfComparison, SdfParams, SdfValues, compare_sdf, log_normalize, read_sdf_values, sdf_values, write_sdf_values,
+};
 
 use crate::error::{PerceptError, Result};
 use crate::mesh::TriangleMesh;
@@ -76,19 +77,24 @@ pub struct Segmentation {
     pub count: usize,
 }
 
-/// Convex edges' angle factor (CGAL's).
+/// Convex edges' angle factor (CGAL's `CGAL_CONVEX_FACTOR`).
 const CONVEX_FACTOR: f64 = 0.08;
+/// λ's scale in the graph cut (CGAL's `CGAL_SMOOTHING_LAMBDA_MULTIPLIER`).
+const LAMBDA_MULTIPLIER: f64 = 100.0;
+/// Floor of probabilities and angle terms before the logarithm (CGAL's epsilon).
+const LOG_FLOOR: f64 = 5e-6;
 
-/// The pairwise links of the graph cut, before λ.
+/// The pairwise links of the graph cut, before λ (CGAL's `calculate_and_log_normalize_dihedral_angles`):
+/// −ln(max(φ/π, ε)) for the angle φ between the face normals, φ × 0.08 on convex edges, so cuts run along
+/// concave creases. Edge length does not enter (as in CGAL).
 fn edge_weights(graph: &FaceGraph) -> Vec<(usize, usize, f64)> {
-    let mean_len = graph.edges.iter().map(|e| e.length).sum::<f64>() / graph.edges.len().max(1) as f64;
     graph
         .edges
         .iter()
         .map(|e| {
-            let phi = if e.convex { e.angle * CONVEX_FACTOR } else { e.angle };
-            let w = -(phi / std::f64::consts::PI).max(1e-5).ln() * e.length / mean_len.max(1e-300);
-            (e.a, e.b, w)
+            let a = e.angle / std::f64::consts::PI;
+            let a = if e.convex { a * CONVEX_FACTOR } else { a };
+            (e.a, e.b, -a.max(LOG_FLOOR).ln())
         })
         .collect()
 }
@@ -110,9 +116,10 @@ fn cut(
         let p = mixture.probabilities(x);
         let best = (0..k).max_by(|&a, &b| p[a].total_cmp(&p[b]).then(b.cmp(&a))).unwrap_or(0);
         init.push(best);
-        data.extend(p.iter().map(|q| -q.max(1e-8).ln()));
+        data.extend(p.iter().map(|q| -q.max(LOG_FLOOR).ln()));
     }
-    let links: Vec<(usize, usize, f64)> = weights.iter().map(|&(a, b, w)| (a, b, lambda * w)).collect();
+    let scale = lambda * LAMBDA_MULTIPLIER;
+    let links: Vec<(usize, usize, f64)> = weights.iter().map(|&(a, b, w)| (a, b, scale * w)).collect();
     let clusters = graphcut::Potts { k, data: &data, links: &links }.alpha_expansion(init);
     let seg = connected_segments(graph, &clusters);
     fuse_small_segments(graph, seg, min_share)
@@ -230,14 +237,19 @@ pub struct SweepParams {
     pub k_range: (usize, usize),
     /// λ in tenths, inclusive: λ = l / 10. Default 1..=7 (the paper's 0.1..0.7; the code's float loop lost 0.7).
     pub lambda_tenths: (u32, u32),
-    /// One segment is chosen only when it is this many times more frequent than the next count. Default 3 (the
-    /// code's `choose_segments.py`).
+    /// One segment is chosen only when it is this many times more frequent than the next count. Default
+    /// [`ONE_SEGMENT_FACTOR`] (3, the code's `choose_segments.py`).
     pub one_segment_factor: f64,
 }
 
 impl Default for SweepParams {
     fn default() -> Self {
-        Self { segment: SegmentParams::default(), k_range: (2, 8), lambda_tenths: (1, 7), one_segment_factor: 3.0 }
+        Self {
+            segment: SegmentParams::default(),
+            k_range: (2, 8),
+            lambda_tenths: (1, 7),
+            one_segment_factor: ONE_SEGMENT_FACTOR,
+        }
     }
 }
 
@@ -296,38 +308,82 @@ pub fn sweep(
     }
     let graph = FaceGraph::new(mesh);
     let sdf = sdf_values(mesh, &graph, &params.segment.sdf)?;
+    sweep_from_sdf(&graph, sdf, params, progress)
+}
+
+/// The sweep on SDF values already computed (for the mesh `graph` was built from).
+pub fn sweep_from_sdf(
+    graph: &FaceGraph,
+    sdf: SdfValues,
+    params: &SweepParams,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<SweepResult> {
+    let (k0, k1) = params.k_range;
+    let (l0, l1) = params.lambda_tenths;
+    if k0 == 0 || k1 < k0 || l1 < l0 || l1 > 10 {
+        return Err(PerceptError::InvalidParameter {
+            name: "sweep",
+            message: "k range from 1 up, λ tenths within 0..=10, each range non-empty".into(),
+        });
+    }
+    if sdf.normalized.len() != graph.faces() {
+        return Err(PerceptError::LengthMismatch {
+            what: "SDF values",
+            got: sdf.normalized.len(),
+            expected: graph.faces(),
+        });
+    }
     let values = log_normalize(&sdf.normalized);
-    let weights = edge_weights(&graph);
+    let weights = edge_weights(graph);
     let mixtures: Vec<Gmm> =
         (k0..=k1).into_par_iter().map(|k| fit_gmm(&values, k, &params.segment.gmm)).collect::<Result<_>>()?;
     let jobs: Vec<(usize, u32)> = (k0..=k1).flat_map(|k| (l0..=l1).map(move |l| (k, l))).collect();
     let done = AtomicUsize::new(0);
     let total = jobs.len();
-    let runs: Vec<SweepRun> = jobs
+    // The costly runs (more clusters) start first, so that the threads finish together; the runs are then put
+    // back in (k, λ) order, and each is computed the same way whatever thread runs it.
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| jobs[b].0.cmp(&jobs[a].0).then(a.cmp(&b)));
+    let mut indexed: Vec<(usize, SweepRun)> = order
         .par_iter()
-        .map(|&(k, l)| {
+        .with_max_len(1)
+        .map(|&idx| {
+            let (k, l) = jobs[idx];
             let lambda = l as f64 / 10.0;
             let segmentation =
-                cut(&graph, &values, &mixtures[k - k0], &weights, lambda, params.segment.min_segment_share);
+                cut(graph, &values, &mixtures[k - k0], &weights, lambda, params.segment.min_segment_share);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(d, total);
             }
-            SweepRun { k, lambda, segmentation }
+            (idx, SweepRun { k, lambda, segmentation })
         })
         .collect();
-    let mut histogram: Vec<(usize, usize)> = Vec::new();
-    for r in &runs {
-        match histogram.iter_mut().find(|h| h.0 == r.segmentation.count) {
-            Some(h) => h.1 += 1,
-            None => histogram.push((r.segmentation.count, 1)),
-        }
-    }
-    histogram.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    indexed.sort_by_key(|r| r.0);
+    let runs: Vec<SweepRun> = indexed.into_iter().map(|r| r.1).collect();
+    let histogram = count_histogram(runs.iter().map(|r| r.segmentation.count));
     let chosen_count = choose_count(&histogram, params.one_segment_factor);
     let chosen = runs.iter().position(|r| r.segmentation.count == chosen_count).expect("the count came from a run");
     Ok(SweepResult { sdf, runs, histogram, chosen_count, chosen })
 }
+
+/// How many runs gave each segment count: (count, runs), most frequent first, ties to fewer segments (so the rule
+/// below prefers the simpler segmentation when two counts are equally frequent).
+pub fn count_histogram(counts: impl IntoIterator<Item = usize>) -> Vec<(usize, usize)> {
+    let mut histogram: Vec<(usize, usize)> = Vec::new();
+    for c in counts {
+        match histogram.iter_mut().find(|h| h.0 == c) {
+            Some(h) => h.1 += 1,
+            None => histogram.push((c, 1)),
+        }
+    }
+    histogram.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    histogram
+}
+
+/// The factor of the paper's rule: one segment is chosen only when it has at least this many times the runs of
+/// the next most frequent count (the authors' `choose_segments.py`: 3).
+pub const ONE_SEGMENT_FACTOR: f64 = 3.0;
 
 /// The paper's rule on a histogram sorted most frequent first: the most frequent count, except that one segment
 /// needs `factor` times the runs of the next count.
@@ -362,5 +418,20 @@ mod tests {
         assert_eq!(choose_count(&[(1, 29), (2, 10)], 3.0), 2);
         assert_eq!(choose_count(&[(1, 30), (2, 10)], 3.0), 1);
         assert_eq!(choose_count(&[(1, 49)], 3.0), 1);
+        assert_eq!(choose_count(&[], 3.0), 1);
+    }
+
+    #[test]
+    fn the_histogram_breaks_ties_towards_fewer_segments() {
+        // 3 and 2 segments equally often: 2 comes first and is chosen; the order of the runs does not matter.
+        let h = count_histogram([3, 2, 3, 5, 2, 1]);
+        assert_eq!(h, vec![(2, 2), (3, 2), (1, 1), (5, 1)]);
+        assert_eq!(count_histogram([2, 3, 1, 5, 3, 2]), h);
+        assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 2);
+        // One segment most frequent but under 3x the next: the next count.
+        let h = count_histogram([1, 1, 1, 1, 1, 4, 4]);
+        assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 4);
+        let h = count_histogram([1, 1, 1, 1, 1, 1, 4, 4]);
+        assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 1);
     }
 }
