@@ -252,6 +252,19 @@ impl Teacher<'_> {
             Vector3::new(centre.x, centre.y, 0.0) - u * (radius - (height - top) * pitch.tan()) + Vector3::z() * height,
         );
         let contact = place_point(r, &tip.point, &face_centre);
+        // The hand puts the face on the puck as it is, not on the ideal cylinder of its bounding box: slide along the
+        // push until the face's plane meets the mesh's nearest vertex (the least of a linear function over a
+        // polytope is at a vertex, so this is the exact touch of a flat face). The meshed rim lies up to half a
+        // millimetre inside the ideal one, and a contact keyframe that starts inside the puck teaches a push that
+        // overshoots by as much.
+        let gap = self
+            .man
+            .mesh
+            .vertices()
+            .iter()
+            .map(|v| face_dir.dot(&((t_world_man * v) - face_centre)))
+            .fold(f64::INFINITY, f64::min);
+        let contact = if gap.is_finite() { shifted(&contact, &(u * (gap / face_dir.dot(&u)))) } else { contact };
         let end = shifted(&contact, &(u * distance));
         let before = shifted(&contact, &(-u * rng.random_range(0.02..0.04)));
         let prep_start =

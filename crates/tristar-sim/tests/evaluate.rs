@@ -204,17 +204,30 @@ fn pushing_a_cube_off_centre_turns_it() {
 /// The brush, tip down, tracing the letter at `trace_scale` and `trace_rotation`, `height` above the board
 /// (negative: pressed in), with an approach from above and a lift at the end.
 fn write(trace_scale: f64, trace_rotation: f64, height: f64, target_scale: f64, target_rotation: f64) -> Outcome {
+    write_turned(trace_scale, trace_rotation, height, target_scale, target_rotation, 0.0)
+}
+
+/// As [`write`], the trace turned by `board_turn` about the board's vertical centre line (the board itself stays).
+fn write_turned(
+    trace_scale: f64,
+    trace_rotation: f64,
+    height: f64,
+    target_scale: f64,
+    target_rotation: f64,
+    board_turn: f64,
+) -> Outcome {
     let brush = object("writing_brush");
     let board = object("writing_board");
     let start = on_table(&board, 0.0, 0.0, 0.0);
     let surface = start * feature_point(&board, "surface");
     let t_world_letter = Pose::translation(-0.02, -0.03, surface.z);
+    let t_world_trace = start * rot(Vector3::z(), board_turn) * start.inverse() * t_world_letter;
     let r = rot(Vector3::x(), PI);
     let tip = feature_point(&brush, "tip");
     let turn = nalgebra::Rotation2::new(trace_rotation);
     let on = |p: nalgebra::Point2<f64>, h: f64| {
         let q = turn * (p * trace_scale);
-        t_world_letter * Point3::new(q.x, q.y, h)
+        t_world_trace * Point3::new(q.x, q.y, h)
     };
     let pts = tristar_sim::letter::sample(1e-3 / trace_scale);
     let mut path = line(r, &tip, on(pts[0], 0.03), on(pts[0], height));
@@ -232,6 +245,26 @@ fn writing_the_letter_at_the_asked_scale_and_rotation_succeeds() {
     assert!(m(&o, "mean_deviation_mm") < 0.2, "{:?}", o.metrics);
     assert!(m(&o, "max_deviation_mm") < 1.0, "{:?}", o.metrics);
     assert!(m(&o, "coverage_pct") > 99.0, "{:?}", o.metrics);
+}
+
+#[test]
+fn a_letter_upright_on_the_twin_of_a_symmetric_board_succeeds_but_not_a_quarter_turn() {
+    // The plain board is unchanged by a half turn: a letter traced in its twin frame is the letter asked for.
+    assert!(tristar_sim::evaluate::writing::half_turn_symmetric(&object("writing_board").mesh));
+    let o = write_turned(1.2, 0.3, -0.0005, 1.2, 0.3, PI);
+    assert!(o.success, "{:?}", o.metrics);
+    assert_eq!(m(&o, "symmetric_twin"), 1.0);
+    assert_eq!(m(&write(1.2, 0.3, -0.0005, 1.2, 0.3), "symmetric_twin"), 0.0);
+    // A quarter turn is no symmetry of a 15 x 10 cm board.
+    let o = write_turned(1.2, 0.3, -0.0005, 1.2, 0.3, FRAC_PI_2);
+    assert!(!o.success, "{:?}", o.metrics);
+    // A board with a 3 cm tab on one short side has no twin.
+    let tabbed = tristar_percept::shapes::boxes_mesh(&[
+        (Point3::origin(), Vector3::new(0.3, 0.2, 0.02)),
+        (Point3::new(0.165, 0.0, 0.0), Vector3::new(0.03, 0.06, 0.02)),
+    ])
+    .expect("boxes");
+    assert!(!tristar_sim::evaluate::writing::half_turn_symmetric(&tabbed));
 }
 
 #[test]

@@ -82,7 +82,7 @@ fn every_task_has_its_source_pair_and_five_have_three_substitutes() {
 fn regenerated_objects_match_the_committed_bytes() {
     let tmp = std::env::temp_dir().join(format!("tristar-objects-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
-    for name in ["gavel_target", "square_putty", "dice", "puck", "ball"] {
+    for name in ["gavel_target", "square_putty", "dice", "toy_block", "ball"] {
         let built = object(name).expect("in the catalogue").build().expect("builds");
         let path = tmp.join(format!("{name}.obj"));
         tristar_percept::io::write_obj(&path, &built.mesh).unwrap();

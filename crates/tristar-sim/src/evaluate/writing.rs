@@ -12,13 +12,21 @@
 //!   reference path (left out when nothing was drawn);
 //! - `coverage_pct`: share of the reference path (1 mm samples) within [`COVERAGE_RADIUS`] of the drawn trace (the
 //!   segments between consecutive on-board points): the share of the letter drawn;
-//! - `on_board_share_pct`: share of the trace points that were on the board.
+//! - `on_board_share_pct`: share of the trace points that were on the board;
+//! - `symmetric_twin`: 1 when the figures are those against the letter's twin (below), else 0.
+//!
+//! **Symmetric boards.** A board that a half turn about its z axis maps onto itself ([`half_turn_symmetric`]: a
+//! plain rectangular board) has two frames no sensor can tell apart, and "the letter upright in the board's frame"
+//! is then either. The letter is also scored in the twin frame (the target turned half a turn about the board's
+//! centre line) and the better of the two is kept (success first, then the lower mean deviation). The check is
+//! made on the mesh itself (its surface turned must lie on it); an asymmetric board (a handle on one side) has no twin.
 //!
 //! Success: `coverage_pct >= 90`, `mean_deviation_mm <= 2` and `max_deviation_mm <= 5`. 2.5 mm of coverage radius
 //! is half the source brush's 5 mm blunt tip (its mark is that wide); a 2 mm mean keeps the letter's shape at its
 //! 60 mm height, and 5 mm at most lets a stroke's end overshoot a little but not a stroke go astray.
 
-use nalgebra::{Point2, Rotation2};
+use nalgebra::{Point2, Rotation2, Vector3};
+use tristar_geom::Pose;
 
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, checked_trajectory, metrics};
 use crate::letter;
@@ -56,6 +64,57 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
         });
     }
     let tip = FeatureRef::get(task, trial.tool, "tip")?.point();
+    let board = &trial.manipulandum.mesh;
+    let mut best = score(trial, executed, &tip, &t_world_letter, scale, rotation);
+    let mut twin = 0.0;
+    if half_turn_symmetric(board) {
+        // A board that a half turn about its normal leaves unchanged has two frames no one can tell apart, and a
+        // letter upright in either is the letter asked for: score the twin too and keep the better.
+        let start = trial.t_world_man_start;
+        let t_world_twin =
+            start * Pose::rotation(Vector3::z() * std::f64::consts::PI) * start.inverse() * t_world_letter;
+        let other = score(trial, executed, &tip, &t_world_twin, scale, rotation);
+        let key = |o: &Outcome| (o.success, -o.metric("mean_deviation_mm").unwrap_or(f64::INFINITY));
+        if key(&other) > key(&best) {
+            best = other;
+            twin = 1.0;
+        }
+    }
+    best.metrics.insert("symmetric_twin".into(), twin);
+    Ok(best)
+}
+
+/// A board is half-turn symmetric when the turned surface lies on the surface: the mean distance of its turned
+/// surface samples to it is at most this (m)...
+pub const SYMMETRY_MEAN: f64 = 2.5e-4;
+/// ... and 95 % of them are within this (m). The plain board's meshed corners differ by up to 2.4 mm (mean 0.11 mm,
+/// 95 % within 0.73 mm), which no 2 mm sensor can see; a handle or a tab a centimetre out on one side moves a few
+/// per cent of the surface by centimetres and fails both.
+pub const SYMMETRY_P95: f64 = 1e-3;
+
+/// Whether a half turn about the mesh frame's z axis maps the mesh onto itself, judged on 2,000 uniform surface
+/// samples (fixed seed) by [`SYMMETRY_MEAN`] and [`SYMMETRY_P95`]. `false` when the mesh cannot be sampled.
+pub fn half_turn_symmetric(mesh: &tristar_percept::TriangleMesh) -> bool {
+    let Ok(samples) = tristar_percept::sampling::sample_uniform(mesh, 2000, 0x5e1f) else { return false };
+    let turn = Pose::rotation(Vector3::z() * std::f64::consts::PI);
+    let mut d: Vec<f64> = samples.points().iter().map(|p| mesh.signed_distance(&(turn * p)).abs()).collect();
+    if d.is_empty() {
+        return false;
+    }
+    d.sort_by(f64::total_cmp);
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    mean <= SYMMETRY_MEAN && d[d.len() * 95 / 100] <= SYMMETRY_P95
+}
+
+/// The figures of the trace against the letter in `t_world_letter`.
+fn score(
+    trial: &Trial,
+    executed: &[Pose],
+    tip: &nalgebra::Point3<f64>,
+    t_world_letter: &Pose,
+    scale: f64,
+    rotation: f64,
+) -> Outcome {
     let turn = Rotation2::new(rotation);
     let place = |p: Point2<f64>| turn * Point2::from(p.coords * scale);
     let reference: Vec<Point2<f64>> = letter::sample(5e-4 / scale).into_iter().map(place).collect();
@@ -103,7 +162,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
         m.insert("max_deviation_mm".into(), max * MM);
         success = coverage >= MIN_COVERAGE && mean <= MEAN_TOLERANCE && max <= MAX_TOLERANCE;
     }
-    Ok(Outcome { success, metrics: m })
+    Outcome { success, metrics: m }
 }
 
 /// Distance from `p` to the segment `a`–`b` (m).

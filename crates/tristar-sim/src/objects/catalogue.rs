@@ -416,6 +416,9 @@ fn pushing() -> Vec<ObjectModel> {
     let bell =
         Solid::Lathe { profile: vec![p(0.0, 0.27), p(0.012, 0.27), p(0.038, 0.305), p(0.038, 0.32), p(0.0, 0.32)] };
     let (s, f) = stick_tool(0.01, 0.27, bell, 0.32);
+    // The source pair is polygonised at 1 mm, not 2: pushing is scored to a tenth of a millimetre, and at 2 mm the
+    // simplified bell face is wavy by 0.3 mm and the puck's rim lumpy by 1-3 mm in radius, which tilts the contact
+    // normal by a degree or two and sent a 10 cm push 1-2 mm sideways (docs/decisions.md).
     out.push(model(
         "plunger",
         Tool,
@@ -423,10 +426,10 @@ fn pushing() -> Vec<ObjectModel> {
         Source,
         "plunger: stick with a rubber bell, pushing with the bell's face",
         s,
-        0.002,
+        0.001,
         f,
     ));
-    out.push(puck_like("puck", Source, "hockey puck", Solid::Cylinder { radius: 0.038, half_height: 0.0125 }, 0.002));
+    out.push(puck_like("puck", Source, "hockey puck", Solid::Cylinder { radius: 0.038, half_height: 0.0125 }, 0.001));
 
     // A butcher knife pushing with the flat of its blade: distinct shape.
     let knife = knife_solid(0.18, 0.05, 0.003, 0.11);
