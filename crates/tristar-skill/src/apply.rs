@@ -8,7 +8,7 @@ use tristar_geom::{InterpolationStep, Pose, ScrewMotion, interpolate};
 
 use crate::contact::{goal_based_frame, twist_angle};
 use crate::error::ApplyError;
-use crate::proximity::{Cloud, touch_offset};
+use crate::proximity::{Cloud, ContactMeshes, touch_offset, touch_offset_on_meshes};
 use crate::{Component, Skill, TaskCategory, TaskConfig, ToolTrajectory};
 
 /// How a skill is applied.
@@ -114,6 +114,20 @@ impl Skill {
     /// between the preparation's end and the functional start, the functional component its start and end, the
     /// finishing component the poses after the functional end up to its own end.
     pub fn apply(&self, config: &TaskConfig, params: &ApplyParams) -> Result<Vec<Candidate>, ApplyError> {
+        self.apply_with_meshes(config, params, None)
+    }
+
+    /// As [`Skill::apply`], with the objects' meshes for the touch adjustment when the caller has them (a robot
+    /// that registers models to perceive has them): the touch is then where the meshes meet
+    /// ([`touch_offset_on_meshes`]) instead of where the point samples come within the demonstrations' median
+    /// least distance, which the samples' spacing blurs by a few tenths of a millimetre. The meshes must be in the
+    /// frames of the skill's [`crate::ObjectGeometry`].
+    pub fn apply_with_meshes(
+        &self,
+        config: &TaskConfig,
+        params: &ApplyParams,
+        meshes: Option<ContactMeshes>,
+    ) -> Result<Vec<Candidate>, ApplyError> {
         let config = config.validated()?;
         if !(params.range_step.is_finite() && params.range_step > 0.0) {
             return Err(ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" });
@@ -177,6 +191,15 @@ impl Skill {
             }
             _ => None,
         };
+        // With meshes: the tool's vertices within 1 cm of its contact area (the part that can touch first).
+        let mesh_touch = match (&meshes, &touch) {
+            (Some(m), Some((pts, _, _, _))) => Cloud::new(pts).map(|area| {
+                let near: Vec<Point3<f64>> =
+                    m.tool.vertices().iter().filter(|v| area.nearest(v).0 <= 0.01).copied().collect();
+                (*m, near)
+            }),
+            _ => None,
+        };
         let angles = self
             .contact
             .candidate_angles(params.range_step)
@@ -219,17 +242,29 @@ impl Skill {
                 // blade already in a slot touches its walls before its tip reaches the bottom. Rotations keep the
                 // learned contact pose.
                 let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
-                if let Some(d) = velocity.try_normalize(1e-12)
-                    && let Some(s) = touch_offset(
-                        pts,
-                        cloud,
-                        &config.t_world_man_start,
-                        &t_world_funcstart,
-                        &d,
-                        *target + 1e-4,
-                        params.touch_search,
-                    )
-                {
+                let found = velocity.try_normalize(1e-12).and_then(|d| {
+                    let s = match &mesh_touch {
+                        Some((m, near)) => touch_offset_on_meshes(
+                            m,
+                            near,
+                            &config.t_world_man_start,
+                            &t_world_funcstart,
+                            &d,
+                            params.touch_search,
+                        ),
+                        None => touch_offset(
+                            pts,
+                            cloud,
+                            &config.t_world_man_start,
+                            &t_world_funcstart,
+                            &d,
+                            *target + 1e-4,
+                            params.touch_search,
+                        ),
+                    };
+                    s.map(|s| (d, s))
+                });
+                if let Some((d, s)) = found {
                     t_world_funcstart = Translation3::from(d * s) * t_world_funcstart;
                     touch_offset_found = Some(s);
                 }

@@ -77,7 +77,7 @@ pub use demonstration::{Demonstration, ObjectGeometry, TaskConfig};
 pub use error::{ApplyError, FormatError, IdField, LearnError, PoseField};
 pub use format::FORMAT_VERSION;
 pub use learn::{LearnParams, LearnReport, Skill};
-pub use proximity::{ContactAreas, ProximityParams};
+pub use proximity::{ContactAreas, ContactMeshes, ProximityParams};
 pub use substitute::{SubstituteError, Substitution, SubstitutionPlan};
 pub use taxonomy::{Categorization, TaskCategory, TaxonomyParams};
 pub use tool_trajectory::{Component, ToolTrajectory, ToolTrajectoryError, ToolWaypoint};

@@ -162,6 +162,59 @@ pub(crate) fn touch_offset(
     None
 }
 
+/// The object models, when the caller has them: the touch adjustment is then measured on the meshes, not on the
+/// skill's point samples ([`touch_offset_on_meshes`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ContactMeshes<'a> {
+    /// The tool's closed mesh, in the tool frame (the frame of [`crate::ObjectGeometry::tool_points`]).
+    pub tool: &'a tristar_percept::TriangleMesh,
+    /// The manipulandum's closed mesh, in its frame.
+    pub manipulandum: &'a tristar_percept::TriangleMesh,
+}
+
+/// The touch adjustment on the object models: how far to slide the tool along the unit world direction `direction`
+/// (m, negative = back) so that the two meshes just touch, approaching from `search` behind.
+///
+/// The gap is the least signed distance of `tool_vertices` (tool frame; the tool's vertices near its contact area)
+/// to the manipulandum's mesh and of every manipulandum vertex to the tool's mesh: exact wherever a vertex meets a
+/// face (a flat face on a rim: the least distance of a plane to a polytope is at a vertex), which the 3 mm spacing
+/// of point samples is not — two 3,000-point samples of a puck and a plunger measured the same gap 0.3-0.5 mm
+/// differently depending on the puck's yaw. Sphere tracing as [`touch_offset`] (signed distances change by at most
+/// the slide); it stops within 0.01 mm of the touch. `None` when the meshes already touch at `search` behind, or
+/// never within `search` ahead.
+pub fn touch_offset_on_meshes(
+    meshes: &ContactMeshes,
+    tool_vertices: &[Point3<f64>],
+    t_world_man: &Pose,
+    t_world_tool: &Pose,
+    direction: &Vector3<f64>,
+    search: f64,
+) -> Option<f64> {
+    let gap = |s: f64| {
+        let moved = Translation3::from(direction * s) * t_world_tool;
+        let t_man_tool = t_world_man.inverse() * moved;
+        let t_tool_man = t_man_tool.inverse();
+        let a = tool_vertices.iter().map(|v| meshes.manipulandum.signed_distance(&(t_man_tool * v)));
+        let b = meshes.manipulandum.vertices().iter().map(|v| meshes.tool.signed_distance(&(t_tool_man * v)));
+        a.chain(b).fold(f64::INFINITY, f64::min)
+    };
+    let mut s = -search;
+    if gap(s) <= 0.0 {
+        return None;
+    }
+    for _ in 0..10_000 {
+        let g = gap(s);
+        if g <= 1e-5 {
+            return Some(s);
+        }
+        s += g.max(1e-5);
+        if s > search {
+            return None;
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -218,6 +271,24 @@ mod tests {
         // The box's contact points: d_min is the 2 cm from the tip to the bottom, so the bottom points within
         // 1.2 · 2 cm of the rod; the walls are 4.5 cm away.
         assert!(!m.is_empty() && m.iter().all(|&i| bowl[i].z < -0.049), "{}", m.len());
+    }
+
+    #[test]
+    fn touch_on_meshes_finds_the_exact_gap() {
+        // A 2 cm cube (the tool) 7.3 mm above a 10 cm cube's top face, moving down: it touches after 7.3 mm, to
+        // 0.01 mm, whatever the samples would say.
+        let tool = tristar_percept::shapes::box_mesh(&Vector3::new(0.02, 0.02, 0.02)).unwrap();
+        let man = tristar_percept::shapes::box_mesh(&Vector3::new(0.1, 0.1, 0.1)).unwrap();
+        let meshes = ContactMeshes { tool: &tool, manipulandum: &man };
+        let t_world_man = Pose::translation(0.3, 0.2, 0.0);
+        let t_world_tool = Pose::translation(0.3, 0.2, 0.05 + 0.01 + 0.0073);
+        let v = tool.vertices().to_vec();
+        let s = touch_offset_on_meshes(&meshes, &v, &t_world_man, &t_world_tool, &-Vector3::z(), 0.05).unwrap();
+        assert!((s - 0.0073).abs() < 2e-5, "{s}");
+        // Moving sideways it never touches; pulled back 5 cm from inside it is already touching: no offset.
+        assert!(touch_offset_on_meshes(&meshes, &v, &t_world_man, &t_world_tool, &Vector3::x(), 0.05).is_none());
+        let inside = Pose::translation(0.3, 0.2, 0.0);
+        assert!(touch_offset_on_meshes(&meshes, &v, &t_world_man, &inside, &Vector3::x(), 0.05).is_none());
     }
 
     #[test]
