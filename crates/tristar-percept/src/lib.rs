@@ -37,14 +37,18 @@
 
 pub mod bbox;
 pub mod cloud;
+pub mod distance;
 pub mod error;
 pub mod filter;
 pub mod io;
 pub mod kdtree;
 pub mod mesh;
 pub mod normals;
+pub mod optimize;
+pub mod reconstruction;
 pub mod registration;
 pub mod sampling;
+pub mod scanning;
 pub mod scene;
 pub mod segmentation;
 pub mod shapes;

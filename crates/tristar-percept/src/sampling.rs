@@ -66,10 +66,44 @@ impl PartialOrd for Cand {
 /// removed until `n` remain. `r_max = sqrt(A / (2 √3 n))` for surface area `A`. Same `seed`, same points.
 pub fn sample_poisson_disk(mesh: &TriangleMesh, n: usize, seed: u64) -> Result<PointCloud> {
     let cand = sample_uniform(mesh, n.saturating_mul(5), seed)?;
-    let area = mesh.area();
+    let r_max = (mesh.area() / (2.0 * 3f64.sqrt() * n as f64)).sqrt();
+    let keep = eliminate(cand.points(), n, r_max)?;
+    cand.select(&keep)
+}
+
+/// `n` of the cloud's points with blue-noise spacing, by the same weighted sample elimination as
+/// [`sample_poisson_disk`] (MeshLab's Poisson-disk sampling of a point cloud, which the paper's post-processing
+/// starts with). The surface area that sets `r_max` is estimated from the cloud's density: a point's 6 nearest
+/// neighbours lie within `r6`, so the local density is about `6 / (π r6²)` and the area `Σ π r6² / 6`.
+/// Attributes (normals, covariances) are kept. A cloud of `n` points or fewer comes back whole. Deterministic.
+pub fn sample_poisson_disk_cloud(cloud: &PointCloud, n: usize) -> Result<PointCloud> {
+    if n == 0 {
+        return Err(PerceptError::InvalidParameter { name: "n", message: "need at least one sample".into() });
+    }
+    if cloud.len() <= n {
+        return Ok(cloud.clone());
+    }
+    let tree = KdTree::new(cloud.points())?;
+    let area: f64 = cloud
+        .points()
+        .iter()
+        .map(|p| {
+            let r6 = tree.knn(p, 7).last().map_or(0.0, |x| x.distance_squared);
+            std::f64::consts::PI * r6 / 6.0
+        })
+        .sum();
     let r_max = (area / (2.0 * 3f64.sqrt() * n as f64)).sqrt();
+    if !(r_max > 0.0) {
+        return Err(PerceptError::InvalidParameter { name: "cloud", message: "all points coincide".into() });
+    }
+    let keep = eliminate(cloud.points(), n, r_max)?;
+    cloud.select(&keep)
+}
+
+/// Yuksel's weighted sample elimination: the indices (ascending) of the `n` points left after removing, one by
+/// one, the point most crowded by its neighbours within `2 r_max` (weights `(1 - d / 2r_max)^8`).
+fn eliminate(pts: &[Point3<f64>], n: usize, r_max: f64) -> Result<Vec<usize>> {
     let rr = 2.0 * r_max;
-    let pts = cand.points();
     let tree = KdTree::new(pts)?;
     let m = pts.len();
     let mut nbrs: Vec<Vec<(usize, f64)>> = Vec::with_capacity(m);
@@ -103,8 +137,7 @@ pub fn sample_poisson_disk(mesh: &TriangleMesh, n: usize, seed: u64) -> Result<P
             }
         }
     }
-    let keep: Vec<usize> = (0..m).filter(|&i| alive[i]).collect();
-    cand.select(&keep)
+    Ok((0..m).filter(|&i| alive[i]).collect())
 }
 
 #[cfg(test)]
@@ -140,5 +173,21 @@ mod tests {
             c.points().iter().map(|p| t.knn(p, 2)[1].distance_squared.sqrt()).fold(f64::INFINITY, f64::min)
         };
         assert!(min_nn(&pd) > 3.0 * min_nn(&un), "{} vs {}", min_nn(&pd), min_nn(&un));
+    }
+
+    #[test]
+    fn poisson_disk_of_a_cloud_thins_evenly() {
+        let m = box_mesh(&Vector3::new(0.1, 0.1, 0.1)).unwrap();
+        let dense = sample_uniform(&m, 6000, 2).unwrap();
+        let pd = sample_poisson_disk_cloud(&dense, 600).unwrap();
+        assert_eq!(pd.len(), 600);
+        assert!(pd.normals().is_some());
+        let un = sample_uniform(&m, 600, 9).unwrap();
+        let min_nn = |c: &PointCloud| {
+            let t = KdTree::new(c.points()).unwrap();
+            c.points().iter().map(|p| t.knn(p, 2)[1].distance_squared.sqrt()).fold(f64::INFINITY, f64::min)
+        };
+        assert!(min_nn(&pd) > 3.0 * min_nn(&un), "{} vs {}", min_nn(&pd), min_nn(&un));
+        assert_eq!(sample_poisson_disk_cloud(&pd, 1000).unwrap(), pd);
     }
 }
