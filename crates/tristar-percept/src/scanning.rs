@@ -17,6 +17,9 @@
 //! S) and the bounding box of the merged cloud: the mean distance between corresponding corners of each view's
 //! axis-aligned box and the merged box, averaged over views (the authors' code). Constraints ‖ω‖ = 1 and ω·v = 0
 //! (a pure rotation) make it an equality-constrained problem, solved with [`crate::optimize::sqp`] (Han–Powell).
+//! On *partial* views that box objective is biased (each view's box is the box of what it saw, which moves with
+//! the view even at the true axis), so [`AxisObjective::ViewAlignment`] is also offered, and is the default: the
+//! same variables, constraints and solver, minimising the point-to-plane disagreement of neighbouring views.
 //!
 //! **Two scans.** The gripper hides part of the tool; a second scan with the tool regrasped elsewhere sees it.
 //! [`register_scans`] brings scan b onto scan a with FPFH + RANSAC and point-to-plane ICP
@@ -28,6 +31,7 @@ use crate::bbox::{Aabb, Obb};
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::filter::remove_statistical_outliers;
+use crate::kdtree::KdTree;
 use crate::normals::{NormalOrientation, with_estimated_normals};
 use crate::optimize::{SqpParams, SqpResult, sqp};
 use crate::registration::{GlobalParams, RegistrationResult, register_global};
@@ -262,21 +266,67 @@ pub fn bbox_discrepancy(views: &[ScanView], axis: &RotationAxis, stride: usize) 
     total / boxes.len() as f64
 }
 
+/// What [`refine_rotation_axis`] minimises.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum AxisObjective {
+    /// The paper's: [`bbox_discrepancy`] over every `stride`-th point of each view.
+    BoundingBoxes {
+        /// Point stride.
+        stride: usize,
+    },
+    /// Neighbouring views made to agree: every view's points, turned on by the angle to each of its next
+    /// `neighbours` views, should lie on that view's surface (mean squared point-to-plane distance). Solved ICP-like:
+    /// correspondences (nearest points within `max_distance`) are fixed for an SQP run, then found again, for
+    /// `rounds` rounds.
+    ViewAlignment {
+        /// Points sampled (evenly) from each view.
+        points_per_view: usize,
+        /// How many following views each view is compared with.
+        neighbours: usize,
+        /// Correspondences farther than this are dropped, m.
+        max_distance: f64,
+        /// Correspondence rounds.
+        rounds: usize,
+    },
+}
+
 /// Settings of [`refine_rotation_axis`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AxisRefineParams {
-    /// Use every `stride`-th point of each view in the objective.
-    pub stride: usize,
-    /// The SQP settings.
+    /// The objective.
+    pub objective: AxisObjective,
+    /// The SQP settings (per round for [`AxisObjective::ViewAlignment`]).
     pub sqp: SqpParams,
 }
 
-impl Default for AxisRefineParams {
-    fn default() -> Self {
+impl AxisRefineParams {
+    /// The paper's bounding-box objective over every second point.
+    pub fn bounding_boxes() -> Self {
         Self {
-            stride: 2,
+            objective: AxisObjective::BoundingBoxes { stride: 2 },
             sqp: SqpParams { max_iterations: 60, step_tol: 1e-7, constraint_tol: 1e-9, fd_step: 1e-6 },
         }
+    }
+
+    /// Neighbouring-view alignment: 300 points per view, the next 2 views, 5 mm, 5 rounds of up to 30 SQP iterations.
+    pub fn view_alignment() -> Self {
+        Self {
+            objective: AxisObjective::ViewAlignment {
+                points_per_view: 300,
+                neighbours: 2,
+                max_distance: 0.005,
+                rounds: 5,
+            },
+            sqp: SqpParams { max_iterations: 30, step_tol: 1e-8, constraint_tol: 1e-10, fd_step: 1e-6 },
+        }
+    }
+}
+
+impl Default for AxisRefineParams {
+    /// [`AxisRefineParams::view_alignment`]: on partial views the paper's box objective is biased (see
+    /// `docs/decisions.md`).
+    fn default() -> Self {
+        Self::view_alignment()
     }
 }
 
@@ -293,9 +343,11 @@ pub struct AxisRefinement {
     pub sqp: SqpResult,
 }
 
-/// Refines the rotation axis from `initial` by minimising [`bbox_discrepancy`] over S = (ω, v) subject to
-/// ‖ω‖² = 1 and ω·v = 0 (SQP). The objective is evaluated in a frame centred on the first view's points, so that
-/// ω and v have comparable scales. Never returns an axis worse than `initial` by the objective.
+/// Refines the rotation axis from `initial` by minimising `params.objective` (the paper's box discrepancy, or the
+/// agreement of neighbouring views) over S = (ω, v) subject to ‖ω‖² = 1 and ω·v = 0 (SQP). The objective is
+/// evaluated in a frame centred on the first view's points, so that ω and v have comparable scales. Never returns
+/// an axis worse than `initial` by the objective. `cost` and `initial_cost` are in metres (box: mean corner
+/// distance; views: RMS point-to-plane distance).
 pub fn refine_rotation_axis(
     views: &[ScanView],
     initial: &RotationAxis,
@@ -313,18 +365,96 @@ pub fn refine_rotation_axis(
     let axis_of = |x: &DVector<f64>| {
         RotationAxis::from_screw(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]))
     };
-    let f = |x: &DVector<f64>| axis_of(x).map_or(f64::INFINITY, |a| bbox_discrepancy(&local, &a, params.stride));
     let c = |x: &DVector<f64>| {
         let w = Vector3::new(x[0], x[1], x[2]);
         let v = Vector3::new(x[3], x[4], x[5]);
         DVector::from_vec(vec![w.norm_squared() - 1.0, w.dot(&v)])
     };
-    let initial_cost = f(&x0);
-    let res = sqp(&f, &c, &x0, &params.sqp)?;
-    let refined = axis_of(&res.x).filter(|_| res.f < initial_cost).unwrap_or(init_c);
-    let cost = bbox_discrepancy(&local, &refined, params.stride);
+    let (best, initial_cost, cost, res) = match params.objective {
+        AxisObjective::BoundingBoxes { stride } => {
+            let f =
+                |x: &DVector<f64>| axis_of(x).map_or(f64::INFINITY, |a| bbox_discrepancy(&local, &a, stride));
+            let initial_cost = f(&x0);
+            let res = sqp(&f, &c, &x0, &params.sqp)?;
+            let best = if res.f < initial_cost { res.x.clone() } else { x0.clone() };
+            let cost = f(&best);
+            (best, initial_cost, cost, res)
+        }
+        AxisObjective::ViewAlignment { points_per_view, neighbours, max_distance, rounds } => {
+            let trees: Vec<KdTree> =
+                local.iter().map(|v| KdTree::new(v.cloud.points())).collect::<Result<_>>()?;
+            let samples: Vec<Vec<Point3<f64>>> = local
+                .iter()
+                .map(|v| {
+                    let step = (v.cloud.len() / points_per_view.max(1)).max(1);
+                    v.cloud.points().iter().step_by(step).copied().collect()
+                })
+                .collect();
+            let n = local.len();
+            let pairs: Vec<(usize, usize)> =
+                (0..n).flat_map(|i| (1..=neighbours.min(n - 1)).map(move |k| (i, (i + k) % n))).collect();
+            // correspondences under an axis, per view pair: (angle from view i to view j, [(point of view i,
+            // nearest point of view j, its normal)])
+            type Pairs = Vec<(f64, Vec<(Point3<f64>, Point3<f64>, Vector3<f64>)>)>;
+            let correspond = |axis: &RotationAxis| -> Pairs {
+                pairs
+                    .iter()
+                    .map(|&(i, j)| {
+                        let d = local[j].angle - local[i].angle;
+                        let m = axis.motion(d);
+                        let normals = local[j].cloud.normals();
+                        let cs = samples[i]
+                            .iter()
+                            .filter_map(|p| {
+                                let nb = trees[j].nearest_within(&(m * p), max_distance)?;
+                                let nq = normals.map_or_else(Vector3::zeros, |ns| ns[nb.index]);
+                                Some((*p, local[j].cloud.points()[nb.index], nq))
+                            })
+                            .collect();
+                        (d, cs)
+                    })
+                    .collect()
+            };
+            let score = |x: &DVector<f64>, cs: &Pairs| {
+                let Some(a) = axis_of(x) else { return f64::INFINITY };
+                let (mut sum, mut count) = (0.0, 0usize);
+                for (d, list) in cs {
+                    let m = a.motion(*d);
+                    sum += list.iter().map(|(p, q, nq)| nq.dot(&(m * p - q)).powi(2)).sum::<f64>();
+                    count += list.len();
+                }
+                if count == 0 { 0.0 } else { sum / count as f64 }
+            };
+            // the objective reported: the RMS point-to-plane distance with correspondences found at that axis
+            let measure = |x: &DVector<f64>| {
+                axis_of(x).map_or(f64::INFINITY, |a| score(x, &correspond(&a)).sqrt())
+            };
+            let initial_cost = measure(&x0);
+            let mut x = x0.clone();
+            let mut last = None;
+            for _ in 0..rounds.max(1) {
+                let Some(a) = axis_of(&x) else { break };
+                let cs = correspond(&a);
+                if cs.iter().map(|c| c.1.len()).sum::<usize>() < 10 {
+                    break;
+                }
+                let f = |y: &DVector<f64>| score(y, &cs);
+                let r = sqp(&f, &c, &x, &params.sqp)?;
+                let moved = (&r.x - &x).norm();
+                x = r.x.clone();
+                last = Some(r);
+                if moved < 1e-7 {
+                    break;
+                }
+            }
+            let res = last.ok_or_else(|| PerceptError::NoSolution("too few correspondences between views".into()))?;
+            let cost = measure(&x);
+            if cost < initial_cost { (x, initial_cost, cost, res) } else { (x0.clone(), initial_cost, initial_cost, res) }
+        }
+    };
+    let refined = axis_of(&best).unwrap_or(init_c);
     let back = t_c_world.inverse();
-    Ok(AxisRefinement { axis: refined.transformed(&back), initial_cost, cost: cost.min(initial_cost), sqp: res })
+    Ok(AxisRefinement { axis: refined.transformed(&back), initial_cost, cost, sqp: res })
 }
 
 /// Two merged scans registered into one.
@@ -398,10 +528,49 @@ mod tests {
         let views = views_about(&truth, &nominal, 12);
         let at = Point3::new(0.4, 0.1, 0.5);
         let (a0, o0) = truth.difference(&nominal, &at);
-        let r = refine_rotation_axis(&views, &nominal, &AxisRefineParams { stride: 1, ..Default::default() }).unwrap();
+        let mut p = AxisRefineParams::bounding_boxes();
+        p.objective = AxisObjective::BoundingBoxes { stride: 1 };
+        let r = refine_rotation_axis(&views, &nominal, &p).unwrap();
         let (a1, o1) = truth.difference(&r.axis, &at);
         assert!(r.cost < 0.1 * r.initial_cost, "cost {} -> {}", r.initial_cost, r.cost);
         assert!(a1 < 0.2 * a0 && o1 < 0.5e-3, "angle {:.3}° -> {:.3}°, offset {:.2} -> {:.2} mm", a0.to_degrees(), a1.to_degrees(), o0 * 1e3, o1 * 1e3);
         assert!(r.sqp.constraint_violation < 1e-8);
+    }
+
+    #[test]
+    fn view_alignment_recovers_a_perturbed_axis_from_partial_views() {
+        let truth = RotationAxis { point: Point3::new(0.4, 0.1, 0.6), direction: Vector3::z_axis() };
+        let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.8f64.to_radians());
+        let nominal =
+            RotationAxis { point: Point3::new(0.403, 0.1, 0.6), direction: Unit::new_normalize(tilt * Vector3::z()) };
+        // each view keeps only what a camera on the −y side sees (points whose normal faces it)
+        let cam = Point3::new(0.4, -0.6, 0.5);
+        let views: Vec<ScanView> = views_about(&truth, &nominal, 24)
+            .into_iter()
+            .map(|v| {
+                let keep: Vec<bool> = v
+                    .cloud
+                    .points()
+                    .iter()
+                    .zip(v.cloud.normals().unwrap())
+                    .map(|(p, n)| n.dot(&(cam - p)) > 0.0)
+                    .collect();
+                ScanView { cloud: v.cloud.filter_mask(&keep).unwrap(), ..v }
+            })
+            .collect();
+        let at = Point3::new(0.4, 0.1, 0.5);
+        let (a0, o0) = truth.difference(&nominal, &at);
+        let r = refine_rotation_axis(&views, &nominal, &AxisRefineParams::view_alignment()).unwrap();
+        let (a1, o1) = truth.difference(&r.axis, &at);
+        assert!(
+            a1 < 0.1 * a0 && o1 < 0.2e-3,
+            "angle {:.3}° -> {:.3}°, offset {:.2} -> {:.2} mm",
+            a0.to_degrees(),
+            a1.to_degrees(),
+            o0 * 1e3,
+            o1 * 1e3
+        );
+        // the residual left is the sampling of the surfaces (1,500 points), not the axis
+        assert!(r.cost < 0.4 * r.initial_cost, "{} -> {}", r.initial_cost, r.cost);
     }
 }

@@ -12,6 +12,7 @@ pub mod objects;
 pub mod perception;
 pub mod physics;
 pub mod report;
+pub mod scanning;
 pub mod scenario;
 pub mod sensor;
 pub mod task;

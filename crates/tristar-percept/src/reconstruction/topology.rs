@@ -32,41 +32,53 @@ pub fn is_closed(faces: &[[u32; 3]]) -> bool {
     !faces.is_empty() && m.iter().all(|(&(a, b), &n)| n == 1 && m.get(&(b, a)) == Some(&1))
 }
 
-/// The boundary loops, each as the vertex sequence along its directed boundary edges (the faces lie to the left of
-/// a loop walked in this order, so a loop runs clockwise seen from outside around its hole). Where a vertex has
-/// several outgoing boundary edges, the walk takes the smallest unused one; loops come in the order of their
-/// smallest starting edge. Deterministic.
+/// The boundary loops, each a simple cycle of vertices along directed boundary edges (the faces lie to the left of
+/// a loop walked in this order, so a loop runs clockwise seen from outside around its hole). At a vertex where
+/// several boundary loops meet (a pinch), the walk takes the smallest unused outgoing edge, and any return to a
+/// vertex already on the walk closes a loop there, so every loop is simple and every boundary edge lies on exactly
+/// one loop. An edge set that does not close (a non-manifold input) leaves its open chains out. Deterministic.
 pub fn boundary_loops(faces: &[[u32; 3]]) -> Vec<Vec<u32>> {
     let edges = boundary_edges(faces);
     let mut out_edges: HashMap<u32, BTreeSet<u32>> = HashMap::new();
     for &(a, b) in &edges {
         out_edges.entry(a).or_default().insert(b);
     }
+    let mut take = |v: u32| -> Option<u32> {
+        let s = out_edges.get_mut(&v)?;
+        let n = s.iter().next().copied()?;
+        s.remove(&n);
+        Some(n)
+    };
     let mut loops = Vec::new();
-    for &(a0, b0) in &edges {
-        if !out_edges.get(&a0).is_some_and(|s| s.contains(&b0)) {
-            continue;
-        }
-        let mut lp = vec![a0];
-        let (mut a, mut b) = (a0, b0);
+    for &(a0, _) in &edges {
+        // walk from a0 while it has unused outgoing boundary edges
         loop {
-            if let Some(s) = out_edges.get_mut(&a) {
-                s.remove(&b);
-            }
-            if b == a0 {
-                break;
-            }
-            lp.push(b);
-            let next = out_edges.get(&b).and_then(|s| s.iter().next().copied());
-            match next {
-                Some(n) => {
-                    a = b;
-                    b = n;
+            let mut path: Vec<u32> = vec![a0];
+            let mut pos: HashMap<u32, usize> = HashMap::from([(a0, 0)]);
+            let Some(mut b) = take(a0) else { break };
+            loop {
+                if let Some(&k) = pos.get(&b) {
+                    // closed a simple loop path[k..]
+                    let lp: Vec<u32> = path.drain(k..).collect();
+                    for v in &lp {
+                        pos.remove(v);
+                    }
+                    loops.push(lp);
+                    path.push(b);
+                    pos.insert(b, path.len() - 1);
+                    if path.len() == 1 && b == a0 {
+                        break;
+                    }
+                } else {
+                    pos.insert(b, path.len());
+                    path.push(b);
                 }
-                None => break, // an open chain (non-manifold input): keep what was walked
+                match take(b) {
+                    Some(n) => b = n,
+                    None => break, // an open chain: left out
+                }
             }
         }
-        loops.push(lp);
     }
     loops
 }
@@ -108,6 +120,23 @@ mod tests {
         let mut flipped = TET;
         flipped[0] = [0, 1, 2];
         assert!(!is_closed(&flipped));
+    }
+
+    #[test]
+    fn two_holes_pinched_at_a_vertex_give_two_simple_loops() {
+        // a fan of 6 triangles around vertex 0 with two opposite triangles removed: vertex 0 is on two loops
+        let fan: Vec<[u32; 3]> = (0..6).map(|i| [0, 1 + i, 1 + (i + 1) % 6]).collect();
+        let cut: Vec<[u32; 3]> = fan.iter().enumerate().filter(|(i, _)| *i != 0 && *i != 3).map(|(_, f)| *f).collect();
+        let loops = boundary_loops(&cut);
+        let total: usize = loops.iter().map(|l| l.len()).sum();
+        assert_eq!(total, boundary_edges(&cut).len());
+        for l in &loops {
+            let mut s = l.clone();
+            s.sort_unstable();
+            s.dedup();
+            assert_eq!(s.len(), l.len(), "loop {l:?} is not simple");
+        }
+        assert!(loops.len() >= 2);
     }
 
     #[test]
