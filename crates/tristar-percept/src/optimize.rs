@@ -94,7 +94,10 @@ pub fn sqp(
     let mut cx = c(&x);
     let m = cx.len();
     if !fx.is_finite() || x.iter().chain(cx.iter()).any(|v| !v.is_finite()) {
-        return Err(PerceptError::InvalidParameter { name: "x0", message: "objective or constraints not finite".into() });
+        return Err(PerceptError::InvalidParameter {
+            name: "x0",
+            message: "objective or constraints not finite".into(),
+        });
     }
     let h = params.fd_step;
     let mut evals = 1;
@@ -191,8 +194,8 @@ mod tests {
         let c = |x: &DVector<f64>| DVector::from_vec(vec![x[0] + x[1] + x[2] - 1.0]);
         let r = sqp(&f, &c, &DVector::from_vec(vec![5.0, -3.0, 2.0]), &SqpParams::default()).unwrap();
         let want = [1.0 / 3.0, 4.0 / 3.0, -2.0 / 3.0];
-        for k in 0..3 {
-            assert!((r.x[k] - want[k]).abs() < 1e-6, "{r:?}");
+        for (k, w) in want.iter().enumerate() {
+            assert!((r.x[k] - w).abs() < 1e-6, "{r:?}");
         }
     }
 
@@ -201,8 +204,9 @@ mod tests {
         // min (1 − x)² + 100 (y − x²)²  s.t.  x² + y² = 1: the optimum is near (0.7864, 0.6177)
         let f = |x: &DVector<f64>| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
         let c = |x: &DVector<f64>| DVector::from_vec(vec![x[0] * x[0] + x[1] * x[1] - 1.0]);
-        let r = sqp(&f, &c, &DVector::from_vec(vec![0.0, 1.0]), &SqpParams { max_iterations: 200, ..Default::default() })
-            .unwrap();
+        let r =
+            sqp(&f, &c, &DVector::from_vec(vec![0.0, 1.0]), &SqpParams { max_iterations: 200, ..Default::default() })
+                .unwrap();
         assert!((r.x[0] - 0.7864).abs() < 1e-3 && (r.x[1] - 0.6177).abs() < 1e-3, "{r:?}");
         assert!(r.constraint_violation < 1e-8);
     }

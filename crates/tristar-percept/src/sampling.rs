@@ -93,7 +93,7 @@ pub fn sample_poisson_disk_cloud(cloud: &PointCloud, n: usize) -> Result<PointCl
         })
         .sum();
     let r_max = (area / (2.0 * 3f64.sqrt() * n as f64)).sqrt();
-    if !(r_max > 0.0) {
+    if r_max.is_nan() || r_max <= 0.0 {
         return Err(PerceptError::InvalidParameter { name: "cloud", message: "all points coincide".into() });
     }
     let keep = eliminate(cloud.points(), n, r_max)?;

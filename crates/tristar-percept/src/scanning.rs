@@ -94,7 +94,7 @@ impl RotationAxis {
     /// The axis of a screw (ω, v) with ω ≠ 0 (normalised here): direction ω/‖ω‖ through ω × v / ‖ω‖².
     pub fn from_screw(w: &Vector3<f64>, v: &Vector3<f64>) -> Option<Self> {
         let n2 = w.norm_squared();
-        if !(n2 > 1e-24) || !n2.is_finite() {
+        if n2.is_nan() || n2 <= 1e-24 || !n2.is_finite() {
             return None;
         }
         Some(Self { point: Point3::from(w.cross(v) / n2), direction: Unit::new_normalize(*w) })
@@ -144,7 +144,11 @@ pub fn clean_view(
         c = remove_statistical_outliers(&c, k, s)?;
     }
     if c.len() <= params.normal_k {
-        return Err(PerceptError::TooFewPoints { what: "view after cleaning", needed: params.normal_k + 1, got: c.len() });
+        return Err(PerceptError::TooFewPoints {
+            what: "view after cleaning",
+            needed: params.normal_k + 1,
+            got: c.len(),
+        });
     }
     with_estimated_normals(&c, params.normal_k, NormalOrientation::TowardsViewpoint(*sensor_origin))
 }
@@ -308,14 +312,14 @@ impl AxisRefineParams {
         }
     }
 
-    /// Neighbouring-view alignment: 300 points per view, the next 2 views, 5 mm, 5 rounds of up to 30 SQP iterations.
+    /// Neighbouring-view alignment: 200 points per view, the next 2 views, 5 mm, 4 rounds of up to 30 SQP iterations.
     pub fn view_alignment() -> Self {
         Self {
             objective: AxisObjective::ViewAlignment {
-                points_per_view: 300,
+                points_per_view: 200,
                 neighbours: 2,
                 max_distance: 0.005,
-                rounds: 5,
+                rounds: 4,
             },
             sqp: SqpParams { max_iterations: 30, step_tol: 1e-8, constraint_tol: 1e-10, fd_step: 1e-6 },
         }
@@ -362,9 +366,8 @@ pub fn refine_rotation_axis(
     let init_c = initial.transformed(&t_c_world);
     let (w0, v0) = init_c.screw();
     let x0 = DVector::from_iterator(6, w0.iter().chain(v0.iter()).copied());
-    let axis_of = |x: &DVector<f64>| {
-        RotationAxis::from_screw(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]))
-    };
+    let axis_of =
+        |x: &DVector<f64>| RotationAxis::from_screw(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]));
     let c = |x: &DVector<f64>| {
         let w = Vector3::new(x[0], x[1], x[2]);
         let v = Vector3::new(x[3], x[4], x[5]);
@@ -372,8 +375,7 @@ pub fn refine_rotation_axis(
     };
     let (best, initial_cost, cost, res) = match params.objective {
         AxisObjective::BoundingBoxes { stride } => {
-            let f =
-                |x: &DVector<f64>| axis_of(x).map_or(f64::INFINITY, |a| bbox_discrepancy(&local, &a, stride));
+            let f = |x: &DVector<f64>| axis_of(x).map_or(f64::INFINITY, |a| bbox_discrepancy(&local, &a, stride));
             let initial_cost = f(&x0);
             let res = sqp(&f, &c, &x0, &params.sqp)?;
             let best = if res.f < initial_cost { res.x.clone() } else { x0.clone() };
@@ -381,8 +383,7 @@ pub fn refine_rotation_axis(
             (best, initial_cost, cost, res)
         }
         AxisObjective::ViewAlignment { points_per_view, neighbours, max_distance, rounds } => {
-            let trees: Vec<KdTree> =
-                local.iter().map(|v| KdTree::new(v.cloud.points())).collect::<Result<_>>()?;
+            let trees: Vec<KdTree> = local.iter().map(|v| KdTree::new(v.cloud.points())).collect::<Result<_>>()?;
             let samples: Vec<Vec<Point3<f64>>> = local
                 .iter()
                 .map(|v| {
@@ -426,9 +427,7 @@ pub fn refine_rotation_axis(
                 if count == 0 { 0.0 } else { sum / count as f64 }
             };
             // the objective reported: the RMS point-to-plane distance with correspondences found at that axis
-            let measure = |x: &DVector<f64>| {
-                axis_of(x).map_or(f64::INFINITY, |a| score(x, &correspond(&a)).sqrt())
-            };
+            let measure = |x: &DVector<f64>| axis_of(x).map_or(f64::INFINITY, |a| score(x, &correspond(&a)).sqrt());
             let initial_cost = measure(&x0);
             let mut x = x0.clone();
             let mut last = None;
@@ -449,7 +448,11 @@ pub fn refine_rotation_axis(
             }
             let res = last.ok_or_else(|| PerceptError::NoSolution("too few correspondences between views".into()))?;
             let cost = measure(&x);
-            if cost < initial_cost { (x, initial_cost, cost, res) } else { (x0.clone(), initial_cost, initial_cost, res) }
+            if cost < initial_cost {
+                (x, initial_cost, cost, res)
+            } else {
+                (x0.clone(), initial_cost, initial_cost, res)
+            }
         }
     };
     let refined = axis_of(&best).unwrap_or(init_c);
@@ -486,10 +489,8 @@ mod tests {
     /// Full (not partial) views of the hammer turned about `truth`, reported as turned about `nominal`.
     fn views_about(truth: &RotationAxis, nominal: &RotationAxis, n: usize) -> Vec<ScanView> {
         let m = hammer_mesh().unwrap();
-        let t_world_obj = Isometry3::from_parts(
-            Translation3::new(0.4, 0.1, 0.5),
-            UnitQuaternion::from_euler_angles(0.3, -0.2, 0.1),
-        );
+        let t_world_obj =
+            Isometry3::from_parts(Translation3::new(0.4, 0.1, 0.5), UnitQuaternion::from_euler_angles(0.3, -0.2, 0.1));
         let obj = sample_uniform(&m, 1500, 1).unwrap().transformed(&t_world_obj);
         let t_world_ee0 = Isometry3::from_parts(Translation3::new(0.4, 0.1, 0.6), UnitQuaternion::identity());
         (0..n)
@@ -506,7 +507,10 @@ mod tests {
 
     #[test]
     fn axis_from_poses_recovers_the_commanded_axis() {
-        let ax = RotationAxis { point: Point3::new(0.4, 0.1, 0.6), direction: Unit::new_normalize(Vector3::new(0.1, 0.2, 1.0)) };
+        let ax = RotationAxis {
+            point: Point3::new(0.4, 0.1, 0.6),
+            direction: Unit::new_normalize(Vector3::new(0.1, 0.2, 1.0)),
+        };
         let views = views_about(&ax, &ax, 12);
         let got = axis_from_poses(&views).unwrap();
         let (ang, off) = ax.difference(&got, &Point3::new(0.4, 0.1, 0.5));
@@ -524,7 +528,8 @@ mod tests {
         let truth = RotationAxis { point: Point3::new(0.4, 0.1, 0.6), direction: Vector3::z_axis() };
         // the robot reports a wrist axis tilted by 1.5° and 4 mm off
         let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 1.5f64.to_radians());
-        let nominal = RotationAxis { point: Point3::new(0.404, 0.1, 0.6), direction: Unit::new_normalize(tilt * Vector3::z()) };
+        let nominal =
+            RotationAxis { point: Point3::new(0.404, 0.1, 0.6), direction: Unit::new_normalize(tilt * Vector3::z()) };
         let views = views_about(&truth, &nominal, 12);
         let at = Point3::new(0.4, 0.1, 0.5);
         let (a0, o0) = truth.difference(&nominal, &at);
@@ -533,7 +538,14 @@ mod tests {
         let r = refine_rotation_axis(&views, &nominal, &p).unwrap();
         let (a1, o1) = truth.difference(&r.axis, &at);
         assert!(r.cost < 0.1 * r.initial_cost, "cost {} -> {}", r.initial_cost, r.cost);
-        assert!(a1 < 0.2 * a0 && o1 < 0.5e-3, "angle {:.3}° -> {:.3}°, offset {:.2} -> {:.2} mm", a0.to_degrees(), a1.to_degrees(), o0 * 1e3, o1 * 1e3);
+        assert!(
+            a1 < 0.2 * a0 && o1 < 0.5e-3,
+            "angle {:.3}° -> {:.3}°, offset {:.2} -> {:.2} mm",
+            a0.to_degrees(),
+            a1.to_degrees(),
+            o0 * 1e3,
+            o1 * 1e3
+        );
         assert!(r.sqp.constraint_violation < 1e-8);
     }
 

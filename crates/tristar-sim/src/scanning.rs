@@ -47,10 +47,10 @@ use tristar_percept::scanning::{
 };
 use tristar_percept::{PerceptError, PointCloud, TriangleMesh};
 
+use crate::Task;
 use crate::objects::{Kind, ObjectSpec, Role, catalogue::SPEC_VERSION};
 use crate::sensor::{CameraIntrinsics, DepthCamera, DepthNoise, Scene, SensorError, Table, frame_seed};
 use crate::world::{SceneObject, WorldError, shipped_objects_dir};
-use crate::Task;
 
 /// Why a scan failed.
 #[derive(Debug, thiserror::Error)]
@@ -222,7 +222,8 @@ pub struct ScanReport {
 
 /// The gripper's boxes in the end-effector frame, for fingers whose inner faces are `half_gap` from the axis.
 fn gripper_boxes(half_gap: f64) -> Vec<Obb> {
-    let b = |c: Vector3<f64>, h: Vector3<f64>| Obb { t_world_box: Isometry3::from(Translation3::from(c)), half_extents: h };
+    let b =
+        |c: Vector3<f64>, h: Vector3<f64>| Obb { t_world_box: Isometry3::from(Translation3::from(c)), half_extents: h };
     let finger_t = 0.006;
     vec![
         // wrist link
@@ -239,8 +240,7 @@ const PALM_TOP: f64 = 0.11;
 const FINGER_END: f64 = 0.155;
 
 fn boxes_to_mesh(boxes: &[Obb]) -> Result<TriangleMesh, PerceptError> {
-    let parts: Vec<(Point3<f64>, Vector3<f64>)> =
-        boxes.iter().map(|b| (b.center(), b.half_extents * 2.0)).collect();
+    let parts: Vec<(Point3<f64>, Vector3<f64>)> = boxes.iter().map(|b| (b.center(), b.half_extents * 2.0)).collect();
     tristar_percept::shapes::boxes_mesh(&parts)
 }
 
@@ -256,11 +256,8 @@ pub(crate) fn scan_grasp(mesh: &TriangleMesh, flipped: bool) -> Isometry3<f64> {
     let (lo, hi) = mesh.bounds();
     // the end that goes between the fingers, and the centre of its 45 mm section
     let end_z = if flipped { hi.z } else { lo.z };
-    let band: Vec<&Point3<f64>> = mesh
-        .vertices()
-        .iter()
-        .filter(|p| if flipped { p.z > hi.z - 0.045 } else { p.z < lo.z + 0.045 })
-        .collect();
+    let band: Vec<&Point3<f64>> =
+        mesh.vertices().iter().filter(|p| if flipped { p.z > hi.z - 0.045 } else { p.z < lo.z + 0.045 }).collect();
     let (mut bl, mut bh) = (Point3::new(f64::MAX, f64::MAX, 0.0), Point3::new(f64::MIN, f64::MIN, 0.0));
     for p in &band {
         bl = bl.inf(p);
@@ -301,7 +298,8 @@ struct Rig {
 fn rig(params: &ScanParams, scan: u64) -> Rig {
     // the end effector: origin 0.55 m up, z (wrist axis) along world +x, x up
     let r = Rotation3::from_basis_unchecked(&[Vector3::z(), -Vector3::y(), Vector3::x()]);
-    let t_world_ee0 = Isometry3::from_parts(Translation3::new(0.05, 0.0, 0.55), UnitQuaternion::from_rotation_matrix(&r));
+    let t_world_ee0 =
+        Isometry3::from_parts(Translation3::new(0.05, 0.0, 0.55), UnitQuaternion::from_rotation_matrix(&r));
     let origin = Point3::from(t_world_ee0.translation.vector);
     let dir = Vector3::x();
     let reported = RotationAxis { point: origin, direction: Unit::new_normalize(dir) };
@@ -309,7 +307,10 @@ fn rig(params: &ScanParams, scan: u64) -> Rig {
     let tilt_about = unit_perpendicular(&dir, rng.random::<f64>() * std::f64::consts::TAU);
     let shift = unit_perpendicular(&dir, rng.random::<f64>() * std::f64::consts::TAU);
     let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(tilt_about), params.axis_tilt_deg.to_radians());
-    let truth = RotationAxis { point: origin + shift * (params.axis_offset_mm * 1e-3), direction: Unit::new_normalize(q * dir) };
+    let truth = RotationAxis {
+        point: origin + shift * (params.axis_offset_mm * 1e-3),
+        direction: Unit::new_normalize(q * dir),
+    };
     Rig { t_world_ee0, reported, truth }
 }
 
@@ -362,7 +363,12 @@ pub(crate) struct OneScan {
     pub(crate) summary: GraspScan,
 }
 
-pub(crate) fn run_scan(tool: &Arc<SceneObject>, t_ee_tool: &Isometry3<f64>, params: &ScanParams, scan: u64) -> Result<OneScan, ScanError> {
+pub(crate) fn run_scan(
+    tool: &Arc<SceneObject>,
+    t_ee_tool: &Isometry3<f64>,
+    params: &ScanParams,
+    scan: u64,
+) -> Result<OneScan, ScanError> {
     let name = tool.spec.name.clone();
     let pe = |step: &'static str| {
         let name = name.clone();
@@ -447,16 +453,15 @@ pub fn scan_object(tool: &SceneObject, params: &ScanParams) -> Result<ScanReport
     let grasp_b = scan_grasp(&tool.mesh, true);
     let a = run_scan(&tool_arc, &grasp_a, params, 0)?;
     let b = run_scan(&tool_arc, &grasp_b, params, 1)?;
-    let merged =
-        register_scans(&a.cloud, &b.cloud, &GlobalParams::for_voxel(params.registration_voxel, params.seed))
-            .map_err(pe("registering the two scans"))?;
+    let merged = register_scans(&a.cloud, &b.cloud, &GlobalParams::for_voxel(params.registration_voxel, params.seed))
+        .map_err(pe("registering the two scans"))?;
     let t_a_b_true = grasp_a * grasp_b.inverse();
     let (er, et) = pose_error(&merged.t_a_b, &t_a_b_true);
     let rec = reconstruct(&merged.cloud, &params.reconstruct).map_err(pe("reconstruction"))?;
     let t_tool_mesh = grasp_a.inverse() * rec.t_cloud_mesh;
     let in_tool = rec.mesh.transformed(&t_tool_mesh).map_err(pe("placing the mesh"))?;
-    let d = surface_distance(&in_tool, &tool.mesh, params.metric_samples, params.seed)
-        .map_err(pe("measuring the mesh"))?;
+    let d =
+        surface_distance(&in_tool, &tool.mesh, params.metric_samples, params.seed).map_err(pe("measuring the mesh"))?;
     Ok(ScanReport {
         tool: name,
         volume_ratio: rec.mesh.volume() / tool.mesh.volume(),
@@ -490,7 +495,8 @@ pub fn shipped_tool_names() -> Result<Vec<String>, ScanError> {
         let path = e.map_err(|e| ScanError::Listing(format!("{}: {e}", dir.display())))?.path();
         if path.extension().is_some_and(|x| x == "ron") {
             let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else { continue };
-            let text = std::fs::read_to_string(&path).map_err(|e| ScanError::Listing(format!("{}: {e}", path.display())))?;
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| ScanError::Listing(format!("{}: {e}", path.display())))?;
             let spec: ObjectSpec =
                 ron::from_str(&text).map_err(|e| ScanError::Listing(format!("{}: {e}", path.display())))?;
             if spec.role == Role::Tool {

@@ -173,11 +173,13 @@ impl State<'_> {
                 let (pi, pj, pk) = (self.p[i], self.p[j], self.p[k]);
                 let w = (pj - pi).cross(&(pk - pi));
                 let nsum = self.n[i] + self.n[j] + self.n[k];
-                let f = if w.dot(&nsum) >= 0.0 { [i as u32, j as u32, k as u32] } else { [i as u32, k as u32, j as u32] };
+                let f =
+                    if w.dot(&nsum) >= 0.0 { [i as u32, j as u32, k as u32] } else { [i as u32, k as u32, j as u32] };
                 if !self.normals_agree(f) {
                     continue;
                 }
-                let Some(centre) = ball_centre(&self.p[f[0] as usize], &self.p[f[1] as usize], &self.p[f[2] as usize], rho)
+                let Some(centre) =
+                    ball_centre(&self.p[f[0] as usize], &self.p[f[1] as usize], &self.p[f[2] as usize], rho)
                 else {
                     continue;
                 };
@@ -270,8 +272,8 @@ pub fn radii_from_spacing(cloud: &PointCloud, factors: &[f64]) -> Result<Vec<f64
         return Err(PerceptError::TooFewPoints { what: "point spacing", needed: 2, got: cloud.len() });
     }
     let tree = KdTree::new(cloud.points())?;
-    let s: f64 = cloud.points().iter().map(|p| tree.knn(p, 2)[1].distance_squared.sqrt()).sum::<f64>()
-        / cloud.len() as f64;
+    let s: f64 =
+        cloud.points().iter().map(|p| tree.knn(p, 2)[1].distance_squared.sqrt()).sum::<f64>() / cloud.len() as f64;
     Ok(factors.iter().map(|f| f * s).collect())
 }
 

@@ -121,7 +121,13 @@ pub fn fill_holes(vertices: &[Point3<f64>], faces: &[[u32; 3]], params: &HolePar
 }
 
 /// Places vertices `n_fixed..` by the fairing of `params` (the others stay).
-fn fair(v: &mut [Point3<f64>], faces: &[[u32; 3]], n_fixed: usize, loops: &[Vec<u32>], params: &HoleParams) -> Result<()> {
+fn fair(
+    v: &mut [Point3<f64>],
+    faces: &[[u32; 3]],
+    n_fixed: usize,
+    loops: &[Vec<u32>],
+    params: &HoleParams,
+) -> Result<()> {
     let rings = vertex_rings(v.len(), faces);
     let nu = v.len() - n_fixed;
     let mut rows: Vec<usize> = (n_fixed..v.len()).collect();
@@ -206,8 +212,7 @@ mod tests {
         // the patch's top lies near the sphere
         let top = out.vertices[v.len()..].iter().map(|p| p.z).fold(f64::MIN, f64::max);
         assert!((top - r).abs() < 0.1 * r, "top at {top}");
-        let membrane =
-            fill_holes(&v, &f, &HoleParams { fairing: Fairing::Membrane, ..Default::default() }).unwrap();
+        let membrane = fill_holes(&v, &f, &HoleParams { fairing: Fairing::Membrane, ..Default::default() }).unwrap();
         let mm = TriangleMesh::new(membrane.vertices, membrane.faces.clone()).unwrap();
         assert!(is_closed(&membrane.faces));
         assert!(mm.volume() < m.volume() - 0.05 * full.volume(), "membrane {} curvature {}", mm.volume(), m.volume());

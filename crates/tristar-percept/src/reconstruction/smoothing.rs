@@ -64,7 +64,8 @@ fn step(v: &[Point3<f64>], rings: &[Vec<u32>], factor: f64) -> Vec<Point3<f64>> 
 }
 
 fn check(faces: &[[u32; 3]], n: usize) -> Result<()> {
-    if let Some((fi, &i)) = faces.iter().enumerate().find_map(|(fi, f)| f.iter().find(|&&i| i as usize >= n).map(|i| (fi, i)))
+    if let Some((fi, &i)) =
+        faces.iter().enumerate().find_map(|(fi, f)| f.iter().find(|&&i| i as usize >= n).map(|i| (fi, i)))
     {
         return Err(PerceptError::FaceIndex { face: fi, index: i as usize, vertex_count: n });
     }
@@ -109,8 +110,8 @@ pub fn taubin_smooth(vertices: &[Point3<f64>], faces: &[[u32; 3]], params: &Taub
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reconstruction::sphere_mesh;
     use crate::TriangleMesh;
+    use crate::reconstruction::sphere_mesh;
     use rand::{Rng, SeedableRng};
 
     #[test]
