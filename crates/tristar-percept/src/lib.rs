@@ -32,7 +32,9 @@
 //! Modules: [`cloud`] and [`mesh`] (types; `mesh` is the only module that touches parry), [`io`] (OBJ, PLY, STL),
 //! [`sampling`], [`normals`], [`filter`] (voxel grid, outliers, clustering, crop), [`kdtree`] (kiddo),
 //! [`bbox`] (AABB, minimum-volume OBB, 24 axis orderings), [`registration`] (ICP, GICP, FPFH, RANSAC), [`scene`]
-//! (table and background removal, pose estimation, the two-sensor rule) and [`shapes`] (procedural test meshes).
+//! (table and background removal, pose estimation, the two-sensor rule), [`scanning`] (views of a held tool, merging,
+//! axis refinement, two-scan registration), [`optimize`] (a small SQP), [`reconstruction`] (ball pivoting, Taubin,
+//! hole filling), [`distance`] (Chamfer, Hausdorff) and [`shapes`] (procedural test meshes).
 #![warn(missing_docs)]
 
 pub mod bbox;

@@ -29,3 +29,15 @@ fn the_shipped_tools_are_the_22_with_role_tool() {
     assert_eq!(names.len(), 22);
     assert!(names.contains(&"gavel".to_string()) && !names.contains(&"puck".to_string()));
 }
+
+#[test]
+fn a_scan_is_the_same_on_one_thread_and_on_two() {
+    let p = ScanParams { metric_samples: 2000, ..Default::default() };
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let a = two.install(|| scan_tool("plastic_knife", &p)).unwrap();
+    let b = one.install(|| scan_tool("plastic_knife", &p)).unwrap();
+    assert_eq!(a.mesh, b.mesh);
+    assert_eq!(a.chamfer_mm.to_bits(), b.chamfer_mm.to_bits());
+    assert_eq!(a.t_tool_mesh, b.t_tool_mesh);
+}
