@@ -126,9 +126,16 @@ fn candidates_of(
     let skill = &run.setup.skill;
     let keep = |c: Vec<Candidate>| c.into_iter().map(|c| (c.trajectory, Some(c.t_tool_man))).collect();
     match (method, &run.substitution) {
-        (Method::TriStar, None) => {
-            skill.apply(&trial.config, &apply).map(keep).map_err(|e| format!("the skill could not be applied: {e}"))
-        }
+        // The touch adjustment measures the tool-object gap on the meshes the simulation holds (the models a
+        // real system registers to its sensor data), not on their point samples.
+        (Method::TriStar, None) => skill
+            .apply_with_meshes(
+                &trial.config,
+                &apply,
+                Some(tristar_skill::ContactMeshes { tool: &run.tool.mesh, manipulandum: &run.manipulandum.mesh }),
+            )
+            .map(keep)
+            .map_err(|e| format!("the skill could not be applied: {e}")),
         (Method::TriStar, Some(sub)) => skill
             .substitute(&sub.plan.substitution, &trial.config, &apply)
             .map(keep)
