@@ -11,6 +11,7 @@ pub mod letter;
 pub mod objects;
 pub mod perception;
 pub mod physics;
+pub mod plot;
 pub mod report;
 pub mod scenario;
 pub mod sensor;

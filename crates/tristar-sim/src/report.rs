@@ -1,12 +1,13 @@
-//! Scenario results summarised in the shape of the paper's tables (mean and SD per cell), and compared against
-//! golden values.
+//! Scenario results summarised in the shape of the paper's tables (mean and SD per cell), compared against
+//! golden values, and written up as a Markdown report with figures ([`write_report`]).
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::Task;
-use crate::scenario::{Method, TrialResult};
+use crate::scenario::{Method, ScenarioResult, Study, TrialResult};
 
 /// The version of the golden-file format.
 pub const GOLDEN_VERSION: u32 = 2;
@@ -184,6 +185,262 @@ pub fn compare(cells: &[Cell], golden: &Golden, tol: &Tolerance) -> Vec<String> 
         }
     }
     out
+}
+
+/// Why the report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A figure failed.
+    #[error("figure {name}: {source}")]
+    Plot {
+        /// The figure's file stem.
+        name: String,
+        /// Why.
+        #[source]
+        source: crate::plot::PlotError,
+    },
+    /// A file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// What [`write_report`] wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReportFiles {
+    /// `report.md`.
+    pub markdown: PathBuf,
+    /// Every figure, PNG and SVG.
+    pub figures: Vec<crate::plot::Written>,
+}
+
+/// How each study's section is introduced, and the shape of the paper's figure it reproduces.
+fn study_intro(study: Study) -> (&'static str, &'static str, &'static str) {
+    match study {
+        Study::Star1 => (
+            "Star 1: new configurations and grasps",
+            "The source tool and manipulandum of each task at new start and goal poses, held with grasps that differ \
+             from the demonstrations' (paper 3.1). The bars are in the shape of the paper's Figure 7: success rate \
+             and the task's headline figure, mean ± SD over the trials, TRI-STAR against the baseline (a random \
+             demonstration's end-effector path replayed).",
+            "fig7",
+        ),
+        Study::Star2 => (
+            "Star 2: substitute tools and manipulanda",
+            "Each task with substitute tool/manipulandum pairs it was never shown (paper 3.2), through the three-step \
+             alignment; the baseline takes a random contact area and contact pose on the substitutes. The bars are in \
+             the shape of the paper's Figure 10, the contact maps in that of its Figure 9 (grey: the samples; blue: \
+             the substitute's action part; red: the contact area, learned on the source and mapped onto the \
+             substitute).",
+            "fig10",
+        ),
+        Study::Star3 => (
+            "Star 3: other arms",
+            "The skills learned once from the UR5e demonstrations, run on other arms with no retraining (paper 3.3). \
+             The bars are in the shape of the paper's Figure 11.",
+            "fig11",
+        ),
+    }
+}
+
+/// The label of a scenario's results within its study's figure: empty for Star 1 (the groups are the perception
+/// conditions), the substitute pair for Star 2, the arm for Star 3.
+fn entry_label(r: &ScenarioResult) -> String {
+    match r.scenario.study {
+        Study::Star1 => String::new(),
+        Study::Star2 => r.scenario.objects.label(),
+        Study::Star3 => r.scenario.robot.label(),
+    }
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+/// Counts of equal strings, most frequent first, as `3× why; 1× other`.
+fn tally<'a>(items: impl Iterator<Item = &'a str>, max_len: usize) -> String {
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    for s in items {
+        let short: String = if s.chars().count() > max_len {
+            s.chars().take(max_len).chain("…".chars()).collect()
+        } else {
+            s.to_string()
+        };
+        *counts.entry(short).or_default() += 1;
+    }
+    let mut v: Vec<(String, usize)> = counts.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    v.into_iter().map(|(s, n)| format!("{n}× {}", md_escape(&s))).collect::<Vec<_>>().join("; ")
+}
+
+/// The Star 3 table of how trials were executed: per arm, task and method, the trials executed fully, partly
+/// (some component cut short) or aborted ([`TrialResult::execution`]), with the reasons.
+pub fn execution_table(results: &[&ScenarioResult]) -> String {
+    let mut out = String::from(
+        "| arm | task | method | full | partial | aborted | why (partial: components cut; aborted: reason) |\n\
+         |---|---|---|---:|---:|---:|---|\n",
+    );
+    for r in results {
+        let mut groups: BTreeMap<(Task, Method), Vec<&TrialResult>> = BTreeMap::new();
+        for c in &r.conditions {
+            for t in &c.trials {
+                groups.entry((c.task, t.result.method)).or_default().push(&t.result);
+            }
+        }
+        for ((task, method), trials) in groups {
+            let count = |e: &str| trials.iter().filter(|t| t.execution() == e).count();
+            let cut = tally(
+                trials.iter().filter(|t| t.execution() == "partial").flat_map(|t| t.cut.iter()).map(|c| {
+                    c.split(':').next().unwrap_or(c.as_str())
+                }),
+                40,
+            );
+            let aborted = tally(trials.iter().filter_map(|t| t.aborted.as_deref()), 120);
+            let why: Vec<String> = [("cut", cut), ("aborted", aborted)]
+                .into_iter()
+                .filter(|(_, s)| !s.is_empty())
+                .map(|(k, s)| format!("{k}: {s}"))
+                .collect();
+            out.push_str(&format!(
+                "| {} | {task} | {method:?} | {} | {} | {} | {} |\n",
+                r.scenario.robot.label(),
+                count("full"),
+                count("partial"),
+                count("aborted"),
+                why.join("<br>")
+            ));
+        }
+    }
+    out
+}
+
+/// The records of one task's trials with one method, in scenario, condition and trial order.
+fn records<'a>(
+    r: &'a ScenarioResult,
+    task: Task,
+    method: Method,
+) -> impl Iterator<Item = &'a crate::scenario::TrialRecord> + 'a {
+    r.conditions
+        .iter()
+        .filter(move |c| c.task == task)
+        .flat_map(|c| c.trials.iter())
+        .filter(move |t| t.result.method == method)
+        .map(|t| &t.record)
+}
+
+/// The tool tip of a record's tool (its sidecar's `tip`), or the tool frame's origin.
+fn tip_of(record: &crate::scenario::TrialRecord) -> nalgebra::Point3<f64> {
+    record
+        .objects
+        .iter()
+        .find(|o| o.role == "tool")
+        .and_then(|o| crate::plot::tool_tip(&o.id))
+        .unwrap_or_else(nalgebra::Point3::origin)
+}
+
+/// Up to this many trials appear in a letters or push-paths figure.
+pub const MAX_PATH_PANELS: usize = 10;
+
+/// Writes `dir/report.md` with a section per study (Star 1, Star 2, Star 3: its figures, the table of each of its
+/// scenarios, and for Star 3 the execution counts), and the figures beside it as PNG and SVG:
+/// `fig7_star1`/`fig10_star2`/`fig11_star3` (bars), `letters_<study>` (the letters "R" of TRI-STAR's writing
+/// trials; for Star 3 the first trial of each arm), `push_<study>` (TRI-STAR's pushes) and `fig9_<task>` (Star 2
+/// contact maps). `preamble` goes under the title (timings, golden-value verdicts). A study that was not run gets
+/// a line saying so.
+pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> Result<ReportFiles, ReportError> {
+    use crate::plot::{
+        ContactFigure, Figure, LetterFigure, PlotError, PushFigure, letter_trace, push_path, study_bars,
+    };
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
+    let mut figures = Vec::new();
+    let mut md = format!("# tristar scenarios\n\n{}\n", preamble.trim_end());
+    let mut figure = |md: &mut String, name: &str, caption: &str, f: &dyn Fn(&Path) -> Result<crate::plot::Written, PlotError>| -> Result<(), ReportError> {
+        match f(&dir.join(name)) {
+            Ok(w) => {
+                md.push_str(&format!("\n![{caption}]({name}.png)\n\n*{caption}* ([SVG]({name}.svg))\n"));
+                figures.push(w);
+                Ok(())
+            }
+            Err(PlotError::Empty(_)) => Ok(()),
+            Err(source) => Err(ReportError::Plot { name: name.to_string(), source }),
+        }
+    };
+    for study in [Study::Star1, Study::Star2, Study::Star3] {
+        let (heading, intro, fig) = study_intro(study);
+        let runs: Vec<&ScenarioResult> = results.iter().filter(|r| r.scenario.study == study).collect();
+        let tag = format!("{study:?}").to_lowercase();
+        md.push_str(&format!("\n## {heading}\n\n"));
+        if runs.is_empty() {
+            md.push_str(&format!("Not run in this invocation (`cargo xtask scenarios --only {tag}` runs it).\n"));
+            continue;
+        }
+        md.push_str(intro);
+        md.push('\n');
+        let entries: Vec<(String, Vec<Cell>)> = runs.iter().map(|r| (entry_label(r), summarise_scenario(r))).collect();
+        let bars = study_bars(&format!("{heading} (mean ± SD)"), &entries);
+        figure(&mut md, &format!("{fig}_{tag}"), &format!("{heading}: success and headline figure per task"), &|p| {
+            bars.write(p)
+        })?;
+
+        // The letters "R": every TRI-STAR writing trial (Star 1, 2), or the first one of each arm (Star 3).
+        let mut letters = Vec::new();
+        for r in &runs {
+            let recs: Vec<_> = records(r, Task::Writing, Method::TriStar).collect();
+            let take = if study == Study::Star3 { 1 } else { MAX_PATH_PANELS };
+            for rec in recs.into_iter().take(take) {
+                let label = if study == Study::Star3 {
+                    format!("{} (trial {})", rec.robot.name, rec.index)
+                } else {
+                    format!("trial {} ({})", rec.index, rec.condition)
+                };
+                letters.extend(letter_trace(rec, &tip_of(rec), &label));
+            }
+        }
+        letters.truncate(if study == Study::Star3 { usize::MAX } else { MAX_PATH_PANELS });
+        let lf = LetterFigure { title: format!("{heading}: the letter \"R\", tool tip in the letter's frame"), traces: letters, columns: 5 };
+        figure(&mut md, &format!("letters_{tag}"), "The letters \"R\" written (grey: asked; blue: the tip on the board)", &|p| lf.write(p))?;
+
+        let mut pushes = Vec::new();
+        for r in &runs {
+            for rec in records(r, Task::Pushing, Method::TriStar) {
+                let label = format!("{} trial {} ({})", entry_label(r), rec.index, rec.condition);
+                pushes.extend(push_path(rec, &tip_of(rec), label.trim()));
+            }
+        }
+        pushes.truncate(MAX_PATH_PANELS);
+        let pf = PushFigure { title: format!("{heading}: pushes seen from above"), paths: pushes, columns: 5 };
+        figure(&mut md, &format!("push_{tag}"), "Pushes: the manipulandum's start and goal and the tool tip's path", &|p| pf.write(p))?;
+
+        if study == Study::Star2 {
+            let maps: Vec<crate::plot::ContactMap> = runs.iter().flat_map(|r| r.contact_maps.iter().cloned()).collect();
+            for task in Task::ALL {
+                let cf = ContactFigure::of_task(task, &maps);
+                figure(&mut md, &format!("fig9_{task}"), &format!("{task}: contact areas on the source and substitutes"), &|p| cf.write(p))?;
+            }
+        }
+        if study == Study::Star3 {
+            md.push_str("\n### How the trials were executed\n\n");
+            md.push_str(&execution_table(&runs));
+        }
+        for (r, (_, cells)) in runs.iter().zip(&entries) {
+            md.push_str(&format!(
+                "\n### {} ({} trials per cell, {}, {})\n\n{}\n\n{}",
+                r.scenario.name,
+                r.scenario.trials,
+                r.scenario.robot.label(),
+                r.scenario.objects.label(),
+                r.scenario.description,
+                table(cells)
+            ));
+        }
+    }
+    let markdown = dir.join("report.md");
+    std::fs::write(&markdown, md).map_err(|source| ReportError::Io { path: markdown.clone(), source })?;
+    Ok(ReportFiles { markdown, figures })
 }
 
 #[cfg(test)]

@@ -40,6 +40,18 @@ impl From<&Pose> for PoseJson {
     }
 }
 
+impl PoseJson {
+    /// The pose (the quaternion normalised).
+    pub fn to_pose(&self) -> Pose {
+        let [x, y, z] = self.position;
+        let [qx, qy, qz, qw] = self.quaternion_xyzw;
+        Pose::from_parts(
+            nalgebra::Translation3::new(x, y, z),
+            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz)),
+        )
+    }
+}
+
 /// The arm of a trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotRecord {
@@ -92,6 +104,18 @@ pub struct TimedPose {
     pub pose: PoseJson,
 }
 
+/// The letter a writing trial was asked for (the reference the writing evaluator measures against).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LetterTarget {
+    /// The letter's frame on the board at scale 1 and rotation 0, `t_world_letter` (x to the right, y up the
+    /// letter, z out of the board; the stem's foot at the origin).
+    pub t_world_letter: PoseJson,
+    /// Scale relative to the 60 mm letter of [`crate::letter`].
+    pub scale: f64,
+    /// Rotation about the letter frame's z (rad).
+    pub rotation: f64,
+}
+
 /// Everything one trial did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
@@ -113,6 +137,9 @@ pub struct TrialRecord {
     pub t_ee_tool: PoseJson,
     /// The tool and the manipulandum.
     pub objects: Vec<ObjectRecord>,
+    /// Writing: the letter asked for; absent for the other tasks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub letter: Option<LetterTarget>,
     /// The manipulandum's start pose as perception gave it to the planner.
     pub perceived_start: PoseJson,
     /// Candidate trajectories offered to the robot.

@@ -11,7 +11,7 @@ use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substi
 use tristar_skill::{ApplyParams, Candidate, Component, ToolTrajectory};
 
 use super::record::{
-    JointWaypoint, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord, nominal_times,
+    JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord, nominal_times,
     project_relative,
 };
 use super::setup::sample;
@@ -259,6 +259,12 @@ fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, meth
                 t_world_goal: goal,
             },
         ],
+        letter: match trial.target {
+            Target::Write { t_world_letter, scale, rotation } => {
+                Some(LetterTarget { t_world_letter: PoseJson::from(&t_world_letter), scale, rotation })
+            }
+            _ => None,
+        },
         perceived_start: PoseJson::from(&trial.config.t_world_man_start),
         candidates: 0,
         chosen_candidate: None,
@@ -345,6 +351,9 @@ pub struct ScenarioResult {
     pub scenario: Scenario,
     /// Per task and condition, in the scenario's (task, condition) order.
     pub conditions: Vec<ConditionResult>,
+    /// With substitute objects (Star 2): per task, the contact areas the three-step alignment mapped, for the
+    /// report's Figure 9.
+    pub contact_maps: Vec<crate::plot::ContactMap>,
 }
 
 /// Runs scenarios: each task is learned once for all of them, then every (scenario, task, condition) and within it
@@ -392,9 +401,11 @@ pub fn run_scenarios(
     let mut results = results.into_iter();
     Ok(scenarios
         .iter()
-        .map(|sc| ScenarioResult {
+        .zip(&runs)
+        .map(|(sc, runs)| ScenarioResult {
             scenario: sc.clone(),
             conditions: results.by_ref().take(sc.tasks.len() * sc.perception.len()).collect(),
+            contact_maps: runs.iter().filter_map(|r| crate::plot::ContactMap::of(r, &sc.objects.label())).collect(),
         })
         .collect())
 }

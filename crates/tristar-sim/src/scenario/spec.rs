@@ -66,6 +66,17 @@ pub enum Objects {
     },
 }
 
+impl Objects {
+    /// A short name for reports: `"source"`, `"pair 1"`, or the named tool and manipulandum.
+    pub fn label(&self) -> String {
+        match self {
+            Objects::Source => "source".to_string(),
+            Objects::Substitute { pair } => format!("pair {pair}"),
+            Objects::Named { tool, manipulandum } => format!("{tool} / {manipulandum}"),
+        }
+    }
+}
+
 /// The arm a scenario runs on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
