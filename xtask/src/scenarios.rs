@@ -2,8 +2,9 @@
 //!
 //! Runs every scenario file of `fixtures/scenarios/` (`--only NAME,...` keeps those whose name is or starts with
 //! one of the names; `--task NAME` keeps one task), shows a progress bar, prints one table per scenario in the
-//! shape of the paper's results, writes `target/tristar-report/` (a Markdown report and every trial's JSON record
-//! under `trials/`), and fails when a figure leaves the tolerance band of its golden value in
+//! shape of the paper's results, writes `target/tristar-report/` (a Markdown report with a section per study and
+//! its figures as PNG and SVG, see `tristar_sim::report::write_report`, and every trial's JSON record under
+//! `trials/`), and fails when a figure leaves the tolerance band of its golden value in
 //! `fixtures/golden/<scenario>.ron`. `--update-golden` rewrites the golden files of the scenarios run instead
 //! (review their diff like code). `--trials N` runs fewer or more trials, and is then not compared.
 
@@ -12,7 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, bail};
 use tristar_sim::Task;
-use tristar_sim::report::{GOLDEN_VERSION, Golden, Tolerance, compare, summarise_scenario, table};
+use tristar_sim::report::{GOLDEN_VERSION, Golden, Tolerance, compare, summarise_scenario, table, write_report};
 use tristar_sim::scenario::{Scenario, ScenarioResult, TrialResult, run_scenarios};
 
 pub struct Options {
@@ -103,11 +104,6 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
 
     let report_dir = root.join("target/tristar-report");
     std::fs::create_dir_all(&report_dir)?;
-    let mut markdown = format!(
-        "# tristar scenarios\n\n{} scenarios, {total} trials ({} not successful), {elapsed:.1} s.\n",
-        results.len(),
-        failed.load(Ordering::Relaxed)
-    );
     let mut differences = Vec::new();
     for r in &results {
         let cells = summarise_scenario(r);
@@ -115,7 +111,6 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         let heading =
             format!("{} ({} trials per cell, {})", r.scenario.name, r.scenario.trials, r.scenario.robot.label());
         println!("{heading}: {}\n\n{text}", r.scenario.description);
-        markdown.push_str(&format!("\n## {heading}\n\n{}\n\n{text}", r.scenario.description));
         if opts.records {
             write_records(&report_dir, r)?;
         }
@@ -146,9 +141,24 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
             );
         }
     }
-    let md = report_dir.join("report.md");
-    std::fs::write(&md, markdown)?;
-    println!("report: {} ({elapsed:.1} s)", md.display());
+    let verdict = if opts.update_golden {
+        "Golden values rewritten from this run.".to_string()
+    } else if !opts.as_written() {
+        "Run with `--trials` or `--task`: not compared with the golden values.".to_string()
+    } else if differences.is_empty() {
+        "Every figure is within tolerance of its golden value in `fixtures/golden/`.".to_string()
+    } else {
+        let list: Vec<String> = differences.iter().map(|d| format!("- {d}")).collect();
+        format!("{} figure(s) left their golden band:\n\n{}", differences.len(), list.join("\n"))
+    };
+    let preamble = format!(
+        "{} scenarios, {total} trials ({} not successful), {elapsed:.1} s.\n\n{verdict}\n",
+        results.len(),
+        failed.load(Ordering::Relaxed)
+    );
+    let files = write_report(&report_dir, &results, &preamble)?;
+    let md = files.markdown;
+    println!("report: {} ({} figures, {elapsed:.1} s)", md.display(), files.figures.len());
     if opts.update_golden {
         return Ok(());
     }

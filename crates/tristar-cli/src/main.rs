@@ -23,6 +23,7 @@ use clap::{Parser, Subcommand};
   tristar transfer knocking.ron --robot-name baxter_left_arm --config fixtures/configs/knocking.ron
   tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj
   tristar segment models/objects/mallet.obj --k 3 --lambda 0.3 -o mallet_segments.ply
+  tristar simulate fixtures/scenarios/star1.ron --trials 2 --out trials
 
 Exit codes: 0 success, 1 a valid request the robot cannot carry out (the reason is printed), 2 bad input (the
 message names the file, flag or line). `tristar COMMAND --help` has examples for each command."
@@ -44,6 +45,8 @@ enum Command {
     Transfer(commands::transfer::Args),
     /// Segment a mesh by its shape diameter function (one run, or the paper's sweep).
     Segment(commands::segment::Args),
+    /// Run a scenario file in the simulation: learn, apply, execute and score every trial; write the records.
+    Simulate(commands::simulate::Args),
     /// Forward kinematics: the tip pose of a URDF chain at given joint values.
     Fk(commands::fk::Args),
     /// Inverse kinematics: joint solutions of a URDF chain for a tip pose.
@@ -58,6 +61,7 @@ fn main() {
         Command::Substitute(a) => commands::substitute::run(a),
         Command::Transfer(a) => commands::transfer::run(a),
         Command::Segment(a) => commands::segment::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
         Command::Fk(a) => commands::fk::run(a),
         Command::Ik(a) => commands::ik::run(a),
     };

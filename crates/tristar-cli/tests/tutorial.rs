@@ -64,7 +64,7 @@ fn every_tutorial_command_runs() {
     let text = std::fs::read_to_string(repo().join("docs/tutorial.md")).expect("docs/tutorial.md");
     let steps = steps(&text);
     let commands: BTreeSet<&str> = steps.iter().map(|s| s.args[0].as_str()).collect();
-    for c in ["learn", "apply", "transfer", "substitute", "segment", "fk", "ik"] {
+    for c in ["learn", "apply", "transfer", "substitute", "segment", "simulate", "fk", "ik"] {
         assert!(commands.contains(c), "the tutorial runs no `tristar {c}`");
     }
     let dir = scratch("tutorial");
@@ -135,6 +135,19 @@ fn every_tutorial_command_runs() {
     assert!(svg.starts_with("<svg") && svg.contains("#d62728") && svg.trim_end().ends_with("</svg>"));
     let sub: tristar_skill::Substitution = ron::from_str(&read("mallet.ron")).expect("a substitution");
     assert!(sub.contact_areas.as_ref().is_some_and(|a| !a.tool.is_empty()));
+
+    // `simulate` wrote one record per trial, which replays: joint names match every configuration, and the tool
+    // trajectory has a pose per configuration.
+    for f in ["pushing_perfect_tristar_00.json", "pushing_perfect_baseline_00.json"] {
+        let rec: tristar_sim::scenario::TrialRecord =
+            serde_json::from_str(&read(&format!("trials/pushing_one_trial/{f}"))).expect("a trial record");
+        assert_eq!(rec.joint_trajectory.len(), rec.tool_trajectory.len());
+        assert!(rec.joint_trajectory.iter().all(|w| w.q.len() == rec.robot.joint_names.len()));
+    }
+    let urdf_rec: tristar_sim::scenario::TrialRecord =
+        serde_json::from_str(&read("ur5e_urdf/pushing_one_trial/pushing_perfect_tristar_00.json")).expect("a record");
+    assert_eq!(urdf_rec.robot.name, "ur5e", "the URDF's file stem names the arm");
+    assert!(urdf_rec.outcome.is_some_and(|o| o.success));
 
     let mesh = tristar_percept::io::read_mesh(dir.join("mallet_segments.ply")).expect("the labelled PLY reads back");
     assert_eq!(mesh.faces().len(), 670);

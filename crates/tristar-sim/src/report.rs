@@ -294,9 +294,11 @@ pub fn execution_table(results: &[&ScenarioResult]) -> String {
         for ((task, method), trials) in groups {
             let count = |e: &str| trials.iter().filter(|t| t.execution() == e).count();
             let cut = tally(
-                trials.iter().filter(|t| t.execution() == "partial").flat_map(|t| t.cut.iter()).map(|c| {
-                    c.split(':').next().unwrap_or(c.as_str())
-                }),
+                trials
+                    .iter()
+                    .filter(|t| t.execution() == "partial")
+                    .flat_map(|t| t.cut.iter())
+                    .map(|c| c.split(':').next().unwrap_or(c.as_str())),
                 40,
             );
             let aborted = tally(trials.iter().filter_map(|t| t.aborted.as_deref()), 120);
@@ -358,7 +360,11 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
     let mut figures = Vec::new();
     let mut md = format!("# tristar scenarios\n\n{}\n", preamble.trim_end());
-    let mut figure = |md: &mut String, name: &str, caption: &str, f: &dyn Fn(&Path) -> Result<crate::plot::Written, PlotError>| -> Result<(), ReportError> {
+    let mut figure = |md: &mut String,
+                      name: &str,
+                      caption: &str,
+                      f: &dyn Fn(&Path) -> Result<crate::plot::Written, PlotError>|
+     -> Result<(), ReportError> {
         match f(&dir.join(name)) {
             Ok(w) => {
                 md.push_str(&format!("\n![{caption}]({name}.png)\n\n*{caption}* ([SVG]({name}.svg))\n"));
@@ -401,8 +407,17 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
             }
         }
         letters.truncate(if study == Study::Star3 { usize::MAX } else { MAX_PATH_PANELS });
-        let lf = LetterFigure { title: format!("{heading}: the letter \"R\", tool tip in the letter's frame"), traces: letters, columns: 5 };
-        figure(&mut md, &format!("letters_{tag}"), "The letters \"R\" written (grey: asked; blue: the tip on the board)", &|p| lf.write(p))?;
+        let lf = LetterFigure {
+            title: format!("{heading}: the letter \"R\", tool tip in the letter's frame"),
+            traces: letters,
+            columns: 5,
+        };
+        figure(
+            &mut md,
+            &format!("letters_{tag}"),
+            "The letters \"R\" written (grey: asked; blue: the tip on the board)",
+            &|p| lf.write(p),
+        )?;
 
         let mut pushes = Vec::new();
         for r in &runs {
@@ -413,13 +428,23 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
         }
         pushes.truncate(MAX_PATH_PANELS);
         let pf = PushFigure { title: format!("{heading}: pushes seen from above"), paths: pushes, columns: 5 };
-        figure(&mut md, &format!("push_{tag}"), "Pushes: the manipulandum's start and goal and the tool tip's path", &|p| pf.write(p))?;
+        figure(
+            &mut md,
+            &format!("push_{tag}"),
+            "Pushes: the manipulandum's start and goal and the tool tip's path",
+            &|p| pf.write(p),
+        )?;
 
         if study == Study::Star2 {
             let maps: Vec<crate::plot::ContactMap> = runs.iter().flat_map(|r| r.contact_maps.iter().cloned()).collect();
             for task in Task::ALL {
                 let cf = ContactFigure::of_task(task, &maps);
-                figure(&mut md, &format!("fig9_{task}"), &format!("{task}: contact areas on the source and substitutes"), &|p| cf.write(p))?;
+                figure(
+                    &mut md,
+                    &format!("fig9_{task}"),
+                    &format!("{task}: contact areas on the source and substitutes"),
+                    &|p| cf.write(p),
+                )?;
             }
         }
         if study == Study::Star3 {
@@ -481,5 +506,81 @@ mod tests {
         let diff = compare(&worse, &golden, &Tolerance::default());
         assert_eq!(diff.len(), 1, "{diff:?}");
         assert!(table(&cells).contains("translation_error_cm 2.00 (1.41)"));
+    }
+
+    #[test]
+    fn the_report_has_a_section_per_study_figures_and_execution_counts() {
+        use crate::plot::testing;
+        use crate::scenario::{ConditionResult, Scenario, TrialRun};
+        let scenario = |name: &str, study: &str, robot: &str| {
+            let text = format!(
+                "(version: 1, name: \"{name}\", study: {study}, tasks: [pushing], robot: shipped(\"{robot}\"), \
+                 trials: 2, seed: 1)"
+            );
+            Scenario::from_ron_str(&text, Path::new("test.ron")).unwrap()
+        };
+        let tips: Vec<nalgebra::Point3<f64>> =
+            (0..10).map(|i| nalgebra::Point3::new(-0.02 + 0.01 * i as f64, 0.0, 0.01)).collect();
+        let trial = |index: usize, method: Method, aborted: Option<&str>, cut: Vec<String>| {
+            let mut record = testing::record(Task::Pushing, &tips, None);
+            record.index = index;
+            record.method = method;
+            let outcome = aborted.is_none().then(|| crate::evaluate::Outcome {
+                success: index == 0,
+                metrics: [("translation_error_cm".to_string(), 1.0 + index as f64)].into(),
+            });
+            record.outcome.clone_from(&outcome);
+            let result = TrialResult {
+                task: Task::Pushing,
+                method,
+                index,
+                candidates: 1,
+                aborted: aborted.map(str::to_string),
+                cut,
+                outcome,
+            };
+            TrialRun { result, record }
+        };
+        let result = |s: Scenario, trials: Vec<TrialRun>| ScenarioResult {
+            scenario: s,
+            conditions: vec![ConditionResult { task: Task::Pushing, condition: "perfect".into(), trials }],
+            contact_maps: Vec::new(),
+        };
+        let results = vec![
+            result(
+                scenario("star1", "star1", "ur5e"),
+                vec![trial(0, Method::TriStar, None, vec![]), trial(1, Method::Baseline, None, vec![])],
+            ),
+            result(
+                scenario("star3_youbot", "star3", "youbot_arm"),
+                vec![
+                    trial(0, Method::TriStar, None, vec!["Preparation: 3 of 20 waypoints".into()]),
+                    trial(1, Method::TriStar, Some("no candidate's functional component can be executed"), vec![]),
+                ],
+            ),
+        ];
+        let dir = testing::dir("report");
+        let files = write_report(&dir, &results, "preamble line").unwrap();
+        let md = std::fs::read_to_string(&files.markdown).unwrap();
+        let sections: Vec<&str> = md.lines().filter(|l| l.starts_with("## ")).collect();
+        assert_eq!(sections.len(), 3, "{sections:?}");
+        assert!(md.contains("preamble line"));
+        assert!(md.contains("Not run in this invocation (`cargo xtask scenarios --only star2`"));
+        assert!(md.contains("![") && md.contains("(fig7_star1.png)") && md.contains("(fig11_star3.png)"));
+        assert!(md.contains("(push_star1.png)"));
+        // Every embedded image exists, and nothing is embedded that was not written.
+        for w in &files.figures {
+            testing::assert_valid(w);
+            let name = w.png.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(md.contains(&format!("({name})")), "{name} is not in the report");
+        }
+        // No writing trials: no letters figure.
+        assert!(!md.contains("letters_"));
+        // Star 3: one partial and one aborted trial of TRI-STAR on the youBot, with the reasons.
+        let row = md.lines().find(|l| l.starts_with("| youbot_arm | pushing | TriStar |")).unwrap();
+        assert!(row.contains("| 0 | 1 | 1 |"), "{row}");
+        assert!(row.contains("cut: 1× Preparation") && row.contains("aborted: 1× no candidate"), "{row}");
+        assert!(md.contains("### star3_youbot (2 trials per cell, youbot_arm, source)"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -7,6 +7,7 @@ pub mod ik;
 pub mod learn;
 pub mod robot;
 pub mod segment;
+pub mod simulate;
 pub mod substitute;
 pub mod svg;
 pub mod transfer;

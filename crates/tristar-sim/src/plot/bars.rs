@@ -124,7 +124,7 @@ pub fn study_bars(title: &str, entries: &[(String, Vec<Cell>)]) -> BarFigure {
             groups: groups(&|c| {
                 Some(Bar { mean: 100.0 * c.success_rate, sd: 100.0 * success_sd(c.success_rate, c.trials) })
             }),
-            y_range: Some((0.0, 110.0)),
+            y_range: Some((0.0, 130.0)),
         });
         let metric = headline(task)[0];
         panels.push(BarPanel {
@@ -167,14 +167,16 @@ fn draw_panel<DB: DrawingBackend>(p: &BarPanel, area: &DrawingArea<DB, Shift>) -
     let n = p.groups.len().max(1);
     let (lo, hi) = p.y_range.unwrap_or_else(|| {
         let bars = p.groups.iter().flat_map(|g| g.bars.iter().flatten());
+        // From 0 (or the lowest negative mean) to the highest error bar, with room above for the legend; error
+        // bars reaching below 0 are clipped, as the figures are non-negative errors, counts and shares.
         let (mut lo, mut hi) = (0.0f64, 0.0f64);
         for b in bars {
             if b.mean.is_finite() {
                 hi = hi.max(b.mean + b.sd.max(0.0));
-                lo = lo.min(b.mean - b.sd.max(0.0));
+                lo = lo.min(b.mean);
             }
         }
-        if hi - lo <= 1e-12 { (lo, lo + 1.0) } else { (lo, hi + 0.15 * (hi - lo)) }
+        if hi - lo <= 1e-12 { (lo, lo + 1.0) } else { (lo, hi + 0.3 * (hi - lo)) }
     });
     let labels: Vec<String> = p.groups.iter().map(|g| g.label.clone()).collect();
     let mut chart = ChartBuilder::on(area)
@@ -186,7 +188,11 @@ fn draw_panel<DB: DrawingBackend>(p: &BarPanel, area: &DrawingArea<DB, Shift>) -
         .map_err(draw_err)?;
     let formatter = |x: &f64| {
         let i = x.round();
-        if (x - i).abs() < 1e-6 && i >= 0.0 { labels.get(i as usize).cloned().unwrap_or_default() } else { String::new() }
+        if (x - i).abs() < 1e-6 && i >= 0.0 {
+            labels.get(i as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
     };
     chart
         .configure_mesh()

@@ -87,11 +87,7 @@ impl ContactMap {
             label: label.to_string(),
             tool: ObjectContact::new((src_tool, &g.tool_points, &areas.tool), (sub_tool, tool_points), &plan.tool),
             manipulandum: plan.manipulandum.as_ref().map(|m| {
-                ObjectContact::new(
-                    (src_man, &g.manipulandum_points, &areas.manipulandum),
-                    (sub_man, man_points),
-                    m,
-                )
+                ObjectContact::new((src_man, &g.manipulandum_points, &areas.manipulandum), (sub_man, man_points), m)
             }),
         }
     }
@@ -156,8 +152,10 @@ impl ContactFigure {
             }));
             panels
         };
-        let rows: Vec<Vec<ContactPanel>> =
-            [row(&|m| Some(&m.tool)), row(&|m| m.manipulandum.as_ref())].into_iter().filter(|r| !r.is_empty()).collect();
+        let rows: Vec<Vec<ContactPanel>> = [row(&|m| Some(&m.tool)), row(&|m| m.manipulandum.as_ref())]
+            .into_iter()
+            .filter(|r| !r.is_empty())
+            .collect();
         Self { title: format!("{task}: contact areas, source and substitutes"), rows }
     }
 }
@@ -171,7 +169,8 @@ const MAX_PLAIN: usize = 1500;
 fn view_axes(points: &[Point3<f64>]) -> (usize, usize) {
     let mut ext = [0.0f64; 3];
     for (a, e) in ext.iter_mut().enumerate() {
-        let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[a]), hi.max(p[a])));
+        let (lo, hi) =
+            points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[a]), hi.max(p[a])));
         *e = if hi >= lo { hi - lo } else { 0.0 };
     }
     let mut order = [0usize, 1, 2];
@@ -264,7 +263,9 @@ mod tests {
     use crate::plot::testing;
 
     fn grid(nx: usize, ny: usize, scale: f64) -> Vec<Point3<f64>> {
-        (0..nx * ny).map(|i| Point3::new((i % nx) as f64 * scale, (i / nx) as f64 * 0.5 * scale, 0.001 * (i % 3) as f64)).collect()
+        (0..nx * ny)
+            .map(|i| Point3::new((i % nx) as f64 * scale, (i / nx) as f64 * 0.5 * scale, 0.001 * (i % 3) as f64))
+            .collect()
     }
 
     fn object(name: &str, scale: f64) -> ObjectContact {
@@ -285,7 +286,12 @@ mod tests {
     #[test]
     fn the_figure_has_the_source_then_each_substitute_and_is_written() {
         let maps = vec![
-            ContactMap { task: Task::Knocking, label: "pair 1".into(), tool: object("mallet", 1.0), manipulandum: None },
+            ContactMap {
+                task: Task::Knocking,
+                label: "pair 1".into(),
+                tool: object("mallet", 1.0),
+                manipulandum: None,
+            },
             ContactMap {
                 task: Task::Knocking,
                 label: "pair 2".into(),

@@ -143,6 +143,14 @@ pub(crate) fn equal_ranges(points: impl IntoIterator<Item = (f64, f64)>, w: f64,
 
 #[cfg(test)]
 pub(crate) mod testing {
+    use nalgebra::{Point3, Translation3, UnitQuaternion};
+    use tristar_geom::Pose;
+
+    use crate::Task;
+    use crate::scenario::{
+        JointWaypoint, LetterTarget, Method, ObjectRecord, PoseJson, RobotRecord, TimedPose, TrialRecord,
+    };
+
     /// Checks the PNG signature and the SVG root element of a written figure, and that both are non-trivial.
     pub fn assert_valid(w: &super::Written) {
         let png = std::fs::read(&w.png).expect("the PNG was written");
@@ -153,6 +161,61 @@ pub(crate) mod testing {
         let root = start.strip_prefix("<?xml").map_or(start, |rest| &rest[rest.find("?>").unwrap() + 2..]).trim_start();
         assert!(root.starts_with("<svg"), "SVG root element of {}: {}", w.svg.display(), &root[..root.len().min(80)]);
         assert!(svg.trim_end().ends_with("</svg>"));
+    }
+
+    /// A record whose tool (tip at its origin) visits `tips` in the world, after an approach from above.
+    pub(crate) fn record(task: Task, tips: &[Point3<f64>], letter: Option<LetterTarget>) -> TrialRecord {
+        let id = PoseJson::from(&Pose::identity());
+        let mut points = vec![Point3::new(0.0, 0.0, 0.3)];
+        points.extend_from_slice(tips);
+        let at = |p: &Point3<f64>| {
+            PoseJson::from(&Pose::from_parts(Translation3::from(p.coords), UnitQuaternion::identity()))
+        };
+        TrialRecord {
+            version: 1,
+            scenario: "test".into(),
+            task,
+            method: Method::TriStar,
+            condition: "perfect".into(),
+            index: 0,
+            robot: RobotRecord {
+                name: "arm".into(),
+                urdf: "arm.urdf".into(),
+                base_link: "base".into(),
+                tip_link: "tool0".into(),
+                t_world_base: id,
+                joint_names: vec!["j1".into()],
+            },
+            t_ee_tool: id,
+            objects: vec![ObjectRecord {
+                id: "puck".into(),
+                role: "manipulandum".into(),
+                mesh: "models/objects/puck.obj".into(),
+                t_world_start: Some(at(&Point3::new(0.01, 0.0, 0.0))),
+                t_world_goal: Some(at(&Point3::new(0.11, 0.0, 0.0))),
+            }],
+            letter,
+            perceived_start: id,
+            candidates: 1,
+            chosen_candidate: Some(0),
+            chosen_contact: None,
+            joint_trajectory: points
+                .iter()
+                .enumerate()
+                .map(|(i, _)| JointWaypoint {
+                    time: i as f64,
+                    q: vec![0.0],
+                    component: if i == 0 { "approach" } else { "functional" }.into(),
+                })
+                .collect(),
+            tool_trajectory: points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| TimedPose { time: i as f64, pose: at(p) })
+                .collect(),
+            aborted: None,
+            outcome: None,
+        }
     }
 
     /// A fresh directory for a test's figures.

@@ -92,7 +92,8 @@ pub struct PushPath {
     pub start: (f64, f64),
     /// Its goal position (cm).
     pub goal: Option<(f64, f64)>,
-    /// The tip's path (cm), and whether each point was executed after the free move from home.
+    /// The tip's path (cm), and whether each point was executed (after the free move from home) within
+    /// [`PUSH_HEIGHT`] of the manipulandum's start height, where it can push (drawn bold; the rest light).
     pub tip: Vec<(f64, f64, bool)>,
     /// A line of figures.
     pub note: String,
@@ -105,7 +106,11 @@ pub fn push_path(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option
     let xy = |p: &crate::scenario::PoseJson| (p.position[0] * 100.0, p.position[1] * 100.0);
     let start = xy(man.t_world_start.as_ref()?);
     let goal = man.t_world_goal.as_ref().map(xy);
-    let tip = tip_path(record, tip).into_iter().map(|(p, e)| (p.x * 100.0, p.y * 100.0, e)).collect();
+    let table = man.t_world_start.as_ref()?.position[2];
+    let tip = tip_path(record, tip)
+        .into_iter()
+        .map(|(p, e)| (p.x * 100.0, p.y * 100.0, e && p.z - table <= PUSH_HEIGHT))
+        .collect();
     Some(PushPath {
         label: label.to_string(),
         start,
@@ -114,6 +119,9 @@ pub fn push_path(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option
         note: note(record, &["translation_error_cm", "yaw_error_deg"]),
     })
 }
+
+/// How far above the manipulandum's start height the tip is drawn as pushing (m).
+pub const PUSH_HEIGHT: f64 = 0.04;
 
 const PANEL: u32 = 320;
 const TITLE_H: u32 = 40;
@@ -149,15 +157,15 @@ impl Figure for LetterFigure {
         let rows = self.traces.len().div_ceil(cols);
         for (t, cell) in self.traces.iter().zip(body.split_evenly((rows, cols))) {
             let pts = t.reference.iter().copied().chain(t.trace.iter().filter(|p| p.2).map(|p| (p.0, p.1)));
-            let chart = top_view(&cell, &format!("{}\n{}", t.label, t.note), pts, "x (mm)", "y (mm)")?;
-            let mut chart = chart;
+            let mut chart = top_view(&cell, &format!("{}\n{}", t.label, t.note), pts, "x (mm)", "y (mm)")?;
             chart
                 .draw_series(LineSeries::new(t.reference.iter().copied(), RGBColor(170, 170, 170).stroke_width(4)))
                 .map_err(draw_err)?
                 .label("asked")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(170, 170, 170).stroke_width(4)));
             for (down, segment) in runs(&t.trace) {
-                let style = if down { series_colour(0).stroke_width(2) } else { RGBColor(220, 220, 220).stroke_width(1) };
+                let style =
+                    if down { series_colour(0).stroke_width(2) } else { RGBColor(220, 220, 220).stroke_width(1) };
                 chart.draw_series(LineSeries::new(segment, style)).map_err(draw_err)?;
             }
             chart
@@ -190,7 +198,8 @@ fn runs(points: &[(f64, f64, bool)]) -> Vec<(bool, Vec<(f64, f64)>)> {
     out
 }
 
-type TopChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type TopChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
 
 /// A chart with equal scales on both axes around `points`.
 fn top_view<'a, DB: DrawingBackend>(
@@ -266,20 +275,17 @@ impl Figure for PushFigure {
         let cols = self.columns.clamp(1, self.paths.len());
         let rows = self.paths.len().div_ceil(cols);
         for (p, cell) in self.paths.iter().zip(body.split_evenly((rows, cols))) {
-            let executed = p.tip.iter().filter(|t| t.2).map(|t| (t.0, t.1));
-            let pts = std::iter::once(p.start).chain(p.goal).chain(executed);
+            let pts = std::iter::once(p.start).chain(p.goal).chain(p.tip.iter().skip(1).map(|t| (t.0, t.1)));
             let mut chart = top_view(&cell, &format!("{}\n{}", p.label, p.note), pts, "x (cm)", "y (cm)")?;
-            for (executed, segment) in runs(&p.tip) {
-                if executed {
-                    chart
-                        .draw_series(LineSeries::new(segment, series_colour(0).stroke_width(2)))
-                        .map_err(draw_err)?;
-                }
+            for (low, segment) in runs(&p.tip) {
+                let style =
+                    if low { series_colour(0).stroke_width(2) } else { RGBColor(200, 215, 235).stroke_width(1) };
+                chart.draw_series(LineSeries::new(segment, style)).map_err(draw_err)?;
             }
             chart
                 .draw_series(std::iter::once(PathElement::new(vec![], series_colour(0).stroke_width(2))))
                 .map_err(draw_err)?
-                .label("tool tip")
+                .label("tool tip, low")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], series_colour(0).stroke_width(2)));
             chart
                 .draw_series(std::iter::once(Circle::new(p.start, 6, BLACK.filled())))
@@ -306,59 +312,8 @@ mod tests {
 
     use super::*;
     use crate::Task;
-    use crate::plot::testing;
-    use crate::scenario::{
-        JointWaypoint, LetterTarget, Method, ObjectRecord, PoseJson, RobotRecord, TimedPose, TrialRecord,
-    };
-
-    /// A record whose tool (tip at its origin) visits `tips` in the world, after an approach from above.
-    pub(crate) fn record(task: Task, tips: &[Point3<f64>], letter: Option<LetterTarget>) -> TrialRecord {
-        let id = PoseJson::from(&Pose::identity());
-        let mut points = vec![Point3::new(0.0, 0.0, 0.3)];
-        points.extend_from_slice(tips);
-        let at = |p: &Point3<f64>| PoseJson::from(&Pose::from_parts(Translation3::from(p.coords), UnitQuaternion::identity()));
-        TrialRecord {
-            version: 1,
-            scenario: "test".into(),
-            task,
-            method: Method::TriStar,
-            condition: "perfect".into(),
-            index: 0,
-            robot: RobotRecord {
-                name: "arm".into(),
-                urdf: "arm.urdf".into(),
-                base_link: "base".into(),
-                tip_link: "tool0".into(),
-                t_world_base: id,
-                joint_names: vec!["j1".into()],
-            },
-            t_ee_tool: id,
-            objects: vec![ObjectRecord {
-                id: "puck".into(),
-                role: "manipulandum".into(),
-                mesh: "models/objects/puck.obj".into(),
-                t_world_start: Some(at(&Point3::new(0.01, 0.0, 0.0))),
-                t_world_goal: Some(at(&Point3::new(0.11, 0.0, 0.0))),
-            }],
-            letter,
-            perceived_start: id,
-            candidates: 1,
-            chosen_candidate: Some(0),
-            chosen_contact: None,
-            joint_trajectory: points
-                .iter()
-                .enumerate()
-                .map(|(i, _)| JointWaypoint {
-                    time: i as f64,
-                    q: vec![0.0],
-                    component: if i == 0 { "approach" } else { "functional" }.into(),
-                })
-                .collect(),
-            tool_trajectory: points.iter().enumerate().map(|(i, p)| TimedPose { time: i as f64, pose: at(p) }).collect(),
-            aborted: None,
-            outcome: None,
-        }
-    }
+    use crate::plot::testing::{self, record};
+    use crate::scenario::{LetterTarget, PoseJson};
 
     #[test]
     fn a_letter_traced_exactly_lies_on_its_reference_and_is_drawn() {

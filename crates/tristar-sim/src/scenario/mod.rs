@@ -34,7 +34,8 @@ mod trials;
 pub use arm::Arm;
 pub use baseline::baseline;
 pub use record::{
-    JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RobotRecord, TimedPose, TrialRecord,
+    JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RobotRecord, TimedPose,
+    TrialRecord,
 };
 pub use run::{
     CUT_PLACEMENT, ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, component_name, run_condition,

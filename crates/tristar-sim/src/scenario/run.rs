@@ -11,8 +11,8 @@ use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substi
 use tristar_skill::{ApplyParams, Candidate, Component, ToolTrajectory};
 
 use super::record::{
-    JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord, nominal_times,
-    project_relative,
+    JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
+    nominal_times, project_relative,
 };
 use super::setup::sample;
 use super::trials::extent_xy;

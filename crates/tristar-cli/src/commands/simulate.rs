@@ -1,0 +1,154 @@
+//! `tristar simulate`: one scenario file (docs/formats.md, "Scenario") run in the simulation, as `cargo xtask
+//! scenarios` runs the shipped ones: every task learned from its demonstrations, applied to the scenario's trials,
+//! executed on the arm and scored, TRI-STAR against the baseline. Prints the table of results (mean and SD per
+//! task, method and condition) and writes every trial's record (JSON, docs/formats.md "Trial record").
+//!
+//! `--robot FILE --base LINK --tip LINK` replaces the scenario's arm with any serial arm given only by its URDF
+//! (Star 3's "fourth arm"): the same skills, the same path, no code for that robot.
+
+use std::path::PathBuf;
+
+use tristar_robot::{Chain, Placements, PoseRecord, shipped_models_dir};
+use tristar_sim::report::{summarise_scenario, table};
+use tristar_sim::scenario::{Arm, Method, RobotSpec, Scenario, TrialResult, run_scenarios};
+
+use super::files::write_atomic;
+use super::{Failure, Outcome, bad, finish, parse_list};
+
+/// Arguments of `tristar simulate`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:
+  tristar simulate fixtures/scenarios/star1.ron --trials 2
+  tristar simulate fixtures/tutorial/pushing_one_trial.ron --out pushing_trials
+  tristar simulate fixtures/tutorial/pushing_one_trial.ron --robot models/robots/ur5e.urdf --base base_link \\
+      --tip tool0 --base-pose -0.45,0,0,0,0,0
+
+Exit codes: 0 the scenario ran (the table gives the scores), 1 nothing could be executed (the arm cannot reach its
+start configuration, or every trial aborted: the reasons are printed), 2 bad input.")]
+pub struct Args {
+    /// The scenario file (RON).
+    #[arg(value_name = "SCENARIO.ron")]
+    pub scenario: PathBuf,
+    /// Run on this arm instead of the scenario's: any serial chain in a URDF file (give --base and --tip).
+    #[arg(long, value_name = "URDF", requires_all = ["base", "tip"])]
+    pub robot: Option<PathBuf>,
+    /// The base link of --robot.
+    #[arg(long, value_name = "LINK", requires = "robot")]
+    pub base: Option<String>,
+    /// The tip (flange) link of --robot; the tool's grasp is given in its frame.
+    #[arg(long, value_name = "LINK", requires = "robot")]
+    pub tip: Option<String>,
+    /// The pose of --robot's base link in the table frame: x,y,z (m), roll,pitch,yaw (rad). Default: the identity
+    /// (the base at the workspace centre, which few arms can work at: give where it stands).
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true, requires = "robot")]
+    pub base_pose: Option<String>,
+    /// Trials per task, condition and method, instead of the scenario's.
+    #[arg(long, value_name = "N")]
+    pub trials: Option<usize>,
+    /// Where the trial records go: DIR/<scenario>/<task>_<condition>_<method>_<NN>.json. Default:
+    /// ./tristar-simulate.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// The scenario with the command's overrides applied, its arm checked.
+fn scenario(args: &Args) -> Result<Scenario, Failure> {
+    let mut s = Scenario::from_file(&args.scenario).map_err(|e| bad(e.to_string()))?;
+    if let Some(n) = args.trials {
+        if n == 0 {
+            return Err(bad("--trials: at least 1"));
+        }
+        s.trials = n;
+    }
+    if let Some(urdf) = &args.robot {
+        let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
+            return Err(bad("--robot needs --base LINK and --tip LINK"));
+        };
+        Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
+        let t_world_base = match &args.base_pose {
+            Some(text) => {
+                let v = parse_list(text, "--base-pose")?;
+                if v.len() != 6 {
+                    return Err(bad(format!("--base-pose: expected 6 numbers x,y,z,roll,pitch,yaw, got {}", v.len())));
+                }
+                PoseRecord { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }
+            }
+            None => PoseRecord { xyz: [0.0; 3], rpy: [0.0; 3] },
+        };
+        s.robot = RobotSpec::Urdf { path: urdf.clone(), base_link: base.clone(), tip_link: tip.clone(), t_world_base };
+    } else if let RobotSpec::Shipped(name) = &s.robot {
+        let file = shipped_models_dir().join("placements.ron");
+        let placements = Placements::from_file(&file).map_err(|e| bad(e.to_string()))?;
+        if placements.robot(name).is_err() {
+            let known: Vec<&str> = placements.robots.iter().map(|r| r.name.as_str()).collect();
+            return Err(bad(format!(
+                "{}: `robot`: no shipped arm `{name}` (known: {})",
+                args.scenario.display(),
+                known.join(", ")
+            )));
+        }
+    } else if let RobotSpec::Urdf { path, base_link, tip_link, .. } = &s.robot {
+        Chain::from_urdf_file(path, base_link, tip_link)
+            .map_err(|e| bad(format!("{}: `robot`: {e}", args.scenario.display())))?;
+    }
+    // The arm loads; one that cannot reach its start configuration is a valid request that cannot be met.
+    Arm::from_spec(&s.robot).map_err(|e| Failure::NotExecutable(e.to_string()))?;
+    Ok(s)
+}
+
+fn simulate(args: &Args) -> Result<Outcome, Failure> {
+    let s = scenario(args)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("tristar-simulate"));
+    let dir = out.join(&s.name);
+    std::fs::create_dir_all(&dir).map_err(|e| bad(format!("--out {}: {e}", dir.display())))?;
+
+    let total = s.tasks.len() * s.perception.len() * s.methods.len() * s.trials;
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let on_trial = |_: &TrialResult| bar.inc(1);
+    let results = run_scenarios(std::slice::from_ref(&s), &on_trial);
+    bar.finish_and_clear();
+    let results = results.map_err(|e| match e {
+        tristar_sim::scenario::ScenarioError::Robot(m) => Failure::NotExecutable(m),
+        other => bad(format!("{}: {other}", args.scenario.display())),
+    })?;
+    let r = &results[0];
+
+    let mut written = 0usize;
+    for c in &r.conditions {
+        for t in &c.trials {
+            let rec = &t.record;
+            let condition: String =
+                rec.condition.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' }).collect();
+            let method = match rec.method {
+                Method::TriStar => "tristar",
+                Method::Baseline => "baseline",
+            };
+            let path = dir.join(format!("{}_{condition}_{method}_{:02}.json", rec.task, rec.index));
+            let json = serde_json::to_vec(rec).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+            write_atomic(&path, &json, "--out")?;
+            written += 1;
+        }
+    }
+    let cells = summarise_scenario(r);
+    println!("{} ({} trials per cell, {}): {}\n\n{}", s.name, s.trials, s.robot.label(), s.description, table(&cells));
+    println!("{written} trial records in {}", dir.display());
+
+    let trials: Vec<&TrialResult> = r.conditions.iter().flat_map(|c| c.trials.iter().map(|t| &t.result)).collect();
+    if !trials.is_empty() && trials.iter().all(|t| t.aborted.is_some()) {
+        let mut reasons: Vec<&str> = trials.iter().filter_map(|t| t.aborted.as_deref()).collect();
+        reasons.sort();
+        reasons.dedup();
+        return Err(Failure::NotExecutable(format!("every trial aborted: {}", reasons.join("; "))));
+    }
+    Ok(Outcome::Success)
+}
+
+/// Runs `tristar simulate`.
+pub fn run(args: &Args) -> Outcome {
+    finish(simulate(args))
+}
