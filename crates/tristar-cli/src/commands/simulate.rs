@@ -1,7 +1,8 @@
 //! `tristar simulate`: one scenario file (docs/formats.md, "Scenario") run in the simulation, as `cargo xtask
 //! scenarios` runs the shipped ones: every task learned from its demonstrations, applied to the scenario's trials,
 //! executed on the arm and scored, TRI-STAR against the baseline. Prints the table of results (mean and SD per
-//! task, method and condition) and writes every trial's record (JSON, docs/formats.md "Trial record").
+//! task, method and condition) and writes every trial's record (JSON, docs/formats.md "Trial record") and the
+//! report with its figures (`tristar_sim::report::write_report`) into `--out DIR/<scenario>/`.
 //!
 //! `--robot FILE --base LINK --tip LINK` replaces the scenario's arm with any serial arm given only by its URDF
 //! (Star 3's "fourth arm"): the same skills, the same path, no code for that robot.
@@ -45,8 +46,8 @@ pub struct Args {
     /// Trials per task, condition and method, instead of the scenario's.
     #[arg(long, value_name = "N")]
     pub trials: Option<usize>,
-    /// Where the trial records go: DIR/<scenario>/<task>_<condition>_<method>_<NN>.json. Default:
-    /// ./tristar-simulate.
+    /// Where the trial records (DIR/<scenario>/<task>_<condition>_<method>_<NN>.json) and the report
+    /// (DIR/<scenario>/report.md, figures as PNG and SVG) go. Default: ./tristar-simulate.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -137,13 +138,17 @@ fn simulate(args: &Args) -> Result<Outcome, Failure> {
     let cells = summarise_scenario(r);
     println!("{} ({} trials per cell, {}): {}\n\n{}", s.name, s.trials, s.robot.label(), s.description, table(&cells));
     println!("{written} trial records in {}", dir.display());
+    let preamble = format!("`tristar simulate {}`", args.scenario.display());
+    let files = tristar_sim::report::write_report(&dir, &results, &preamble)
+        .map_err(|e| bad(format!("--out {}: {e}", dir.display())))?;
+    println!("report: {} ({} figures)", files.markdown.display(), files.figures.len());
 
     let trials: Vec<&TrialResult> = r.conditions.iter().flat_map(|c| c.trials.iter().map(|t| &t.result)).collect();
     if !trials.is_empty() && trials.iter().all(|t| t.aborted.is_some()) {
         let mut reasons: Vec<&str> = trials.iter().filter_map(|t| t.aborted.as_deref()).collect();
         reasons.sort();
         reasons.dedup();
-        return Err(Failure::NotExecutable(format!("every trial aborted: {}", reasons.join("; "))));
+        return Err(Failure::NotExecutable(format!("every trial aborted; why: {}", reasons.join("; "))));
     }
     Ok(Outcome::Success)
 }
