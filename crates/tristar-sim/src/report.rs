@@ -575,7 +575,7 @@ mod tests {
             assert!(md.contains(&format!("({name})")), "{name} is not in the report");
         }
         // No writing trials: no letters figure.
-        assert!(!md.contains("letters_"));
+        assert!(!md.contains("letters_") && !dir.join("letters_star1.png").exists());
         // Star 3: one partial and one aborted trial of TRI-STAR on the youBot, with the reasons.
         let row = md.lines().find(|l| l.starts_with("| youbot_arm | pushing | TriStar |")).unwrap();
         assert!(row.contains("| 0 | 1 | 1 |"), "{row}");

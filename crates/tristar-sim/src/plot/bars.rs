@@ -143,6 +143,14 @@ const PANEL_H: u32 = 260;
 const TITLE_H: u32 = 40;
 
 impl Figure for BarFigure {
+    fn is_empty(&self) -> bool {
+        self.panels.is_empty()
+    }
+
+    fn title(&self) -> &str {
+        &self.title
+    }
+
     fn size(&self) -> (u32, u32) {
         let cols = self.columns.max(1) as u32;
         let rows = (self.panels.len() as u32).div_ceil(cols).max(1);
@@ -296,6 +304,7 @@ mod tests {
         let dir = testing::dir("bars");
         testing::assert_valid(&fig.write(&dir.join("fig7")).unwrap());
         assert!(matches!(study_bars("none", &[]).write(&dir.join("none")), Err(PlotError::Empty(_))));
+        assert!(!dir.join("none.png").exists(), "an empty figure leaves no file");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -181,6 +181,14 @@ fn view_axes(points: &[Point3<f64>]) -> (usize, usize) {
 const AXIS: [&str; 3] = ["x", "y", "z"];
 
 impl Figure for ContactFigure {
+    fn is_empty(&self) -> bool {
+        self.rows.iter().all(Vec::is_empty)
+    }
+
+    fn title(&self) -> &str {
+        &self.title
+    }
+
     fn size(&self) -> (u32, u32) {
         let cols = self.rows.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
         (cols * PANEL, self.rows.len().max(1) as u32 * PANEL + TITLE_H)
@@ -312,6 +320,7 @@ mod tests {
         testing::assert_valid(&fig.write(&dir.join("fig9_knocking")).unwrap());
         let empty = ContactFigure::of_task(Task::Cutting, &maps);
         assert!(matches!(empty.write(&dir.join("none")), Err(PlotError::Empty(_))));
+        assert!(!dir.join("none.png").exists() && !dir.join("none.svg").exists(), "an empty figure leaves no file");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -77,6 +77,13 @@ pub trait Figure {
     /// Its size in pixels (width, height).
     fn size(&self) -> (u32, u32);
 
+    /// Whether there is nothing to draw (then [`Figure::write`] writes no file and returns
+    /// [`PlotError::Empty`]).
+    fn is_empty(&self) -> bool;
+
+    /// Its title, for messages.
+    fn title(&self) -> &str;
+
     /// Draws it on `area` (already white).
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError>;
 
@@ -85,6 +92,9 @@ pub trait Figure {
     where
         Self: Sized,
     {
+        if self.is_empty() {
+            return Err(PlotError::Empty(self.title().to_string()));
+        }
         register_font()?;
         let png = stem.with_extension("png");
         let svg = stem.with_extension("svg");

@@ -144,6 +144,14 @@ pub struct LetterFigure {
 }
 
 impl Figure for LetterFigure {
+    fn is_empty(&self) -> bool {
+        self.traces.is_empty()
+    }
+
+    fn title(&self) -> &str {
+        &self.title
+    }
+
     fn size(&self) -> (u32, u32) {
         grid_size(self.traces.len(), self.columns)
     }
@@ -263,6 +271,14 @@ pub struct PushFigure {
 }
 
 impl Figure for PushFigure {
+    fn is_empty(&self) -> bool {
+        self.paths.is_empty()
+    }
+
+    fn title(&self) -> &str {
+        &self.title
+    }
+
     fn size(&self) -> (u32, u32) {
         grid_size(self.paths.len(), self.columns)
     }
