@@ -241,7 +241,8 @@ fn study_intro(study: Study) -> (&'static str, &'static str, &'static str) {
         Study::Star3 => (
             "Star 3: other arms",
             "The skills learned once from the UR5e demonstrations, run on other arms with no retraining (paper 3.3). \
-             The bars are in the shape of the paper's Figure 11.",
+             The bars are in the shape of the paper's Figure 11; the UR5e's come from the Star 1 run when it was \
+             run too (TRI-STAR only, the Star 3 tasks).",
             "fig11",
         ),
     }
@@ -387,14 +388,32 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
         md.push_str(intro);
         md.push('\n');
         let entries: Vec<(String, Vec<Cell>)> = runs.iter().map(|r| (entry_label(r), summarise_scenario(r))).collect();
-        let bars = study_bars(&format!("{heading} (mean ± SD)"), &entries);
+        // Star 3 compares arms: the arms of Star 1 runs (the UR5e the skills were taught on) join its figures, with
+        // TRI-STAR's cells of the Star 3 tasks.
+        let mut arms: Vec<&ScenarioResult> = runs.clone();
+        let mut bar_entries = entries.clone();
+        if study == Study::Star3 {
+            let tasks: Vec<Task> = runs.iter().flat_map(|r| r.scenario.tasks.iter().copied()).collect();
+            for r in results.iter().filter(|r| r.scenario.study == Study::Star1) {
+                if runs.iter().any(|s| s.scenario.robot == r.scenario.robot) {
+                    continue;
+                }
+                let cells: Vec<Cell> = summarise_scenario(r)
+                    .into_iter()
+                    .filter(|c| c.method == Method::TriStar && tasks.contains(&c.task))
+                    .collect();
+                bar_entries.insert(0, (format!("{} (Star 1)", r.scenario.robot.label()), cells));
+                arms.insert(0, r);
+            }
+        }
+        let bars = study_bars(&format!("{heading} (mean ± SD)"), &bar_entries);
         figure(&mut md, &format!("{fig}_{tag}"), &format!("{heading}: success and headline figure per task"), &|p| {
             bars.write(p)
         })?;
 
         // The letters "R": every TRI-STAR writing trial (Star 1, 2), or the first one of each arm (Star 3).
         let mut letters = Vec::new();
-        for r in &runs {
+        for r in &arms {
             let recs: Vec<_> = records(r, Task::Writing, Method::TriStar).collect();
             let take = if study == Study::Star3 { 1 } else { MAX_PATH_PANELS };
             for rec in recs.into_iter().take(take) {
