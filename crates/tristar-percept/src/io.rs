@@ -45,7 +45,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriangleMesh> {
         "obj" => read_obj_raw(path)?,
         "ply" => {
             let d = read_ply_raw(path)?;
-            if d.faces.is_empty() {
+            if !d.face_element {
                 return Err(parse_err(path, "header", "no face element: this PLY holds a point cloud, not a mesh"));
             }
             (d.vertices, d.faces)
@@ -129,11 +129,34 @@ fn read_obj_raw(path: &Path) -> Result<RawMesh> {
             faces.push([base + f[0], base + f[1], base + f[2]]);
         }
     }
+    if vertices.is_empty() {
+        // tobj makes no model of vertices that no face uses: read them here, so that a points-only OBJ is a cloud
+        // (and, for read_mesh, a mesh without faces rather than one without vertices)
+        vertices = obj_vertex_lines(path)?;
+    }
     if let Some(index) = vertices.iter().position(|v| !(v.x.is_finite() && v.y.is_finite() && v.z.is_finite())) {
         let line = nth_obj_line(path, "v", index).map(|l| format!("line {l}")).unwrap_or(format!("vertex {index}"));
         return Err(parse_err(path, line, format!("vertex {index} has a non-finite coordinate")));
     }
     Ok((vertices, faces))
+}
+
+/// The `v x y z` lines of an OBJ.
+fn obj_vertex_lines(path: &Path) -> Result<Vec<Point3<f64>>> {
+    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+    let mut out = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let mut it = line.split_whitespace();
+        if it.next() != Some("v") {
+            continue;
+        }
+        let c: Vec<f64> = it.take(3).map_while(|s| s.parse().ok()).collect();
+        if c.len() != 3 {
+            return Err(parse_err(path, format!("line {}", ln + 1), "a vertex needs three numbers"));
+        }
+        out.push(Point3::new(c[0], c[1], c[2]));
+    }
+    Ok(out)
 }
 
 /// tobj reports no line numbers; find the line that caused `e` by a light re-scan.
@@ -247,6 +270,8 @@ pub fn write_stl(path: impl AsRef<Path>, mesh: &TriangleMesh) -> Result<()> {
 // PLY
 
 struct PlyRaw {
+    /// Whether the header declares a face element (an empty one still makes the file a mesh).
+    face_element: bool,
     vertices: Vec<Point3<f64>>,
     normals: Option<Vec<Vector3<f64>>>,
     faces: Vec<[u32; 3]>,
@@ -287,7 +312,8 @@ fn read_ply_raw(path: &Path) -> Result<PlyRaw> {
         parse_err(path, loc, e.to_string())
     })?;
     let header_lines = reader.line();
-    let mut out = PlyRaw { vertices: Vec::new(), normals: None, faces: Vec::new() };
+    let face_element = header.elements.contains_key("face");
+    let mut out = PlyRaw { face_element, vertices: Vec::new(), normals: None, faces: Vec::new() };
     let mut normals: Vec<Vector3<f64>> = Vec::new();
     let mut has_normals = false;
     // `line()` is the 1-based number of the next line to read
@@ -303,7 +329,9 @@ fn read_ply_raw(path: &Path) -> Result<PlyRaw> {
                 }
             }
             has_normals = ["nx", "ny", "nz"].iter().all(|c| def.properties.contains_key(*c));
-            out.vertices.reserve(def.count.min(1 << 24));
+            // the count is the header's claim, not what the file holds: reserve a little and let the vector grow,
+            // so that a header declaring ten million vertices over an empty body allocates nothing large
+            out.vertices.reserve(def.count.min(1 << 12));
         }
         for i in 0..def.count {
             let el = match header.encoding {

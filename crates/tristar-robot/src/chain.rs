@@ -106,6 +106,9 @@ fn pose_from_urdf(p: &urdf_rs::Pose) -> Pose {
     Pose::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, pi, ya))
 }
 
+/// The largest joint offset accepted from a URDF (m).
+const MAX_OFFSET: f64 = 1e3;
+
 fn finite3(v: &[f64; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -294,8 +297,10 @@ impl Chain {
                 value,
                 expected,
             };
-            if !finite3(&j.origin.xyz.0) {
-                return Err(bad("origin xyz", format!("{:?}", j.origin.xyz.0), "finite numbers (metres)"));
+            // a joint offset past a kilometre is a unit error or a corrupt file, and products of such numbers
+            // overflow to infinity in FK
+            if !finite3(&j.origin.xyz.0) || j.origin.xyz.0.iter().any(|v| v.abs() > MAX_OFFSET) {
+                return Err(bad("origin xyz", format!("{:?}", j.origin.xyz.0), "finite numbers of at most 1000 m"));
             }
             if !finite3(&j.origin.rpy.0) {
                 return Err(bad("origin rpy", format!("{:?}", j.origin.rpy.0), "finite numbers (radians)"));

@@ -12,7 +12,10 @@ use crate::format::{self, FORMAT_VERSION};
 /// One demonstration of a task: the manipulandum's start and goal poses and the tool's keyframes, all in the world
 /// frame (paper 2.2.1: "the start and goal poses of the manipulanda in the world frame and the tool trajectories as
 /// the keyframes in the world frame").
+///
+/// Reading refuses unknown fields: a misspelt field name is an error, not a field silently left out.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Demonstration {
     /// Format version; [`FORMAT_VERSION`] when written by this build.
     pub version: u32,
@@ -85,7 +88,10 @@ impl Demonstration {
 }
 
 /// A new configuration of a task to apply a skill to (paper 2.2.2), with the task's own parameters.
+///
+/// Reading refuses unknown fields: `circle: Some(3.0)` for `circles` must not stir the default number of circles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TaskConfig {
     /// Format version; [`FORMAT_VERSION`] when written by this build.
     pub version: u32,

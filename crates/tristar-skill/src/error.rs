@@ -205,6 +205,16 @@ pub enum FormatError {
         /// The version this build reads.
         supported: u32,
     },
+    /// The `version` field is there but holds no format version (a string, a fraction, a negative or huge number).
+    #[error("{what}: `version` is {found}, which is not a format version; expected a whole number (this build reads version {supported})")]
+    InvalidVersion {
+        /// The type being read.
+        what: &'static str,
+        /// The value found, as written in RON.
+        found: String,
+        /// The version this build reads.
+        supported: u32,
+    },
     /// The file was written by another format version.
     #[error("{what}: format version {found} is not supported; this build reads version {supported} only")]
     UnsupportedVersion {

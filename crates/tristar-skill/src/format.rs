@@ -18,14 +18,18 @@ pub(crate) fn from_ron<T: DeserializeOwned>(text: &str, what: &'static str) -> R
         _ => None,
     };
     let found = match version {
+        None => return Err(FormatError::MissingVersion { what, supported: FORMAT_VERSION }),
         Some(ron::Value::Number(n)) => n.into_f64(),
-        _ => return Err(FormatError::MissingVersion { what, supported: FORMAT_VERSION }),
+        Some(other) => {
+            let found = ron::to_string(&other).unwrap_or_else(|_| format!("{other:?}"));
+            return Err(FormatError::InvalidVersion { what, found, supported: FORMAT_VERSION });
+        }
     };
     if found != f64::from(FORMAT_VERSION) {
         if found.fract() == 0.0 && found >= 0.0 && found < u64::MAX as f64 {
             return Err(FormatError::UnsupportedVersion { what, found: found as u64, supported: FORMAT_VERSION });
         }
-        return Err(FormatError::MissingVersion { what, supported: FORMAT_VERSION });
+        return Err(FormatError::InvalidVersion { what, found: found.to_string(), supported: FORMAT_VERSION });
     }
     ron::from_str(text).map_err(|e| FormatError::Parse { what, message: e.to_string() })
 }

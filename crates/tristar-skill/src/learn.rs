@@ -225,6 +225,14 @@ impl Skill {
         tpl.t_funcend_finend = check("template.t_funcend_finend", &tpl.t_funcend_finend)?;
         skill.contact.t_tool_man_origin = check("contact.t_tool_man_origin", &skill.contact.t_tool_man_origin)?;
         let finite = |x: &f64| x.is_finite();
+        if tpl.functional.is_empty() && skill.category != TaskCategory::InfiniteGoal {
+            // learning never writes this: only an Infinite-Goal functional component is set by the goal alone
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "template.functional",
+                problem: format!("no screw motion, but a {:?} skill needs at least one", skill.category),
+            });
+        }
         if !tpl.functional.iter().all(|m| m.theta.is_finite()) {
             return Err(FormatError::Invalid {
                 what: "skill",

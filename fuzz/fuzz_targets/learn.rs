@@ -1,0 +1,89 @@
+//! Learning from arbitrary demonstration sets (`Skill::learn`), then applying the skill: the demonstrations are
+//! built from small steps (centimetres, multiples of π/8 about a coordinate axis, sometimes a raw number), so that
+//! coincident keyframes, exact half turns, motionless tools and mixed ids all come up often.
+#![no_main]
+
+use arbitrary::Arbitrary;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use tristar_geom::Pose;
+use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
+
+#[derive(Debug, Arbitrary)]
+struct Step {
+    dx: i8,
+    dy: i8,
+    dz: i8,
+    axis: u8,
+    eighths: i8,
+    /// now and then a raw quaternion or translation component (NaN, infinity, not unit)
+    raw: Option<(u8, f64)>,
+}
+
+impl Step {
+    fn pose(&self) -> Pose {
+        let axis = [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis()][(self.axis % 3) as usize];
+        let rot = UnitQuaternion::from_axis_angle(&axis, f64::from(self.eighths) * std::f64::consts::PI / 8.0);
+        let mut t = Vector3::new(f64::from(self.dx), f64::from(self.dy), f64::from(self.dz)) * 0.01;
+        let mut q = *rot.quaternion();
+        if let Some((k, v)) = self.raw {
+            match k % 7 {
+                0..=2 => t[(k % 3) as usize] = v,
+                3 => q.w = v,
+                4 => q.i = v,
+                5 => q.j = v,
+                _ => q.k = v,
+            }
+        }
+        Pose::from_parts(Translation3::from(t), UnitQuaternion::new_unchecked(Quaternion::from(q.coords)))
+    }
+}
+
+#[derive(Debug, Arbitrary)]
+struct Demo {
+    ids: u8,
+    start: Step,
+    goal: Option<Step>,
+    first: Step,
+    steps: Vec<Step>,
+}
+
+#[derive(Debug, Arbitrary)]
+struct Input {
+    demos: Vec<Demo>,
+    config_start: Step,
+    config_goal: Step,
+}
+
+libfuzzer_sys::fuzz_target!(|input: Input| {
+    if input.demos.len() > 24 || input.demos.iter().any(|d| d.steps.len() > 12) {
+        return;
+    }
+    let names = ["knocking", "stirring"];
+    let demos: Vec<Demonstration> = input
+        .demos
+        .iter()
+        .map(|d| {
+            let start = d.start.pose();
+            let goal = d.goal.as_ref().map_or(start, |g| start * g.pose());
+            let mut k = start * d.first.pose();
+            let mut keyframes = vec![k];
+            for s in &d.steps {
+                k *= s.pose();
+                keyframes.push(k);
+            }
+            let id = |bit: u8| names[((d.ids >> bit) & 1) as usize];
+            Demonstration::new(id(0), id(1), id(2), start, goal, keyframes)
+        })
+        .collect();
+    let Ok(skill) = Skill::learn(&demos, None, &LearnParams::default()) else { return };
+    let start = input.config_start.pose();
+    let config = TaskConfig::new(start, start * input.config_goal.pose());
+    if let Ok(cands) = skill.apply(&config, &ApplyParams::default()) {
+        for c in cands {
+            assert!(
+                c.trajectory.waypoints().iter().all(|w| w.t_world_tool.translation.vector.iter().all(|x| x.is_finite())),
+                "a finite trajectory from validated input"
+            );
+        }
+    }
+});
