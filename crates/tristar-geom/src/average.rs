@@ -99,14 +99,38 @@ pub fn weighted_screw_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis, 
 
 /// The average screw motion: axes aligned and averaged as in [`screw_axis_mean`], and the angles, each negated
 /// when its axis was flipped, averaged.
+///
+/// Near a half turn the logarithm picks the sign of the axis arbitrarily, so two demonstrations of one rotation of π
+/// can come out as (S, π) and (−S, π), aligned (S, π) and (S, −π), whose plain mean is no rotation at all. A
+/// rotation is also the same motion turned 2π the other way about the same line with the same travel along it:
+/// each angle is taken in the representation nearest to the first motion's angle before averaging.
 pub fn screw_motion_mean(motions: &[ScrewMotion]) -> Result<ScrewMotion, GeomError> {
     if motions.is_empty() {
         return Err(GeomError::Empty { what: "screw motion average" });
     }
     let axes: Vec<_> = motions.iter().map(|m| m.axis).collect();
-    let axis = screw_axis_mean(&axes)?;
     let signs = alignment_signs(&axes);
-    let theta = motions.iter().zip(&signs).map(|(m, k)| m.theta * k).sum::<f64>() / motions.len() as f64;
+    let mut aligned: Vec<ScrewMotion> = motions
+        .iter()
+        .zip(&signs)
+        .map(|(m, k)| if *k < 0.0 { ScrewMotion::new(m.axis.reversed(), -m.theta) } else { *m })
+        .collect();
+    let reference = aligned[0].theta;
+    for m in aligned.iter_mut().skip(1) {
+        let gap = m.theta - reference;
+        if m.axis.is_translation() || gap.abs() <= std::f64::consts::PI {
+            continue;
+        }
+        let shifted = m.theta - std::f64::consts::TAU * gap.signum();
+        let (Some(point), Some(pitch)) = (m.axis.point(), m.axis.pitch()) else { continue };
+        if shifted.abs() < 1e-12 {
+            continue;
+        }
+        let axis = ScrewAxis::rotation(&point, &m.axis.direction(), pitch * m.theta / shifted)?;
+        *m = ScrewMotion::new(axis, shifted);
+    }
+    let axis = screw_axis_mean(&aligned.iter().map(|m| m.axis).collect::<Vec<_>>())?;
+    let theta = aligned.iter().map(|m| m.theta).sum::<f64>() / aligned.len() as f64;
     Ok(ScrewMotion::new(axis, theta))
 }
 
@@ -170,6 +194,27 @@ mod tests {
         let m = screw_motion_mean(&[ScrewMotion::new(z, 1.0), ScrewMotion::new(z.reversed(), -2.0)]).unwrap();
         assert_eq!(m.axis, z);
         assert_relative_eq!(m.theta, 1.5, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn screw_motion_mean_of_half_turns_whose_log_picked_opposite_axes() {
+        let z = ScrewAxis::rotation(&Point3::new(0.1, 0.0, 0.0), &Vector3::z(), 0.0).unwrap();
+        let pi = std::f64::consts::PI;
+        let motions = [ScrewMotion::new(z, pi), ScrewMotion::new(z.reversed(), pi), ScrewMotion::new(z.reversed(), pi)];
+        let m = screw_motion_mean(&motions).unwrap();
+        assert_relative_eq!(m.theta.abs(), pi, epsilon = 1e-12);
+        let (rot, trans) = crate::pose::distance(&m.exp(), &motions[0].exp());
+        assert!(rot < 1e-9 && trans < 1e-12, "{rot} {trans}");
+        // with noise: π − 0.01 about z and π + 0.01 about z (logged as π − 0.01 about −z) average to π
+        let m = screw_motion_mean(&[ScrewMotion::new(z, pi - 0.01), ScrewMotion::new(z.reversed(), pi - 0.01)]).unwrap();
+        assert_relative_eq!(m.theta, pi, epsilon = 1e-12);
+        // a pitched half turn keeps its travel along the axis
+        let h = ScrewAxis::rotation(&Point3::origin(), &Vector3::z(), 0.01).unwrap();
+        let a = ScrewMotion::new(h, pi);
+        let b = ScrewMotion::log(&a.exp()).unwrap();
+        let m = screw_motion_mean(&[a, ScrewMotion::new(b.axis.reversed(), -b.theta), b]).unwrap();
+        let (rot, trans) = crate::pose::distance(&m.exp(), &a.exp());
+        assert!(rot < 1e-9 && trans < 1e-9, "{rot} {trans}");
     }
 
     #[test]
