@@ -7,6 +7,8 @@
 //! Exit codes: 0 success, 1 the request is valid but cannot be met (e.g. an unreachable pose; the residual is
 //! printed), 2 bad input (the message names the flag, file or line).
 
+#![forbid(unsafe_code)]
+
 mod commands;
 
 use clap::{Parser, Subcommand};

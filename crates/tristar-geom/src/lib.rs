@@ -48,6 +48,7 @@
 //! This crate knows nothing of meshes, robots or tasks, and depends on nalgebra and serde only.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod angle;
 pub mod average;

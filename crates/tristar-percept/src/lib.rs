@@ -34,6 +34,7 @@
 //! [`bbox`] (AABB, minimum-volume OBB, 24 axis orderings), [`registration`] (ICP, GICP, FPFH, RANSAC), [`scene`]
 //! (table and background removal, pose estimation, the two-sensor rule) and [`shapes`] (procedural test meshes).
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod bbox;
 pub mod cloud;

@@ -157,6 +157,13 @@ fn benches(c: &mut Criterion) {
             black_box(chain.fk(black_box(&qs[i])).expect("6 joints"))
         })
     });
+    // the portable code path alone: what the FMA/AVX2 path (the crate's only unsafe code) gains
+    g.bench_function("fk_tool0_pose_portable", |b| {
+        b.iter(|| {
+            i = (i + 1) % qs.len();
+            black_box(chain.fk_portable(black_box(&qs[i])).expect("6 joints"))
+        })
+    });
     g.bench_function("fk_tool0_matrix", |b| {
         b.iter(|| {
             i = (i + 1) % qs.len();
@@ -184,6 +191,12 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    g.bench_function("jacobian_space_portable", |b| {
+        b.iter(|| {
+            i = (i + 1) % qs.len();
+            black_box(chain.jacobian_space_portable_into(black_box(&qs[i]), &mut j).expect("sizes match"))
+        })
+    });
     let mut k = 0usize;
     g.bench_function("ik_closed_form_all_branches_raw", |b| {
         b.iter(|| {

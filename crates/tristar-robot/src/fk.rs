@@ -240,6 +240,7 @@ impl Chain {
     /// The tip transform at `q` (no length check): FMA code path when the CPU has it (checked once, cached by
     /// the standard library), portable code otherwise. Both give the same numbers up to rounding.
     #[inline]
+    #[allow(unsafe_code)] // calling a #[target_feature] function; see the crate docs, "Unsafe code"
     pub(crate) fn fk_xf(&self, q: &[f64]) -> Xf {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
@@ -264,6 +265,7 @@ impl Chain {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "fma,avx2")]
     #[inline]
+    #[allow(unsafe_code)] // unaligned AVX loads and stores of [f64; 4]; see the crate docs, "Unsafe code"
     pub(crate) fn sweep_avx(&self, q: &[f64], mut frame: impl FnMut(usize, [f64; 4], [f64; 4])) -> Xf {
         use std::arch::x86_64::{
             __m256d, _mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
@@ -342,6 +344,14 @@ impl Chain {
     pub fn fk(&self, q: &[f64]) -> Result<Pose, KinematicsError> {
         self.check_len(q)?;
         Ok(self.fk_xf(q).to_pose())
+    }
+
+    /// The tip pose by the portable code path alone (no FMA, no AVX2), whatever the CPU has: for the benchmark
+    /// that measures what the vectorised path gains (`benches/kinematics.rs`, `ur5e/fk_tool0_pose_portable`).
+    #[doc(hidden)]
+    pub fn fk_portable(&self, q: &[f64]) -> Result<Pose, KinematicsError> {
+        self.check_len(q)?;
+        Ok(self.fk_xf_g::<false>(q).to_pose())
     }
 
     /// The tip pose as a rotation matrix and a translation (skips the conversion to a quaternion).
@@ -455,6 +465,46 @@ mod tests {
         assert!(s[1].is_nan() && c[1].is_nan());
         assert_eq!((s[7], c[7]), 2e5f64.sin_cos());
         assert!((s[4] - 3f64.sin()).abs() < 1e-16 && (c[5] - (-3f64).cos()).abs() < 1e-16);
+    }
+
+    /// The vectorised sweep (the crate's only unsafe code) against the portable path on chains built in memory, so
+    /// that Miri can run it (it allows no file access): revolute and prismatic joints, 1 to 8 joints (the sweep's
+    /// range) and 9 (the FMA scalar fallback). Under Miri the AVX2 path is taken only when the target features are
+    /// enabled at compile time: `RUSTFLAGS="-C target-feature=+avx2,+fma" cargo +nightly miri test -p
+    /// tristar-robot --lib simd_paths_agree_on_chains_in_memory`.
+    #[test]
+    fn simd_paths_agree_on_chains_in_memory() {
+        use crate::{Chain, Joint, JointKind};
+        use nalgebra::{UnitQuaternion, Vector3};
+        let joint = |i: usize| Joint {
+            name: format!("j{i}"),
+            kind: if i % 4 == 3 { JointKind::Prismatic } else { JointKind::Revolute },
+            axis: [Vector3::z(), Vector3::y(), Vector3::new(1.0, 0.0, 1.0).normalize()][i % 3],
+            t_prev_joint: Pose::from_parts(
+                nalgebra::Translation3::new(0.1 * i as f64, 0.02, 0.15),
+                UnitQuaternion::from_euler_angles(0.1 * i as f64, -0.2, 0.3),
+            ),
+            lower: -3.0,
+            upper: 3.0,
+            velocity: 1.0,
+            child_link: format!("l{i}"),
+        };
+        let steps = if cfg!(miri) { 3 } else { 50 };
+        for n in [1, 2, 6, 7, 8, 9] {
+            let chain = Chain::from_parts("mem", "base", "tip", (0..n).map(joint).collect(), vec![], Pose::translation(0.0, 0.0, 0.1))
+                .expect("a valid chain");
+            for k in 0..steps {
+                let q: Vec<f64> = (0..n).map(|i| ((k * 37 + i * 11) % 600) as f64 / 100.0 - 3.0).collect();
+                let a = chain.fk_xf_g::<false>(&q);
+                let c = chain.fk_xf(&q);
+                assert!((a.p - c.p).amax() < 1e-13 && (a.r - c.r).amax() < 1e-13, "fk, {n} joints");
+                let mut j1 = nalgebra::Matrix6xX::zeros(n);
+                let mut j2 = nalgebra::Matrix6xX::zeros(n);
+                chain.jacobian_xf_into(&q, crate::JacobianFrame::Space, &mut j1);
+                chain.jacobian_portable_into(&q, &mut j2);
+                assert!((j1 - j2).amax() < 1e-13, "jacobian, {n} joints");
+            }
+        }
     }
 
     #[test]

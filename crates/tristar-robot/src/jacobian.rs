@@ -29,6 +29,7 @@ pub enum JacobianFrame {
 impl Chain {
     /// Writes the space Jacobian into `j` (6 x n) and returns the tip transform.
     #[inline]
+    #[allow(unsafe_code)] // calling a #[target_feature] function; see the crate docs, "Unsafe code"
     pub(crate) fn jacobian_space_xf(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
@@ -63,6 +64,14 @@ impl Chain {
     #[cfg(test)]
     pub(crate) fn jacobian_portable_into(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
         self.jacobian_space_xf_g::<false>(q, j)
+    }
+
+    /// The space Jacobian by the portable code path alone (no FMA, no AVX2): for the benchmark that measures what
+    /// the vectorised path gains (`benches/kinematics.rs`, `ur5e/jacobian_space_portable`).
+    #[doc(hidden)]
+    pub fn jacobian_space_portable_into(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Result<Pose, KinematicsError> {
+        self.check_jac(q, j)?;
+        Ok(self.jacobian_space_xf_g::<false>(q, j).to_pose())
     }
 
     #[inline(always)]

@@ -39,6 +39,8 @@
 //! Conventions: `t_a_b` is the pose of frame b in frame a; SI units; Jacobian rows are (angular; linear).
 
 #![warn(missing_docs)]
+// Unsafe code is denied except where a local allow cites its benchmark: see "Unsafe code" above.
+#![deny(unsafe_code)]
 
 pub mod chain;
 pub mod collision;

@@ -87,6 +87,14 @@ pub enum PlacementError {
         /// Version in the file.
         found: u32,
     },
+    /// Two robots share a name, so a lookup by name would silently take the first.
+    #[error("{source_name}: the robot name `{robot}` appears twice; names must be unique")]
+    DuplicateRobot {
+        /// File name.
+        source_name: String,
+        /// The repeated name.
+        robot: String,
+    },
     /// No robot of that name.
     #[error("no robot named `{0}` in the placements")]
     UnknownRobot(String),
@@ -111,7 +119,13 @@ impl Placements {
         if p.version != PLACEMENTS_VERSION {
             return Err(PlacementError::Version { source_name: source_name.to_string(), found: p.version });
         }
-        for r in &p.robots {
+        for (i, r) in p.robots.iter().enumerate() {
+            if p.robots[..i].iter().any(|o| o.name == r.name) {
+                return Err(PlacementError::DuplicateRobot {
+                    source_name: source_name.to_string(),
+                    robot: r.name.clone(),
+                });
+            }
             if !r.t_table_base.xyz.iter().chain(&r.t_table_base.rpy).all(|v| v.is_finite()) {
                 return Err(PlacementError::NonFinite { source_name: source_name.to_string(), robot: r.name.clone() });
             }

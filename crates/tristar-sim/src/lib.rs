@@ -5,6 +5,7 @@
 //! objects ([`world`]), the object physics ([`physics`]: contacts, quasi-static pushing, carried objects) and the
 //! seven task evaluators ([`evaluate`]).
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod evaluate;
 pub mod letter;

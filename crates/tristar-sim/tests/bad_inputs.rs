@@ -47,6 +47,7 @@ enum Format {
     TaskConfig,
     Mesh,
     Urdf { base: String, tip: String },
+    Placements,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -173,6 +174,14 @@ fn run_entry(e: &Entry) -> Outcome {
             assert!(pose.translation.vector.iter().all(|x| x.is_finite()));
             Ok(format!("a chain of {} joints", chain.dof()))
         }
+        Format::Placements => {
+            let placements = Placements::from_file(&path).map_err(typed("PlacementError"))?;
+            let dir = path.parent().expect("a file has a folder");
+            for r in &placements.robots {
+                placements.load_chain(&r.name, dir).map_err(typed("PlacementError"))?;
+            }
+            Ok(format!("{} robot(s) loaded", placements.robots.len()))
+        }
     }
 }
 
@@ -220,7 +229,7 @@ fn the_manifest_covers_every_file() {
     let listed: BTreeSet<String> = manifest.entries.iter().map(|e| e.file.clone()).collect();
     assert_eq!(listed.len(), manifest.entries.len(), "no file is listed twice");
     let mut on_disk = BTreeSet::new();
-    for top in ["demos", "skills", "tasks", "meshes", "urdf"] {
+    for top in ["demos", "skills", "tasks", "meshes", "urdf", "placements"] {
         for f in std::fs::read_dir(bad_dir().join(top)).expect("the folder exists") {
             let p = f.expect("an entry").path();
             let rel = format!("{top}/{}", p.file_name().expect("a name").to_string_lossy());
@@ -241,10 +250,11 @@ fn the_manifest_covers_every_file() {
                 Format::TaskConfig => "task",
                 Format::Mesh => "mesh",
                 Format::Urdf { .. } => "urdf",
+                Format::Placements => "placements",
             })
             .or_default() += 1;
     }
-    assert_eq!(formats.len(), 5, "every format has entries: {formats:?}");
+    assert_eq!(formats.len(), 6, "every format has entries: {formats:?}");
 }
 
 /// Writes `fixtures/bad/skills/base.ron`, the skill learned from `demos/control`, which generate.py edits into

@@ -55,6 +55,7 @@
 //! is RON with a `version` field ([`FORMAT_VERSION`]).
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod alignment;
 pub mod apply;
