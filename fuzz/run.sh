@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a number of executions, seeding its corpus from the project's own files.
-# Usage: fuzz/run.sh TARGET [RUNS]   (TARGET: ply obj stl urdf demo_ron skill_ron learn; RUNS default 1000000)
+# Usage: fuzz/run.sh TARGET [RUNS [SECONDS]]   (TARGET: ply obj stl urdf demo_ron skill_ron learn; RUNS default
+# 1000000; SECONDS, a wall-clock limit, default none)
 # Needs cargo-fuzz (`cargo install cargo-fuzz`) and the nightly toolchain. Crashes land in fuzz/artifacts/TARGET/.
 set -euo pipefail
 cd "$(dirname "$0")"
 target=$1
 runs=${2:-1000000}
+seconds=${3:-0}
 corpus=corpus/$target
 mkdir -p "$corpus"
 case $target in
@@ -23,5 +25,5 @@ case $target in
     learn) ;;
     *) echo "unknown target $target" >&2; exit 2 ;;
 esac
-exec cargo +nightly fuzz run -O "$target" "$corpus" -- -runs="$runs" -max_len=16384 -rss_limit_mb=2048 -timeout=20 \
+exec cargo +nightly fuzz run -O "$target" "$corpus" -- -runs="$runs" -max_total_time="$seconds" -max_len=16384 -rss_limit_mb=2048 -timeout=20 \
     -print_final_stats=1

@@ -42,6 +42,10 @@ enum Expect {
         #[allow(dead_code)]
         why: String,
     },
+    Undetected {
+        #[allow(dead_code)]
+        why: String,
+    },
 }
 
 fn bad_dir() -> PathBuf {

@@ -54,6 +54,9 @@ enum Format {
 enum Expect {
     Error { kind: String, message: String },
     WorksAnyway { why: String },
+    /// A fault not detected yet: the input goes through. Recorded so that this test fails (and the entry is
+    /// updated) once it is detected.
+    Undetected { why: String },
 }
 
 /// What reading an entry came to: `Ok` with a note of what was done, or the error as `Type::Variant` and its
@@ -211,6 +214,10 @@ fn every_bad_input_gets_its_typed_error_or_works_anyway() {
             }
             (Expect::WorksAnyway { .. }, Err((k, m))) => {
                 failures.push(format!("{}: expected to work anyway, got {k}: {m}", e.file));
+            }
+            (Expect::Undetected { why }, Ok(note)) => eprintln!("{}: NOT DETECTED ({why}): {note}", e.file),
+            (Expect::Undetected { .. }, Err((k, m))) => {
+                failures.push(format!("{}: now detected ({k}: {m}): make it an Error entry", e.file));
             }
             (Expect::WorksAnyway { why }, Ok(note)) => {
                 assert!(!why.is_empty(), "{}: a works-anyway entry says why", e.file);
