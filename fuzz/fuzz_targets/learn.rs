@@ -81,7 +81,12 @@ libfuzzer_sys::fuzz_target!(|input: Input| {
     if let Ok(cands) = skill.apply(&config, &ApplyParams::default()) {
         for c in cands {
             assert!(
-                c.trajectory.waypoints().iter().all(|w| w.t_world_tool.translation.vector.iter().all(|x| x.is_finite())),
+                c.trajectory.waypoints().iter().all(|w| w
+                    .t_world_tool
+                    .translation
+                    .vector
+                    .iter()
+                    .all(|x| x.is_finite())),
                 "a finite trajectory from validated input"
             );
         }

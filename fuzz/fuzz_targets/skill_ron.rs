@@ -12,7 +12,14 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let goal = Pose::translation(0.6, 0.1, 0.0);
     if let Ok(cands) = skill.apply(&TaskConfig::new(start, goal), &ApplyParams::default()) {
         for c in cands {
-            assert!(c.trajectory.waypoints().iter().all(|w| w.t_world_tool.translation.vector.iter().all(|x| x.is_finite())));
+            assert!(
+                c.trajectory.waypoints().iter().all(|w| w
+                    .t_world_tool
+                    .translation
+                    .vector
+                    .iter()
+                    .all(|x| x.is_finite()))
+            );
         }
     }
 });

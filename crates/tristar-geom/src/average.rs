@@ -206,7 +206,8 @@ mod tests {
         let (rot, trans) = crate::pose::distance(&m.exp(), &motions[0].exp());
         assert!(rot < 1e-9 && trans < 1e-12, "{rot} {trans}");
         // with noise: π − 0.01 about z and π + 0.01 about z (logged as π − 0.01 about −z) average to π
-        let m = screw_motion_mean(&[ScrewMotion::new(z, pi - 0.01), ScrewMotion::new(z.reversed(), pi - 0.01)]).unwrap();
+        let m =
+            screw_motion_mean(&[ScrewMotion::new(z, pi - 0.01), ScrewMotion::new(z.reversed(), pi - 0.01)]).unwrap();
         assert_relative_eq!(m.theta, pi, epsilon = 1e-12);
         // a pitched half turn keeps its travel along the axis
         let h = ScrewAxis::rotation(&Point3::origin(), &Vector3::z(), 0.01).unwrap();

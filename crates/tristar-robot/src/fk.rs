@@ -491,8 +491,15 @@ mod tests {
         };
         let steps = if cfg!(miri) { 3 } else { 50 };
         for n in [1, 2, 6, 7, 8, 9] {
-            let chain = Chain::from_parts("mem", "base", "tip", (0..n).map(joint).collect(), vec![], Pose::translation(0.0, 0.0, 0.1))
-                .expect("a valid chain");
+            let chain = Chain::from_parts(
+                "mem",
+                "base",
+                "tip",
+                (0..n).map(joint).collect(),
+                vec![],
+                Pose::translation(0.0, 0.0, 0.1),
+            )
+            .expect("a valid chain");
             for k in 0..steps {
                 let q: Vec<f64> = (0..n).map(|i| ((k * 37 + i * 11) % 600) as f64 / 100.0 - 3.0).collect();
                 let a = chain.fk_xf_g::<false>(&q);

@@ -37,6 +37,15 @@
 //! * [`placement`]: the shipped robots' base poses around a shared table.
 //!
 //! Conventions: `t_a_b` is the pose of frame b in frame a; SI units; Jacobian rows are (angular; linear).
+//!
+//! # Unsafe code
+//! Denied crate-wide, allowed in two places only: the runtime dispatch to the FMA/AVX2 forward kinematics and space
+//! Jacobian (`fk.rs` `fk_xf`, `jacobian.rs` `jacobian_space_xf`, after `is_x86_feature_detected!`), and the
+//! unaligned 4-wide loads and stores of their sweep (`fk.rs` `sweep_avx`). The benchmark that keeps them:
+//! `cargo bench -p tristar-robot --bench kinematics -- 'ur5e/(fk_tool0_pose|jacobian_space)'` compares them with
+//! the portable path (`*_portable`): on the UR5e the vectorised FK took 0.47–0.59 and the Jacobian 0.41 of the
+//! portable time (docs/reliability.md, "Unsafe code"). `fk::tests::simd_paths_agree_on_chains_in_memory` checks
+//! both paths against each other and is written so that Miri can run it.
 
 #![warn(missing_docs)]
 // Unsafe code is denied except where a local allow cites its benchmark: see "Unsafe code" above.

@@ -52,11 +52,18 @@ enum Format {
 
 #[derive(Debug, Clone, Deserialize)]
 enum Expect {
-    Error { kind: String, message: String },
-    WorksAnyway { why: String },
+    Error {
+        kind: String,
+        message: String,
+    },
+    WorksAnyway {
+        why: String,
+    },
     /// A fault not detected yet: the input goes through. Recorded so that this test fails (and the entry is
     /// updated) once it is detected.
-    Undetected { why: String },
+    Undetected {
+        why: String,
+    },
 }
 
 /// What reading an entry came to: `Ok` with a note of what was done, or the error as `Type::Variant` and its
@@ -162,7 +169,11 @@ fn run_entry(e: &Entry) -> Outcome {
         Format::Mesh => {
             let mesh = io::read_mesh(&path).map_err(typed("PerceptError"))?;
             let cloud = sampling::sample_uniform(&mesh, 500, 7).map_err(typed("PerceptError"))?;
-            assert!(cloud.points().iter().all(|p| p.coords.iter().all(|x| x.is_finite())), "{}: finite samples", e.file);
+            assert!(
+                cloud.points().iter().all(|p| p.coords.iter().all(|x| x.is_finite())),
+                "{}: finite samples",
+                e.file
+            );
             let seg = segmentation::segment(&mesh, 2, 0.3, &segmentation::SegmentParams::default())
                 .map_err(typed("PerceptError"))?;
             assert_eq!(seg.labels.len(), mesh.faces().len());
@@ -197,7 +208,8 @@ fn every_bad_input_gets_its_typed_error_or_works_anyway() {
         let got = match catch_unwind(AssertUnwindSafe(|| run_entry(e))) {
             Ok(r) => r,
             Err(p) => {
-                let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
+                let msg =
+                    p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
                 failures.push(format!("{} ({}): PANIC {msg:?}", e.file, e.what));
                 continue;
             }
@@ -225,7 +237,13 @@ fn every_bad_input_gets_its_typed_error_or_works_anyway() {
             }
         }
     }
-    assert!(failures.is_empty(), "{} of {} entries failed:\n{}", failures.len(), manifest.entries.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} entries failed:\n{}",
+        failures.len(),
+        manifest.entries.len(),
+        failures.join("\n")
+    );
 }
 
 /// Every input under fixtures/bad/ is in the manifest and every manifest entry exists, so that the README table

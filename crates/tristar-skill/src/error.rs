@@ -206,7 +206,9 @@ pub enum FormatError {
         supported: u32,
     },
     /// The `version` field is there but holds no format version (a string, a fraction, a negative or huge number).
-    #[error("{what}: `version` is {found}, which is not a format version; expected a whole number (this build reads version {supported})")]
+    #[error(
+        "{what}: `version` is {found}, which is not a format version; expected a whole number (this build reads version {supported})"
+    )]
     InvalidVersion {
         /// The type being read.
         what: &'static str,
