@@ -94,6 +94,6 @@ proptest! {
         let (lo, hi): (Vec<f64>, Vec<f64>) = chain.limits().into_iter().unzip();
         let q: Vec<f64> = [s0, s1, e0, e1, w0, w1, w2].iter().enumerate().map(|(i, v)| v.clamp(lo[i], hi[i])).collect();
         check_at(&chain, &q, &seed);
-        check_at(&chain, &vec![0.0; 7], &seed);
+        check_at(&chain, &[0.0; 7], &seed);
     }
 }
