@@ -101,9 +101,11 @@ pub fn weighted_screw_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis, 
 /// when its axis was flipped, averaged.
 ///
 /// Near a half turn the logarithm picks the sign of the axis arbitrarily, so two demonstrations of one rotation of π
-/// can come out as (S, π) and (−S, π), aligned (S, π) and (S, −π), whose plain mean is no rotation at all. A
-/// rotation is also the same motion turned 2π the other way about the same line with the same travel along it:
-/// each angle is taken in the representation nearest to the first motion's angle before averaging.
+/// can come out as (S, π) and (−S, π), aligned (S, π) and (S, −π), whose plain mean is no rotation at all. So when
+/// the first angle and another are both within a logarithm's range (|θ| ≤ π) but more than π apart after
+/// alignment, the other is taken as the same end pose turned 2π the other way about the same line, with the same
+/// travel along it (π − 0.01 about −z, i.e. π + 0.01 about z, next to π − 0.01 about z). Angles beyond π (merged
+/// multi-turn motions, whose turn count matters) are averaged as they are.
 pub fn screw_motion_mean(motions: &[ScrewMotion]) -> Result<ScrewMotion, GeomError> {
     if motions.is_empty() {
         return Err(GeomError::Empty { what: "screw motion average" });
@@ -118,7 +120,12 @@ pub fn screw_motion_mean(motions: &[ScrewMotion]) -> Result<ScrewMotion, GeomErr
     let reference = aligned[0].theta;
     for m in aligned.iter_mut().skip(1) {
         let gap = m.theta - reference;
-        if m.axis.is_translation() || gap.abs() <= std::f64::consts::PI {
+        let in_log_range = |t: f64| t.abs() <= std::f64::consts::PI + 1e-9;
+        if m.axis.is_translation()
+            || gap.abs() <= std::f64::consts::PI
+            || !in_log_range(m.theta)
+            || !in_log_range(reference)
+        {
             continue;
         }
         let shifted = m.theta - std::f64::consts::TAU * gap.signum();
@@ -216,6 +223,11 @@ mod tests {
         let m = screw_motion_mean(&[a, ScrewMotion::new(b.axis.reversed(), -b.theta), b]).unwrap();
         let (rot, trans) = crate::pose::distance(&m.exp(), &a.exp());
         assert!(rot < 1e-9 && trans < 1e-9, "{rot} {trans}");
+        // multi-turn motions keep their turn counts: 1 and 3 turns average to 2
+        let tau = std::f64::consts::TAU;
+        let m = screw_motion_mean(&[ScrewMotion::new(h, tau), ScrewMotion::new(h, 3.0 * tau)]).unwrap();
+        assert_relative_eq!(m.theta, 2.0 * tau, epsilon = 1e-12);
+        assert_relative_eq!(m.axis.pitch().unwrap(), 0.01, epsilon = 1e-15);
     }
 
     #[test]
