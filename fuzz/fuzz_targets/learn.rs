@@ -71,7 +71,10 @@ libfuzzer_sys::fuzz_target!(|input: Input| {
                 k *= s.pose();
                 keyframes.push(k);
             }
-            let id = |bit: u8| names[((d.ids >> bit) & 1) as usize];
+            // one demonstration in eight is of another task, tool or manipulandum; the rest agree, so that
+            // learning gets past the id check
+            let odd = d.ids >= 224;
+            let id = |bit: u8| names[(odd && (d.ids >> bit) & 1 == 1) as usize];
             Demonstration::new(id(0), id(1), id(2), start, goal, keyframes)
         })
         .collect();
