@@ -36,6 +36,7 @@
 //! axis refinement, two-scan registration), [`optimize`] (a small SQP), [`reconstruction`] (ball pivoting, Taubin,
 //! hole filling), [`distance`] (Chamfer, Hausdorff) and [`shapes`] (procedural test meshes).
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod bbox;
 pub mod cloud;
