@@ -54,6 +54,14 @@ pub struct ExecutionOptions {
     pub max_rotation_step: f64,
     /// How many IK solutions of the first functional pose are tried as starts of the functional path.
     pub max_start_solutions: usize,
+    /// For arms with fewer than 6 joints: the tool axis (a direction in the **tool** frame) that is kept when
+    /// the full pose is out of reach, i.e. the axis the task needs (a stirrer's shaft, a pen's axis); it is
+    /// turned into the end-effector frame with the grasp. `None`: the solver's own [`IkOptions::tool_axis`]
+    /// (the tip's z axis by default). Ignored for arms with 6 or more joints.
+    ///
+    /// [`IkOptions::tool_axis`]: crate::IkOptions::tool_axis
+    #[serde(default)]
+    pub kept_tool_axis: Option<nalgebra::Vector3<f64>>,
 }
 
 impl Default for ExecutionOptions {
@@ -63,6 +71,7 @@ impl Default for ExecutionOptions {
             max_translation_step: 1e-3,
             max_rotation_step: 1f64.to_radians(),
             max_start_solutions: 8,
+            kept_tool_axis: None,
         }
     }
 }
@@ -412,6 +421,20 @@ pub fn plan_execution(
     }
     let t_tool_ee = t_ee_tool.inverse();
     let t_base_world = robot.t_world_base.inverse();
+    // An arm with fewer than 6 joints keeps the task's tool axis: the same direction in the end-effector frame.
+    let with_axis;
+    let robot = match options.kept_tool_axis {
+        Some(axis) if chain.dof() < 6 => {
+            let axis_ee = t_ee_tool.rotation * axis;
+            let Some(axis_ee) = axis_ee.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
+                return Err(ExecutionError::BadInput(format!("the kept tool axis {axis:?} is not a direction")));
+            };
+            let ik = crate::IkOptions { tool_axis: axis_ee, ..robot.solver.options().clone() };
+            with_axis = Robot { solver: IkSolver::with_options(chain.clone(), ik), ..robot.clone() };
+            &with_axis
+        }
+        _ => robot,
+    };
     // Branch and bound over (candidate, start) pairs, nearest starts first: a pair whose lower bound on joint
     // motion exceeds the best plan found cannot be chosen, so it is not planned (or planned only until its
     // motion passes the best). The choice is the same as planning every pair: least motion, ties to the lower

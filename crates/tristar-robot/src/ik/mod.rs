@@ -48,6 +48,25 @@ pub struct IkOptions {
     pub axis_fallback: bool,
     /// The tool axis in the tip frame used by the position + axis goal.
     pub tool_axis: Vector3<f64>,
+    /// Path tracking ([`IkSolver::track`]) accepts a descent that stopped short of the convergence tolerances
+    /// when its residual is within this (m and rad): a descent near a joint limit or a singularity can stall a few
+    /// nanometres short of `position_tolerance`, which no path needs.
+    #[serde(default = "default_track_tolerance")]
+    pub track_tolerance: f64,
+    /// Redundant chains (more than 6 joints) tracking a path keep every joint at least this far inside its limits
+    /// when the self-motion allows (rad or m; 0 disables it): the null-space pull goes toward the previous
+    /// configuration with the joints near a limit moved inward, so that a long rotation (a stirring turn) is spread
+    /// over the other joints instead of running one joint into its stop.
+    #[serde(default = "default_limit_margin")]
+    pub limit_margin: f64,
+}
+
+fn default_track_tolerance() -> f64 {
+    1e-7
+}
+
+fn default_limit_margin() -> f64 {
+    0.35
 }
 
 impl Default for IkOptions {
@@ -64,6 +83,8 @@ impl Default for IkOptions {
             use_analytic: true,
             axis_fallback: true,
             tool_axis: Vector3::z(),
+            track_tolerance: default_track_tolerance(),
+            limit_margin: default_limit_margin(),
         }
     }
 }
@@ -322,8 +343,13 @@ impl IkSolver {
             return Ok(best);
         }
         let numeric = self.numeric();
-        match numeric.solve_goal(&target, prev, IkGoal::Pose, 0) {
+        let near = |s: &IkSolution| {
+            s.position_error <= self.options.track_tolerance && s.orientation_error <= self.options.track_tolerance
+        };
+        let pull = self.limit_avoiding_reference(prev);
+        match numeric.solve_goal_pulled(&target, prev, &pull, IkGoal::Pose) {
             Ok(s) => Ok(s),
+            Err(best) if near(&best) => Ok(IkSolution { goal: IkGoal::Pose, ..best }),
             Err(best) if self.chain.dof() >= 6 || !self.options.axis_fallback => {
                 Err(IkError::Unreachable { best: Box::new(best) })
             }
@@ -337,5 +363,30 @@ impl IkSolver {
                     .map_err(|b| IkError::Unreachable { best: Box::new(b) })
             }
         }
+    }
+}
+
+impl IkSolver {
+    /// The configuration the null-space pull of a redundant chain goes toward while tracking from `prev`: `prev`
+    /// with every joint closer than [`IkOptions::limit_margin`] to a limit moved to that margin (a joint whose
+    /// range is narrower than two margins goes to its middle). Non-redundant chains, and a zero margin, pull
+    /// toward `prev` itself.
+    pub fn limit_avoiding_reference(&self, prev: &[f64]) -> Vec<f64> {
+        let m = self.options.limit_margin;
+        if self.chain.dof() <= 6 || m <= 0.0 {
+            return prev.to_vec();
+        }
+        prev.iter()
+            .zip(self.chain.joints())
+            .map(|(&v, j)| {
+                if !(j.lower.is_finite() && j.upper.is_finite()) {
+                    return v;
+                }
+                if j.upper - j.lower <= 2.0 * m {
+                    return 0.5 * (j.lower + j.upper);
+                }
+                v.clamp(j.lower + m, j.upper - m)
+            })
+            .collect()
     }
 }

@@ -308,6 +308,40 @@ impl<'c> NumericIk<'c> {
         Err(best.expect("at least one attempt was made").1)
     }
 
+    /// One descent from `seed` without restarts whose null-space pull (redundant chains) goes toward `pull`
+    /// instead of the seed: path tracking with joint-limit avoidance.
+    pub(crate) fn solve_goal_pulled(
+        &self,
+        target: &Xf,
+        seed: &[f64],
+        pull: &[f64],
+        goal: IkGoal,
+    ) -> Result<IkSolution, IkSolution> {
+        let n = self.chain.dof();
+        let mut w = Work {
+            j: Matrix6xX::zeros(n),
+            q_try: vec![0.0; n],
+            dq: vec![0.0; n],
+            d: vec![0.0; n],
+            locked: vec![false; n],
+        };
+        let mut q = seed.to_vec();
+        self.clamp(&mut q);
+        let (ok, its) = self.descend(target, &mut q, Some(pull), &goal, &mut w);
+        let cur = self.chain.fk_xf(&q);
+        let (pe, oe, ae) = residuals(&cur, target, &goal.axis_or_z());
+        let sol = IkSolution {
+            q,
+            goal,
+            position_error: pe,
+            orientation_error: oe,
+            axis_error: ae,
+            iterations: its,
+            attempts: 1,
+        };
+        if ok { Ok(sol) } else { Err(sol) }
+    }
+
     /// One descent from `q0` without restarts (used to polish closed-form solutions and to track paths).
     pub(crate) fn polish(&self, target: &Xf, q0: &[f64], goal: IkGoal) -> (bool, Vec<f64>) {
         let n = self.chain.dof();

@@ -4,9 +4,10 @@ use std::path::PathBuf;
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
-use tristar_robot::{IkSolver, Placements, Robot, shipped_models_dir};
+use tristar_robot::{ExecutionOptions, IkSolver, Placements, Robot, shipped_models_dir};
 
 use super::{RobotSpec, ScenarioError};
+use crate::world::SceneObject;
 
 /// An arm at its base pose around the table, with its IK solver and a home configuration above the workspace.
 pub struct Arm {
@@ -63,4 +64,26 @@ impl Arm {
             .map(|t_base_ee| self.robot.t_world_base * t_base_ee * t_ee_tool)
             .collect()
     }
+
+    /// The execution rules' settings for holding `tool`: the defaults, and for an arm with fewer than 6 joints the
+    /// tool axis to keep when the full pose is out of reach ([`kept_tool_axis`]).
+    pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
+        ExecutionOptions { kept_tool_axis: Some(kept_tool_axis(tool)), ..ExecutionOptions::default() }
+    }
+}
+
+/// The tool axis an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the direction of
+/// the tool's `handle` feature (its long axis; the tool frame's z axis when the tool names no handle direction).
+///
+/// This is a task-level choice, the same for every arm and every task: every shipped tool works along its long
+/// axis (a stirrer's or a spatula's shaft, a pen's or brush's axis, a plunger's stick, a gavel's handle, a knife's
+/// blade line, a scoop's handle), and a turn about that axis changes least what the tool does to the
+/// manipulandum, because the task's contact geometry lies along it. What is given up is the roll about it, which
+/// the arm's own geometry then decides; the executed waypoints report that residual.
+pub fn kept_tool_axis(tool: &SceneObject) -> Vector3<f64> {
+    tool.spec
+        .feature("handle")
+        .and_then(|f| f.direction)
+        .and_then(|d| d.try_normalize(1e-12))
+        .unwrap_or_else(Vector3::z)
 }

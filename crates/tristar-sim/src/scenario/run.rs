@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use tristar_geom::Pose;
-use tristar_robot::{ExecutionOptions, plan_execution};
+use tristar_robot::plan_execution;
 use tristar_skill::alignment::{AlignmentObject, ThreeStepAlignment};
 use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substitution, random_substitution};
 use tristar_skill::{ApplyParams, Candidate, Component, ToolTrajectory};
@@ -20,6 +20,7 @@ use super::{
     Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult, TrialSetup, baseline,
     training_grasp, trials,
 };
+use super::setup::arm_grasp;
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
 use crate::teacher::demo_seed;
@@ -90,6 +91,15 @@ impl<'a> TaskRun<'a> {
             training_grasp,
             substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
         })
+    }
+
+    /// The run with the grasp `arm` chooses for the held tool ([`arm_grasp`]): the skills are tool poses, and
+    /// each arm holds the tool in its own gripper.
+    pub fn held_by(mut self, arm: &Arm) -> Self {
+        let t_srctool_tool =
+            self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
+        self.training_grasp = arm_grasp(arm, &self.tool, &self.setup.demonstrations, &t_srctool_tool);
+        self
     }
 
     /// The task.
@@ -173,7 +183,7 @@ pub fn run_trial(
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
     let plan =
-        match plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &ExecutionOptions::default()) {
+        match plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &arm.execution_options(&run.tool)) {
             Ok(p) => p,
             Err(e) => {
                 result.aborted = Some(e.to_string());
@@ -367,7 +377,13 @@ pub fn run_scenarios(
     let arms: Vec<Arm> = scenarios.iter().map(|s| Arm::from_spec(&s.robot)).collect::<Result<_, _>>()?;
     let runs: Vec<Vec<TaskRun>> = scenarios
         .iter()
-        .map(|s| s.tasks.par_iter().map(|t| TaskRun::prepare(s, &learned[t])).collect::<Result<Vec<_>, _>>())
+        .zip(&arms)
+        .map(|(s, arm)| {
+            s.tasks
+                .par_iter()
+                .map(|t| TaskRun::prepare(s, &learned[t]).map(|r| r.held_by(arm)))
+                .collect::<Result<Vec<_>, _>>()
+        })
         .collect::<Result<_, _>>()?;
     let jobs: Vec<(usize, usize, usize)> = scenarios
         .iter()

@@ -6,7 +6,9 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_skill::{Demonstration, LearnParams, ObjectGeometry, Skill};
 
-use super::ScenarioError;
+use super::arm::kept_tool_axis;
+use super::{Arm, ScenarioError};
+use tristar_robot::{IkOptions, IkSolver};
 use crate::Task;
 use crate::teacher::source_objects;
 use crate::world::SceneObject;
@@ -79,31 +81,124 @@ pub(crate) fn sample(object: &SceneObject, seed: u64) -> Result<Vec<nalgebra::Po
     Ok(tristar_percept::sampling::sample_uniform(&object.mesh, GEOMETRY_SAMPLES, seed)?.points().to_vec())
 }
 
-/// The grasp of a tool, chosen from the demonstrated tool poses the way a person mounting the tool would: the
-/// gripper closes on the tool's `handle` feature 0.15 m out along the flange's z axis, with the handle along one
-/// of the flange's axes and turned in quarter turns about it (24 orientations), and of these the one that keeps the
-/// flange's z axis pointing down the most over all demonstrated keyframes (a UR-type wrist is far from its
-/// singularities and joint limits that way). Ties go to the first in a fixed order.
+/// The 24 candidate grasps of `tool`: the gripper closes on the tool's `handle` feature 0.15 m out along the
+/// flange's z axis, with the tool's axes along the flange's axes, turned in quarter turns (24 orientations, in a
+/// fixed order).
+fn candidate_grasps(tool: &SceneObject) -> Vec<Pose> {
+    let handle = tool.spec.feature("handle").map(|f| f.point).unwrap_or_else(nalgebra::Point3::origin);
+    tristar_percept::bbox::proper_axis_orderings()
+        .into_iter()
+        .map(|r| {
+            let q = UnitQuaternion::from_rotation_matrix(&r);
+            Pose::from_parts(Translation3::from(Vector3::new(0.0, 0.0, 0.15) - q * handle.coords), q)
+        })
+        .collect()
+}
+
+/// The demonstrated tool poses of the tool held (`keyframe · t_srctool_tool`), in the world.
+fn demonstrated_poses<'a>(
+    demonstrations: &'a [Demonstration],
+    t_srctool_tool: &'a Pose,
+) -> impl Iterator<Item = Pose> + 'a {
+    demonstrations.iter().flat_map(|d| d.keyframes.iter()).map(move |k| k * t_srctool_tool)
+}
+
+/// How much a grasp keeps the flange's z axis pointing down over the demonstrated poses (mean of −z·ẑ, in
+/// [−1, 1]): the way a person mounting the tool on a wrist that points down would hold it.
+fn flange_down(t_ee_tool: &Pose, poses: &[Pose]) -> f64 {
+    let t_tool_ee = t_ee_tool.inverse();
+    if poses.is_empty() {
+        return 0.0;
+    }
+    poses.iter().map(|p| -(p * t_tool_ee).rotation.transform_vector(&Vector3::z()).z).sum::<f64>() / poses.len() as f64
+}
+
+/// The grasp of a tool, chosen from the demonstrated tool poses the way a person mounting the tool would: of the
+/// 24 candidate grasps (the handle along one of the flange's axes, see `candidate_grasps`), the one that keeps
+/// the flange's z axis pointing down the most over all demonstrated keyframes. Ties go to the first in a fixed
+/// order. This is the grasp the demonstrations were shown with; it knows no arm (see [`arm_grasp`]).
 ///
 /// `t_srctool_tool` is where `tool` sits in the demonstrated (source) tool's frame: the identity for the source
 /// tool itself, the three-step alignment's mapping for a substitute, whose demonstrated poses are then
 /// `keyframe · t_srctool_tool`.
 pub fn training_grasp(tool: &SceneObject, demonstrations: &[Demonstration], t_srctool_tool: &Pose) -> Pose {
-    let handle = tool.spec.feature("handle").map(|f| f.point).unwrap_or_else(nalgebra::Point3::origin);
+    let poses: Vec<Pose> = demonstrated_poses(demonstrations, t_srctool_tool).collect();
     let mut best: Option<(f64, Pose)> = None;
-    for r in tristar_percept::bbox::proper_axis_orderings() {
-        let q = UnitQuaternion::from_rotation_matrix(&r);
-        let t_ee_tool = Pose::from_parts(Translation3::from(Vector3::new(0.0, 0.0, 0.15) - q * handle.coords), q);
-        let t_tool_ee = t_ee_tool.inverse();
-        let (mut sum, mut n) = (0.0, 0usize);
-        for d in demonstrations {
-            for k in &d.keyframes {
-                sum += -(k * t_srctool_tool * t_tool_ee).rotation.transform_vector(&Vector3::z()).z;
-                n += 1;
-            }
-        }
-        let score = if n == 0 { 0.0 } else { sum / n as f64 };
+    for t_ee_tool in candidate_grasps(tool) {
+        let score = flange_down(&t_ee_tool, &poses);
         if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
+            best = Some((score, t_ee_tool));
+        }
+    }
+    best.map(|(_, p)| p).unwrap_or_else(Pose::identity)
+}
+
+/// How one candidate grasp suits an arm over the demonstrated tool poses (see [`arm_grasp`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GraspScore {
+    /// Demonstrated poses the arm reaches with this grasp (in full, or for an arm with fewer than 6 joints with
+    /// position and the kept tool axis).
+    pub reached: usize,
+    /// Mean orientation residual over the reached poses (rad): zero for an arm that reaches the full poses, the
+    /// roll about the kept axis left for one with fewer than 6 joints.
+    pub orientation_error: f64,
+    /// [`training_grasp`]'s measure: how much the flange points down (mean −z·ẑ).
+    pub flange_down: f64,
+}
+
+impl GraspScore {
+    /// Whether `self` is a better grasp than `other`: more poses reached; then (beyond 1 degree) a smaller
+    /// orientation residual; then (beyond 1e-9) the flange pointing down more.
+    pub fn better_than(&self, other: &GraspScore) -> bool {
+        if self.reached != other.reached {
+            return self.reached > other.reached;
+        }
+        if (self.orientation_error - other.orientation_error).abs() > 1f64.to_radians() {
+            return self.orientation_error < other.orientation_error;
+        }
+        self.flange_down > other.flange_down + 1e-9
+    }
+}
+
+/// The score of grasp `t_ee_tool` for `arm` over the demonstrated tool poses `poses` (world frame), keeping
+/// `kept_axis` (tool frame) on an arm with fewer than 6 joints.
+pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept_axis: &Vector3<f64>) -> GraspScore {
+    let chain = arm.robot.solver.chain();
+    // a few restarts suffice to tell reachable from not; the scoring must stay cheap (24 grasps x every keyframe)
+    let mut opts = IkOptions { max_restarts: 4, ..arm.robot.solver.options().clone() };
+    if chain.dof() < 6 {
+        opts.tool_axis = t_ee_tool.rotation * kept_axis;
+    }
+    let solver = IkSolver::with_options(chain.clone(), opts);
+    let t_base_world = arm.robot.t_world_base.inverse();
+    let t_tool_ee = t_ee_tool.inverse();
+    let (mut reached, mut error) = (0usize, 0.0);
+    for p in poses {
+        let t_base_ee = t_base_world * p * t_tool_ee;
+        if let Ok(s) = solver.solve(&t_base_ee, &arm.q_home) {
+            reached += 1;
+            error += s.orientation_error;
+        }
+    }
+    let orientation_error = if reached == 0 { 0.0 } else { error / reached as f64 };
+    GraspScore { reached, orientation_error, flange_down: flange_down(t_ee_tool, poses) }
+}
+
+/// The grasp `arm` holds `tool` with: the skills are tool poses, and each robot of the paper held the tool in its
+/// own gripper, so the grasp is the arm's free choice. The rule is general, computed from the arm's model alone
+/// (no per-robot code): of the 24 candidate grasps of [`training_grasp`], the one with which the arm reaches the
+/// most demonstrated tool poses (the full pose; for an arm with fewer than 6 joints, position and the tool's
+/// [`kept_tool_axis`]), then the least orientation residual over them (which only an arm with fewer than 6
+/// joints has: it prefers the grasp whose free roll lands nearest the demonstrated one), then, as the person
+/// mounting the tool would, the flange pointing down the most. An arm that reaches every demonstrated pose with
+/// every grasp (the UR5e) so holds the tool with [`training_grasp`].
+pub fn arm_grasp(arm: &Arm, tool: &SceneObject, demonstrations: &[Demonstration], t_srctool_tool: &Pose) -> Pose {
+    let poses: Vec<Pose> = demonstrated_poses(demonstrations, t_srctool_tool).collect();
+    let axis = kept_tool_axis(tool);
+    let mut best: Option<(GraspScore, Pose)> = None;
+    for t_ee_tool in candidate_grasps(tool) {
+        let score = grasp_score(arm, &t_ee_tool, &poses, &axis);
+        if best.as_ref().is_none_or(|(s, _)| score.better_than(s)) {
             best = Some((score, t_ee_tool));
         }
     }
