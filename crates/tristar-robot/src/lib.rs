@@ -59,4 +59,4 @@ pub use execution::{
 pub use ik::{IkError, IkGoal, IkOptions, IkSolution, IkSolver, NumericIk, UrKinematics, distance};
 pub use jacobian::JacobianFrame;
 pub use path::{FailureReason, JointPath, PathFailure, PathOptions, interpolate, plan_path};
-pub use placement::{Placements, PoseRecord, RobotPlacement, shipped_models_dir};
+pub use placement::{Placements, PoseRecord, RobotPlacement, default_grasp_depth, shipped_models_dir};

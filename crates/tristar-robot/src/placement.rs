@@ -45,8 +45,19 @@ pub struct RobotPlacement {
     pub tip_link: String,
     /// The pose of the base link in the table frame, `t_table_base`.
     pub t_table_base: PoseRecord,
+    /// How far out along the tip link's z axis a gripper closes on a tool's handle (m): the length of the
+    /// gripper beyond the tip frame. 0.15 (the default) for a bare flange such as the UR5e's `tool0` with a
+    /// parallel gripper mounted; 0 for a tip link that already is the gripper's grasp point (Baxter's
+    /// `left_gripper` endpoint, the youBot's `tcp`).
+    #[serde(default = "default_grasp_depth")]
+    pub grasp_depth: f64,
     /// Free-text notes (why here).
     pub notes: String,
+}
+
+/// The default [`RobotPlacement::grasp_depth`]: a parallel gripper on a bare flange (m).
+pub fn default_grasp_depth() -> f64 {
+    0.15
 }
 
 /// All robots of a setup and the shared table frame.

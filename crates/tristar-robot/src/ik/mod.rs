@@ -59,10 +59,27 @@ pub struct IkOptions {
     /// over the other joints instead of running one joint into its stop.
     #[serde(default = "default_limit_margin")]
     pub limit_margin: f64,
+    /// The position + axis goal of a chain with fewer than 6 joints: how much 1 rad of axis error weighs
+    /// against 1 m of position error in the descent (position first: a 5-DoF arm that cannot point the axis
+    /// exactly at that position leaves the error in the axis).
+    #[serde(default = "default_axis_weight")]
+    pub axis_weight: f64,
+    /// The position + axis goal: the axis error a solution may keep when the exact axis is out of reach at that
+    /// position (rad); its position must still be within [`IkOptions::track_tolerance`].
+    #[serde(default = "default_axis_tolerance")]
+    pub axis_tolerance: f64,
+}
+
+fn default_axis_weight() -> f64 {
+    0.02
+}
+
+fn default_axis_tolerance() -> f64 {
+    5f64.to_radians()
 }
 
 fn default_track_tolerance() -> f64 {
-    1e-7
+    1e-6
 }
 
 fn default_limit_margin() -> f64 {
@@ -85,6 +102,8 @@ impl Default for IkOptions {
             tool_axis: Vector3::z(),
             track_tolerance: default_track_tolerance(),
             limit_margin: default_limit_margin(),
+            axis_weight: default_axis_weight(),
+            axis_tolerance: default_axis_tolerance(),
         }
     }
 }

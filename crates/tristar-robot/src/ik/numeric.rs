@@ -100,24 +100,58 @@ impl<'c> NumericIk<'c> {
     /// after a kept step and grows after a refused one. A descent that has not cut its error by a fifth in 10 iterations
     /// gives up early so that a restart can try elsewhere.
     fn descend(&self, target: &Xf, q: &mut [f64], pull: Option<&[f64]>, goal: &IkGoal, w: &mut Work) -> (bool, usize) {
+        let (ok, its) = self.descend_weighted(target, q, pull, goal, w, 1.0);
+        if ok || !matches!(goal, IkGoal::PositionAndAxis { .. }) || self.options.axis_weight == 1.0 {
+            return (ok, its);
+        }
+        // position + axis out of exact reach: the position-first compromise, from where the first descent ended
+        let (ok2, its2) = self.descend_weighted(target, q, pull, goal, w, self.options.axis_weight);
+        (ok2, its + its2)
+    }
+
+    /// [`Self::descend`] with the axis rows of a position + axis goal weighted by `axis_weight`.
+    fn descend_weighted(
+        &self,
+        target: &Xf,
+        q: &mut [f64],
+        pull: Option<&[f64]>,
+        goal: &IkGoal,
+        w: &mut Work,
+        axis_weight: f64,
+    ) -> (bool, usize) {
         let opt = &self.options;
         let n = q.len();
         let mut lambda = opt.initial_damping;
         let mut cur = self.chain.jacobian_xf_into(q, JacobianFrame::WorldAligned, &mut w.j);
-        let mut e = error(&cur, target, goal);
+        // The position + axis goal of a deficient arm weighs the axis rows by `axis_weight` (1 rad counts as
+        // `axis_weight` m): where position and axis cannot both be met, the least-squares compromise then puts
+        // the error in the axis, not in the position.
+        let wa = match goal {
+            IkGoal::Pose => 1.0,
+            IkGoal::PositionAndAxis { .. } => axis_weight,
+        };
+        let weigh = |mut e: Vector6<f64>| {
+            for k in 0..3 {
+                e[k] *= wa;
+            }
+            e
+        };
+        let mut e = weigh(error(&cur, target, goal));
         let mut cost = e.norm_squared();
         let mut checkpoint = cost;
         let axis = goal.axis_or_z();
         let done = |e: &Vector6<f64>| {
             e.fixed_rows::<3>(3).norm() <= opt.position_tolerance
-                && e.fixed_rows::<3>(0).norm() <= opt.orientation_tolerance
+                && e.fixed_rows::<3>(0).norm() <= opt.orientation_tolerance * wa
         };
         let redundant = pull.is_some() && n > 6 && opt.redundancy_gain > 0.0;
         for it in 0..opt.max_iterations {
             if done(&e) {
                 return (true, it);
             }
-            if it > 0 && it % 10 == 0 {
+            // (a descent already within 10 µm of the goal is in the right basin and converging slowly, near a
+            // singularity or a limit: it goes on to the iteration cap)
+            if it > 0 && it % 10 == 0 && cost > 1e-10 {
                 if cost > 0.8 * checkpoint {
                     return (false, it);
                 }
@@ -126,7 +160,7 @@ impl<'c> NumericIk<'c> {
             if let IkGoal::PositionAndAxis { .. } = goal {
                 // rotations about the tool axis do not change the axis: project them out of the angular rows
                 let z = cur.r * axis;
-                let p = nalgebra::Matrix3::identity() - z * z.transpose();
+                let p = (nalgebra::Matrix3::identity() - z * z.transpose()) * wa;
                 for mut col in w.j.column_iter_mut() {
                     let wv = p * Vector3::new(col[0], col[1], col[2]);
                     col[0] = wv.x;
@@ -191,7 +225,7 @@ impl<'c> NumericIk<'c> {
                 }
                 self.clamp(&mut w.q_try);
                 let t = self.chain.fk_xf(&w.q_try);
-                let e_new = error(&t, target, goal);
+                let e_new = weigh(error(&t, target, goal));
                 let c_new = e_new.norm_squared();
                 if c_new < cost {
                     q.copy_from_slice(&w.q_try);
@@ -209,7 +243,7 @@ impl<'c> NumericIk<'c> {
                 return (done(&e), it + 1);
             }
             cur = self.chain.jacobian_xf_into(q, JacobianFrame::WorldAligned, &mut w.j);
-            e = error(&cur, target, goal);
+            e = weigh(error(&cur, target, goal));
             cost = e.norm_squared();
         }
         (done(&e), opt.max_iterations)
@@ -239,6 +273,8 @@ impl<'c> NumericIk<'c> {
         finish_pose: bool,
     ) -> Result<IkSolution, IkSolution> {
         let mut first_partial: Option<IkSolution> = None;
+        // a position + axis attempt only near the axis (see `near_axis`): kept if no attempt does better
+        let mut first_near: Option<IkSolution> = None;
         let n = self.chain.dof();
         let mut w = Work {
             j: Matrix6xX::zeros(n),
@@ -261,6 +297,7 @@ impl<'c> NumericIk<'c> {
             total_iterations += its;
             let cur = self.chain.fk_xf(&q);
             let (pe, oe, ae) = residuals(&cur, target, &axis);
+            let near = !ok && self.near_axis(&goal, pe, ae);
             let sol = IkSolution {
                 q: q.clone(),
                 goal,
@@ -293,6 +330,28 @@ impl<'c> NumericIk<'c> {
                 }
                 continue;
             }
+            if near {
+                if finish_pose {
+                    let (full, qf) = self.polish(target, &sol.q, IkGoal::Pose);
+                    if full {
+                        let cur = self.chain.fk_xf(&qf);
+                        let (pe, oe, ae) = residuals(&cur, target, &axis);
+                        return Ok(IkSolution {
+                            q: qf,
+                            goal: IkGoal::Pose,
+                            position_error: pe,
+                            orientation_error: oe,
+                            axis_error: ae,
+                            iterations: total_iterations + 1,
+                            attempts: attempt + 1,
+                        });
+                    }
+                }
+                if first_near.is_none() {
+                    first_near = Some(sol);
+                }
+                continue;
+            }
             let score = pe
                 + match goal {
                     IkGoal::Pose => oe,
@@ -302,10 +361,19 @@ impl<'c> NumericIk<'c> {
                 best = Some((score, sol));
             }
         }
-        if let Some(p) = first_partial {
+        if let Some(p) = first_partial.or(first_near) {
             return Ok(p);
         }
         Err(best.expect("at least one attempt was made").1)
+    }
+
+    /// Whether a position + axis attempt that stopped short of convergence is near enough to keep: position
+    /// within [`IkOptions::track_tolerance`], axis within [`IkOptions::axis_tolerance`] (a deficient arm whose
+    /// axis is a little out of its reach; the residual is reported with the solution).
+    fn near_axis(&self, goal: &IkGoal, position_error: f64, axis_error: f64) -> bool {
+        matches!(goal, IkGoal::PositionAndAxis { .. })
+            && position_error <= self.options.track_tolerance.max(self.options.position_tolerance)
+            && axis_error <= self.options.axis_tolerance
     }
 
     /// One descent from `seed` without restarts whose null-space pull (redundant chains) goes toward `pull`

@@ -17,6 +17,9 @@ pub struct Arm {
     pub q_home: Vec<f64>,
     /// The URDF file the chain came from.
     pub urdf: PathBuf,
+    /// How far out along the tip's z axis the gripper closes on a tool handle (m; see
+    /// [`tristar_robot::RobotPlacement::grasp_depth`]).
+    pub grasp_depth: f64,
 }
 
 impl Arm {
@@ -27,8 +30,10 @@ impl Arm {
             Placements::from_file(dir.join("placements.ron")).map_err(|e| ScenarioError::Robot(e.to_string()))?;
         let (chain, t_world_base) =
             placements.load_chain(name, &dir).map_err(|e| ScenarioError::Robot(e.to_string()))?;
-        let urdf = dir.join(&placements.robot(name).map_err(|e| ScenarioError::Robot(e.to_string()))?.urdf);
-        Self::new(name, chain, t_world_base, urdf)
+        let placement = placements.robot(name).map_err(|e| ScenarioError::Robot(e.to_string()))?;
+        let mut arm = Self::new(name, chain, t_world_base, dir.join(&placement.urdf))?;
+        arm.grasp_depth = placement.grasp_depth;
+        Ok(arm)
     }
 
     /// The arm a scenario names: shipped, or any URDF chain at a given base pose.
@@ -52,7 +57,12 @@ impl Arm {
             .solve(&(t_world_base.inverse() * t_world_home), &seed)
             .map_err(|e| ScenarioError::Robot(format!("{name} cannot reach its home pose: {e}")))?
             .q;
-        Ok(Self { robot: Robot { name: name.to_string(), solver, collision: None, t_world_base }, q_home, urdf })
+        Ok(Self {
+            robot: Robot { name: name.to_string(), solver, collision: None, t_world_base },
+            q_home,
+            urdf,
+            grasp_depth: tristar_robot::default_grasp_depth(),
+        })
     }
 
     /// The tool poses `t_world_tool` of an executed joint trajectory held with `t_ee_tool`.

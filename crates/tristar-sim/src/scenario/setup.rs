@@ -81,19 +81,23 @@ pub(crate) fn sample(object: &SceneObject, seed: u64) -> Result<Vec<nalgebra::Po
     Ok(tristar_percept::sampling::sample_uniform(&object.mesh, GEOMETRY_SAMPLES, seed)?.points().to_vec())
 }
 
-/// The 24 candidate grasps of `tool`: the gripper closes on the tool's `handle` feature 0.15 m out along the
+/// The 24 candidate grasps of `tool`: the gripper closes on the tool's `handle` feature `depth` out along the
 /// flange's z axis, with the tool's axes along the flange's axes, turned in quarter turns (24 orientations, in a
 /// fixed order).
-fn candidate_grasps(tool: &SceneObject) -> Vec<Pose> {
+fn candidate_grasps(tool: &SceneObject, depth: f64) -> Vec<Pose> {
     let handle = tool.spec.feature("handle").map(|f| f.point).unwrap_or_else(nalgebra::Point3::origin);
     tristar_percept::bbox::proper_axis_orderings()
         .into_iter()
         .map(|r| {
             let q = UnitQuaternion::from_rotation_matrix(&r);
-            Pose::from_parts(Translation3::from(Vector3::new(0.0, 0.0, 0.15) - q * handle.coords), q)
+            Pose::from_parts(Translation3::from(Vector3::new(0.0, 0.0, depth) - q * handle.coords), q)
         })
         .collect()
 }
+
+/// How far out along the flange's z axis the demonstrations' gripper held the tool (m): the UR5e's flange with a
+/// parallel gripper.
+pub const TRAINING_GRASP_DEPTH: f64 = 0.15;
 
 /// The demonstrated tool poses of the tool held (`keyframe · t_srctool_tool`), in the world.
 fn demonstrated_poses<'a>(
@@ -114,7 +118,8 @@ fn flange_down(t_ee_tool: &Pose, poses: &[Pose]) -> f64 {
 }
 
 /// The grasp of a tool, chosen from the demonstrated tool poses the way a person mounting the tool would: of the
-/// 24 candidate grasps (the handle along one of the flange's axes, see `candidate_grasps`), the one that keeps
+/// 24 candidate grasps (the handle along one of the flange's axes, [`TRAINING_GRASP_DEPTH`] out, see
+/// `candidate_grasps`), the one that keeps
 /// the flange's z axis pointing down the most over all demonstrated keyframes. Ties go to the first in a fixed
 /// order. This is the grasp the demonstrations were shown with; it knows no arm (see [`arm_grasp`]).
 ///
@@ -124,7 +129,7 @@ fn flange_down(t_ee_tool: &Pose, poses: &[Pose]) -> f64 {
 pub fn training_grasp(tool: &SceneObject, demonstrations: &[Demonstration], t_srctool_tool: &Pose) -> Pose {
     let poses: Vec<Pose> = demonstrated_poses(demonstrations, t_srctool_tool).collect();
     let mut best: Option<(f64, Pose)> = None;
-    for t_ee_tool in candidate_grasps(tool) {
+    for t_ee_tool in candidate_grasps(tool, TRAINING_GRASP_DEPTH) {
         let score = flange_down(&t_ee_tool, &poses);
         if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
             best = Some((score, t_ee_tool));
@@ -165,7 +170,7 @@ impl GraspScore {
 pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept_axis: &Vector3<f64>) -> GraspScore {
     let chain = arm.robot.solver.chain();
     // a few restarts suffice to tell reachable from not; the scoring must stay cheap (24 grasps x every keyframe)
-    let mut opts = IkOptions { max_restarts: 4, ..arm.robot.solver.options().clone() };
+    let mut opts = IkOptions { max_restarts: 40, ..arm.robot.solver.options().clone() };
     if chain.dof() < 6 {
         opts.tool_axis = t_ee_tool.rotation * kept_axis;
     }
@@ -186,7 +191,8 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept_axis: &Vect
 
 /// The grasp `arm` holds `tool` with: the skills are tool poses, and each robot of the paper held the tool in its
 /// own gripper, so the grasp is the arm's free choice. The rule is general, computed from the arm's model alone
-/// (no per-robot code): of the 24 candidate grasps of [`training_grasp`], the one with which the arm reaches the
+/// (no per-robot code): of the 24 candidate grasps of [`training_grasp`] (at the arm's own grasp depth, from its
+/// placement), the one with which the arm reaches the
 /// most demonstrated tool poses (the full pose; for an arm with fewer than 6 joints, position and the tool's
 /// [`kept_tool_axis`]), then the least orientation residual over them (which only an arm with fewer than 6
 /// joints has: it prefers the grasp whose free roll lands nearest the demonstrated one), then, as the person
@@ -196,7 +202,7 @@ pub fn arm_grasp(arm: &Arm, tool: &SceneObject, demonstrations: &[Demonstration]
     let poses: Vec<Pose> = demonstrated_poses(demonstrations, t_srctool_tool).collect();
     let axis = kept_tool_axis(tool);
     let mut best: Option<(GraspScore, Pose)> = None;
-    for t_ee_tool in candidate_grasps(tool) {
+    for t_ee_tool in candidate_grasps(tool, arm.grasp_depth) {
         let score = grasp_score(arm, &t_ee_tool, &poses, &axis);
         if best.as_ref().is_none_or(|(s, _)| score.better_than(s)) {
             best = Some((score, t_ee_tool));
