@@ -22,8 +22,7 @@ fn stir_circle(t_table_base: &Pose, height: f64, radius: f64) -> Vec<Pose> {
             let a = (k as f64).to_radians();
             let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
                 * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI);
-            t_table_base.inverse()
-                * Pose::from_parts(Translation3::new(radius * a.cos(), radius * a.sin(), height), r)
+            t_table_base.inverse() * Pose::from_parts(Translation3::new(radius * a.cos(), radius * a.sin(), height), r)
         })
         .collect()
 }

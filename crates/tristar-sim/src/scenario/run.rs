@@ -14,13 +14,13 @@ use super::record::{
     JointWaypoint, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord, nominal_times,
     project_relative,
 };
+use super::setup::arm_grasp;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
     Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult, TrialSetup, baseline,
     training_grasp, trials,
 };
-use super::setup::arm_grasp;
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
 use crate::teacher::demo_seed;
@@ -182,14 +182,19 @@ pub fn run_trial(
     };
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
-    let plan =
-        match plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &arm.execution_options(&run.tool)) {
-            Ok(p) => p,
-            Err(e) => {
-                result.aborted = Some(e.to_string());
-                return done(result, record);
-            }
-        };
+    let plan = match plan_execution(
+        &arm.robot,
+        &trajectories,
+        &trial.t_ee_tool,
+        &arm.q_home,
+        &arm.execution_options(&run.tool),
+    ) {
+        Ok(p) => p,
+        Err(e) => {
+            result.aborted = Some(e.to_string());
+            return done(result, record);
+        }
+    };
     result.cut = plan
         .cuts
         .iter()

@@ -8,10 +8,10 @@ use tristar_skill::{Demonstration, LearnParams, ObjectGeometry, Skill};
 
 use super::arm::kept_tool_axis;
 use super::{Arm, ScenarioError};
-use tristar_robot::{IkOptions, IkSolver};
 use crate::Task;
 use crate::teacher::source_objects;
 use crate::world::SceneObject;
+use tristar_robot::{IkOptions, IkSolver};
 
 /// Surface samples of an object for contact areas and alignment (per object, seeded).
 pub(crate) const GEOMETRY_SAMPLES: usize = 3000;
