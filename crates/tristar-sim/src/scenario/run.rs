@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use tristar_geom::Pose;
-use tristar_robot::{ExecutionOptions, plan_execution};
+use tristar_robot::plan_execution;
 use tristar_skill::alignment::{AlignmentObject, ThreeStepAlignment};
 use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substitution, random_substitution};
 use tristar_skill::{ApplyParams, Candidate, Component, ToolTrajectory};
@@ -14,6 +14,7 @@ use super::record::{
     JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
     nominal_times, project_relative,
 };
+use super::setup::arm_grasp;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
@@ -97,6 +98,15 @@ impl<'a> TaskRun<'a> {
             training_grasp,
             substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
         })
+    }
+
+    /// The run with the grasp `arm` chooses for the held tool ([`arm_grasp`]): the skills are tool poses, and
+    /// each arm holds the tool in its own gripper.
+    pub fn held_by(mut self, arm: &Arm) -> Self {
+        let t_srctool_tool =
+            self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
+        self.training_grasp = arm_grasp(arm, &self.tool, &self.setup.demonstrations, &t_srctool_tool);
+        self
     }
 
     /// The task.
@@ -186,14 +196,19 @@ pub fn run_trial(
     };
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
-    let plan =
-        match plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &ExecutionOptions::default()) {
-            Ok(p) => p,
-            Err(e) => {
-                result.aborted = Some(e.to_string());
-                return done(result, record);
-            }
-        };
+    let plan = match plan_execution(
+        &arm.robot,
+        &trajectories,
+        &trial.t_ee_tool,
+        &arm.q_home,
+        &arm.execution_options(&run.tool),
+    ) {
+        Ok(p) => p,
+        Err(e) => {
+            result.aborted = Some(e.to_string());
+            return done(result, record);
+        }
+    };
     result.cut = plan
         .cuts
         .iter()
@@ -390,7 +405,13 @@ pub fn run_scenarios(
     let arms: Vec<Arm> = scenarios.iter().map(|s| Arm::from_spec(&s.robot)).collect::<Result<_, _>>()?;
     let runs: Vec<Vec<TaskRun>> = scenarios
         .iter()
-        .map(|s| s.tasks.par_iter().map(|t| TaskRun::prepare(s, &learned[t])).collect::<Result<Vec<_>, _>>())
+        .zip(&arms)
+        .map(|(s, arm)| {
+            s.tasks
+                .par_iter()
+                .map(|t| TaskRun::prepare(s, &learned[t]).map(|r| r.held_by(arm)))
+                .collect::<Result<Vec<_>, _>>()
+        })
         .collect::<Result<_, _>>()?;
     let jobs: Vec<(usize, usize, usize)> = scenarios
         .iter()
