@@ -224,6 +224,7 @@ pub(crate) mod testing {
                 .map(|(i, p)| TimedPose { time: i as f64, pose: at(p) })
                 .collect(),
             aborted: None,
+            cut: Vec::new(),
             outcome: None,
         }
     }

@@ -154,6 +154,8 @@ pub struct TrialRecord {
     pub tool_trajectory: Vec<TimedPose>,
     /// Why the trial aborted, if it did.
     pub aborted: Option<String>,
+    /// The components executed only in part ("Preparation: 12 of 40 waypoints"); empty when everything ran.
+    pub cut: Vec<String>,
     /// The score.
     pub outcome: Option<Outcome>,
 }

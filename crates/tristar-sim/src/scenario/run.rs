@@ -179,6 +179,7 @@ pub fn run_trial(
     let mut record = empty_record(run, arm, trial, index, method);
     let done = |result: TrialResult, mut record: TrialRecord| {
         record.aborted.clone_from(&result.aborted);
+        record.cut.clone_from(&result.cut);
         record.outcome.clone_from(&result.outcome);
         record.candidates = result.candidates;
         TrialRun { result, record }
@@ -301,6 +302,7 @@ fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, meth
         joint_trajectory: Vec::new(),
         tool_trajectory: Vec::new(),
         aborted: None,
+        cut: Vec::new(),
         outcome: None,
     }
 }
