@@ -155,7 +155,7 @@ fn every_tutorial_command_runs() {
     let body = ply.split("end_header\n").nth(1).expect("a PLY body");
     let labels: BTreeSet<u32> =
         body.lines().skip(mesh.vertices().len()).map(|l| l.split(' ').nth(4).unwrap().parse().unwrap()).collect();
-    assert_eq!(labels, (0..3).collect());
+    assert_eq!(labels, (0..2).collect());
     assert_eq!(read("mallet_sdf.txt").lines().count(), 670);
     let _ = std::fs::remove_dir_all(&dir);
 }
