@@ -289,6 +289,22 @@ impl<'c> NumericIk<'c> {
         let mut best: Option<(f64, IkSolution)> = None;
         let mut total_iterations = 0;
         let axis = goal.axis_or_z();
+        // One more descent from a partial solution toward the full pose; the full-pose solution when it gets there.
+        let polished = |sol: &IkSolution| {
+            let (full, qf) = self.polish(target, &sol.q, IkGoal::Pose);
+            full.then(|| {
+                let (pe, oe, ae) = residuals(&self.chain.fk_xf(&qf), target, &axis);
+                IkSolution {
+                    q: qf,
+                    goal: IkGoal::Pose,
+                    position_error: pe,
+                    orientation_error: oe,
+                    axis_error: ae,
+                    iterations: sol.iterations + 1,
+                    attempts: sol.attempts,
+                }
+            })
+        };
         for attempt in 0..=restarts {
             if attempt > 0 {
                 self.random_q(&mut rng, &mut q);
@@ -311,19 +327,8 @@ impl<'c> NumericIk<'c> {
                 return Ok(sol);
             }
             if ok {
-                let (full, qf) = self.polish(target, &sol.q, IkGoal::Pose);
-                if full {
-                    let cur = self.chain.fk_xf(&qf);
-                    let (pe, oe, ae) = residuals(&cur, target, &axis);
-                    return Ok(IkSolution {
-                        q: qf,
-                        goal: IkGoal::Pose,
-                        position_error: pe,
-                        orientation_error: oe,
-                        axis_error: ae,
-                        iterations: total_iterations + 1,
-                        attempts: attempt + 1,
-                    });
+                if let Some(full) = polished(&sol) {
+                    return Ok(full);
                 }
                 if first_partial.is_none() {
                     first_partial = Some(sol);
@@ -331,21 +336,8 @@ impl<'c> NumericIk<'c> {
                 continue;
             }
             if near {
-                if finish_pose {
-                    let (full, qf) = self.polish(target, &sol.q, IkGoal::Pose);
-                    if full {
-                        let cur = self.chain.fk_xf(&qf);
-                        let (pe, oe, ae) = residuals(&cur, target, &axis);
-                        return Ok(IkSolution {
-                            q: qf,
-                            goal: IkGoal::Pose,
-                            position_error: pe,
-                            orientation_error: oe,
-                            axis_error: ae,
-                            iterations: total_iterations + 1,
-                            attempts: attempt + 1,
-                        });
-                    }
+                if finish_pose && let Some(full) = polished(&sol) {
+                    return Ok(full);
                 }
                 if first_near.is_none() {
                     first_near = Some(sol);
