@@ -35,7 +35,7 @@ fn print_help() {
     println!(
         "cargo xtask <task>\n\n\
          tasks:\n  \
-         scenarios    the Star 1 scenario matrix against fixtures/golden/ [--update-golden] [--trials N] [--task NAME]\n  \
+         scenarios    the scenario matrix (Star 1-3, tool scanning) against fixtures/golden/ [--update-golden] [--trials N] [--task NAME]\n  \
          gen-demos    regenerate fixtures/demos/ (20 teacher demonstrations per task)\n  \
          gen-objects  regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim"
     );

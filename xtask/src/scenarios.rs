@@ -7,6 +7,11 @@
 //! `trials/`), and fails when a figure leaves the tolerance band of its golden value in
 //! `fixtures/golden/<scenario>.ron`. `--update-golden` rewrites the golden files of the scenarios run instead
 //! (review their diff like code). `--trials N` runs fewer or more trials, and is then not compared.
+//!
+//! Scan scenarios (`study: scan`, paper 2.1.3) run first: every tool scanned and measured against its true mesh,
+//! compared with their golden per-tool figures (`tristar_sim::scanning::study::ScanGolden`), and written up in
+//! the report's last section, with what scanning costs Star 2 when a `tool_models: scanned` scenario ran beside
+//! its true-model twin. The scans are kept in memory for the run, so that scenario reuses them.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -14,7 +19,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, bail};
 use tristar_sim::Task;
 use tristar_sim::report::{GOLDEN_VERSION, Golden, Tolerance, compare, summarise_scenario, table, write_report};
-use tristar_sim::scenario::{Scenario, ScenarioResult, TrialResult, run_scenarios};
+use tristar_sim::scanning::study::{
+    SCAN_GOLDEN_VERSION, ScanGolden, ScanScenarioResult, ScanTolerance, compare_scans, run_scan_scenario, scan_section,
+    scan_table, scenario_tools,
+};
+use tristar_sim::scenario::{Scenario, ScenarioResult, Study, TrialResult, run_scenarios};
 
 pub struct Options {
     pub update_golden: bool,
@@ -79,15 +88,20 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
             s.tasks.retain(|t| opts.tasks.contains(t));
         }
     }
-    scenarios.retain(|s| !s.tasks.is_empty());
+    // A scan scenario has no tasks: `--task` leaves it out.
+    scenarios.retain(|s| if s.study == Study::Scan { opts.tasks.is_empty() } else { !s.tasks.is_empty() });
     if opts.update_golden && !opts.as_written() {
         bail!("--update-golden needs the scenarios as written (no --trials, no --task)");
     }
+    let (scan_scenarios, scenarios): (Vec<Scenario>, Vec<Scenario>) =
+        scenarios.into_iter().partition(|s| s.study == Study::Scan);
 
     let total: usize = scenarios.iter().map(|s| s.tasks.len() * s.perception.len() * s.methods.len() * s.trials).sum();
-    let bar = indicatif::ProgressBar::new(total as u64);
+    let scans_total: usize =
+        scan_scenarios.iter().map(|s| Ok(scenario_tools(s)?.len() * s.trials)).sum::<anyhow::Result<usize>>()?;
+    let bar = indicatif::ProgressBar::new((total + scans_total) as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials and scans {msg}")
             .expect("a valid template")
             .progress_chars("=> "),
     );
@@ -98,6 +112,11 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         }
         bar.inc(1);
     };
+    // Scans first: a Star 2 scenario with `tool_models: scanned` reuses them (tristar_sim::scanning::scan_tool_cached).
+    let on_scan = |_: &tristar_sim::scanning::ScanReport| bar.inc(1);
+    let scans: Vec<ScanScenarioResult> =
+        scan_scenarios.iter().map(|s| run_scan_scenario(s, &on_scan)).collect::<Result<_, _>>()?;
+    let scan_seconds = started.elapsed().as_secs_f64();
     let results = run_scenarios(&scenarios, &on_trial)?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
@@ -105,6 +124,39 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     let report_dir = root.join("target/tristar-report");
     std::fs::create_dir_all(&report_dir)?;
     let mut differences = Vec::new();
+    for r in &scans {
+        println!(
+            "{} ({} scan(s) per tool): {}\n\n{}",
+            r.scenario.name,
+            r.scenario.trials,
+            r.scenario.description,
+            scan_table(r)
+        );
+        let golden_path = root.join("fixtures/golden").join(format!("{}.ron", r.scenario.name));
+        if opts.update_golden {
+            let pretty = ron::ser::PrettyConfig::new();
+            std::fs::write(&golden_path, ron::ser::to_string_pretty(&ScanGolden::of(r), pretty)? + "\n")?;
+            println!("golden values rewritten: {} (review the diff)\n", golden_path.display());
+        } else if opts.as_written() {
+            let text = std::fs::read_to_string(&golden_path).with_context(|| {
+                format!("{}: no golden values yet; review a run, then `--update-golden`", golden_path.display())
+            })?;
+            let golden: ScanGolden =
+                ron::from_str(&text).with_context(|| format!("{}: not a scan golden file", golden_path.display()))?;
+            if golden.version != SCAN_GOLDEN_VERSION {
+                bail!(
+                    "{}: scan golden format version {} (this build reads {SCAN_GOLDEN_VERSION})",
+                    golden_path.display(),
+                    golden.version
+                );
+            }
+            differences.extend(
+                compare_scans(&r.tools, &golden, &ScanTolerance::default())
+                    .into_iter()
+                    .map(|d| format!("{}: {d}", r.scenario.name)),
+            );
+        }
+    }
     for r in &results {
         let cells = summarise_scenario(r);
         let text = table(&cells);
@@ -152,13 +204,18 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         format!("{} figure(s) left their golden band:\n\n{}", differences.len(), list.join("\n"))
     };
     let preamble = format!(
-        "{} scenarios, {total} trials ({} not successful), {elapsed:.1} s.\n\n{verdict}\n",
-        results.len(),
+        "{} scenarios, {total} trials ({} not successful), {scans_total} tool scans ({scan_seconds:.1} s), \
+         {elapsed:.1} s.\n\n{verdict}\n",
+        results.len() + scans.len(),
         failed.load(Ordering::Relaxed)
     );
     let files = write_report(&report_dir, &results, &preamble)?;
     let md = files.markdown;
-    println!("report: {} ({} figures, {elapsed:.1} s)", md.display(), files.figures.len());
+    let (scan_md, scan_figures) = scan_section(&report_dir, &scans, &results, scan_seconds)?;
+    let mut text = std::fs::read_to_string(&md).with_context(|| md.display().to_string())?;
+    text.push_str(&scan_md);
+    std::fs::write(&md, text).with_context(|| md.display().to_string())?;
+    println!("report: {} ({} figures, {elapsed:.1} s)", md.display(), files.figures.len() + scan_figures.len());
     if opts.update_golden {
         return Ok(());
     }

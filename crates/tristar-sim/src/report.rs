@@ -245,6 +245,7 @@ fn study_intro(study: Study) -> (&'static str, &'static str, &'static str) {
              run too (TRI-STAR only, the Star 3 tasks).",
             "fig11",
         ),
+        Study::Scan => ("Tool scanning", "Scan scenarios (see the section on tool scanning).", "scan"),
     }
 }
 
@@ -253,8 +254,10 @@ fn study_intro(study: Study) -> (&'static str, &'static str, &'static str) {
 fn entry_label(r: &ScenarioResult) -> String {
     match r.scenario.study {
         Study::Star1 => String::new(),
-        Study::Star2 => r.scenario.objects.label(),
+        Study::Star2 => r.scenario.objects_label(),
         Study::Star3 => r.scenario.robot.label(),
+        // scan scenarios have no trials; their section is `crate::scanning::study::scan_section`
+        Study::Scan => r.scenario.name.clone(),
     }
 }
 
@@ -476,7 +479,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
                 r.scenario.name,
                 r.scenario.trials,
                 r.scenario.robot.label(),
-                r.scenario.objects.label(),
+                r.scenario.objects_label(),
                 r.scenario.description,
                 table(cells)
             ));

@@ -42,7 +42,7 @@ pub use run::{
     run_scenarios, run_task, run_trial,
 };
 pub use setup::{GraspScore, TaskSetup, arm_grasp, grasp_score, training_grasp, varied_grasp};
-pub use spec::{Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study};
+pub use spec::{Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study, ToolModels};
 pub use trials::{TrialSetup, trials};
 
 use serde::{Deserialize, Serialize};
@@ -141,6 +141,9 @@ pub enum ScenarioError {
     /// Sampling an object's surface failed.
     #[error(transparent)]
     Percept(#[from] tristar_percept::PerceptError),
+    /// A tool the scenario knows by its scan (`tool_models: scanned`) could not be scanned.
+    #[error(transparent)]
+    Scan(#[from] crate::scanning::ScanError),
 }
 
 /// What one trial gave.

@@ -18,8 +18,8 @@ use super::setup::arm_grasp;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
-    Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult, TrialSetup, baseline,
-    training_grasp, trials,
+    Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, ToolModels, TrialResult, TrialSetup,
+    baseline, training_grasp, trials,
 };
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
@@ -74,7 +74,14 @@ impl<'a> TaskRun<'a> {
         if tool.spec.name == setup.tool.spec.name && manipulandum.spec.name == setup.manipulandum.spec.name {
             return Ok(Self::source(setup));
         }
-        let tool_points = sample(&tool, 21)?;
+        // With `tool_models: scanned` the planner knows the substitute tool only by its scan; the trials still
+        // execute and score with the true tool.
+        let tool_points = match scenario.tool_models {
+            ToolModels::True => sample(&tool, 21)?,
+            ToolModels::Scanned => {
+                sample(&crate::scanning::scanned_model(&tool, &scenario.scan.params(scenario.seed))?, 21)?
+            }
+        };
         let man_points = sample(&manipulandum, 22)?;
         // The robot knows where it holds each tool (at its handle) and that the manipulanda rest upright on the
         // table: the alignment uses both (see ThreeStepAlignment::manipulandum_up, AlignmentObject::anchor).
@@ -442,7 +449,7 @@ pub fn run_scenarios(
         .map(|(sc, runs)| ScenarioResult {
             scenario: sc.clone(),
             conditions: results.by_ref().take(sc.tasks.len() * sc.perception.len()).collect(),
-            contact_maps: runs.iter().filter_map(|r| crate::plot::ContactMap::of(r, &sc.objects.label())).collect(),
+            contact_maps: runs.iter().filter_map(|r| crate::plot::ContactMap::of(r, &sc.objects_label())).collect(),
         })
         .collect())
 }

@@ -17,9 +17,25 @@
 //! ```
 //!
 //! Every field but `version`, `name`, `tasks`, `trials` and `seed` has a default (source objects, the UR5e,
-//! perfect perception, both methods, one stirring circle, contact ranges sampled every 5°). Unknown fields are
-//! refused, so a misspelt field is an error rather than a silent default. The golden values of a scenario live in
-//! `fixtures/golden/<name>.ron`.
+//! perfect perception, both methods, one stirring circle, contact ranges sampled every 5°, the true tool models,
+//! the default scan settings). Unknown fields are refused, so a misspelt field is an error rather than a silent
+//! default. The golden values of a scenario live in `fixtures/golden/<name>.ron`.
+//!
+//! Two fields concern tool scanning (paper 2.1.3): `study: scan` makes a scan scenario (every tool of
+//! `scan.tools`, or every shipped tool, scanned and measured against its true mesh; `tasks: []`), and
+//! `tool_models: scanned` runs a Star 2 scenario with the substitute tool known to the planner only by its scan:
+//!
+//! ```ron
+//! (
+//!     version: 1,
+//!     name: "scan_tools",
+//!     study: scan,
+//!     tasks: [],
+//!     trials: 1,
+//!     seed: 2021,
+//!     scan: (views: 24, noise: 0.001),
+//! )
+//! ```
 
 use std::path::{Path, PathBuf};
 
@@ -27,6 +43,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Task;
 use crate::objects::{Kind, Role};
+use crate::scanning::study::ScanSettings;
 use crate::scenario::Method;
 use crate::world::{SceneObject, WorldError, shipped_objects_dir};
 
@@ -43,6 +60,23 @@ pub enum Study {
     Star2,
     /// Star 3 (paper 3.3): other arms.
     Star3,
+    /// Tool scanning and reconstruction (paper 2.1.3): every tool of [`ScanSettings::tools`] scanned in the
+    /// simulation and measured against its true mesh. A scan scenario has no tasks (`tasks: []`); its `trials` are
+    /// the scans of each tool (seeds `seed`, `seed + 1`, ...). Run by [`crate::scanning::study`].
+    Scan,
+}
+
+/// Which model of the held tool the planner knows (Star 2): the true mesh, or the mesh the simulated scan made of
+/// it ([`crate::scanning::scanned_model`]). The evaluators always score with the true mesh (the physical tool).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToolModels {
+    /// The tool's true mesh from `models/objects/`.
+    #[default]
+    True,
+    /// The substitute tool scanned with the scenario's [`ScanSettings`] and seed (cached within a run): its
+    /// alignment, contact areas and the baseline's random contacts come from the scanned mesh.
+    Scanned,
 }
 
 /// The tool and manipulandum of every task of a scenario.
@@ -205,6 +239,12 @@ pub struct Scenario {
     /// The step at which contact-angle ranges are sampled into candidates (rad).
     #[serde(default = "default_range_step")]
     pub range_step: f64,
+    /// The tool model the planner knows (default: the true mesh).
+    #[serde(default)]
+    pub tool_models: ToolModels,
+    /// How tools are scanned: a scan scenario's scans, and the scans behind `tool_models: scanned`.
+    #[serde(default)]
+    pub scan: ScanSettings,
 }
 
 fn default_study() -> Study {
@@ -274,8 +314,25 @@ impl Scenario {
         if s.name.is_empty() || !s.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
             return Err(invalid("name", format!("`{}`: use letters, digits, `_` and `-` (it names files)", s.name)));
         }
-        if s.tasks.is_empty() {
-            return Err(invalid("tasks", "at least one task".to_string()));
+        match (s.study, s.tasks.is_empty()) {
+            (Study::Scan, false) => {
+                return Err(invalid("tasks", "a scan scenario has no tasks: write `tasks: []`".to_string()));
+            }
+            (Study::Star1 | Study::Star2 | Study::Star3, true) => {
+                return Err(invalid("tasks", "at least one task".to_string()));
+            }
+            _ => {}
+        }
+        if s.tool_models == ToolModels::Scanned && s.objects == Objects::Source {
+            return Err(invalid(
+                "tool_models",
+                "`scanned` replaces a substitute tool's model by its scan: give `objects: substitute(...)` or \
+                 `named(...)`"
+                    .to_string(),
+            ));
+        }
+        if let Err(message) = s.scan.validate() {
+            return Err(invalid("scan", message));
         }
         if s.trials == 0 {
             return Err(invalid("trials", "at least one trial".to_string()));
@@ -300,6 +357,15 @@ impl Scenario {
             return Err(invalid("objects", format!("substitute pair {pair}: expected 1, 2 or 3")));
         }
         Ok(s)
+    }
+
+    /// The objects' label for reports ([`Objects::label`]), with `" (scanned tool)"` when the planner knows the
+    /// tool by its scan.
+    pub fn objects_label(&self) -> String {
+        match self.tool_models {
+            ToolModels::True => self.objects.label(),
+            ToolModels::Scanned => format!("{} (scanned tool)", self.objects.label()),
+        }
     }
 
     /// Every `*.ron` scenario in `dir`, sorted by name.

@@ -30,6 +30,11 @@
 //! knows it; a real set-up would not need to) and compared with the true mesh: Chamfer (symmetric mean surface
 //! distance) and Hausdorff distance, mm (`tristar_percept::distance`).
 
+mod cache;
+pub mod study;
+
+pub use cache::{scan_tool_cached, scanned_model};
+
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -137,7 +142,8 @@ impl Default for ScanParams {
 }
 
 impl ScanParams {
-    fn validate(&self) -> Result<(), ScanError> {
+    /// Checks the ranges of the fields (a scan checks them first).
+    pub fn validate(&self) -> Result<(), ScanError> {
         let bad = |name: &'static str, message: String| Err(ScanError::InvalidParameter { name, message });
         if self.views < 3 {
             return bad("views", format!("need at least 3, got {}", self.views));
@@ -363,11 +369,21 @@ pub(crate) struct OneScan {
     pub(crate) summary: GraspScan,
 }
 
+/// The steps of a scan, for progress reports: `2 · views` rendered and cleaned views (scan a, then b), then the
+/// registration, the reconstruction and the measurement.
+pub fn scan_steps(params: &ScanParams) -> usize {
+    2 * params.views + 3
+}
+
+/// Called after each step of a scan with (steps done, steps in all, what was done).
+pub type ScanProgress<'a> = &'a (dyn Fn(usize, usize, &'static str) + Sync);
+
 pub(crate) fn run_scan(
     tool: &Arc<SceneObject>,
     t_ee_tool: &Isometry3<f64>,
     params: &ScanParams,
     scan: u64,
+    progress: ScanProgress,
 ) -> Result<OneScan, ScanError> {
     let name = tool.spec.name.clone();
     let pe = |step: &'static str| {
@@ -406,6 +422,7 @@ pub(crate) fn run_scan(
         let cloud = clean_view(&raw, &t_world_ee_reported, &eye, &cleaning).map_err(pe("cleaning a view"))?;
         views.push(ScanView { cloud, t_world_ee: t_world_ee_reported, angle });
         raws.push(raw);
+        progress(scan as usize * params.views + i + 1, scan_steps(params), "views");
     }
     let points = views.iter().map(|v| v.cloud.len()).sum();
     let nominal = axis_from_poses(&views).map_err(pe("axis from poses"))?;
@@ -442,7 +459,17 @@ pub(crate) fn run_scan(
 /// Scans `tool` (two grasps), reconstructs its mesh and measures it against the true mesh. Deterministic for
 /// `params.seed`.
 pub fn scan_object(tool: &SceneObject, params: &ScanParams) -> Result<ScanReport, ScanError> {
+    scan_object_with_progress(tool, params, &|_, _, _| {})
+}
+
+/// [`scan_object`], calling `progress` after each of its [`scan_steps`] steps (from the calling thread).
+pub fn scan_object_with_progress(
+    tool: &SceneObject,
+    params: &ScanParams,
+    progress: ScanProgress,
+) -> Result<ScanReport, ScanError> {
     params.validate()?;
+    let steps = scan_steps(params);
     let name = tool.spec.name.clone();
     let pe = |step: &'static str| {
         let name = name.clone();
@@ -451,17 +478,20 @@ pub fn scan_object(tool: &SceneObject, params: &ScanParams) -> Result<ScanReport
     let tool_arc = Arc::new(tool.clone());
     let grasp_a = scan_grasp(&tool.mesh, false);
     let grasp_b = scan_grasp(&tool.mesh, true);
-    let a = run_scan(&tool_arc, &grasp_a, params, 0)?;
-    let b = run_scan(&tool_arc, &grasp_b, params, 1)?;
+    let a = run_scan(&tool_arc, &grasp_a, params, 0, progress)?;
+    let b = run_scan(&tool_arc, &grasp_b, params, 1, progress)?;
     let merged = register_scans(&a.cloud, &b.cloud, &GlobalParams::for_voxel(params.registration_voxel, params.seed))
         .map_err(pe("registering the two scans"))?;
+    progress(steps - 2, steps, "registration");
     let t_a_b_true = grasp_a * grasp_b.inverse();
     let (er, et) = pose_error(&merged.t_a_b, &t_a_b_true);
     let rec = reconstruct(&merged.cloud, &params.reconstruct).map_err(pe("reconstruction"))?;
+    progress(steps - 1, steps, "reconstruction");
     let t_tool_mesh = grasp_a.inverse() * rec.t_cloud_mesh;
     let in_tool = rec.mesh.transformed(&t_tool_mesh).map_err(pe("placing the mesh"))?;
     let d =
         surface_distance(&in_tool, &tool.mesh, params.metric_samples, params.seed).map_err(pe("measuring the mesh"))?;
+    progress(steps, steps, "measurement");
     Ok(ScanReport {
         tool: name,
         volume_ratio: rec.mesh.volume() / tool.mesh.volume(),

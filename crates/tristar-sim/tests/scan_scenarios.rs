@@ -1,0 +1,93 @@
+//! Scenario files with the scanning fields: `study: scan`, `tool_models` and `scan` (their defaults keep every
+//! older file reading as before), and what a scan scenario refuses.
+
+use std::path::Path;
+
+use tristar_sim::scanning::study::{ScanSettings, scenario_tools};
+use tristar_sim::scenario::{Objects, Scenario, SpecError, Study, ToolModels};
+
+fn parse(text: &str) -> Result<Scenario, SpecError> {
+    Scenario::from_ron_str(text, Path::new("test.ron"))
+}
+
+fn invalid_field(text: &str) -> &'static str {
+    match parse(text) {
+        Err(SpecError::Invalid { field, .. }) => field,
+        other => panic!("expected an invalid field, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_file_without_the_new_fields_knows_the_true_tools_and_the_default_scan() {
+    let s = parse(
+        "(version: 1, name: \"a\", study: star2, tasks: [pushing], objects: substitute(pair: 1), trials: 2, seed: 3)",
+    )
+    .unwrap();
+    assert_eq!(s.tool_models, ToolModels::True);
+    assert_eq!(s.scan, ScanSettings::default());
+    assert_eq!(s.scan.views, 24);
+    assert_eq!(s.objects_label(), "pair 1");
+}
+
+#[test]
+fn every_shipped_scenario_parses_and_the_scanning_ones_say_what_they_are() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
+    let all = Scenario::all_in(&dir).unwrap();
+    let scan = all.iter().find(|s| s.name == "scan_tools").expect("scan_tools.ron");
+    assert_eq!(scan.study, Study::Scan);
+    assert!(scan.tasks.is_empty());
+    assert_eq!(scenario_tools(scan).unwrap().len(), 22, "every shipped tool");
+    let scanned = all.iter().find(|s| s.name == "star2_scanned").expect("star2_scanned.ron");
+    assert_eq!(scanned.tool_models, ToolModels::Scanned);
+    assert_eq!(scanned.objects_label(), "pair 1 (scanned tool)");
+    // its scans are scan_tools' (same settings and seed), so one run scans each tool once
+    assert_eq!(scanned.scan.params(scanned.seed), scan.scan.params(scan.seed));
+    // the twin it is compared with
+    let truth = all.iter().find(|s| s.name == "star2_pair1").unwrap();
+    assert_eq!((truth.tool_models, &truth.objects, truth.seed), (ToolModels::True, &scanned.objects, scanned.seed));
+    for s in all.iter().filter(|s| s.name != "star2_scanned") {
+        assert_eq!(s.tool_models, ToolModels::True, "{}", s.name);
+    }
+}
+
+#[test]
+fn a_scan_scenario_takes_settings_and_names_tools() {
+    let s = parse(
+        "(version: 1, name: \"scan\", study: scan, tasks: [], trials: 2, seed: 5, \
+         scan: (tools: [\"gavel\", \"mallet\"], views: 8, noise: 0.002))",
+    )
+    .unwrap();
+    assert_eq!(s.scan.views, 8);
+    assert_eq!(s.scan.decimation, 2, "fields left out keep their defaults");
+    let p = s.scan.params(s.seed);
+    assert_eq!((p.views, p.noise.sigma, p.seed), (8, 0.002, 5));
+    assert_eq!(scenario_tools(&s).unwrap(), ["gavel", "mallet"]);
+}
+
+#[test]
+fn scanning_fields_refuse_what_they_cannot_run() {
+    // a scan scenario has no tasks, and the Star scenarios need one
+    assert_eq!(invalid_field("(version: 1, name: \"s\", study: scan, tasks: [knocking], trials: 1, seed: 1)"), "tasks");
+    assert_eq!(invalid_field("(version: 1, name: \"s\", study: star2, tasks: [], trials: 1, seed: 1)"), "tasks");
+    // scanned models replace a substitute's; the source objects are what the skill was learned with
+    assert_eq!(
+        invalid_field("(version: 1, name: \"s\", tasks: [knocking], trials: 1, seed: 1, tool_models: scanned)"),
+        "tool_models"
+    );
+    let named = parse(
+        "(version: 1, name: \"s\", tasks: [knocking], trials: 1, seed: 1, tool_models: scanned, \
+         objects: named(tool: \"mallet\", manipulandum: \"wood_block\"))",
+    )
+    .unwrap();
+    assert_eq!(named.objects, Objects::Named { tool: "mallet".into(), manipulandum: "wood_block".into() });
+    // out-of-range scan settings name the field
+    for bad in ["views: 2", "decimation: 0", "noise: -0.001", "metric_samples: 0", "tools: [\"../gavel\"]"] {
+        let text = format!("(version: 1, name: \"s\", study: scan, tasks: [], trials: 1, seed: 1, scan: ({bad}))");
+        assert_eq!(invalid_field(&text), "scan", "{bad}");
+    }
+    // a misspelt scan field is a parse error, not a silent default
+    let text = "(version: 1, name: \"s\", study: scan, tasks: [], trials: 1, seed: 1, scan: (veiws: 8))";
+    assert!(matches!(parse(text), Err(SpecError::Parse { .. })));
+    let text = "(version: 1, name: \"s\", tasks: [knocking], trials: 1, seed: 1, tool_models: scaned)";
+    assert!(matches!(parse(text), Err(SpecError::Parse { .. })));
+}
