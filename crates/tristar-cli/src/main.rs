@@ -24,6 +24,7 @@ use clap::{Parser, Subcommand};
   tristar apply knocking.ron --config fixtures/configs/knocking.ron --robot-name ur5e -o knocking_ur5e.csv
   tristar transfer knocking.ron --robot-name baxter_left_arm --config fixtures/configs/knocking.ron
   tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj
+  tristar scan models/objects/plastic_knife.obj --views 12 -o knife_scan.obj
   tristar segment models/objects/mallet.obj --k 3 --lambda 0.3 -o mallet_segments.ply
   tristar simulate fixtures/scenarios/star1.ron --trials 2 --out trials
 
@@ -45,6 +46,8 @@ enum Command {
     Substitute(commands::substitute::Args),
     /// Run a skill on a robot: which task configurations the arm executes, in full, in part or not at all.
     Transfer(commands::transfer::Args),
+    /// Scan a tool in simulation: views in front of a depth sensor, merged, meshed, measured against the input.
+    Scan(commands::scan::Args),
     /// Segment a mesh by its shape diameter function (one run, or the paper's sweep).
     Segment(commands::segment::Args),
     /// Run a scenario file in the simulation: learn, apply, execute and score every trial; write the records.
@@ -62,6 +65,7 @@ fn main() {
         Command::Apply(a) => commands::apply::run(a),
         Command::Substitute(a) => commands::substitute::run(a),
         Command::Transfer(a) => commands::transfer::run(a),
+        Command::Scan(a) => commands::scan::run(a),
         Command::Segment(a) => commands::segment::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Fk(a) => commands::fk::run(a),

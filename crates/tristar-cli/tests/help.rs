@@ -5,7 +5,7 @@ mod common;
 #[test]
 fn every_command_has_examples() {
     let dir = common::repo();
-    for cmd in ["learn", "apply", "transfer", "substitute", "segment", "fk", "ik"] {
+    for cmd in ["learn", "apply", "transfer", "substitute", "scan", "segment", "fk", "ik"] {
         let (code, out, err) = common::run_in(&dir, &[cmd, "--help"]);
         assert_eq!(code, 0, "{err}");
         let examples =

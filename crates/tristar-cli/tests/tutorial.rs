@@ -64,7 +64,7 @@ fn every_tutorial_command_runs() {
     let text = std::fs::read_to_string(repo().join("docs/tutorial.md")).expect("docs/tutorial.md");
     let steps = steps(&text);
     let commands: BTreeSet<&str> = steps.iter().map(|s| s.args[0].as_str()).collect();
-    for c in ["learn", "apply", "transfer", "substitute", "segment", "simulate", "fk", "ik"] {
+    for c in ["learn", "apply", "transfer", "substitute", "scan", "segment", "simulate", "fk", "ik"] {
         assert!(commands.contains(c), "the tutorial runs no `tristar {c}`");
     }
     let dir = scratch("tutorial");
@@ -99,6 +99,9 @@ fn every_tutorial_command_runs() {
         assert!(w.iter().any(|w| w["component"] == "functional"));
         assert!(w.iter().all(|w| w["pose"].as_array().is_some_and(|p| p.len() == 7)));
     }
+
+    let scanned = tristar_percept::io::read_mesh(dir.join("gavel_scan.obj")).expect("the scanned gavel");
+    assert!(scanned.faces().len() > 1000 && scanned.volume() > 0.0);
 
     let csv = read("knocking_ur5e.csv");
     let mut lines = csv.lines();

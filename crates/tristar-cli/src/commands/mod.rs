@@ -6,6 +6,7 @@ pub mod fk;
 pub mod ik;
 pub mod learn;
 pub mod robot;
+pub mod scan;
 pub mod segment;
 pub mod simulate;
 pub mod substitute;
