@@ -6,6 +6,7 @@ use std::path::Path;
 use tristar_robot::Placements;
 use tristar_sim::objects::ObjectSpec;
 use tristar_sim::report::{GOLDEN_VERSION, Golden};
+use tristar_sim::scanning::study::{SCAN_GOLDEN_VERSION, ScanGolden};
 use tristar_sim::scenario::{Objects, RobotSpec, Scenario, Study, TrialRecord};
 use tristar_skill::{Demonstration, TaskConfig};
 
@@ -44,6 +45,16 @@ fn every_example_of_docs_formats_md_parses() {
                 assert_eq!(s.objects, Objects::Substitute { pair: 1 });
                 assert!(matches!(s.robot, RobotSpec::Urdf { .. }));
                 assert_eq!(s.perception[1].noise(), 0.002);
+            }
+            "ron scan_scenario" => {
+                let s = Scenario::from_ron_str(&text, Path::new("formats.md")).unwrap();
+                assert_eq!(s.study, Study::Scan);
+                assert_eq!(s.scan.tools, ["gavel", "mallet"]);
+            }
+            "ron scan_golden" => {
+                let g: ScanGolden = ron::from_str(&text).unwrap();
+                assert_eq!(g.version, SCAN_GOLDEN_VERSION, "the documented scan golden version is the current one");
+                assert_eq!(g.tools[0].chamfer_mm, (0.99, 0.0));
             }
             "ron golden" => {
                 let g: Golden = ron::from_str(&text).unwrap();
@@ -88,6 +99,8 @@ fn every_example_of_docs_formats_md_parses() {
     for kind in [
         "ron scenario",
         "ron golden",
+        "ron scan_scenario",
+        "ron scan_golden",
         "json record",
         "ron demonstration",
         "ron config",

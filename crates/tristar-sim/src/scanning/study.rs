@@ -234,7 +234,9 @@ pub fn compare_scans(tools: &[ToolScan], golden: &ScanGolden, tol: &ScanToleranc
             ("hausdorff_mm", t.hausdorff_mm.0, g.hausdorff_mm.0, tol.hausdorff_mm),
             ("volume_ratio", t.volume_ratio.0, g.volume_ratio.0, tol.volume_ratio),
         ] {
-            if !((m - gm).abs() <= tol.relative * gm.abs() + abs) {
+            let within = (m - gm).abs() <= tol.relative * gm.abs() + abs;
+            // a NaN on either side is never within
+            if !within || m.is_nan() || gm.is_nan() {
                 out.push(format!("{name}: {what} {m:.3}, golden {gm:.3}"));
             }
         }
