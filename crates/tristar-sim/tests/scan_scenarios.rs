@@ -91,3 +91,30 @@ fn scanning_fields_refuse_what_they_cannot_run() {
     let text = "(version: 1, name: \"s\", tasks: [knocking], trials: 1, seed: 1, tool_models: scaned)";
     assert!(matches!(parse(text), Err(SpecError::Parse { .. })));
 }
+
+#[test]
+fn scanned_tool_models_change_what_the_planner_aligns_and_not_what_is_scored() {
+    use tristar_sim::Task;
+    use tristar_sim::scenario::{TaskRun, TaskSetup};
+    let text = |models: &str| {
+        format!(
+            "(version: 1, name: \"s\", study: star2, tasks: [pushing], objects: substitute(pair: 1), trials: 1, \
+             seed: 2021, tool_models: {models}, scan: (views: 8, metric_samples: 2000))"
+        )
+    };
+    let setup = TaskSetup::learn(Task::Pushing).unwrap();
+    let truth = TaskRun::prepare(&parse(&text("true")).unwrap(), &setup).unwrap();
+    let scanned = TaskRun::prepare(&parse(&text("scanned")).unwrap(), &setup).unwrap();
+    // the trials hold and score the true substitute tool either way
+    assert_eq!(scanned.tool.spec.name, "butcher_knife_pusher");
+    assert_eq!(scanned.tool.mesh, truth.tool.mesh);
+    // the alignment saw the scan: other samples, lying on the true tool within scanning error (so placed in the
+    // tool's frame, not left in the scan's box frame)
+    let (s, t) = (scanned.substitution.as_ref().unwrap(), truth.substitution.as_ref().unwrap());
+    assert_ne!(s.tool_points, t.tool_points);
+    let d: Vec<f64> = s.tool_points.iter().map(|p| truth.tool.mesh.signed_distance(p).abs()).collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    assert!(mean < 0.002, "scanned samples {:.2} mm from the true tool on average", mean * 1e3);
+    // the manipulandum is not scanned
+    assert_eq!(s.manipulandum_points, t.manipulandum_points);
+}
