@@ -112,3 +112,12 @@ fn a_tool_the_gripper_hides_cannot_be_scanned_exit_1() {
     assert!(err.contains("not executable") && err.contains("scanning `cube`"), "{err}");
     assert!(!dir.join("cube_scan.obj").exists());
 }
+
+#[test]
+fn simulate_refuses_a_scan_scenario() {
+    let dir = scratch("scan-simulate");
+    let (code, _, err) = run_in(&dir, &["simulate", "fixtures/scenarios/scan_tools.ron", "--out", "sim"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("scan scenario") && err.contains("tristar scan"), "{err}");
+    assert!(!dir.join("sim").exists());
+}

@@ -55,6 +55,14 @@ pub struct Args {
 /// The scenario with the command's overrides applied, its arm checked.
 fn scenario(args: &Args) -> Result<Scenario, Failure> {
     let mut s = Scenario::from_file(&args.scenario).map_err(|e| bad(e.to_string()))?;
+    if s.study == tristar_sim::scenario::Study::Scan {
+        return Err(bad(format!(
+            "{}: a scan scenario (study: scan) has no trials to simulate; run it with `cargo xtask scenarios --only \
+             {}`, or scan one mesh with `tristar scan MESH`",
+            args.scenario.display(),
+            s.name
+        )));
+    }
     if let Some(n) = args.trials {
         if n == 0 {
             return Err(bad("--trials: at least 1"));
