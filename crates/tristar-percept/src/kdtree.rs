@@ -1,36 +1,52 @@
-//! Nearest-neighbour search: a thin, typed layer over kiddo 6's `ImmutableKdTree`.
+//! Nearest-neighbour search: a thin, typed layer over kiddo 6's immutable k-d tree.
 //!
-//! Distances are reported squared (as kiddo computes them) *and* the radius arguments are plain metres: the
-//! squaring is done here, once. Batched queries run in parallel with rayon; each query is independent, so the
-//! results do not depend on the thread count.
+//! Distances are reported squared *and* the radius arguments are plain metres: the squaring is done here, once.
+//! Batched queries run in parallel with rayon; each query is independent, so the results do not depend on the
+//! thread count.
+//!
+//! Two layout choices make the search fast on surface clouds of 5k–200k points:
+//! - the tree's points are stored in Morton order ("slots"), so the points and any per-point data that a query's
+//!   answer leads to (normals, covariances: see the `slot_*` accessors used by registration) lie near the data of
+//!   the previous query's answer in memory;
+//! - kiddo searches an `f32` copy of the points, centred on their bounding box (so f32 precision applies to the
+//!   cloud's extent, not to its distance from the origin), while every distance returned and every bound test is
+//!   made in f64 on the original points. Results differ from an all-f64 search only when two candidates are within
+//!   f32 rounding (~1e-7 of the extent) of each other.
 
 use std::num::NonZeroUsize;
 
 use kiddo::SquaredEuclidean;
-
-/// The kiddo layout: immutable tree, Eytzinger stems, flat leaves of 32 points (a little faster than kiddo's default
-/// `ImmutableKdTree` arena leaves for 1-NN on surface clouds of 5k–200k points; 8 and 16 measured the same).
-type Tree =
-    kiddo::KdTree<f64, u32, kiddo::stem_strategies::Eytzinger, kiddo::leaf_strategies::FlatVec<f64, u32, 3, 32>, 3, 32>;
 use nalgebra::Point3;
 use rayon::prelude::*;
 
 use crate::error::{PerceptError, Result};
 
+/// The kiddo layout: immutable tree, Eytzinger stems, flat leaves of 16 points (measured against 8, 12 and 32 on
+/// the peers' clouds: 12–16 best, within noise of each other).
+type Tree =
+    kiddo::KdTree<f32, u32, kiddo::stem_strategies::Eytzinger, kiddo::leaf_strategies::FlatVec<f32, u32, 3, 16>, 3, 16>;
+
 /// A spatially coherent visiting order of `points` (Morton / Z-order on a 21-bit grid per axis over the bounding
 /// box; ties by index). Queries issued in this order hit the same tree nodes one after another, which keeps them in
 /// cache. Deterministic.
 pub fn morton_order(points: &[Point3<f64>]) -> Vec<u32> {
-    if points.is_empty() {
+    morton_order_rows(points.iter().map(arr), points.len())
+}
+
+/// [`morton_order`] of `n` rows.
+fn morton_order_rows(rows: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> Vec<u32> {
+    if n == 0 {
         return Vec::new();
     }
-    let mut lo = points[0];
-    let mut hi = points[0];
-    for p in points {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in rows.clone() {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
     }
-    let scale: Vec<f64> = (0..3).map(|a| if hi[a] > lo[a] { 2097151.0 / (hi[a] - lo[a]) } else { 0.0 }).collect();
+    let scale: [f64; 3] = std::array::from_fn(|a| if hi[a] > lo[a] { 2097151.0 / (hi[a] - lo[a]) } else { 0.0 });
     let spread = |mut x: u64| {
         x &= 0x1f_ffff;
         x = (x | x << 32) & 0x1f00000000ffff;
@@ -40,8 +56,7 @@ pub fn morton_order(points: &[Point3<f64>]) -> Vec<u32> {
         x = (x | x << 2) & 0x1249249249249249;
         x
     };
-    let mut keyed: Vec<(u64, u32)> = points
-        .iter()
+    let mut keyed: Vec<(u64, u32)> = rows
         .enumerate()
         .map(|(i, p)| {
             let c = |a: usize| (((p[a] - lo[a]) * scale[a]) as u64).min(0x1f_ffff);
@@ -52,16 +67,14 @@ pub fn morton_order(points: &[Point3<f64>]) -> Vec<u32> {
     keyed.into_iter().map(|k| k.1).collect()
 }
 
-/// `f(state, i)` for every point index, evaluated in Morton order of `points` in parallel chunks (one `init()`
-/// state per chunk), results returned in the original order. The order is fixed, so the results do not depend on
-/// the thread count.
-pub(crate) fn map_morton<T, S, I, F>(points: &[Point3<f64>], init: I, f: F) -> Vec<T>
+/// `f(state, i)` for every index in `order` (a permutation), in parallel chunks of that order (one `init()` state
+/// per chunk), results returned by index. The order is fixed, so the results do not depend on the thread count.
+pub(crate) fn map_ordered<T, S, I, F>(order: &[u32], init: I, f: F) -> Vec<T>
 where
     T: Send,
     I: Fn() -> S + Sync,
     F: Fn(&mut S, usize) -> T + Sync,
 {
-    let order = morton_order(points);
     let parts: Vec<Vec<T>> = order
         .par_chunks(512)
         .map(|ids| {
@@ -69,13 +82,23 @@ where
             ids.iter().map(|&i| f(&mut st, i as usize)).collect()
         })
         .collect();
-    let mut out: Vec<Option<T>> = (0..points.len()).map(|_| None).collect();
+    let mut out: Vec<Option<T>> = (0..order.len()).map(|_| None).collect();
     for (ids, part) in order.chunks(512).zip(parts) {
         for (&i, v) in ids.iter().zip(part) {
             out[i as usize] = Some(v);
         }
     }
-    out.into_iter().map(|v| v.expect("the Morton order is a permutation")).collect()
+    out.into_iter().map(|v| v.expect("the order is a permutation")).collect()
+}
+
+/// `f(state, i)` for every point index, evaluated in Morton order of `points` (see [`map_ordered`]).
+pub(crate) fn map_morton<T, S, I, F>(points: &[Point3<f64>], init: I, f: F) -> Vec<T>
+where
+    T: Send,
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, usize) -> T + Sync,
+{
+    map_ordered(&morton_order(points), init, f)
 }
 
 /// One neighbour found by a query.
@@ -83,20 +106,26 @@ where
 pub struct Neighbor {
     /// Index of the point in the cloud the tree was built on.
     pub index: usize,
-    /// Squared Euclidean distance to the query, m².
+    /// Squared Euclidean distance to the query, m² (computed in f64 from the stored f64 point).
     pub distance_squared: f64,
 }
 
-/// A static 3-D k-d tree over a point set.
+/// A static 3-D k-d tree over a point set (see the module docs for its layout).
 pub struct KdTree {
     tree: Tree,
-    len: usize,
+    /// The points in slot (Morton) order, f64.
     points: Vec<[f64; 3]>,
+    /// `index_of[slot]`: the point's index in the input.
+    index_of: Vec<u32>,
+    /// `slot_of[index]`: the inverse permutation.
+    slot_of: Vec<u32>,
+    /// The centre the f32 copy is relative to.
+    origin: [f64; 3],
 }
 
 impl std::fmt::Debug for KdTree {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("KdTree").field("len", &self.len).finish()
+        f.debug_struct("KdTree").field("len", &self.points.len()).finish()
     }
 }
 
@@ -105,57 +134,152 @@ fn arr(p: &Point3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
 }
 
+/// The largest coordinate extent the f32 search accepts, m (beyond it f32 would overflow or lose all precision).
+const MAX_EXTENT: f64 = 1e30;
+
+/// A squared radius widened for the f32 search, so that every point within the exact f64 radius is found;
+/// the exact test follows.
 #[inline]
-fn nb(item: u32, d: f64) -> Neighbor {
-    Neighbor { index: item as usize, distance_squared: d }
+fn widen_sq(r2: f64) -> f32 {
+    ((r2 * (1.0 + 1e-5)) as f32).max(f32::MIN_POSITIVE)
 }
+
+/// A neighbour by slot: (slot, exact squared distance).
+pub(crate) type SlotHit = (u32, f64);
 
 impl KdTree {
     /// Builds the tree. Fails on an empty or non-finite point set.
     pub fn new(points: &[Point3<f64>]) -> Result<Self> {
         crate::cloud::check_finite_points("point", points)?;
-        let rows: Vec<[f64; 3]> = points.iter().map(arr).collect();
-        Self::build(rows)
+        Self::build(points.iter().map(arr), points.len())
     }
 
     /// Builds the tree from `[x, y, z]` rows (checked for finiteness).
     pub fn from_rows(rows: &[[f64; 3]]) -> Result<Self> {
-        Self::build(rows.to_vec())
+        Self::build(rows.iter().copied(), rows.len())
     }
 
-    fn build(rows: Vec<[f64; 3]>) -> Result<Self> {
-        if rows.is_empty() {
+    fn build(rows: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> Result<Self> {
+        if n == 0 {
             return Err(PerceptError::Empty { what: "k-d tree input" });
         }
-        if let Some(index) = rows.iter().position(|r| r.iter().any(|v| !v.is_finite())) {
+        if let Some(index) = rows.clone().position(|r| r.iter().any(|v| !v.is_finite())) {
             return Err(PerceptError::NonFinite { what: "point", index });
         }
-        if rows.len() > u32::MAX as usize {
+        if n > u32::MAX as usize {
             return Err(PerceptError::InvalidParameter {
                 name: "points",
-                message: format!("{} points exceed the k-d tree's u32 index", rows.len()),
+                message: format!("{n} points exceed the k-d tree's u32 index"),
             });
         }
-        let tree = Tree::new_from_slice(&rows)
+        let index_of = morton_order_rows(rows.clone(), n);
+        let rows: Vec<[f64; 3]> = rows.collect();
+        let points: Vec<[f64; 3]> = index_of.iter().map(|&i| rows[i as usize]).collect();
+        let mut slot_of = vec![0u32; n];
+        for (s, &i) in index_of.iter().enumerate() {
+            slot_of[i as usize] = s as u32;
+        }
+        let (mut lo, mut hi) = (points[0], points[0]);
+        for r in &points {
+            for a in 0..3 {
+                lo[a] = lo[a].min(r[a]);
+                hi[a] = hi[a].max(r[a]);
+            }
+        }
+        if (0..3).any(|a| hi[a] - lo[a] > MAX_EXTENT) {
+            return Err(PerceptError::InvalidParameter {
+                name: "points",
+                message: format!("coordinate extent above {MAX_EXTENT:e} m"),
+            });
+        }
+        let origin = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+        let narrow: Vec<[f32; 3]> = points
+            .iter()
+            .map(|r| [(r[0] - origin[0]) as f32, (r[1] - origin[1]) as f32, (r[2] - origin[2]) as f32])
+            .collect();
+        let tree = Tree::new_from_slice(&narrow)
             .map_err(|e| PerceptError::InvalidParameter { name: "points", message: format!("k-d tree: {e:?}") })?;
-        Ok(Self { tree, len: rows.len(), points: rows })
+        Ok(Self { tree, points, index_of, slot_of, origin })
     }
 
     /// Number of points in the tree.
     pub fn len(&self) -> usize {
-        self.len
+        self.points.len()
     }
 
     /// Always false: an empty tree cannot be built.
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.points.is_empty()
     }
 
-    /// The nearest point (exact, unbounded).
+    /// The query in the tree's centred f32 frame (saturating far outside it, which only makes far queries far).
+    #[inline]
+    fn narrow(&self, q: &[f64; 3]) -> [f32; 3] {
+        let o = &self.origin;
+        [(q[0] - o[0]) as f32, (q[1] - o[1]) as f32, (q[2] - o[2]) as f32]
+    }
+
+    /// Exact squared distance from `q` to the point in `slot`.
+    #[inline]
+    fn dist_sq(&self, q: &[f64; 3], slot: u32) -> f64 {
+        let p = &self.points[slot as usize];
+        let (dx, dy, dz) = (p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+        dx * dx + dy * dy + dz * dz
+    }
+
+    #[inline]
+    fn neighbor(&self, hit: SlotHit) -> Neighbor {
+        Neighbor { index: self.index_of[hit.0 as usize] as usize, distance_squared: hit.1 }
+    }
+
+    /// Sorts by exact distance, ties by index (deterministic).
+    fn sorted(mut v: Vec<Neighbor>) -> Vec<Neighbor> {
+        v.sort_unstable_by(|a, b| a.distance_squared.total_cmp(&b.distance_squared).then(a.index.cmp(&b.index)));
+        v
+    }
+
+    /// Slot order: `slot_order()[slot]` is the input index of the point in that slot. It is a Morton order.
+    pub(crate) fn slot_order(&self) -> &[u32] {
+        &self.index_of
+    }
+
+    /// The point in `slot`.
+    #[inline]
+    pub(crate) fn slot_point(&self, slot: u32) -> Point3<f64> {
+        let p = self.points[slot as usize];
+        Point3::new(p[0], p[1], p[2])
+    }
+
+    /// Per-point data (one entry per input point) rearranged into slot order, for cache-friendly lookups by the
+    /// slots that [`Self::nearest_slot`] returns.
+    pub(crate) fn to_slot_order<T: Clone>(&self, data: &[T]) -> Vec<T> {
+        self.index_of.iter().map(|&i| data[i as usize].clone()).collect()
+    }
+
+    /// The nearest point's slot and exact squared distance (unbounded).
+    #[inline]
+    pub(crate) fn nearest_slot(&self, q: &[f64; 3]) -> SlotHit {
+        let r = self.tree.query(&self.narrow(q)).nearest_one::<SquaredEuclidean<f32>>().execute();
+        (r.item, self.dist_sq(q, r.item))
+    }
+
+    /// The nearest point within `sqrt(radius_sq)` by slot, or `None`; the bound prunes the search itself.
+    #[inline]
+    pub(crate) fn nearest_within_slot(&self, q: &[f64; 3], radius_sq: f64) -> Option<SlotHit> {
+        let r = self
+            .tree
+            .query(&self.narrow(q))
+            .nearest_n::<SquaredEuclidean<f32>>(NonZeroUsize::MIN)
+            .within(widen_sq(radius_sq))
+            .unsorted()
+            .execute();
+        r.first().map(|x| (x.item, self.dist_sq(q, x.item))).filter(|h| h.1 <= radius_sq)
+    }
+
+    /// The nearest point (unbounded).
     #[inline]
     pub fn nearest(&self, q: &Point3<f64>) -> Neighbor {
-        let r = self.tree.query(&arr(q)).nearest_one::<SquaredEuclidean<f64>>().execute();
-        nb(r.item, r.distance)
+        self.neighbor(self.nearest_slot(&arr(q)))
     }
 
     /// The nearest point within `radius` metres, or `None`. The bound prunes the search itself, so far queries
@@ -167,69 +291,119 @@ impl KdTree {
 
     #[inline]
     pub(crate) fn nearest_within_sq(&self, q: &[f64; 3], radius_sq: f64) -> Option<Neighbor> {
-        let r = self
-            .tree
-            .query(q)
-            .nearest_n::<SquaredEuclidean<f64>>(NonZeroUsize::MIN)
-            .within(radius_sq)
-            .unsorted()
-            .execute();
-        r.first().map(|x| nb(x.item, x.distance))
+        self.nearest_within_slot(q, radius_sq).map(|h| self.neighbor(h))
     }
 
     /// The `k` nearest points, nearest first (fewer when the tree holds fewer than `k`).
     pub fn knn(&self, q: &Point3<f64>, k: usize) -> Vec<Neighbor> {
         let Some(k) = NonZeroUsize::new(k) else { return Vec::new() };
-        self.tree
-            .query(&arr(q))
-            .nearest_n::<SquaredEuclidean<f64>>(k)
-            .execute()
-            .into_iter()
-            .map(|x| nb(x.item, x.distance))
-            .collect()
+        let q = arr(q);
+        let r = self.tree.query(&self.narrow(&q)).nearest_n::<SquaredEuclidean<f32>>(k).unsorted().execute();
+        Self::sorted(r.iter().map(|x| self.neighbor((x.item, self.dist_sq(&q, x.item)))).collect())
     }
 
     /// The `k` nearest points in no particular order, appended to `out` (cleared first). Faster than [`Self::knn`]
-    /// when order does not matter (normals, covariances).
+    /// when order does not matter.
     pub fn knn_unsorted_into(&self, q: &Point3<f64>, k: usize, out: &mut Vec<usize>) {
         out.clear();
         let Some(k) = NonZeroUsize::new(k) else { return };
-        let r = self.tree.query(&arr(q)).nearest_n::<SquaredEuclidean<f64>>(k).unsorted().execute();
-        out.extend(r.iter().map(|x| x.item as usize));
+        let r = self.tree.query(&self.narrow(&arr(q))).nearest_n::<SquaredEuclidean<f32>>(k).unsorted().execute();
+        out.extend(r.iter().map(|x| self.index_of[x.item as usize] as usize));
+    }
+
+    /// The `k` nearest points of `q` as slots, unsorted, into `out`, by a radius query: every point within a
+    /// radius that holds at least `k` points is gathered and the `k` nearest selected (ties by slot), which is
+    /// exact. `hint` carries the radius from one query to the next (queries in spatial order have similar
+    /// neighbourhoods; start it at 0). For k ≈ 20 this is faster than kiddo's k-NN, which keeps a heap.
+    pub(crate) fn knn_slots_by_radius(
+        &self,
+        q: &Point3<f64>,
+        k: usize,
+        hint: &mut f64,
+        cand: &mut Vec<(f64, u32)>,
+        out: &mut Vec<u32>,
+    ) {
+        out.clear();
+        if k == 0 {
+            return;
+        }
+        if k >= self.len() {
+            out.extend(0..self.len() as u32);
+            return;
+        }
+        let qa = arr(q);
+        if *hint <= 0.0 {
+            let Some(kk) = NonZeroUsize::new(k) else { return };
+            let r = self.tree.query(&self.narrow(&qa)).nearest_n::<SquaredEuclidean<f32>>(kk).unsorted().execute();
+            out.extend(r.iter().map(|x| x.item));
+            let far = out.iter().map(|&s| self.dist_sq(&qa, s)).fold(0.0, f64::max);
+            *hint = far.sqrt() * 1.1;
+            return;
+        }
+        let mut r = *hint;
+        loop {
+            cand.clear();
+            let r2 = r * r;
+            self.tree.query(&self.narrow(&qa)).within::<SquaredEuclidean<f32>>(widen_sq(r2)).unsorted().visit(|x| {
+                let d = self.dist_sq(&qa, x.item);
+                if d <= r2 {
+                    cand.push((d, x.item));
+                }
+            });
+            if cand.len() >= k {
+                break;
+            }
+            r *= 1.5;
+        }
+        cand.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let kth = cand[k - 1].0.sqrt();
+        // Next query: just above this one's k-th distance, shrinking when this radius held far too many.
+        *hint = if cand.len() > 2 * k { kth * 1.1 } else { r.max(kth * 1.1) };
+        out.extend(cand[..k].iter().map(|c| c.1));
     }
 
     /// The `k` nearest points within `radius`, nearest first.
     pub fn knn_within(&self, q: &Point3<f64>, k: usize, radius: f64) -> Vec<Neighbor> {
         let Some(k) = NonZeroUsize::new(k) else { return Vec::new() };
-        self.tree
-            .query(&arr(q))
-            .nearest_n::<SquaredEuclidean<f64>>(k)
-            .within(radius * radius)
-            .execute()
-            .into_iter()
-            .map(|x| nb(x.item, x.distance))
-            .collect()
+        let (q, r2) = (arr(q), radius * radius);
+        let r = self
+            .tree
+            .query(&self.narrow(&q))
+            .nearest_n::<SquaredEuclidean<f32>>(k)
+            .within(widen_sq(r2))
+            .unsorted()
+            .execute();
+        Self::sorted(
+            r.iter()
+                .map(|x| (x.item, self.dist_sq(&q, x.item)))
+                .filter(|h| h.1 <= r2)
+                .map(|h| self.neighbor(h))
+                .collect(),
+        )
     }
 
     /// Every point within `radius` metres (inclusive), nearest first.
     pub fn within(&self, q: &Point3<f64>, radius: f64) -> Vec<Neighbor> {
-        self.tree
-            .query(&arr(q))
-            .within::<SquaredEuclidean<f64>>(radius * radius)
-            .execute()
-            .into_iter()
-            .map(|x| nb(x.item, x.distance))
-            .collect()
+        let (q, r2) = (arr(q), radius * radius);
+        let mut out = Vec::new();
+        self.tree.query(&self.narrow(&q)).within::<SquaredEuclidean<f32>>(widen_sq(r2)).unsorted().visit(|x| {
+            let d = self.dist_sq(&q, x.item);
+            if d <= r2 {
+                out.push(self.neighbor((x.item, d)));
+            }
+        });
+        Self::sorted(out)
     }
 
-    /// Every point within `radius` metres, in traversal order, appended to `out` (cleared first).
+    /// Every point within `radius` metres (inclusive), in traversal order, appended to `out` (cleared first).
     pub fn within_unsorted_into(&self, q: &Point3<f64>, radius: f64, out: &mut Vec<usize>) {
         out.clear();
-        self.tree
-            .query(&arr(q))
-            .within::<SquaredEuclidean<f64>>(radius * radius)
-            .unsorted()
-            .visit(|x| out.push(x.item as usize));
+        let (q, r2) = (arr(q), radius * radius);
+        self.tree.query(&self.narrow(&q)).within::<SquaredEuclidean<f32>>(widen_sq(r2)).unsorted().visit(|x| {
+            if self.dist_sq(&q, x.item) <= r2 {
+                out.push(self.index_of[x.item as usize] as usize);
+            }
+        });
     }
 
     /// [`Self::nearest`] for every query, in parallel; queries are visited in Morton order (cache-friendly),
@@ -238,11 +412,10 @@ impl KdTree {
         map_morton(queries, || (), |_, i| self.nearest(&queries[i]))
     }
 
-    /// The point with tree index `i`.
+    /// The point with (input) index `i`.
     #[inline]
     pub fn point(&self, i: usize) -> Point3<f64> {
-        let p = self.points[i];
-        Point3::new(p[0], p[1], p[2])
+        self.slot_point(self.slot_of[i])
     }
 
     /// [`Self::nearest_within`] for every query, in parallel.

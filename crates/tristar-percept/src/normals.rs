@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
-use crate::kdtree::{KdTree, map_morton};
+use crate::kdtree::{KdTree, map_ordered};
 
 /// How estimated normals are signed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,18 +80,36 @@ pub fn smallest_eigenvector(c: &Matrix3<f64>) -> (Vector3<f64>, [f64; 3]) {
     (v.try_normalize(0.0).unwrap_or_else(Vector3::z), evals)
 }
 
-/// Mean and covariance (divided by n) of the points at `idx`.
+/// Per-chunk scratch of the k-NN step: the neighbour indices, the radius query's candidates, and the radius
+/// carried from one point to the next (points are visited in Morton order, so neighbourhoods change slowly).
+#[derive(Default)]
+struct KnnScratch {
+    out: Vec<u32>,
+    cand: Vec<(f64, u32)>,
+    hint: f64,
+}
+
+impl KnnScratch {
+    /// The slots of the `k` nearest neighbours of `q` into `self.out` (exact; see
+    /// [`KdTree::knn_slots_by_radius`]).
+    #[inline]
+    fn knn(&mut self, tree: &KdTree, q: &Point3<f64>, k: usize) {
+        tree.knn_slots_by_radius(q, k, &mut self.hint, &mut self.cand, &mut self.out);
+    }
+}
+
+/// Covariance (divided by n, about the mean) of the tree points in `slots`.
 #[inline]
-fn neighbourhood_covariance(points: &[Point3<f64>], idx: &[usize]) -> Matrix3<f64> {
-    let n = idx.len() as f64;
+fn neighbourhood_covariance(tree: &KdTree, slots: &[u32]) -> Matrix3<f64> {
+    let n = slots.len() as f64;
     let mut s = Vector3::zeros();
-    for &i in idx {
-        s += points[i].coords;
+    for &i in slots {
+        s += tree.slot_point(i).coords;
     }
     let mean = s / n;
     let (mut xx, mut xy, mut xz, mut yy, mut yz, mut zz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for &i in idx {
-        let d = points[i].coords - mean;
+    for &i in slots {
+        let d = tree.slot_point(i).coords - mean;
         xx += d.x * d.x;
         xy += d.x * d.y;
         xz += d.x * d.z;
@@ -117,9 +135,10 @@ pub fn estimate_normals(cloud: &PointCloud, k: usize, orientation: NormalOrienta
     check_k(k, cloud.len())?;
     let tree = KdTree::new(cloud.points())?;
     let pts = cloud.points();
-    let mut normals: Vec<Vector3<f64>> = map_morton(pts, Vec::new, |buf, i| {
-        tree.knn_unsorted_into(&pts[i], k, buf);
-        smallest_eigenvector(&neighbourhood_covariance(pts, buf)).0
+    // Visit the points in the tree's (Morton) slot order: no second sort, and neighbourhoods change slowly.
+    let mut normals: Vec<Vector3<f64>> = map_ordered(tree.slot_order(), KnnScratch::default, |st, i| {
+        st.knn(&tree, &pts[i], k);
+        smallest_eigenvector(&neighbourhood_covariance(&tree, &st.out)).0
     });
     orient_normals(pts, &mut normals, orientation, Some(&tree), k)?;
     Ok(normals)
@@ -146,9 +165,9 @@ pub fn estimate_normals_covariances(cloud: &PointCloud, k: usize, epsilon: f64) 
     check_k(k, cloud.len())?;
     let tree = KdTree::new(cloud.points())?;
     let pts = cloud.points();
-    let nc: Vec<(Vector3<f64>, Matrix3<f64>)> = map_morton(pts, Vec::new, |buf, i| {
-        tree.knn_unsorted_into(&pts[i], k, buf);
-        let n = smallest_eigenvector(&neighbourhood_covariance(pts, buf)).0;
+    let nc: Vec<(Vector3<f64>, Matrix3<f64>)> = map_ordered(tree.slot_order(), KnnScratch::default, |st, i| {
+        st.knn(&tree, &pts[i], k);
+        let n = smallest_eigenvector(&neighbourhood_covariance(&tree, &st.out)).0;
         (n, plane_covariance(&n, epsilon))
     });
     let (normals, covs): (Vec<_>, Vec<_>) = nc.into_iter().unzip();

@@ -5,7 +5,7 @@
 
 use nalgebra::{Isometry3, Matrix3};
 
-use super::{IcpParams, Normal6, RegistrationResult, gauss_newton, target_tree};
+use super::{IcpParams, Matcher, Normal6, RegistrationResult, gauss_newton, target_tree};
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
@@ -21,13 +21,16 @@ pub fn gicp(
 ) -> Result<RegistrationResult> {
     let cs = source.covariances().ok_or(PerceptError::MissingAttribute { cloud: "source", what: "covariances" })?;
     let ct = target.covariances().ok_or(PerceptError::MissingAttribute { cloud: "target", what: "covariances" })?;
+    params.validate()?;
     let mut owned = None;
     let tree = self::target_tree(target, target_tree, &mut owned)?;
-    let tp = target.points();
+    let matcher = Matcher::new(source.points(), tree);
+    let cs = matcher.to_visit_order(cs);
+    let ct = tree.to_slot_order(ct);
     let kernel = params.kernel;
-    gauss_newton(source, tree, init, params, |i, pm, rot, qi, acc: &mut Normal6| {
-        let e = pm - tp[qi];
-        let c = ct[qi] + rot * cs[i] * rot.transpose();
+    gauss_newton(matcher, init, params, |k, pm, rot, slot, acc: &mut Normal6| {
+        let e = pm - tree.slot_point(slot);
+        let c = ct[slot as usize] + rot * cs[k] * rot.transpose();
         let Some(m) = inverse_sym3(&c) else { return };
         let w = kernel.weight(e.norm());
         if w <= 0.0 {

@@ -24,10 +24,8 @@ pub fn icp_point_to_point(
     }
     let mut owned = None;
     let tree = self::target_tree(target, target_tree, &mut owned)?;
-    let tp = target.points();
     let r2 = params.max_correspondence_distance.powi(2);
-    let pts = source.points();
-    let mut matcher = Matcher::new(pts, tree);
+    let mut matcher = Matcher::new(source.points(), tree);
     let mut t = *init;
     let mut converged = false;
     let mut iterations = 0;
@@ -36,12 +34,12 @@ pub fn icp_point_to_point(
     for _ in 0..params.max_iterations {
         iterations += 1;
         // Σw, Σw p, Σw q, Σw p qᵀ over chunks
-        let parts = matcher.pass(pts, &t, r2, zero, |acc: &mut Sums, _, pm, qi, d2| {
+        let parts = matcher.pass(&t, r2, zero, |acc: &mut Sums, _, pm, slot, d2| {
             let w = params.kernel.weight(d2.sqrt());
             if w <= 0.0 {
                 return;
             }
-            let q = tp[qi].coords;
+            let q = tree.slot_point(slot).coords;
             acc.0 += w;
             acc.1 += pm.coords * w;
             acc.2 += q * w;
@@ -67,7 +65,7 @@ pub fn icp_point_to_point(
         }
     }
     let dist = params.fitness_distance.unwrap_or(params.max_correspondence_distance);
-    Ok(matcher.finish(pts, t, iterations, converged, dist))
+    Ok(matcher.finish(t, iterations, converged, dist))
 }
 
 /// The rigid transform `T` minimising `Σ w |T p − q|²` from the sums `Σw`, `Σw p`, `Σw q`, `Σw p qᵀ`.
@@ -120,13 +118,14 @@ pub fn icp_point_to_plane(
     params: &IcpParams,
 ) -> Result<RegistrationResult> {
     let normals = target.normals().ok_or(PerceptError::MissingAttribute { cloud: "target", what: "normals" })?;
+    params.validate()?;
     let mut owned = None;
     let tree = self::target_tree(target, target_tree, &mut owned)?;
-    let tp = target.points();
+    let normals = tree.to_slot_order(normals);
     let kernel = params.kernel;
-    gauss_newton(source, tree, init, params, |_, pm, _, qi, acc: &mut Normal6| {
-        let n = normals[qi];
-        let q = tp[qi];
+    gauss_newton(Matcher::new(source.points(), tree), init, params, |_, pm, _, slot, acc: &mut Normal6| {
+        let n = normals[slot as usize];
+        let q = tree.slot_point(slot);
         let r = n.dot(&(pm - q));
         let w = kernel.weight(r.abs());
         if w <= 0.0 {

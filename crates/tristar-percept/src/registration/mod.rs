@@ -250,58 +250,69 @@ pub(crate) fn solve6(h: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>>
 
 const NONE: u32 = u32::MAX;
 
-/// Correspondence search shared by the local methods: source points visited in Morton order (cache-friendly); a
-/// point without a partner within the bound at the previous iteration gets a radius-bounded search (far points are
-/// pruned early); a point whose previous partner is still within the bound at the new pose is known to have its
-/// nearest neighbour within the bound, so the (faster) exact nearest-one search answers it. Exact either way.
+/// Correspondence search shared by the local methods.
+///
+/// The source is visited in Morton order, from a copy of its points in that order (the caller rearranges any
+/// per-point data the same way with [`Matcher::to_visit_order`]), and partners are tree slots (the tree keeps its
+/// points in Morton order too, see [`crate::kdtree`]), so consecutive queries touch neighbouring memory on both
+/// sides. A point without a partner within the bound at the previous iteration gets a radius-bounded search (far
+/// points are pruned early); a point whose previous partner is still within the bound at the new pose is known to
+/// have its nearest neighbour within the bound, so the (faster) nearest-one search answers it. Exact either way.
 pub(crate) struct Matcher<'a> {
     tree: &'a KdTree,
+    /// `order[k]`: the source index visited k-th.
     order: Vec<u32>,
+    /// The source points in visiting order.
+    pts: Vec<Point3<f64>>,
+    /// The previous partner's slot of the k-th visited point, or [`NONE`].
     prev: Vec<u32>,
 }
 
 impl<'a> Matcher<'a> {
     pub fn new(source: &[Point3<f64>], tree: &'a KdTree) -> Self {
-        Self { tree, order: crate::kdtree::morton_order(source), prev: vec![NONE; source.len()] }
+        let order = crate::kdtree::morton_order(source);
+        let pts = order.iter().map(|&i| source[i as usize]).collect();
+        Self { tree, prev: vec![NONE; order.len()], order, pts }
     }
 
-    /// One pass over the source at pose `t`: `f(acc, source index, moved point, target index, squared distance)`
-    /// for every point with a target within `sqrt(r2)`. One accumulator per chunk of [`CHUNK`] points, in order.
-    pub fn pass<A, I, F>(&mut self, pts: &[Point3<f64>], t: &Isometry3<f64>, r2: f64, init: I, f: F) -> Vec<A>
+    /// Per-source-point data in visiting order (index the result by the `k` that [`Self::pass`] hands out).
+    pub fn to_visit_order<T: Clone>(&self, data: &[T]) -> Vec<T> {
+        self.order.iter().map(|&i| data[i as usize].clone()).collect()
+    }
+
+    /// One pass over the source at pose `t`: `f(acc, k, moved point, target slot, squared distance)` for every
+    /// visited point `k` with a target within `sqrt(r2)`. One accumulator per chunk of [`CHUNK`] points, in order.
+    pub fn pass<A, I, F>(&mut self, t: &Isometry3<f64>, r2: f64, init: I, f: F) -> Vec<A>
     where
         A: Send,
         I: Fn() -> A + Sync,
-        F: Fn(&mut A, usize, &Point3<f64>, usize, f64) + Sync,
+        F: Fn(&mut A, usize, &Point3<f64>, u32, f64) + Sync,
     {
         let rot = t.rotation.to_rotation_matrix().into_inner();
         let tr = t.translation.vector;
         let tree = self.tree;
-        self.order
+        self.pts
             .par_chunks(CHUNK)
             .zip(self.prev.par_chunks_mut(CHUNK))
-            .map(|(ids, pv)| {
+            .enumerate()
+            .map(|(c, (ps, pv))| {
                 let mut acc = init();
-                for (k, &i) in ids.iter().enumerate() {
-                    let pm = Point3::from(rot * pts[i as usize].coords + tr);
+                for (j, (p, prev)) in ps.iter().zip(pv.iter_mut()).enumerate() {
+                    let pm = Point3::from(rot * p.coords + tr);
                     let q = [pm.x, pm.y, pm.z];
                     let prev_d =
-                        if pv[k] != NONE { (tree.point(pv[k] as usize) - pm).norm_squared() } else { f64::INFINITY };
+                        if *prev != NONE { (tree.slot_point(*prev) - pm).norm_squared() } else { f64::INFINITY };
                     // The bound is part of every search: a point whose previous partner is still within the
-                    // bound has its true nearest neighbour within that distance too, so kiddo's fast exact
-                    // nearest-one kernel returns the bounded answer; otherwise a radius-bounded search runs.
-                    let found = if prev_d <= r2 {
-                        let n = tree.nearest(&pm);
-                        debug_assert!(n.distance_squared <= prev_d * (1.0 + 1e-9) + 1e-300);
-                        Some(n)
-                    } else {
-                        tree.nearest_within_sq(&q, r2)
-                    };
+                    // bound has its true nearest neighbour within that distance too, so the fast nearest-one
+                    // search returns the bounded answer; otherwise a radius-bounded search runs.
+                    let found =
+                        if prev_d <= r2 { Some(tree.nearest_slot(&q)) } else { tree.nearest_within_slot(&q, r2) };
                     match found {
-                        Some(nb) => {
-                            pv[k] = nb.index as u32;
-                            f(&mut acc, i as usize, &pm, nb.index, nb.distance_squared);
+                        Some((slot, d2)) if d2 <= r2 => {
+                            *prev = slot;
+                            f(&mut acc, c * CHUNK + j, &pm, slot, d2);
                         }
-                        None => pv[k] = NONE,
+                        _ => *prev = NONE,
                     }
                 }
                 acc
@@ -310,9 +321,8 @@ impl<'a> Matcher<'a> {
     }
 
     /// Fitness, inlier RMSE and inlier count at pose `t` and distance `dist`.
-    pub fn evaluate(&mut self, pts: &[Point3<f64>], t: &Isometry3<f64>, dist: f64) -> (f64, f64, usize) {
+    pub fn evaluate(&mut self, t: &Isometry3<f64>, dist: f64) -> (f64, f64, usize) {
         let parts = self.pass(
-            pts,
             t,
             dist * dist,
             || (0usize, 0.0f64),
@@ -322,20 +332,13 @@ impl<'a> Matcher<'a> {
             },
         );
         let (n, s) = parts.iter().fold((0usize, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        let fitness = if pts.is_empty() { 0.0 } else { n as f64 / pts.len() as f64 };
+        let fitness = if self.pts.is_empty() { 0.0 } else { n as f64 / self.pts.len() as f64 };
         (fitness, if n > 0 { (s / n as f64).sqrt() } else { 0.0 }, n)
     }
 
     /// The full result at pose `t`.
-    pub fn finish(
-        &mut self,
-        pts: &[Point3<f64>],
-        t: Isometry3<f64>,
-        iterations: usize,
-        converged: bool,
-        dist: f64,
-    ) -> RegistrationResult {
-        let (fitness, inlier_rmse, inliers) = self.evaluate(pts, &t, dist);
+    pub fn finish(&mut self, t: Isometry3<f64>, iterations: usize, converged: bool, dist: f64) -> RegistrationResult {
+        let (fitness, inlier_rmse, inliers) = self.evaluate(&t, dist);
         RegistrationResult {
             t_target_source: t,
             iterations,
@@ -350,32 +353,30 @@ impl<'a> Matcher<'a> {
 
 /// One Gauss–Newton local registration loop, generic over the per-point factor.
 ///
-/// `factor(i, p_moved, rotation, q_index, acc)` adds the contribution of source point `i` (already moved to
-/// `p_moved`) matched to target point `q_index`.
+/// `factor(k, p_moved, rotation, target_slot, acc)` adds the contribution of the k-th visited source point
+/// (already moved to `p_moved`; per-point source data comes from [`Matcher::to_visit_order`]) matched to the
+/// target point in `target_slot` (per-point target data from [`KdTree::to_slot_order`]).
 pub(crate) fn gauss_newton<F>(
-    source: &PointCloud,
-    tree: &KdTree,
+    mut matcher: Matcher<'_>,
     init: &Isometry3<f64>,
     params: &IcpParams,
     factor: F,
 ) -> Result<RegistrationResult>
 where
-    F: Fn(usize, &Point3<f64>, &Matrix3<f64>, usize, &mut Normal6) + Sync,
+    F: Fn(usize, &Point3<f64>, &Matrix3<f64>, u32, &mut Normal6) + Sync,
 {
     params.validate()?;
-    if source.is_empty() {
+    if matcher.pts.is_empty() {
         return Err(PerceptError::Empty { what: "source cloud" });
     }
     let r2 = params.max_correspondence_distance * params.max_correspondence_distance;
-    let pts = source.points();
-    let mut matcher = Matcher::new(pts, tree);
     let mut t = *init;
     let mut converged = false;
     let mut iterations = 0;
     for _ in 0..params.max_iterations {
         iterations += 1;
         let rot = t.rotation.to_rotation_matrix().into_inner();
-        let parts = matcher.pass(pts, &t, r2, Normal6::zero, |acc, i, pm, qi, _| factor(i, pm, &rot, qi, acc));
+        let parts = matcher.pass(&t, r2, Normal6::zero, |acc, k, pm, slot, _| factor(k, pm, &rot, slot, acc));
         let total = parts.iter().fold(Normal6::zero(), |a, b| a.add(b));
         if total.n < 6 {
             return Err(PerceptError::NoSolution(format!(
@@ -395,7 +396,7 @@ where
         }
     }
     let dist = params.fitness_distance.unwrap_or(params.max_correspondence_distance);
-    Ok(matcher.finish(pts, t, iterations, converged, dist))
+    Ok(matcher.finish(t, iterations, converged, dist))
 }
 
 /// Accumulates `w Jᵀ J` (upper triangle) and `w Jᵀ r` for a scalar residual `r` with Jacobian row `j`.
