@@ -89,6 +89,12 @@ fn main() {
                 tree.nearest_batch(t.points())
             });
             println!("  build+nn: {ms:.2} ms ({} queries)", nn.len());
+            if run("phases") {
+                let (b, tree) = time(|| KdTree::new(s.points()).expect("source"));
+                let (q, _) = time(|| tree.nearest_batch(t.points()));
+                let (m, _) = time(|| tristar_percept::kdtree::morton_order(t.points()));
+                println!("  phases: build {b:.2} ms, batch {q:.2} ms (of which Morton order {m:.2} ms)");
+            }
         }
         let s = estimate_normals_covariances(&s, 20, 1e-3).expect("normals");
         let t = estimate_normals_covariances(&t, 20, 1e-3).expect("normals");

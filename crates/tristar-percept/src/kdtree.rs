@@ -499,6 +499,46 @@ mod tests {
     }
 
     #[test]
+    fn knn_by_radius_is_the_exact_knn() {
+        let pts = random_points(3000, 7);
+        let tree = KdTree::new(&pts).unwrap();
+        let (mut hint, mut cand, mut out) = (0.0, Vec::new(), Vec::new());
+        // visit in slot (Morton) order as the normals do, so the radius hint is carried between neighbours
+        for &i in tree.slot_order().iter().take(400) {
+            let q = pts[i as usize];
+            tree.knn_slots_by_radius(&q, 20, &mut hint, &mut cand, &mut out);
+            let mut got: Vec<usize> = out.iter().map(|&s| tree.slot_order()[s as usize] as usize).collect();
+            got.sort_unstable();
+            let mut all: Vec<(f64, usize)> = pts.iter().enumerate().map(|(j, p)| ((p - q).norm_squared(), j)).collect();
+            all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut want: Vec<usize> = all[..20].iter().map(|a| a.1).collect();
+            want.sort_unstable();
+            assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn far_from_the_origin_keeps_f64_distances() {
+        // f32 search on coordinates centred on the cloud: a cloud 10 km away still finds the exact neighbours,
+        // and the distances are f64.
+        let off = nalgebra::Vector3::new(1e4, -2e4, 5e3);
+        let pts: Vec<Point3<f64>> = random_points(1000, 8).into_iter().map(|p| p + off).collect();
+        let tree = KdTree::new(&pts).unwrap();
+        for q in random_points(100, 9).into_iter().map(|p| p + off) {
+            let (i, d) = brute(&pts, &q);
+            let n = tree.nearest(&q);
+            assert_eq!(n.index, i);
+            assert_eq!(n.distance_squared, (pts[i] - q).norm_squared());
+            assert!((n.distance_squared - d).abs() < 1e-18);
+            assert_eq!(tree.point(i), pts[i]);
+        }
+        assert!(matches!(
+            KdTree::new(&[Point3::new(0.0, 0.0, 0.0), Point3::new(1e300, 0.0, 0.0)]),
+            Err(PerceptError::InvalidParameter { .. })
+        ));
+    }
+
+    #[test]
     fn empty_and_nan_are_errors() {
         assert!(matches!(KdTree::new(&[]), Err(PerceptError::Empty { .. })));
         assert!(matches!(

@@ -3,9 +3,9 @@
 //! Residual `e = T p − q` weighted by `(C_q + R C_p Rᵀ)⁻¹`. Use plane-regularised covariances
 //! ([`crate::normals::estimate_normals_covariances`], ε = 1e-3) on both clouds.
 
-use nalgebra::{Isometry3, Matrix3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
-use super::{IcpParams, Matcher, Normal6, RegistrationResult, gauss_newton, target_tree};
+use super::{IcpParams, Matcher, Normal6, RegistrationResult, RobustKernel, gauss_newton, target_tree};
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
@@ -32,35 +32,59 @@ pub fn gicp(
         let e = pm - tree.slot_point(slot);
         let c = ct[slot as usize] + rot * cs[k] * rot.transpose();
         let Some(m) = inverse_sym3(&c) else { return };
-        let w = kernel.weight(e.norm());
+        let w = if kernel == RobustKernel::None { 1.0 } else { kernel.weight(e.norm()) };
         if w <= 0.0 {
             return;
         }
-        let m = m * w;
-        // J = [ -[pm]x , I ];  JᵀMJ = [[AᵀMA, AᵀM], [MA, M]] with A = -[pm]x, Aᵀ = [pm]x.
-        let px = skew(&pm.coords);
-        let ma = -(m * px); // M A
-        let atm = ma.transpose(); // Aᵀ M  (M symmetric)
-        let atma = px * ma; // Aᵀ M A = [pm]x (M A)
-        let me = m * e;
-        let atme = px * me; // Aᵀ M e
-        for a in 0..3 {
-            for b in a..3 {
-                acc.h[(a, b)] += atma[(a, b)];
-                acc.h[(a + 3, b + 3)] += m[(a, b)];
-            }
-            for b in 0..3 {
-                acc.h[(a, b + 3)] += atm[(a, b)];
-            }
-            acc.b[a] += atme[a];
-            acc.b[a + 3] += me[a];
-        }
-        acc.n += 1;
-        acc.err += e.dot(&me);
+        add_factor(acc, &(m * w), &pm.coords, &e);
     })
 }
 
-#[inline]
+/// Adds one GICP factor to the normal equations: residual `e = T p − q` with information `M`, Jacobian
+/// `J = [−[p]×, I]` (left perturbation). With `B = M [p]×`, column j of `AᵀMA` (A = −[p]×) is `b_j × p`, the
+/// off-diagonal block `AᵀM` is `−Bᵀ`, and `Jᵀ M e = [p × (M e), M e]`: written out, only the upper triangle is
+/// formed, with half the multiplications of the matrix products.
+#[inline(always)]
+fn add_factor(acc: &mut Normal6, m: &Matrix3<f64>, p: &Vector3<f64>, e: &Vector3<f64>) {
+    let (x, y, z) = (p.x, p.y, p.z);
+    let (m0, m1, m2) = (m.column(0), m.column(1), m.column(2));
+    // The columns of B = M [p]×, [p]× = [[0, −z, y], [z, 0, −x], [−y, x, 0]].
+    let b0: Vector3<f64> = m1 * z - m2 * y;
+    let b1: Vector3<f64> = m2 * x - m0 * z;
+    let b2: Vector3<f64> = m0 * y - m1 * x;
+    let c1 = b1.cross(p);
+    let c2 = b2.cross(p);
+    let h = &mut acc.h;
+    h[(0, 0)] += b0.y * z - b0.z * y;
+    h[(0, 1)] += c1.x;
+    h[(1, 1)] += c1.y;
+    h[(0, 2)] += c2.x;
+    h[(1, 2)] += c2.y;
+    h[(2, 2)] += c2.z;
+    for (a, ba) in [b0, b1, b2].iter().enumerate() {
+        h[(a, 3)] -= ba.x;
+        h[(a, 4)] -= ba.y;
+        h[(a, 5)] -= ba.z;
+    }
+    h[(3, 3)] += m[(0, 0)];
+    h[(3, 4)] += m[(0, 1)];
+    h[(3, 5)] += m[(0, 2)];
+    h[(4, 4)] += m[(1, 1)];
+    h[(4, 5)] += m[(1, 2)];
+    h[(5, 5)] += m[(2, 2)];
+    let me = m * e;
+    let pme = p.cross(&me);
+    acc.b[0] += pme.x;
+    acc.b[1] += pme.y;
+    acc.b[2] += pme.z;
+    acc.b[3] += me.x;
+    acc.b[4] += me.y;
+    acc.b[5] += me.z;
+    acc.n += 1;
+    acc.err += e.dot(&me);
+}
+
+#[cfg(test)]
 fn skew(v: &nalgebra::Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
@@ -91,6 +115,27 @@ mod tests {
     use crate::registration::pose_error;
     use crate::registration::testutil::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn written_out_factor_matches_the_matrix_products() {
+        let m = Matrix3::new(2.0, 0.3, -0.1, 0.3, 1.5, 0.2, -0.1, 0.2, 0.9);
+        let p = Vector3::new(0.12, -0.07, 0.31);
+        let e = Vector3::new(0.004, -0.002, 0.001);
+        let mut acc = Normal6::zero();
+        add_factor(&mut acc, &m, &p, &e);
+        let mut j = nalgebra::Matrix3x6::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&-skew(&p));
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+        let h = j.transpose() * m * j;
+        let b = j.transpose() * m * e;
+        for a in 0..6 {
+            for c in a..6 {
+                assert_relative_eq!(acc.h[(a, c)], h[(a, c)], epsilon = 1e-14);
+            }
+        }
+        assert_relative_eq!(acc.b, b, epsilon = 1e-14);
+        assert_relative_eq!(acc.err, e.dot(&(m * e)), epsilon = 1e-16);
+    }
 
     #[test]
     fn sym3_inverse() {
