@@ -11,7 +11,11 @@
 //!    joint limits and the joint-step bound, without collision;
 //! 3. among viable candidates the one needing the **least joint motion** is chosen. The measure is the sum of
 //!    absolute joint changes, `Σ_k Σ_i |q_k,i − q_k−1,i|`, along the executed joint path, starting from the
-//!    current configuration (so the move to the first executed waypoint counts);
+//!    current configuration (so the move to the first executed waypoint counts). For an arm with fewer than 6
+//!    joints, candidates whose functional component runs as planned (orientation residual within
+//!    [`ExecutionOptions::adjustment_tolerance`]) come before those the arm can only run adjusted (position and
+//!    tool axis, the roll about it left to the arm: the paper's "slightly adjust a trajectory", 1.4), and the
+//!    least motion is chosen within the first group that has a viable candidate;
 //! 4. if none is viable the plan is refused with each candidate's reason ([`ExecutionError::NoViableCandidate`]);
 //! 5. otherwise as much of the other components as possible is executed: the preparation and contact poses are
 //!    tracked backwards from the functional start and the finishing poses forwards from its end, and each stops
@@ -62,6 +66,17 @@ pub struct ExecutionOptions {
     /// [`IkOptions::tool_axis`]: crate::IkOptions::tool_axis
     #[serde(default)]
     pub kept_tool_axis: Option<nalgebra::Vector3<f64>>,
+    /// The orientation residual (rad) up to which a functional component counts as executed as planned rather
+    /// than adjusted: an arm with fewer than 6 joints that reaches only position and tool axis leaves the roll
+    /// about the axis to its own geometry. Viable candidates executed as planned are preferred to adjusted ones
+    /// (least joint motion within each group). The default, 0.05 rad, is the orientation goal tolerance the
+    /// authors' code gave MoveIt for the youBot.
+    #[serde(default = "default_adjustment_tolerance")]
+    pub adjustment_tolerance: f64,
+}
+
+fn default_adjustment_tolerance() -> f64 {
+    0.05
 }
 
 impl Default for ExecutionOptions {
@@ -72,6 +87,7 @@ impl Default for ExecutionOptions {
             max_rotation_step: 1f64.to_radians(),
             max_start_solutions: 8,
             kept_tool_axis: None,
+            adjustment_tolerance: default_adjustment_tolerance(),
         }
     }
 }
@@ -206,6 +222,8 @@ struct CandidatePlan {
     /// Dense indices executed, in order, with their joint values.
     executed: Vec<(usize, Vec<f64>)>,
     motion: f64,
+    /// Whether the functional component needed an adjustment (a residual over the adjustment tolerance).
+    adjusted: bool,
     /// (dense index where the backward tracking stopped, reason), (dense index where the forward one stopped, reason)
     before_cut: Option<(usize, FailureReason)>,
     after_cut: Option<(usize, FailureReason)>,
@@ -359,6 +377,7 @@ fn plan_from_start(
     StartOutcome::Viable(CandidatePlan {
         executed,
         motion,
+        adjusted: functional.max_orientation_error > opts.adjustment_tolerance,
         before_cut: before.failure.map(|f| (before_idx[f.index], f.reason)),
         after_cut: after.failure.map(|f| (p.f1 + 1 + f.index, f.reason)),
     })
@@ -468,7 +487,8 @@ pub fn plan_execution(
     let mut best: Option<(usize, usize, CandidatePlan)> = None;
     for (lower, c, s, q) in &queue {
         let Some(p) = prepared[*c].as_ref() else { continue };
-        let budget = best.as_ref().map_or(f64::INFINITY, |b| b.2.motion);
+        // An adjusted plan bounds nothing: a plan run as planned beats it whatever its motion.
+        let budget = best.as_ref().filter(|b| !b.2.adjusted).map_or(f64::INFINITY, |b| b.2.motion);
         if *lower > budget {
             if !reports[*c].viable {
                 reports[*c].pruned = true;
@@ -483,7 +503,9 @@ pub fn plan_execution(
                 r.pruned = false;
                 r.joint_motion = Some(r.joint_motion.map_or(plan.motion, |m: f64| m.min(plan.motion)));
                 let better = best.as_ref().is_none_or(|(bc, bs, b)| {
-                    plan.motion < b.motion || (plan.motion == b.motion && (*c, *s) < (*bc, *bs))
+                    (!plan.adjusted && b.adjusted)
+                        || (plan.adjusted == b.adjusted
+                            && (plan.motion < b.motion || (plan.motion == b.motion && (*c, *s) < (*bc, *bs))))
                 });
                 if better {
                     best = Some((*c, *s, plan));

@@ -51,8 +51,23 @@ pub struct RobotPlacement {
     /// `left_gripper` endpoint, the youBot's `tcp`).
     #[serde(default = "default_grasp_depth")]
     pub grasp_depth: f64,
+    /// Other base poses the robot may stand at (`t_table_base`, in the table frame), for a robot that can move
+    /// its base (the youBot's arm on its mobile platform): the places a mobile base drives to, or the height of a
+    /// riser. Empty (the default) for a fixed robot. A caller that knows the task chooses among
+    /// [`RobotPlacement::bases`] the one from which the arm reaches the task's tool poses (tristar-sim's
+    /// `scenario::hold_tool`); the robot model itself does not depend on it.
+    #[serde(default)]
+    pub stations: Vec<PoseRecord>,
     /// Free-text notes (why here).
     pub notes: String,
+}
+
+impl RobotPlacement {
+    /// Every base pose the robot may stand at, `t_table_base` first, then the [`RobotPlacement::stations`] in
+    /// file order.
+    pub fn bases(&self) -> Vec<Pose> {
+        std::iter::once(&self.t_table_base).chain(&self.stations).map(PoseRecord::to_pose).collect()
+    }
 }
 
 /// The default [`RobotPlacement::grasp_depth`]: a parallel gripper on a bare flange (m).
@@ -110,7 +125,7 @@ pub enum PlacementError {
     #[error("no robot named `{0}` in the placements")]
     UnknownRobot(String),
     /// A number is not finite.
-    #[error("{source_name}: robot `{robot}`: t_table_base holds a non-finite number")]
+    #[error("{source_name}: robot `{robot}`: t_table_base or a station holds a non-finite number")]
     NonFinite {
         /// File name.
         source_name: String,
@@ -137,7 +152,8 @@ impl Placements {
                     robot: r.name.clone(),
                 });
             }
-            if !r.t_table_base.xyz.iter().chain(&r.t_table_base.rpy).all(|v| v.is_finite()) {
+            let finite = |p: &PoseRecord| p.xyz.iter().chain(&p.rpy).all(|v| v.is_finite());
+            if !finite(&r.t_table_base) || !r.stations.iter().all(finite) {
                 return Err(PlacementError::NonFinite { source_name: source_name.to_string(), robot: r.name.clone() });
             }
         }

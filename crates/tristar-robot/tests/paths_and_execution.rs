@@ -313,6 +313,64 @@ fn youbot_executes_with_position_and_axis() {
     }
 }
 
+/// [`stroke`] with the tool tilted by `tilt` about the world x axis (out of the vertical plane a youBot at the
+/// shared placement works in, so the 5-joint arm can keep only position and tool axis).
+fn tilted_stroke(prep_from: [f64; 3], at: [f64; 3], tilt: f64) -> ToolTrajectory {
+    let r = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), tilt);
+    let c = stroke(prep_from, at, 0.0);
+    let turn = |w: &[tristar_skill::ToolWaypoint]| -> Vec<Pose> {
+        w.iter().map(|w| Pose::from_parts(w.t_world_tool.translation, r * w.t_world_tool.rotation)).collect()
+    };
+    ToolTrajectory::from_components(
+        &turn(c.component(Component::Preparation)),
+        &turn(c.component(Component::Contact)),
+        &turn(c.component(Component::Functional)),
+        &turn(c.component(Component::Finishing)),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_candidate_run_as_planned_comes_before_an_adjusted_one() {
+    let dir = shipped_models_dir();
+    let placements = Placements::from_file(dir.join("placements.ron")).unwrap();
+    let (chain, t_table_base) = placements.load_chain("youbot_arm", &dir).unwrap();
+    let robot =
+        Robot { name: "youbot".into(), solver: IkSolver::new(chain), collision: None, t_world_base: t_table_base };
+    let grasp = Pose::translation(0.0, 0.0, 0.05);
+    let candy = [2.967060, 1.134464, -2.548181, 1.788962, 2.923426];
+    let opts = ExecutionOptions::default();
+    // the tool pointing straight down: the full pose is within the 5-joint arm's reach
+    let planned = stroke([0.06, -0.05, 0.25], [0.06, -0.05, 0.1], 0.0);
+    // tilted 20 degrees out of the arm's plane, nearer the start: only position and tool axis
+    let adjusted = tilted_stroke([0.0, -0.05, 0.25], [0.0, -0.05, 0.1], 20f64.to_radians());
+    let a = plan_execution(&robot, std::slice::from_ref(&adjusted), &grasp, &candy, &opts).unwrap();
+    let max_residual = |p: &tristar_robot::ExecutionPlan| {
+        p.waypoints
+            .iter()
+            .filter(|w| w.component == Component::Functional)
+            .map(|w| w.orientation_error)
+            .fold(0.0, f64::max)
+    };
+    assert!(max_residual(&a) > opts.adjustment_tolerance, "{}", max_residual(&a));
+    // start where the adjusted candidate's execution starts, so it needs the least motion by far
+    let q_now = a.waypoints[0].q.clone();
+    let a = plan_execution(&robot, std::slice::from_ref(&adjusted), &grasp, &q_now, &opts).unwrap();
+    let p = plan_execution(&robot, std::slice::from_ref(&planned), &grasp, &q_now, &opts).unwrap();
+    assert!(max_residual(&p) <= opts.adjustment_tolerance, "{}", max_residual(&p));
+    assert!(a.joint_motion < p.joint_motion, "{} vs {}", a.joint_motion, p.joint_motion);
+    let both = [adjusted.clone(), planned.clone()];
+    let plan = plan_execution(&robot, &both, &grasp, &q_now, &opts).unwrap();
+    assert_eq!(plan.candidate, 1, "the candidate run as planned wins despite more motion");
+    assert!((plan.joint_motion - p.joint_motion).abs() < 1e-9);
+    assert!(plan.reports.iter().all(|r| r.viable), "{:?}", plan.reports);
+    // with every residual counted as planned, least motion decides again
+    let lax = ExecutionOptions { adjustment_tolerance: std::f64::consts::PI, ..opts };
+    let plan = plan_execution(&robot, &both, &grasp, &q_now, &lax).unwrap();
+    assert_eq!(plan.candidate, 0);
+    assert!((plan.joint_motion - a.joint_motion).abs() < 1e-9);
+}
+
 #[test]
 fn baxter_executes_a_stroke_in_the_shared_workspace() {
     let dir = shipped_models_dir();

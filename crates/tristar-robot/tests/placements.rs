@@ -57,3 +57,28 @@ fn bad_placements_are_refused() {
     let p = Placements::from_ron_str("(version: 1, table_frame: \"t\", robots: [])", "p.ron").unwrap();
     assert!(p.robot("ur5e").is_err());
 }
+
+#[test]
+fn stations_are_extra_base_poses_after_the_own_one() {
+    let dir = shipped_models_dir();
+    let p = Placements::from_file(dir.join("placements.ron")).unwrap();
+    for name in ["ur5e", "baxter_left_arm"] {
+        let r = p.robot(name).unwrap();
+        assert!(r.stations.is_empty(), "{name} is a fixed arm");
+        assert_eq!(r.bases(), vec![r.t_table_base.to_pose()]);
+    }
+    let youbot = p.robot("youbot_arm").unwrap();
+    let bases = youbot.bases();
+    assert_eq!(bases.len(), youbot.stations.len() + 1);
+    assert!(youbot.stations.len() >= 2, "the youBot's mobile base has stations");
+    assert_eq!(bases[0], youbot.t_table_base.to_pose());
+    // every station keeps the 0.075 m arm base clear of the +-0.08 m workspace square
+    for b in &bases {
+        assert!(b.translation.vector.x <= -0.08 - 0.075 - 1e-9, "{b:?}");
+    }
+    let bad = "(version: 1, table_frame: \"t\", robots: [(name: \"a\", urdf: \"a.urdf\", base_link: \"b\", \
+               tip_link: \"t\", t_table_base: (xyz: (0.0, 0.0, 0.0), rpy: (0.0, 0.0, 0.0)), \
+               stations: [(xyz: (inf, 0.0, 0.0), rpy: (0.0, 0.0, 0.0))], notes: \"\")])";
+    let e = Placements::from_ron_str(bad, "p.ron").unwrap_err();
+    assert!(e.to_string().contains("station"), "{e}");
+}

@@ -22,7 +22,7 @@ use tristar_robot::ExecutionPlan;
 use tristar_skill::{ApplyParams, Candidate, Component, Skill, Substitution, TaskConfig};
 
 use super::files::{emit, read_config, read_skill};
-use super::robot::{Arm, RobotArgs, execute, grasp, load_arm};
+use super::robot::{Arm, RobotArgs, execute, hold, load_arm};
 use super::{Failure, Outcome, bad, finish, pose_values};
 
 /// Output format of `apply` and `transfer`.
@@ -165,6 +165,7 @@ impl Executed<'_> {
             "robot": self.arm.robot.name,
             "joint_names": self.arm.joint_names(),
             "grasp": pose7(&self.t_ee_tool),
+            "base_pose": pose7(&self.arm.robot.t_world_base),
             "start_joints": self.arm.q_start,
             "status": self.status(),
             "candidate": p.candidate,
@@ -275,12 +276,15 @@ fn apply(args: &Args) -> Result<Outcome, Failure> {
         return Err(bad("--substitution with an arm needs --grasp (the default grasp is the source tool's)"));
     }
     let candidates = candidates(&skill, &config, args.range_step, substitution.as_ref(), &args.config)?;
-    let executed = match &arm {
-        Some(arm) => {
-            let t_ee_tool = grasp(&args.robot, &skill, &candidates)?;
+    let held = match &arm {
+        Some(arm) => Some(hold(&args.robot, arm, &skill, &candidates)?),
+        None => None,
+    };
+    let executed = match &held {
+        Some((arm, t_ee_tool, options)) => {
             let trajectories: Vec<_> = candidates.iter().map(|c| c.trajectory.clone()).collect();
-            let plan = execute(arm, &trajectories, &t_ee_tool)?;
-            Some(Executed { arm, t_ee_tool, plan })
+            let plan = execute(arm, &trajectories, t_ee_tool, options)?;
+            Some(Executed { arm, t_ee_tool: *t_ee_tool, plan })
         }
         None => None,
     };

@@ -13,7 +13,7 @@ use tristar_robot::{
     CandidateReport, Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot,
     plan_execution, shipped_models_dir,
 };
-use tristar_skill::{Candidate, Demonstration, Skill, ToolTrajectory};
+use tristar_skill::{Candidate, Skill, ToolTrajectory};
 
 use super::{Failure, bad, parse_list, pose_from_values};
 
@@ -62,11 +62,20 @@ impl RobotArgs {
 }
 
 /// An arm ready to execute.
+#[derive(Debug, Clone)]
 pub struct Arm {
     /// The robot of tristar-robot.
     pub robot: Robot,
     /// Where it starts.
     pub q_start: Vec<f64>,
+    /// Whether `q_start` came from --start-joints (kept when the arm moves to a station).
+    pub start_given: bool,
+    /// The URDF it came from.
+    pub urdf: PathBuf,
+    /// How far out along the tip's z axis the gripper closes on a handle (the placement's, or the default).
+    pub grasp_depth: f64,
+    /// Other base poses the arm may stand at (the placement's stations; none for --robot).
+    pub stations: Vec<Pose>,
 }
 
 impl Arm {
@@ -97,7 +106,7 @@ fn home(solver: &IkSolver, t_world_base: &Pose) -> Vec<f64> {
 
 /// Loads the arm the options name; `None` when none was asked for.
 pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
-    let (chain, t_world_base, name) = if let Some(urdf) = &args.robot {
+    let (chain, t_world_base, name, urdf, grasp_depth, stations) = if let Some(urdf) = &args.robot {
         let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
             return Err(bad("--robot needs --base LINK and --tip LINK"));
         };
@@ -107,7 +116,7 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
             None => Pose::identity(),
         };
         let name = chain.robot_name().to_string();
-        (chain, t_world_base, name)
+        (chain, t_world_base, name, urdf.clone(), tristar_robot::default_grasp_depth(), Vec::new())
     } else if let Some(name) = &args.robot_name {
         let file = args.placements.clone().unwrap_or_else(|| shipped_models_dir().join("placements.ron"));
         let placements = Placements::from_file(&file).map_err(|e| bad(format!("--placements: {e}")))?;
@@ -122,7 +131,9 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
         let dir = file.parent().map(PathBuf::from).unwrap_or_default();
         let (chain, t_world_base) =
             placements.load_chain(name, &dir).map_err(|e| bad(format!("--robot-name {name}: {e}")))?;
-        (chain, t_world_base, name.clone())
+        let placement = placements.robot(name).map_err(|e| bad(format!("--robot-name {name}: {e}")))?;
+        let stations = placement.bases().into_iter().skip(1).collect();
+        (chain, t_world_base, name.clone(), dir.join(&placement.urdf), placement.grasp_depth, stations)
     } else {
         return Ok(None);
     };
@@ -138,37 +149,76 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
         }
         None => home(&solver, &t_world_base),
     };
-    Ok(Some(Arm { robot: Robot { name, solver, collision: None, t_world_base }, q_start }))
+    Ok(Some(Arm {
+        robot: Robot { name, solver, collision: None, t_world_base },
+        q_start,
+        start_given: args.start_joints.is_some(),
+        urdf,
+        grasp_depth,
+        stations,
+    }))
 }
 
-/// The grasp `t_ee_tool`: `--grasp`, or the scenarios' training grasp of the skill's tool over `candidates`.
-pub fn grasp(args: &RobotArgs, skill: &Skill, candidates: &[Candidate]) -> Result<Pose, Failure> {
-    if let Some(t) = &args.grasp {
-        return pose_from_values(&parse_list(t, "--grasp")?, "--grasp").map_err(Failure::Bad);
-    }
+/// At most this many of the candidates' tool poses go into the choice of base and grasp (evenly spaced).
+const HOLD_POSES: usize = 120;
+
+/// How `arm` takes up the skill's tool: the scenarios' own path ([`tristar_sim::scenario::hold_tool`]): the base
+/// pose among the arm's own and its placement's stations, and the grasp, from which the arm reaches the most of
+/// the candidates' tool poses, and the execution options for the tool (for an arm with fewer than 6 joints, the
+/// tool axis it keeps). `--grasp` fixes the grasp (and the base); the tool's sidecar in --objects then only gives
+/// the kept axis, and without one the options are the defaults. Returns the arm as it stands for the task.
+pub fn hold(
+    args: &RobotArgs,
+    arm: &Arm,
+    skill: &Skill,
+    candidates: &[Candidate],
+) -> Result<(Arm, Pose, ExecutionOptions), Failure> {
     let dir = args.objects.clone().unwrap_or_else(tristar_sim::world::shipped_objects_dir);
-    let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool).map_err(|e| {
+    let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool);
+    let sim_arm = |a: &Arm| {
+        tristar_sim::scenario::Arm::from_parts(
+            a.robot.clone(),
+            a.q_start.clone(),
+            a.urdf.clone(),
+            a.grasp_depth,
+            a.stations.clone(),
+        )
+    };
+    if let Some(t) = &args.grasp {
+        let t_ee_tool = pose_from_values(&parse_list(t, "--grasp")?, "--grasp").map_err(Failure::Bad)?;
+        let options = match &tool {
+            Ok(tool) => sim_arm(arm).execution_options(tool),
+            Err(_) => ExecutionOptions::default(),
+        };
+        return Ok((arm.clone(), t_ee_tool, options));
+    }
+    let tool = tool.map_err(|e| {
         bad(format!("no --grasp given and the default grasp needs the tool `{}` in {}: {e}", skill.tool, dir.display()))
     })?;
-    // The training grasp scores how far the flange points down over tool poses; the candidates' poses stand in
-    // for the demonstrations' keyframes (every 10th, for speed).
-    let keyframes: Vec<Pose> =
-        candidates.iter().flat_map(|c| c.trajectory.waypoints().iter().step_by(10).map(|w| w.t_world_tool)).collect();
-    let demo = Demonstration::new(
-        skill.task.clone(),
-        skill.tool.clone(),
-        skill.manipulandum.clone(),
-        Pose::identity(),
-        Pose::identity(),
-        keyframes,
-    );
-    Ok(tristar_sim::scenario::training_grasp(&tool, &[demo], &tristar_geom::Pose::identity()))
+    // The candidates' tool poses stand in for the demonstrations' keyframes the scenarios use.
+    let all: Vec<Pose> =
+        candidates.iter().flat_map(|c| c.trajectory.waypoints().iter().map(|w| w.t_world_tool)).collect();
+    let poses: Vec<Pose> = all.iter().step_by(all.len().div_ceil(HOLD_POSES).max(1)).copied().collect();
+    let held = tristar_sim::scenario::hold_tool(&sim_arm(arm), &tool, &poses);
+    let options = held.execution_options(&tool);
+    let moved = Arm {
+        q_start: if arm.start_given { arm.q_start.clone() } else { held.arm.q_home.clone() },
+        robot: held.arm.robot,
+        stations: Vec::new(),
+        ..arm.clone()
+    };
+    Ok((moved, held.t_ee_tool, options))
 }
 
-/// Plans the execution of `candidates` on `arm` (the paper's rules); an abort is [`Failure::NotExecutable`] with
-/// every candidate's reason.
-pub fn execute(arm: &Arm, candidates: &[ToolTrajectory], t_ee_tool: &Pose) -> Result<ExecutionPlan, Failure> {
-    plan_execution(&arm.robot, candidates, t_ee_tool, &arm.q_start, &ExecutionOptions::default()).map_err(|e| match e {
+/// Plans the execution of `candidates` on `arm` (the paper's rules) with the options of [`hold`]; an abort is
+/// [`Failure::NotExecutable`] with every candidate's reason.
+pub fn execute(
+    arm: &Arm,
+    candidates: &[ToolTrajectory],
+    t_ee_tool: &Pose,
+    options: &ExecutionOptions,
+) -> Result<ExecutionPlan, Failure> {
+    plan_execution(&arm.robot, candidates, t_ee_tool, &arm.q_start, options).map_err(|e| match e {
         ExecutionError::BadInput(m) => bad(m),
         ExecutionError::NoCandidates => {
             Failure::NotExecutable("the skill gave no candidate trajectory for this configuration".into())

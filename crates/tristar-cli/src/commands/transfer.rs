@@ -12,7 +12,7 @@ use serde_json::json;
 
 use super::apply::{DataFormat, Executed, candidates};
 use super::files::{read_config, read_skill, write_atomic};
-use super::robot::{RobotArgs, execute, grasp, load_arm};
+use super::robot::{RobotArgs, execute, hold, load_arm};
 use super::{Failure, Outcome, bad, finish};
 
 /// Arguments of `tristar transfer`.
@@ -74,14 +74,14 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
     let mut prepared = Vec::with_capacity(configs.len());
     for (path, config) in &configs {
         let cands = candidates(&skill, config, args.range_step, None, path)?;
-        let t_ee_tool = grasp(&args.robot, &skill, &cands)?;
-        prepared.push((*path, cands, t_ee_tool));
+        let (held_by, t_ee_tool, options) = hold(&args.robot, &arm, &skill, &cands)?;
+        prepared.push((*path, cands, held_by, t_ee_tool, options));
     }
-    for (path, cands, t_ee_tool) in prepared {
+    for (path, cands, arm, t_ee_tool, options) in prepared {
         bar.inc(1);
         let trajectories: Vec<_> = cands.iter().map(|c| c.trajectory.clone()).collect();
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        match execute(&arm, &trajectories, &t_ee_tool) {
+        match execute(&arm, &trajectories, &t_ee_tool, &options) {
             Ok(plan) => {
                 let e = Executed { arm: &arm, t_ee_tool, plan };
                 let mut written = None;
@@ -113,6 +113,7 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
                     "viable": viable,
                     "candidate": e.plan.candidate,
                     "joint_motion": e.plan.joint_motion,
+                    "base_pose": e.json()["base_pose"],
                     "cuts": e.cut_lines(),
                     "trajectory_file": written,
                 }));

@@ -1,4 +1,6 @@
-//! The simulated arm: a robot of tristar-robot at its base pose in the table frame, with a home configuration.
+//! The simulated arm: a robot of tristar-robot at its base pose in the table frame, with a home configuration;
+//! and how an arm takes up a tool for a task ([`hold_tool`]): where it stands, how it grasps the tool and what its
+//! execution rules keep. The scenarios and the CLI's `apply` and `transfer` share this one path.
 
 use std::path::PathBuf;
 
@@ -6,10 +8,12 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{ExecutionOptions, IkSolver, Placements, Robot, shipped_models_dir};
 
-use super::{RobotSpec, ScenarioError};
+use super::setup::arm_grasp_over;
+use super::{GraspScore, RobotSpec, ScenarioError};
 use crate::world::SceneObject;
 
 /// An arm at its base pose around the table, with its IK solver and a home configuration above the workspace.
+#[derive(Debug, Clone)]
 pub struct Arm {
     /// The robot of tristar-robot.
     pub robot: Robot,
@@ -20,6 +24,9 @@ pub struct Arm {
     /// How far out along the tip's z axis the gripper closes on a tool handle (m; see
     /// [`tristar_robot::RobotPlacement::grasp_depth`]).
     pub grasp_depth: f64,
+    /// Other base poses in the world the arm may stand at (a mobile base's stations, from
+    /// [`tristar_robot::RobotPlacement::stations`]); empty for a fixed arm. [`hold_tool`] chooses among them.
+    pub stations: Vec<Pose>,
 }
 
 impl Arm {
@@ -33,6 +40,7 @@ impl Arm {
         let placement = placements.robot(name).map_err(|e| ScenarioError::Robot(e.to_string()))?;
         let mut arm = Self::new(name, chain, t_world_base, dir.join(&placement.urdf))?;
         arm.grasp_depth = placement.grasp_depth;
+        arm.stations = placement.bases().into_iter().skip(1).collect();
         Ok(arm)
     }
 
@@ -50,19 +58,45 @@ impl Arm {
 
     fn new(name: &str, chain: tristar_robot::Chain, t_world_base: Pose, urdf: PathBuf) -> Result<Self, ScenarioError> {
         let solver = IkSolver::new(chain);
-        let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-        let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
-        let seed = vec![0.0; solver.chain().dof()];
-        let q_home = solver
-            .solve(&(t_world_base.inverse() * t_world_home), &seed)
-            .map_err(|e| ScenarioError::Robot(format!("{name} cannot reach its home pose: {e}")))?
-            .q;
+        let q_home = home_configuration(&solver, &t_world_base)
+            .map_err(|e| ScenarioError::Robot(format!("{name} cannot reach its home pose: {e}")))?;
         Ok(Self {
             robot: Robot { name: name.to_string(), solver, collision: None, t_world_base },
             q_home,
             urdf,
             grasp_depth: tristar_robot::default_grasp_depth(),
+            stations: Vec::new(),
         })
+    }
+
+    /// An arm from its parts (the CLI builds its arms from the command line): the robot at its base, where it
+    /// starts, the URDF it came from, its grasp depth and the stations it may move its base to.
+    pub fn from_parts(robot: Robot, q_home: Vec<f64>, urdf: PathBuf, grasp_depth: f64, stations: Vec<Pose>) -> Self {
+        Self { robot, q_home, urdf, grasp_depth, stations }
+    }
+
+    /// The same arm standing at `t_world_base` (one of its stations), with no further stations. Its home
+    /// configuration is the IK solution of the home pose from there or, when a low or distant station cannot
+    /// reach that pose, the closest configuration the solver found (the move from home to the first waypoint is
+    /// a free move for a motion planner, not part of the executed trajectory).
+    pub fn at_base(&self, t_world_base: Pose) -> Self {
+        let q_home = match home_configuration(&self.robot.solver, &t_world_base) {
+            Ok(q) => q,
+            Err(tristar_robot::IkError::Unreachable { best }) => best.q,
+            Err(_) => self.q_home.clone(),
+        };
+        Self {
+            robot: Robot { t_world_base, ..self.robot.clone() },
+            q_home,
+            urdf: self.urdf.clone(),
+            grasp_depth: self.grasp_depth,
+            stations: Vec::new(),
+        }
+    }
+
+    /// Every base pose the arm may stand at: its own first, then its stations.
+    pub fn bases(&self) -> Vec<Pose> {
+        std::iter::once(self.robot.t_world_base).chain(self.stations.iter().copied()).collect()
     }
 
     /// The tool poses `t_world_tool` of an executed joint trajectory held with `t_ee_tool`.
@@ -80,6 +114,66 @@ impl Arm {
     pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
         ExecutionOptions { kept_tool_axis: Some(kept_tool_axis(tool)), ..ExecutionOptions::default() }
     }
+}
+
+/// Where every trial starts: the flange 0.3 m above the workspace centre, pointing down.
+fn home_configuration(solver: &IkSolver, t_world_base: &Pose) -> Result<Vec<f64>, tristar_robot::IkError> {
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
+    let seed = vec![0.0; solver.chain().dof()];
+    solver.solve(&(t_world_base.inverse() * t_world_home), &seed).map(|s| s.q)
+}
+
+/// How an arm takes up a tool for a task ([`hold_tool`]).
+#[derive(Debug, Clone)]
+pub struct HeldTool {
+    /// The arm at the base pose it stands at for the task (one of [`Arm::bases`]).
+    pub arm: Arm,
+    /// The grasp `t_ee_tool` it holds the tool with ([`arm_grasp_over`]).
+    pub t_ee_tool: Pose,
+    /// How well that base and grasp reach the task's tool poses.
+    pub score: GraspScore,
+}
+
+impl HeldTool {
+    /// The execution rules' settings for the tool held ([`Arm::execution_options`]).
+    pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
+        self.arm.execution_options(tool)
+    }
+}
+
+/// Every how many tool poses the choice of a station looks at (the grasp is then chosen over all of them).
+const STATION_POSE_STRIDE: usize = 3;
+
+/// How `arm` takes up `tool` for a task whose tool poses (world frame) are `poses` (the demonstrated keyframes in
+/// the scenarios, the candidates' waypoints in the CLI): of the base poses it may stand at ([`Arm::bases`]: its
+/// own, then a mobile base's stations), the one from which the best grasp ([`arm_grasp_over`]) reaches the most
+/// of the poses, by [`GraspScore::better_than`] (a station must do strictly better than the ones before it, so an
+/// arm whose own base reaches everything stays there), and that grasp. The stations are compared over every
+/// [`STATION_POSE_STRIDE`]-th pose, for speed; the grasp at the chosen one over all of them.
+///
+/// This is the paper's set-up step in code ("the task configurations of all experiments were within the feasible
+/// workspace of the new robots", 3.3): the robot model says where the arm may stand; the task's poses say which
+/// of those places serves; no rule knows a robot by name.
+pub fn hold_tool(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> HeldTool {
+    let mut chosen = arm.clone();
+    if !arm.stations.is_empty() {
+        let sample: Vec<Pose> = poses.iter().step_by(STATION_POSE_STRIDE).copied().collect();
+        let mut best: Option<(GraspScore, Arm)> = None;
+        for t_world_base in arm.bases() {
+            let at = arm.at_base(t_world_base);
+            let (score, _) = arm_grasp_over(&at, tool, &sample);
+            if best.as_ref().is_none_or(|(b, _)| score.better_than(b)) {
+                best = Some((score, at));
+            }
+        }
+        if let Some((_, at)) = best {
+            chosen = at;
+        }
+    }
+    chosen.stations.clear();
+    let (score, t_ee_tool) = arm_grasp_over(&chosen, tool, poses);
+    HeldTool { arm: chosen, t_ee_tool, score }
 }
 
 /// The tool axis an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the direction of

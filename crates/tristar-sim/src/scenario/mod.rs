@@ -31,7 +31,7 @@ mod setup;
 pub mod spec;
 mod trials;
 
-pub use arm::{Arm, kept_tool_axis};
+pub use arm::{Arm, HeldTool, hold_tool, kept_tool_axis};
 pub use baseline::baseline;
 pub use record::{
     JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RobotRecord, TimedPose,
@@ -41,7 +41,7 @@ pub use run::{
     CUT_PLACEMENT, ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, component_name, run_condition,
     run_scenarios, run_task, run_trial,
 };
-pub use setup::{GraspScore, TaskSetup, arm_grasp, grasp_score, training_grasp, varied_grasp};
+pub use setup::{GraspScore, TaskSetup, arm_grasp, arm_grasp_over, grasp_score, training_grasp, varied_grasp};
 pub use spec::{Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study};
 pub use trials::{TrialSetup, trials};
 

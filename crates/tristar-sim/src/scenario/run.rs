@@ -14,12 +14,11 @@ use super::record::{
     JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
     nominal_times, project_relative,
 };
-use super::setup::arm_grasp;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
     Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult, TrialSetup, baseline,
-    training_grasp, trials,
+    hold_tool, training_grasp, trials,
 };
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
@@ -39,6 +38,9 @@ pub struct TaskRun<'a> {
     pub training_grasp: Pose,
     /// For substitute objects (Star 2): the alignment's plan and the substitutes' surfaces.
     pub substitution: Option<Substitutes>,
+    /// The arm at the base pose it stands at for this task, once [`TaskRun::held_by`] chose it ([`hold_tool`]);
+    /// trials run on this arm instead of the one passed to them.
+    pub arm: Option<Arm>,
 }
 
 /// The substitutes of a Star 2 task run.
@@ -60,6 +62,7 @@ impl<'a> TaskRun<'a> {
             manipulandum: setup.manipulandum.clone(),
             training_grasp: setup.training_grasp,
             substitution: None,
+            arm: None,
         }
     }
 
@@ -97,15 +100,21 @@ impl<'a> TaskRun<'a> {
             manipulandum,
             training_grasp,
             substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
+            arm: None,
         })
     }
 
-    /// The run with the grasp `arm` chooses for the held tool ([`arm_grasp`]): the skills are tool poses, and
-    /// each arm holds the tool in its own gripper.
+    /// The run with the base pose and the grasp `arm` chooses for the held tool over the demonstrated tool poses
+    /// ([`hold_tool`]; the grasp is [`super::arm_grasp`]'s): the skills are tool poses, and each arm holds the
+    /// tool in its own gripper, standing where it reaches the task.
     pub fn held_by(mut self, arm: &Arm) -> Self {
         let t_srctool_tool =
             self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
-        self.training_grasp = arm_grasp(arm, &self.tool, &self.setup.demonstrations, &t_srctool_tool);
+        let poses: Vec<Pose> =
+            self.setup.demonstrations.iter().flat_map(|d| d.keyframes.iter()).map(|k| k * t_srctool_tool).collect();
+        let held = hold_tool(arm, &self.tool, &poses);
+        self.training_grasp = held.t_ee_tool;
+        self.arm = Some(held.arm);
         self
     }
 
@@ -174,6 +183,7 @@ pub fn run_trial(
     method: Method,
     params: &ScenarioParams,
 ) -> TrialRun {
+    let arm = run.arm.as_ref().unwrap_or(arm);
     let task = run.task();
     let mut result = TrialResult { task, method, index, candidates: 0, aborted: None, cut: vec![], outcome: None };
     let mut record = empty_record(run, arm, trial, index, method);

@@ -200,15 +200,20 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept_axis: &Vect
 /// every grasp (the UR5e) so holds the tool with [`training_grasp`].
 pub fn arm_grasp(arm: &Arm, tool: &SceneObject, demonstrations: &[Demonstration], t_srctool_tool: &Pose) -> Pose {
     let poses: Vec<Pose> = demonstrated_poses(demonstrations, t_srctool_tool).collect();
+    arm_grasp_over(arm, tool, &poses).1
+}
+
+/// [`arm_grasp`]'s rule over given tool poses (world frame), with the chosen grasp's score.
+pub fn arm_grasp_over(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> (GraspScore, Pose) {
     let axis = kept_tool_axis(tool);
     let mut best: Option<(GraspScore, Pose)> = None;
     for t_ee_tool in candidate_grasps(tool, arm.grasp_depth) {
-        let score = grasp_score(arm, &t_ee_tool, &poses, &axis);
+        let score = grasp_score(arm, &t_ee_tool, poses, &axis);
         if best.as_ref().is_none_or(|(s, _)| score.better_than(s)) {
             best = Some((score, t_ee_tool));
         }
     }
-    best.map(|(_, p)| p).unwrap_or_else(Pose::identity)
+    best.unwrap_or((GraspScore { reached: 0, orientation_error: 0.0, flange_down: 0.0 }, Pose::identity()))
 }
 
 /// A test grasp: the training grasp rolled about the handle by `roll` and slid along it by `slide` (paper Figure 6).
