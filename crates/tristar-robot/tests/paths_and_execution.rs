@@ -313,19 +313,17 @@ fn youbot_executes_with_position_and_axis() {
     }
 }
 
-/// [`stroke`] with the tool tilted by `tilt` about the world x axis (out of the vertical plane a youBot at the
-/// shared placement works in, so the 5-joint arm can keep only position and tool axis).
-fn tilted_stroke(prep_from: [f64; 3], at: [f64; 3], tilt: f64) -> ToolTrajectory {
-    let r = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), tilt);
-    let c = stroke(prep_from, at, 0.0);
-    let turn = |w: &[tristar_skill::ToolWaypoint]| -> Vec<Pose> {
-        w.iter().map(|w| Pose::from_parts(w.t_world_tool.translation, r * w.t_world_tool.rotation)).collect()
-    };
+/// A stroke along +x at height `z` (preparation and contact from above, finishing up) with the tool pointing
+/// down at heading `yaw`.
+fn radial_stroke(x: f64, z: f64, yaw: f64) -> ToolTrajectory {
+    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let p = |x: f64, z: f64| Pose::from_parts(Translation3::new(x, 0.0, z), rot);
     ToolTrajectory::from_components(
-        &turn(c.component(Component::Preparation)),
-        &turn(c.component(Component::Contact)),
-        &turn(c.component(Component::Functional)),
-        &turn(c.component(Component::Finishing)),
+        &[p(x, z + 0.08), p(x, z + 0.05)],
+        &[p(x, z + 0.01), p(x, z)],
+        &[p(x, z), p(x + 0.03, z), p(x + 0.06, z)],
+        &[p(x + 0.06, z + 0.05)],
     )
     .unwrap()
 }
@@ -334,17 +332,16 @@ fn tilted_stroke(prep_from: [f64; 3], at: [f64; 3], tilt: f64) -> ToolTrajectory
 fn a_candidate_run_as_planned_comes_before_an_adjusted_one() {
     let dir = shipped_models_dir();
     let placements = Placements::from_file(dir.join("placements.ron")).unwrap();
-    let (chain, t_table_base) = placements.load_chain("youbot_arm", &dir).unwrap();
-    let robot =
-        Robot { name: "youbot".into(), solver: IkSolver::new(chain), collision: None, t_world_base: t_table_base };
-    let grasp = Pose::translation(0.0, 0.0, 0.05);
-    let candy = [2.967060, 1.134464, -2.548181, 1.788962, 2.923426];
-    let opts = ExecutionOptions::default();
-    // the tool pointing straight down: the full pose is within the 5-joint arm's reach
-    let planned = stroke([0.06, -0.05, 0.25], [0.06, -0.05, 0.1], 0.0);
-    // tilted 20 degrees out of the arm's plane, nearer the start: only position and tool axis
-    let adjusted = tilted_stroke([0.0, -0.05, 0.25], [0.0, -0.05, 0.1], 20f64.to_radians());
-    let a = plan_execution(&robot, std::slice::from_ref(&adjusted), &grasp, &candy, &opts).unwrap();
+    let (chain, _) = placements.load_chain("youbot_arm", &dir).unwrap();
+    // the arm's base at the table top 0.4 m behind the strokes, which run in its vertical plane (y = 0)
+    let t_world_base = Pose::translation(-0.4, 0.0, 0.0);
+    let robot = Robot { name: "youbot".into(), solver: IkSolver::new(chain), collision: None, t_world_base };
+    // the tool held across the gripper (its z axis along the tcp's x axis), which keeps its axis at any heading
+    let grasp = Pose::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2),
+    );
+    let opts = ExecutionOptions { kept_tool_axis: Some(Vector3::z()), ..ExecutionOptions::default() };
     let max_residual = |p: &tristar_robot::ExecutionPlan| {
         p.waypoints
             .iter()
@@ -352,8 +349,16 @@ fn a_candidate_run_as_planned_comes_before_an_adjusted_one() {
             .map(|w| w.orientation_error)
             .fold(0.0, f64::max)
     };
+    // heading along the stroke: the flange points along it, in the arm's plane, so the full pose is reachable
+    let planned = radial_stroke(-0.02, 0.15, std::f64::consts::PI);
+    // turned 20 degrees about the vertical, a little nearer: the arm keeps the tool axis and rolls about it
+    let adjusted = radial_stroke(-0.05, 0.15, std::f64::consts::PI + 20f64.to_radians());
+    let home =
+        robot.solver.solve(&(t_world_base.inverse() * Pose::translation(0.0, 0.0, 0.3)), &[2.9, 1.1, -2.5, 1.8, 2.9]);
+    let q0 = home.map(|s| s.q).unwrap_or(vec![2.967060, 1.134464, -2.548181, 1.788962, 2.923426]);
+    let a = plan_execution(&robot, std::slice::from_ref(&adjusted), &grasp, &q0, &opts).unwrap();
     assert!(max_residual(&a) > opts.adjustment_tolerance, "{}", max_residual(&a));
-    // start where the adjusted candidate's execution starts, so it needs the least motion by far
+    // start where the adjusted candidate's execution starts, so it needs the least motion
     let q_now = a.waypoints[0].q.clone();
     let a = plan_execution(&robot, std::slice::from_ref(&adjusted), &grasp, &q_now, &opts).unwrap();
     let p = plan_execution(&robot, std::slice::from_ref(&planned), &grasp, &q_now, &opts).unwrap();

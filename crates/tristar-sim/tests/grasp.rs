@@ -4,7 +4,7 @@
 
 use tristar_geom::Pose;
 use tristar_sim::Task;
-use tristar_sim::scenario::{Arm, TaskSetup, arm_grasp, grasp_score, kept_tool_axis};
+use tristar_sim::scenario::{Arm, TaskSetup, arm_grasp, arm_grasp_over, grasp_score, hold_tool, kept_tool_axis};
 
 fn poses(setup: &TaskSetup) -> Vec<Pose> {
     setup.demonstrations.iter().flat_map(|d| d.keyframes.iter().copied()).collect()
@@ -41,4 +41,36 @@ fn the_youbot_chooses_a_grasp_it_can_use() {
     let theirs = grasp_score(&arm, &training, &p, &axis);
     assert!(chosen.reached >= theirs.reached, "{chosen:?} vs {theirs:?}");
     assert!(chosen.reached > 0, "{chosen:?}");
+}
+
+#[test]
+fn a_fixed_arm_stands_where_it_is_and_holds_the_tool_as_arm_grasp_does() {
+    let arm = Arm::shipped("ur5e").unwrap();
+    assert!(arm.stations.is_empty());
+    let setup = TaskSetup::learn(Task::Pushing).unwrap();
+    let held = hold_tool(&arm, &setup.tool, &poses(&setup));
+    assert_eq!(held.arm.robot.t_world_base, arm.robot.t_world_base);
+    assert_eq!(held.arm.q_home, arm.q_home);
+    assert!(held.alternatives.is_empty());
+    let g = arm_grasp(&arm, &setup.tool, &setup.demonstrations, &Pose::identity());
+    assert!(held.t_ee_tool.translation.vector == g.translation.vector && held.t_ee_tool.rotation == g.rotation);
+}
+
+#[test]
+fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
+    let arm = Arm::shipped("youbot_arm").unwrap();
+    assert!(!arm.stations.is_empty(), "the youBot's placement lists stations");
+    let setup = TaskSetup::learn(Task::Stirring).unwrap();
+    let p = poses(&setup);
+    let held = hold_tool(&arm, &setup.tool, &p);
+    // from its shared base the long stirrer held low is almost out of reach (a few poses at best)
+    let (at_home, _) = arm_grasp_over(&arm, &setup.tool, &p);
+    assert!(held.score.reached > 2 * at_home.reached.max(1), "{:?} vs {at_home:?}", held.score);
+    assert!(held.arm.robot.t_world_base != arm.robot.t_world_base);
+    assert!(arm.stations.contains(&held.arm.robot.t_world_base));
+    // the home configuration belongs to the new base; the alternatives are the other stations, each once
+    assert!(held.alternatives.len() <= arm.stations.len());
+    for (alt, _) in &held.alternatives {
+        assert!(alt.robot.t_world_base != held.arm.robot.t_world_base);
+    }
 }

@@ -280,14 +280,10 @@ fn apply(args: &Args) -> Result<Outcome, Failure> {
         Some(arm) => Some(hold(&args.robot, arm, &skill, &candidates)?),
         None => None,
     };
-    let executed = match &held {
-        Some((arm, t_ee_tool, options)) => {
-            let trajectories: Vec<_> = candidates.iter().map(|c| c.trajectory.clone()).collect();
-            let plan = execute(arm, &trajectories, t_ee_tool, options)?;
-            Some(Executed { arm, t_ee_tool: *t_ee_tool, plan })
-        }
-        None => None,
-    };
+    let trajectories: Vec<_> = candidates.iter().map(|c| c.trajectory.clone()).collect();
+    let planned = held.as_ref().map(|h| execute(h, &trajectories)).transpose()?;
+    let executed =
+        planned.as_ref().map(|(arm, t_ee_tool, plan)| Executed { arm, t_ee_tool: *t_ee_tool, plan: plan.clone() });
     if let Some(e) = &executed {
         for l in e.cut_lines() {
             eprintln!("tristar: cut short: {l}");

@@ -162,35 +162,40 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
 /// At most this many of the candidates' tool poses go into the choice of base and grasp (evenly spaced).
 const HOLD_POSES: usize = 120;
 
+/// How an arm holds the skill's tool ([`hold`]), ready for [`execute`].
+pub struct Holding {
+    /// The arm as loaded.
+    pub arm: Arm,
+    /// The grasp `t_ee_tool` (at the chosen base).
+    pub t_ee_tool: Pose,
+    /// The execution options (used when no tool model chose the base: `--grasp` without a sidecar).
+    pub options: ExecutionOptions,
+    /// The scenarios' choice of base and grasp, with the tool model it was made for.
+    pub held: Option<(tristar_sim::scenario::HeldTool, tristar_sim::world::SceneObject)>,
+}
+
 /// How `arm` takes up the skill's tool: the scenarios' own path ([`tristar_sim::scenario::hold_tool`]): the base
 /// pose among the arm's own and its placement's stations, and the grasp, from which the arm reaches the most of
 /// the candidates' tool poses, and the execution options for the tool (for an arm with fewer than 6 joints, the
-/// tool axis it keeps). `--grasp` fixes the grasp (and the base); the tool's sidecar in --objects then only gives
-/// the kept axis, and without one the options are the defaults. Returns the arm as it stands for the task.
-pub fn hold(
-    args: &RobotArgs,
-    arm: &Arm,
-    skill: &Skill,
-    candidates: &[Candidate],
-) -> Result<(Arm, Pose, ExecutionOptions), Failure> {
+/// tool axis it keeps). `--grasp` fixes the grasp and the base; the tool's sidecar in --objects then only gives
+/// the kept axis, and without one the options are the defaults.
+pub fn hold(args: &RobotArgs, arm: &Arm, skill: &Skill, candidates: &[Candidate]) -> Result<Holding, Failure> {
     let dir = args.objects.clone().unwrap_or_else(tristar_sim::world::shipped_objects_dir);
     let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool);
-    let sim_arm = |a: &Arm| {
-        tristar_sim::scenario::Arm::from_parts(
-            a.robot.clone(),
-            a.q_start.clone(),
-            a.urdf.clone(),
-            a.grasp_depth,
-            a.stations.clone(),
-        )
-    };
+    let sim_arm = tristar_sim::scenario::Arm::from_parts(
+        arm.robot.clone(),
+        arm.q_start.clone(),
+        arm.urdf.clone(),
+        arm.grasp_depth,
+        arm.stations.clone(),
+    );
     if let Some(t) = &args.grasp {
         let t_ee_tool = pose_from_values(&parse_list(t, "--grasp")?, "--grasp").map_err(Failure::Bad)?;
         let options = match &tool {
-            Ok(tool) => sim_arm(arm).execution_options(tool),
+            Ok(tool) => sim_arm.execution_options(tool),
             Err(_) => ExecutionOptions::default(),
         };
-        return Ok((arm.clone(), t_ee_tool, options));
+        return Ok(Holding { arm: arm.clone(), t_ee_tool, options, held: None });
     }
     let tool = tool.map_err(|e| {
         bad(format!("no --grasp given and the default grasp needs the tool `{}` in {}: {e}", skill.tool, dir.display()))
@@ -199,32 +204,33 @@ pub fn hold(
     let all: Vec<Pose> =
         candidates.iter().flat_map(|c| c.trajectory.waypoints().iter().map(|w| w.t_world_tool)).collect();
     let poses: Vec<Pose> = all.iter().step_by(all.len().div_ceil(HOLD_POSES).max(1)).copied().collect();
-    let held = tristar_sim::scenario::hold_tool(&sim_arm(arm), &tool, &poses);
+    let held = tristar_sim::scenario::hold_tool(&sim_arm, &tool, &poses);
     let options = held.execution_options(&tool);
-    let moved = Arm {
-        q_start: if arm.start_given { arm.q_start.clone() } else { held.arm.q_home.clone() },
-        robot: held.arm.robot,
-        stations: Vec::new(),
-        ..arm.clone()
-    };
-    Ok((moved, held.t_ee_tool, options))
+    Ok(Holding { arm: arm.clone(), t_ee_tool: held.t_ee_tool, options, held: Some((held, tool)) })
 }
 
-/// Plans the execution of `candidates` on `arm` (the paper's rules) with the options of [`hold`]; an abort is
-/// [`Failure::NotExecutable`] with every candidate's reason.
-pub fn execute(
-    arm: &Arm,
-    candidates: &[ToolTrajectory],
-    t_ee_tool: &Pose,
-    options: &ExecutionOptions,
-) -> Result<ExecutionPlan, Failure> {
-    plan_execution(&arm.robot, candidates, t_ee_tool, &arm.q_start, options).map_err(|e| match e {
+/// Plans the execution of `candidates` as [`hold`] holds the tool (the paper's rules; a mobile base that must
+/// abort where it stands tries its other stations, as in the scenarios); an abort is [`Failure::NotExecutable`]
+/// with every candidate's reason. Returns the arm as it stood (base pose, start configuration), the grasp and
+/// the plan.
+pub fn execute(h: &Holding, candidates: &[ToolTrajectory]) -> Result<(Arm, Pose, ExecutionPlan), Failure> {
+    let start = h.arm.start_given.then_some(h.arm.q_start.as_slice());
+    let planned = match &h.held {
+        // --start-joints hold wherever the arm stands; otherwise each base's own home
+        Some((held, tool)) => held.plan(tool, candidates, &h.t_ee_tool, start).map(|p| {
+            let q_start = start.map_or_else(|| p.arm.q_home.clone(), <[f64]>::to_vec);
+            (Arm { robot: p.arm.robot, q_start, stations: Vec::new(), ..h.arm.clone() }, p.t_ee_tool, p.plan)
+        }),
+        None => plan_execution(&h.arm.robot, candidates, &h.t_ee_tool, &h.arm.q_start, &h.options)
+            .map(|plan| (h.arm.clone(), h.t_ee_tool, plan)),
+    };
+    planned.map_err(|e| match e {
         ExecutionError::BadInput(m) => bad(m),
         ExecutionError::NoCandidates => {
             Failure::NotExecutable("the skill gave no candidate trajectory for this configuration".into())
         }
         ExecutionError::NoViableCandidate { reports } => {
-            Failure::NotExecutable(abort_message(&arm.robot.name, &reports))
+            Failure::NotExecutable(abort_message(&h.arm.robot.name, &reports))
         }
     })
 }

@@ -74,15 +74,15 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
     let mut prepared = Vec::with_capacity(configs.len());
     for (path, config) in &configs {
         let cands = candidates(&skill, config, args.range_step, None, path)?;
-        let (held_by, t_ee_tool, options) = hold(&args.robot, &arm, &skill, &cands)?;
-        prepared.push((*path, cands, held_by, t_ee_tool, options));
+        let holding = hold(&args.robot, &arm, &skill, &cands)?;
+        prepared.push((*path, cands, holding));
     }
-    for (path, cands, arm, t_ee_tool, options) in prepared {
+    for (path, cands, holding) in prepared {
         bar.inc(1);
         let trajectories: Vec<_> = cands.iter().map(|c| c.trajectory.clone()).collect();
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        match execute(&arm, &trajectories, &t_ee_tool, &options) {
-            Ok(plan) => {
+        match execute(&holding, &trajectories) {
+            Ok((arm, t_ee_tool, plan)) => {
                 let e = Executed { arm: &arm, t_ee_tool, plan };
                 let mut written = None;
                 if let Some(d) = &args.out_dir {

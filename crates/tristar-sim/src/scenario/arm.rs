@@ -6,7 +6,10 @@ use std::path::PathBuf;
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
-use tristar_robot::{ExecutionOptions, IkSolver, Placements, Robot, shipped_models_dir};
+use tristar_robot::{
+    ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution, shipped_models_dir,
+};
+use tristar_skill::ToolTrajectory;
 
 use super::setup::arm_grasp_over;
 use super::{GraspScore, RobotSpec, ScenarioError};
@@ -133,12 +136,60 @@ pub struct HeldTool {
     pub t_ee_tool: Pose,
     /// How well that base and grasp reach the task's tool poses.
     pub score: GraspScore,
+    /// The other stations the arm may drive to, best first (by [`GraspScore::better_than`] over the sampled
+    /// poses), each with the grasp chosen for it; only stations that reach some of the poses. Empty for a fixed
+    /// arm.
+    pub alternatives: Vec<(Arm, Pose)>,
+}
+
+/// What [`HeldTool::plan`] executes: where the arm stood, the grasp and the plan.
+#[derive(Debug, Clone)]
+pub struct HeldPlan {
+    /// The arm at the base pose the plan runs from.
+    pub arm: Arm,
+    /// The grasp held there.
+    pub t_ee_tool: Pose,
+    /// The execution rules' plan.
+    pub plan: ExecutionPlan,
 }
 
 impl HeldTool {
     /// The execution rules' settings for the tool held ([`Arm::execution_options`]).
     pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
         self.arm.execution_options(tool)
+    }
+
+    /// Plans `candidates` with the execution rules ([`plan_execution`]) from the chosen base, holding the tool
+    /// with `t_ee_tool` (the chosen grasp [`HeldTool::t_ee_tool`], or a trial's variation of it), from `q_start`
+    /// (the arm's home when `None`). When the arm must abort there (no candidate's functional component runs in
+    /// full) and it may move its base, the mobile base drives to the next station and the arm tries again, in the
+    /// stations' order, with that station's grasp varied the same way (`grasp · t_ee_tool_chosen⁻¹ · t_ee_tool`);
+    /// the first station that executes wins. An arm that aborts everywhere reports the reasons at its chosen
+    /// base.
+    pub fn plan(
+        &self,
+        tool: &SceneObject,
+        candidates: &[ToolTrajectory],
+        t_ee_tool: &Pose,
+        q_start: Option<&[f64]>,
+    ) -> Result<HeldPlan, ExecutionError> {
+        let options = self.execution_options(tool);
+        let attempt = |arm: &Arm, t_ee_tool: Pose, q: &[f64]| {
+            plan_execution(&arm.robot, candidates, &t_ee_tool, q, &options).map(|plan| HeldPlan {
+                arm: arm.clone(),
+                t_ee_tool,
+                plan,
+            })
+        };
+        let first = attempt(&self.arm, *t_ee_tool, q_start.unwrap_or(&self.arm.q_home));
+        let Err(ExecutionError::NoViableCandidate { .. }) = &first else { return first };
+        let t_tool_held = self.t_ee_tool.inverse() * t_ee_tool;
+        for (arm, grasp) in &self.alternatives {
+            if let Ok(p) = attempt(arm, grasp * t_tool_held, q_start.unwrap_or(&arm.q_home)) {
+                return Ok(p);
+            }
+        }
+        first
     }
 }
 
@@ -149,31 +200,31 @@ const STATION_POSE_STRIDE: usize = 3;
 /// the scenarios, the candidates' waypoints in the CLI): of the base poses it may stand at ([`Arm::bases`]: its
 /// own, then a mobile base's stations), the one from which the best grasp ([`arm_grasp_over`]) reaches the most
 /// of the poses, by [`GraspScore::better_than`] (a station must do strictly better than the ones before it, so an
-/// arm whose own base reaches everything stays there), and that grasp. The stations are compared over every
-/// [`STATION_POSE_STRIDE`]-th pose, for speed; the grasp at the chosen one over all of them.
+/// arm whose own base reaches everything stays there), and that grasp; the other stations, ranked the same way,
+/// are kept for [`HeldTool::plan`]. The stations are compared over every [`STATION_POSE_STRIDE`]-th pose, for
+/// speed; the grasp at the chosen one over all of them.
 ///
 /// This is the paper's set-up step in code ("the task configurations of all experiments were within the feasible
 /// workspace of the new robots", 3.3): the robot model says where the arm may stand; the task's poses say which
 /// of those places serves; no rule knows a robot by name.
 pub fn hold_tool(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> HeldTool {
-    let mut chosen = arm.clone();
+    let mut ranked: Vec<(GraspScore, Arm, Pose)> = Vec::new();
     if !arm.stations.is_empty() {
         let sample: Vec<Pose> = poses.iter().step_by(STATION_POSE_STRIDE).copied().collect();
-        let mut best: Option<(GraspScore, Arm)> = None;
         for t_world_base in arm.bases() {
             let at = arm.at_base(t_world_base);
-            let (score, _) = arm_grasp_over(&at, tool, &sample);
-            if best.as_ref().is_none_or(|(b, _)| score.better_than(b)) {
-                best = Some((score, at));
-            }
-        }
-        if let Some((_, at)) = best {
-            chosen = at;
+            let (score, grasp) = arm_grasp_over(&at, tool, &sample);
+            // insertion keeps earlier bases ahead of later ones that do no better
+            let k = ranked.iter().position(|(b, _, _)| score.better_than(b)).unwrap_or(ranked.len());
+            ranked.insert(k, (score, at, grasp));
         }
     }
+    let mut rest = ranked.into_iter();
+    let mut chosen = rest.next().map_or_else(|| arm.clone(), |(_, at, _)| at);
     chosen.stations.clear();
+    let alternatives = rest.filter(|(s, _, _)| s.reached > 0).map(|(_, at, grasp)| (at, grasp)).collect();
     let (score, t_ee_tool) = arm_grasp_over(&chosen, tool, poses);
-    HeldTool { arm: chosen, t_ee_tool, score }
+    HeldTool { arm: chosen, t_ee_tool, score, alternatives }
 }
 
 /// The tool axis an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the direction of

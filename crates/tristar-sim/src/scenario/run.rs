@@ -17,8 +17,8 @@ use super::record::{
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
-    Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult, TrialSetup, baseline,
-    hold_tool, training_grasp, trials,
+    Arm, HeldPlan, HeldTool, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, TrialResult,
+    TrialSetup, baseline, hold_tool, training_grasp, trials,
 };
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
@@ -38,9 +38,9 @@ pub struct TaskRun<'a> {
     pub training_grasp: Pose,
     /// For substitute objects (Star 2): the alignment's plan and the substitutes' surfaces.
     pub substitution: Option<Substitutes>,
-    /// The arm at the base pose it stands at for this task, once [`TaskRun::held_by`] chose it ([`hold_tool`]);
-    /// trials run on this arm instead of the one passed to them.
-    pub arm: Option<Arm>,
+    /// How the arm holds the tool for this task, once [`TaskRun::held_by`] chose it ([`hold_tool`]): trials run
+    /// on its arm (at the base pose it stands at) instead of the one passed to them.
+    pub held: Option<HeldTool>,
 }
 
 /// The substitutes of a Star 2 task run.
@@ -62,7 +62,7 @@ impl<'a> TaskRun<'a> {
             manipulandum: setup.manipulandum.clone(),
             training_grasp: setup.training_grasp,
             substitution: None,
-            arm: None,
+            held: None,
         }
     }
 
@@ -100,7 +100,7 @@ impl<'a> TaskRun<'a> {
             manipulandum,
             training_grasp,
             substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
-            arm: None,
+            held: None,
         })
     }
 
@@ -114,7 +114,7 @@ impl<'a> TaskRun<'a> {
             self.setup.demonstrations.iter().flat_map(|d| d.keyframes.iter()).map(|k| k * t_srctool_tool).collect();
         let held = hold_tool(arm, &self.tool, &poses);
         self.training_grasp = held.t_ee_tool;
-        self.arm = Some(held.arm);
+        self.held = Some(held);
         self
     }
 
@@ -183,7 +183,8 @@ pub fn run_trial(
     method: Method,
     params: &ScenarioParams,
 ) -> TrialRun {
-    let arm = run.arm.as_ref().unwrap_or(arm);
+    let held_arm = run.held.as_ref().map(|h| &h.arm);
+    let arm = held_arm.unwrap_or(arm);
     let task = run.task();
     let mut result = TrialResult { task, method, index, candidates: 0, aborted: None, cut: vec![], outcome: None };
     let mut record = empty_record(run, arm, trial, index, method);
@@ -207,26 +208,31 @@ pub fn run_trial(
     };
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
-    let plan = match plan_execution(
-        &arm.robot,
-        &trajectories,
-        &trial.t_ee_tool,
-        &arm.q_home,
-        &arm.execution_options(&run.tool),
-    ) {
+    // The arm's own base and grasp, or (a mobile base that aborts there) the first station that executes.
+    let planned = match &run.held {
+        Some(held) => held.plan(&run.tool, &trajectories, &trial.t_ee_tool, None),
+        None => {
+            plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &arm.execution_options(&run.tool))
+                .map(|plan| HeldPlan { arm: arm.clone(), t_ee_tool: trial.t_ee_tool, plan })
+        }
+    };
+    let HeldPlan { arm, t_ee_tool, plan } = match planned {
         Ok(p) => p,
         Err(e) => {
             result.aborted = Some(e.to_string());
             return done(result, record);
         }
     };
+    let arm = &arm;
+    record.robot.t_world_base = PoseJson::from(&arm.robot.t_world_base);
+    record.t_ee_tool = PoseJson::from(&t_ee_tool);
     result.cut = plan
         .cuts
         .iter()
         .map(|c| format!("{:?}: {} of {} waypoints", c.component, c.waypoints_cut, c.waypoints_total))
         .collect();
     let joints: Vec<Vec<f64>> = std::iter::once(arm.q_home.clone()).chain(plan.joint_trajectory()).collect();
-    let tools = arm.tool_poses(&joints, &trial.t_ee_tool);
+    let tools = arm.tool_poses(&joints, &t_ee_tool);
     let times = nominal_times(&joints, &tools);
     record.chosen_candidate = Some(plan.candidate);
     record.chosen_contact = candidates[plan.candidate].1.as_ref().map(PoseJson::from);
