@@ -61,7 +61,8 @@ fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
     let arm = Arm::shipped("youbot_arm").unwrap();
     assert!(!arm.stations.is_empty(), "the youBot's placement lists stations");
     let setup = TaskSetup::learn(Task::Stirring).unwrap();
-    let p = poses(&setup);
+    // every 4th demonstrated keyframe keeps the test quick; the scenarios use them all
+    let p: Vec<Pose> = poses(&setup).into_iter().step_by(4).collect();
     let held = hold_tool(&arm, &setup.tool, &p);
     // from its shared base the long stirrer held low is almost out of reach (a few poses at best)
     let (at_home, _) = arm_grasp_over(&arm, &setup.tool, &p);
