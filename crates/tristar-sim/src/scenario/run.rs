@@ -14,12 +14,11 @@ use super::record::{
     JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
     nominal_times, project_relative,
 };
-use super::setup::arm_grasp;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
-    Arm, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, ToolModels, TrialResult, TrialSetup,
-    baseline, training_grasp, trials,
+    Arm, HeldPlan, HeldTool, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, ToolModels,
+    TrialResult, TrialSetup, baseline, hold_tool, training_grasp, trials,
 };
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
@@ -39,6 +38,9 @@ pub struct TaskRun<'a> {
     pub training_grasp: Pose,
     /// For substitute objects (Star 2): the alignment's plan and the substitutes' surfaces.
     pub substitution: Option<Substitutes>,
+    /// How the arm holds the tool for this task, once [`TaskRun::held_by`] chose it ([`hold_tool`]): trials run
+    /// on its arm (at the base pose it stands at) instead of the one passed to them.
+    pub held: Option<HeldTool>,
 }
 
 /// The substitutes of a Star 2 task run.
@@ -60,6 +62,7 @@ impl<'a> TaskRun<'a> {
             manipulandum: setup.manipulandum.clone(),
             training_grasp: setup.training_grasp,
             substitution: None,
+            held: None,
         }
     }
 
@@ -104,15 +107,21 @@ impl<'a> TaskRun<'a> {
             manipulandum,
             training_grasp,
             substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
+            held: None,
         })
     }
 
-    /// The run with the grasp `arm` chooses for the held tool ([`arm_grasp`]): the skills are tool poses, and
-    /// each arm holds the tool in its own gripper.
+    /// The run with the base pose and the grasp `arm` chooses for the held tool over the demonstrated tool poses
+    /// ([`hold_tool`]; the grasp is [`super::arm_grasp`]'s): the skills are tool poses, and each arm holds the
+    /// tool in its own gripper, standing where it reaches the task.
     pub fn held_by(mut self, arm: &Arm) -> Self {
         let t_srctool_tool =
             self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
-        self.training_grasp = arm_grasp(arm, &self.tool, &self.setup.demonstrations, &t_srctool_tool);
+        let poses: Vec<Pose> =
+            self.setup.demonstrations.iter().flat_map(|d| d.keyframes.iter()).map(|k| k * t_srctool_tool).collect();
+        let held = hold_tool(arm, &self.tool, &poses);
+        self.training_grasp = held.t_ee_tool;
+        self.held = Some(held);
         self
     }
 
@@ -181,6 +190,8 @@ pub fn run_trial(
     method: Method,
     params: &ScenarioParams,
 ) -> TrialRun {
+    let held_arm = run.held.as_ref().map(|h| &h.arm);
+    let arm = held_arm.unwrap_or(arm);
     let task = run.task();
     let mut result = TrialResult { task, method, index, candidates: 0, aborted: None, cut: vec![], outcome: None };
     let mut record = empty_record(run, arm, trial, index, method);
@@ -204,26 +215,31 @@ pub fn run_trial(
     };
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
-    let plan = match plan_execution(
-        &arm.robot,
-        &trajectories,
-        &trial.t_ee_tool,
-        &arm.q_home,
-        &arm.execution_options(&run.tool),
-    ) {
+    // The arm's own base and grasp, or (a mobile base that aborts there) the first station that executes.
+    let planned = match &run.held {
+        Some(held) => held.plan(&run.tool, &trajectories, &trial.t_ee_tool, None),
+        None => {
+            plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &arm.execution_options(&run.tool))
+                .map(|plan| HeldPlan { arm: arm.clone(), t_ee_tool: trial.t_ee_tool, plan })
+        }
+    };
+    let HeldPlan { arm, t_ee_tool, plan } = match planned {
         Ok(p) => p,
         Err(e) => {
             result.aborted = Some(e.to_string());
             return done(result, record);
         }
     };
+    let arm = &arm;
+    record.robot.t_world_base = PoseJson::from(&arm.robot.t_world_base);
+    record.t_ee_tool = PoseJson::from(&t_ee_tool);
     result.cut = plan
         .cuts
         .iter()
         .map(|c| format!("{:?}: {} of {} waypoints", c.component, c.waypoints_cut, c.waypoints_total))
         .collect();
     let joints: Vec<Vec<f64>> = std::iter::once(arm.q_home.clone()).chain(plan.joint_trajectory()).collect();
-    let tools = arm.tool_poses(&joints, &trial.t_ee_tool);
+    let tools = arm.tool_poses(&joints, &t_ee_tool);
     let times = nominal_times(&joints, &tools);
     record.chosen_candidate = Some(plan.candidate);
     record.chosen_contact = candidates[plan.candidate].1.as_ref().map(PoseJson::from);
