@@ -46,7 +46,7 @@ use tristar_percept::scene::{FusionRule, SceneParams, fuse_two_sensors, segment_
 use tristar_percept::{KdTree, PointCloud};
 
 pub use crate::sensor::Scene;
-use crate::sensor::{CameraIntrinsics, DepthNoise, SensorError, SensorRig, frame_seed};
+use crate::sensor::{CameraIntrinsics, DepthCamera, DepthNoise, SensorError, SensorRig, frame_seed};
 
 /// How object poses are obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -136,6 +136,39 @@ pub struct PerceptionConfig {
     pub min_points: usize,
     /// The two-sensor rule.
     pub fusion: FusionRule,
+    /// A second, closer look at a small object, and its upright refinement on the sensors' rays ([`CloseLook`]);
+    /// `None` turns it off.
+    #[serde(default)]
+    pub close_look: Option<CloseLook>,
+}
+
+/// A second look at an object that a sensor sees with few points, at the sensor's native resolution (the default
+/// frames are decimated 3 x 3 for speed), over a region of interest around what the first look saw (the crop a
+/// camera driver takes of its own image), followed by an upright refinement of the pose on the rays of that look
+/// (see [`refine_upright`]). A 16 mm screw head gives about 18 points per sensor in a default frame and a few
+/// hundred in the close look: enough to see the head's top and, with 2 mm of noise, its slot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CloseLook {
+    /// A sensor that segments at least one and fewer than this many object points looks again (default 100).
+    pub below: usize,
+    /// The intrinsics of the second look (default: the Azure Kinect's NFOV unbinned mode, 640 x 576).
+    pub intrinsics: CameraIntrinsics,
+    /// The region of interest: rays within the object's bounding radius plus this of the first look's object
+    /// points' centroid (m, default 0.03).
+    pub margin: f64,
+    /// Frames of the second look (default 3, a tenth of a second at 30 Hz): the first registers, all of them
+    /// refine. The simulated noise is independent from frame to frame, which a real sensor's is only in part.
+    pub frames: usize,
+    /// After registration, refine the pose as an upright object (x, y, z and yaw free, roll and pitch zero) by
+    /// comparing the close look's measured ranges with the ranges the mesh gives at the pose; kept when it
+    /// explains the rays better than the registered pose (default true).
+    pub refine_upright: bool,
+}
+
+impl Default for CloseLook {
+    fn default() -> Self {
+        Self { below: 100, intrinsics: CameraIntrinsics::azure_kinect_nfov(1), margin: 0.03, frames: 3, refine_upright: true }
+    }
 }
 
 impl Default for PerceptionConfig {
@@ -159,6 +192,7 @@ impl Default for PerceptionConfig {
             refine_on_union: true,
             min_points: 20,
             fusion: FusionRule::default(),
+            close_look: Some(CloseLook::default()),
         }
     }
 }
@@ -337,23 +371,78 @@ pub fn estimate_pose_with(
         tristar_percept::normals::NormalOrientation::Unoriented,
     )?;
 
+    let (lo, hi) = mesh.bounds();
+    let object_radius = 0.5 * (hi - lo).norm();
+    // the close looks' rays, for the upright refinement
+    let mut rays: Vec<SensorRay> = Vec::new();
     let mut sensors = Vec::with_capacity(config.rig.cameras.len());
     let mut estimates = Vec::new();
     let mut union = PointCloud::default();
     let mut last_failure: Option<PerceptionError> = None;
+    let segment = |fg: &PointCloud, bg: &PointCloud| match segment_object(fg, Some(bg), &params) {
+        Ok(c) => Ok(c),
+        // nothing left after crop / table / background: the object is not seen by this sensor
+        Err(PerceptError::Empty { .. } | PerceptError::TooFewPoints { .. }) => Ok(PointCloud::default()),
+        Err(e) => Err(PerceptionError::from(e)),
+    };
+    // the first look of every sensor: (foreground points, object points)
+    let mut first = Vec::with_capacity(config.rig.cameras.len());
     for (i, camera) in config.rig.cameras.iter().enumerate() {
         let bg = camera.capture(&background, &noise, frame_seed(seed, i, 0))?.cloud_world()?;
         let fg_frame = camera.capture(scene, &noise, frame_seed(seed, i, 1))?;
-        let fg = fg_frame.cloud_world()?;
-        let observed = match segment_object(&fg, Some(&bg), &params) {
-            Ok(c) => c,
-            // nothing left after crop / table / background: the object is not seen by this sensor
-            Err(PerceptError::Empty { .. } | PerceptError::TooFewPoints { .. }) => PointCloud::default(),
-            Err(e) => return Err(e.into()),
-        };
+        let observed = segment(&fg_frame.cloud_world()?, &bg)?;
+        first.push((fg_frame.len(), observed));
+    }
+    // Where the close look aims: of the first looks' object points (all sensors), the one with the most of them
+    // within the object's radius. A few points of a small object stand together in both sensors; the table's
+    // noise that survives background subtraction is scattered.
+    let all: Vec<Point3<f64>> = first.iter().flat_map(|(_, o)| o.points().iter().copied()).collect();
+    let aim = all
+        .iter()
+        .max_by_key(|p| all.iter().filter(|q| (*q - *p).norm() <= object_radius).count())
+        .map(|p| {
+            let near: Vec<&Point3<f64>> = all.iter().filter(|q| (*q - p).norm() <= object_radius).collect();
+            Point3::from(near.iter().map(|q| q.coords).sum::<Vector3<f64>>() / near.len() as f64)
+        });
+    for (i, (camera, (frame_points, mut observed))) in config.rig.cameras.iter().zip(first).enumerate() {
+        if let Some(look) = &config.close_look
+            && !observed.is_empty()
+            && observed.len() < look.below
+            && let Some(aim) = aim
+        {
+            // the second look: native resolution around what the first looks saw, `frames` frames (2, 3, ... of
+            // this sensor: background and foreground in turn)
+            let near = DepthCamera { intrinsics: look.intrinsics, ..camera.clone() };
+            let radius = object_radius + look.margin;
+            let eye = Point3::from(camera.t_world_camera.translation.vector);
+            let mut again = PointCloud::default();
+            let mut seen = Vec::new();
+            for k in 0..look.frames.max(1) as u64 {
+                let bg = near.capture_region(&background, &noise, frame_seed(seed, i, 2 + 2 * k), &aim, radius)?;
+                let fg = near.capture_region(scene, &noise, frame_seed(seed, i, 3 + 2 * k), &aim, radius)?;
+                let cloud = if std::env::var_os("NO_OUTLIERS").is_some() {
+                    let mut p2 = params.clone();
+                    p2.outliers = None;
+                    segment_object(&fg.cloud_world()?, Some(&bg.cloud_world()?), &p2).unwrap_or_default()
+                } else {
+                    segment(&fg.cloud_world()?, &bg.cloud_world()?)?
+                };
+                seen.extend(cloud.points().iter().filter_map(|p| SensorRay::towards(&eye, p)));
+                if again.is_empty() {
+                    again = cloud;
+                }
+            }
+            if again.len() > observed.len() {
+                observed = again;
+                if observed.len() >= config.min_points {
+                    rays.extend(seen);
+                }
+            }
+        }
+        let fg_frame_len = frame_points;
         let mut s = SensorEstimate {
             camera: camera.name.clone(),
-            frame_points: fg_frame.len(),
+            frame_points: fg_frame_len,
             object_points: observed.len(),
             t_world_object: None,
             fitness: 0.0,
@@ -425,6 +514,42 @@ pub fn estimate_pose_with(
                 fitness: f1,
                 inlier_rmse: rmse1,
             };
+            refined = true;
+        }
+    }
+    if let Some(look) = &config.close_look
+        && look.refine_upright
+        && !rays.is_empty()
+    {
+        let model = RayModel {
+            truncation: params.fitness_distance.max(3.0 * noise_sigma),
+            sigma: noise_sigma,
+            cutoff: params.background_distance,
+        };
+        let truncation = &model;
+        let before = ray_cost(mesh, &rays, &best.t_world_object, truncation);
+        let refined_pose = refine_upright(mesh, &rays, &best.t_world_object, truncation);
+        if std::env::var_os("TRISTAR_DEBUG").is_some() {
+            let yaw = |p: &Isometry3<f64>| { let x = p.rotation * Vector3::x(); x.y.atan2(x.x).to_degrees() };
+            eprintln!("rays {} before {:.3e} refined {:.3e} (yaw {:.1}) truth {:.3e} (yaw {:.1})", rays.len(), before,
+                ray_cost(mesh, &rays, &refined_pose, truncation), yaw(&refined_pose), ray_cost(mesh, &rays, &truth, truncation), yaw(&truth));
+        }
+        if std::env::var_os("TRISTAR_DEBUG").is_some() {
+            let inv = truth.inverse();
+            let mut res: Vec<(f64, bool)> = rays.iter().filter_map(|r| mesh.cast_ray(&(inv * r.origin), &(inv.rotation * r.direction), r.range + 0.01).map(|h| (r.range - h.distance, h.normal.z.abs() > 0.9))).collect();
+            let up: Vec<f64> = res.iter().filter(|x| x.1).map(|x| x.0).collect();
+            let side: Vec<f64> = res.iter().filter(|x| !x.1).map(|x| x.0).collect();
+            res.clear();
+            eprintln!("truth residuals: up {} mean {:.3} mm, side {} mean {:.3} mm, missed {}", up.len(), 1e3 * up.iter().sum::<f64>() / up.len() as f64, side.len(), 1e3 * side.iter().sum::<f64>() / side.len().max(1) as f64, rays.len() - up.len() - side.len());
+        }
+        if ray_cost(mesh, &rays, &refined_pose, truncation) < before {
+            let cloud = if union.is_empty() { None } else { Some(&union) };
+            let (fitness, inlier_rmse) = cloud.map_or((best.fitness, best.inlier_rmse), |c| {
+                let (f, r, _) =
+                    evaluate_registration(c, &model_tree, &refined_pose.inverse(), params.fitness_distance);
+                (f, r)
+            });
+            best = tristar_percept::scene::PoseEstimate { t_world_object: refined_pose, fitness, inlier_rmse };
             refined = true;
         }
     }
@@ -541,4 +666,224 @@ fn register(
             .copied()
             .expect("the pool holds at least the top candidate");
     Ok(best)
+}
+
+/// One measured range: the ray from a sensor's eye through an object point, and the range it measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorRay {
+    /// The sensor's eye (world frame).
+    pub origin: Point3<f64>,
+    /// The unit direction of the ray (world frame).
+    pub direction: Vector3<f64>,
+    /// The measured range along it (m).
+    pub range: f64,
+}
+
+impl SensorRay {
+    /// The ray from `eye` through the measured point `p`; `None` when they coincide.
+    pub fn towards(eye: &Point3<f64>, p: &Point3<f64>) -> Option<Self> {
+        let d = p - eye;
+        let range = d.norm();
+        d.try_normalize(1e-9).map(|direction| Self { origin: *eye, direction, range })
+    }
+}
+
+/// What the sensors and the segmentation do to a measured range, for [`ray_cost`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RayModel {
+    /// Squared range errors are capped at this (m): a ray that misses the mesh, or meets it far from where it
+    /// measured, costs this squared.
+    pub truncation: f64,
+    /// The sensors' range noise (standard deviation, m); 0 drops the correction below.
+    pub sigma: f64,
+    /// Background subtraction drops points within about this of the table (m, its height z = 0), so a surface
+    /// standing only a few σ above it keeps the points whose noise lifted them and loses those it lowered.
+    pub cutoff: f64,
+}
+
+/// How badly the mesh at `t_world_object` explains the measured rays: the negative log-likelihood (times 2σ²)
+/// of the measured ranges under the pose. Per ray: the squared difference between the measured range and the
+/// range at which the ray meets the mesh, capped at `model.truncation`² (a ray that misses the mesh costs the
+/// cap), plus, for a Gaussian noise of `model.sigma` whose measurements below `model.cutoff` were dropped by the
+/// segmentation, the log of the share kept (2σ² ln Φ(e_max / σ), with e_max the range error that would take the
+/// point to the cutoff): without it, a screw head 12 mm high, 4 mm over the 8 mm cutoff, is fitted 0.3 mm too
+/// high at 2 mm of noise. The sensors' noise is along their rays, so this compares ranges, not point sets.
+pub fn ray_cost(
+    mesh: &tristar_percept::TriangleMesh,
+    rays: &[SensorRay],
+    t_world_object: &Isometry3<f64>,
+    model: &RayModel,
+) -> f64 {
+    let t_object_world = t_world_object.inverse();
+    let cap = model.truncation * model.truncation;
+    let sigma = model.sigma;
+    rays.iter()
+        .map(|r| {
+            let o = t_object_world * r.origin;
+            let d = t_object_world.rotation * r.direction;
+            match mesh.first_hit(&o, &d, r.range + model.truncation) {
+                Some((_, t)) => {
+                    let e = r.range - t;
+                    let kept = if sigma > 0.0 && r.direction.z < -1e-6 {
+                        // the hit's height above the table, and the range error that takes it to the cutoff
+                        let z = r.origin.z + r.direction.z * t;
+                        let e_max = (z - model.cutoff) / -r.direction.z;
+                        2.0 * sigma * sigma * ln_normal_cdf((e_max / sigma).max(-4.0))
+                    } else {
+                        0.0
+                    };
+                    (e * e).min(cap) + kept
+                }
+                None => cap,
+            }
+        })
+        .sum()
+}
+
+/// ln Φ(x) of the standard normal distribution (Abramowitz and Stegun 7.1.26 for erfc, error below 1.5e-7).
+fn ln_normal_cdf(x: f64) -> f64 {
+    let z = -x / std::f64::consts::SQRT_2;
+    let erfc = |z: f64| {
+        let t = 1.0 / (1.0 + 0.327_591_1 * z.abs());
+        let poly = t * (0.254_829_592
+            + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+        let e = poly * (-z * z).exp();
+        if z >= 0.0 { e } else { 2.0 - e }
+    };
+    (0.5 * erfc(z)).max(1e-300).ln()
+}
+
+/// Refines the pose of an object that stands upright (its frame's z axis along world up; only x, y, z and the yaw
+/// unknown: a manipulandum on the table, a screw in its hole) on measured rays, by [`ray_cost`]. Starts: the
+/// given pose turned upright, and the object's top at the highest measured points over their centroid; from each,
+/// every yaw at 3° steps is scored, the best few (at least 20° apart) are refined by a pattern search over
+/// (x, y, z, yaw) down to 0.05 mm and 0.1°, and the lowest cost wins. A small feature that registration's
+/// nearest-point matching cannot lock onto (a screw's slot, 1.5 mm deep) is then found by the rays that fall into
+/// it. The yaw is found modulo the object's own symmetry: a slotted head gives the slot's direction, not its
+/// sign.
+pub fn refine_upright(
+    mesh: &tristar_percept::TriangleMesh,
+    rays: &[SensorRay],
+    start: &Isometry3<f64>,
+    model: &RayModel,
+) -> Isometry3<f64> {
+    use std::f64::consts::TAU;
+    let pose = |x: &[f64; 4]| {
+        Isometry3::from_parts(
+            Vector3::new(x[0], x[1], x[2]).into(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), x[3]),
+        )
+    };
+    let cost = |x: &[f64; 4]| ray_cost(mesh, rays, &pose(x), model);
+    let x_axis = start.rotation * Vector3::x();
+    let yaw0 = x_axis.y.atan2(x_axis.x);
+    let t0 = start.translation.vector;
+    let mut starts = vec![[t0.x, t0.y, t0.z]];
+    let points: Vec<Point3<f64>> = rays.iter().map(|r| r.origin + r.direction * r.range).collect();
+    if !points.is_empty() {
+        let n = points.len() as f64;
+        let c: Vector3<f64> = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
+        let mut z: Vec<f64> = points.iter().map(|p| p.z).collect();
+        z.sort_by(f64::total_cmp);
+        let top = z[(z.len() * 9 / 10).min(z.len() - 1)];
+        let (lo, hi) = mesh.bounds();
+        let centre = nalgebra::center(&lo, &hi);
+        // the bounding-box centre (any yaw: the shipped meshes are centred) under the centroid, the top at the top
+        starts.push([c.x - centre.x, c.y - centre.y, top - hi.z]);
+    }
+    // pattern search over the coordinates `free` of x, from `step` down to `floor`
+    let search = |x0: [f64; 4], step0: [f64; 4], free: usize| {
+        let (mut c, mut x) = (cost(&x0), x0);
+        let mut step = step0;
+        let floor = [5e-5, 5e-5, 5e-5, 0.1f64.to_radians()];
+        while (0..free).any(|k| step[k] >= floor[k]) {
+            let mut moved = false;
+            for k in 0..free {
+                if step[k] < floor[k] {
+                    continue;
+                }
+                for sign in [1.0, -1.0] {
+                    let mut y = x;
+                    y[k] += sign * step[k];
+                    let cy = cost(&y);
+                    if cy < c {
+                        (c, x) = (cy, y);
+                        moved = true;
+                        break;
+                    }
+                }
+            }
+            if !moved {
+                for s in &mut step {
+                    *s *= 0.5;
+                }
+            }
+        }
+        (c, x)
+    };
+    // 1. the position (the yaw held): the head's top and rim fix it whatever the yaw of a small feature
+    let position = starts
+        .iter()
+        .map(|s| search([s[0], s[1], s[2], yaw0], [1e-3, 1e-3, 5e-4, 0.0], 3))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, x)| x)
+        .unwrap_or([t0.x, t0.y, t0.z, yaw0]);
+    // 2. every yaw at 3° steps there; the best few, at least 20° apart, are the seeds
+    let steps = (TAU / 3f64.to_radians()).round() as usize;
+    let mut scored: Vec<(f64, [f64; 4])> = (0..steps)
+        .map(|k| {
+            let x = [position[0], position[1], position[2], yaw0 + k as f64 * TAU / steps as f64];
+            (cost(&x), x)
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut seeds: Vec<[f64; 4]> = Vec::new();
+    for (_, x) in scored {
+        let apart = seeds.iter().all(|k| {
+            let d = (x[3] - k[3]).rem_euclid(TAU);
+            d.min(TAU - d) >= 20f64.to_radians()
+        });
+        if apart {
+            seeds.push(x);
+        }
+        if seeds.len() == 3 {
+            break;
+        }
+    }
+    // 3. all four coordinates from each seed; the lowest cost wins
+    let best = seeds
+        .into_iter()
+        .map(|x| search(x, [5e-4, 5e-4, 2.5e-4, 1.5f64.to_radians()], 4))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((_, mut x)) = best else { return *start };
+    // 4. the height again, on the rays that meet a face looking up (the head's top, the slot's floor) only: the
+    // background subtraction keeps the points of a low side wall whose noise lifted them and drops those it
+    // lowered, which biases a fit on the side walls upwards (by 0.2-0.4 mm at 2 mm of noise); the top stands
+    // clear of it
+    let at = pose(&x).inverse();
+    let up: Vec<SensorRay> = rays
+        .iter()
+        .filter(|r| {
+            mesh.cast_ray(&(at * r.origin), &(at.rotation * r.direction), r.range + model.truncation)
+                .is_some_and(|h| h.normal.z.abs() > 0.9)
+        })
+        .copied()
+        .collect();
+    if up.len() >= 10 {
+        let cost_up = |x: &[f64; 4]| ray_cost(mesh, &up, &pose(x), model);
+        let (mut c, mut step) = (cost_up(&x), 2.5e-4);
+        while step >= 1e-5 {
+            let moved = [step, -step].into_iter().find_map(|d| {
+                let mut y = x;
+                y[2] += d;
+                let cy = cost_up(&y);
+                (cy < c).then_some((cy, y))
+            });
+            match moved {
+                Some((cy, y)) => (c, x) = (cy, y),
+                None => step *= 0.5,
+            }
+        }
+    }
+    pose(&x)
 }

@@ -304,6 +304,33 @@ impl DepthCamera {
     /// Renders `scene` with `noise`, seeded by `seed`. Pixels are visited row by row; the frame keeps, for each
     /// pixel that measured a depth, its point in the camera frame.
     pub fn capture(&self, scene: &Scene, noise: &DepthNoise, seed: u64) -> Result<DepthFrame, SensorError> {
+        self.capture_in(scene, noise, seed, None)
+    }
+
+    /// As [`DepthCamera::capture`], keeping only the pixels whose ray passes within `radius` of `centre` (world
+    /// frame): a region of interest, as a camera's crop of its own image. The pixels kept measure what they would
+    /// in a whole frame; the noise is drawn over the kept pixels only, in pixel order.
+    pub fn capture_region(
+        &self,
+        scene: &Scene,
+        noise: &DepthNoise,
+        seed: u64,
+        centre: &Point3<f64>,
+        radius: f64,
+    ) -> Result<DepthFrame, SensorError> {
+        if !(radius.is_finite() && radius > 0.0 && centre.coords.iter().all(|c| c.is_finite())) {
+            return Err(invalid("region", format!("needs a finite centre and a radius > 0 m, got {radius}")));
+        }
+        self.capture_in(scene, noise, seed, Some((*centre, radius)))
+    }
+
+    fn capture_in(
+        &self,
+        scene: &Scene,
+        noise: &DepthNoise,
+        seed: u64,
+        region: Option<(Point3<f64>, f64)>,
+    ) -> Result<DepthFrame, SensorError> {
         self.intrinsics.validate()?;
         noise.validate()?;
         let k = self.intrinsics;
@@ -328,6 +355,13 @@ impl DepthCamera {
                 let (u, v) = ((i % k.width as usize) as u32, (i / k.width as usize) as u32);
                 let d_cam = k.ray(u, v);
                 let d = t_world_camera.rotation * d_cam;
+                if let Some((c, r)) = &region {
+                    let oc = c - eye;
+                    let along = oc.dot(&d);
+                    if along + r < 0.0 || (oc - d * along).norm_squared() > r * r {
+                        return None;
+                    }
+                }
                 let mut best = k.max_range;
                 let mut hit = false;
                 if let Some(t) = scene.table.as_ref().and_then(|tb| tb.cast_ray(&eye, &d, best)) {

@@ -58,6 +58,15 @@ pub struct Candidate {
 /// ω (its swing–twist twist), which is known modulo one turn; the turn is chosen from the depth along the axis,
 /// ω · p / h, when the pitch h moves the tool at least 1 mm per turn, and otherwise from the demonstrated angle.
 pub fn finite_goal_theta(learned: &ScrewMotion, t_target: &Pose) -> f64 {
+    finite_goal_theta_modulo(learned, t_target, 1)
+}
+
+/// As [`finite_goal_theta`] for a manipulandum that a turn of 2π/`order` about the axis leaves unchanged (a
+/// slotted screw head: 2). Its start is perceived only modulo that turn, so the target's rotation says the angle
+/// modulo 2π/`order`, and the depth (or, without pitch, the demonstrated angle) chooses among those: a screw seen
+/// half a turn off is still driven to the depth asked, not half a turn (0.75 mm of a 1.5 mm lead) past it.
+/// `order` 0 is taken as 1.
+pub fn finite_goal_theta_modulo(learned: &ScrewMotion, t_target: &Pose, order: u32) -> f64 {
     let axis = &learned.axis;
     if axis.is_translation() {
         return axis.v().dot(&t_target.translation.vector);
@@ -66,7 +75,8 @@ pub fn finite_goal_theta(learned: &ScrewMotion, t_target: &Pose) -> f64 {
     let theta_rot = twist_angle(&t_target.rotation, w);
     let pitch = axis.pitch().unwrap_or(0.0);
     let reference = if pitch.abs() * TAU >= 1e-3 { w.dot(&t_target.translation.vector) / pitch } else { learned.theta };
-    theta_rot + TAU * ((reference - theta_rot) / TAU).round()
+    let period = TAU / order.max(1) as f64;
+    theta_rot + period * ((reference - theta_rot) / period).round()
 }
 
 /// The normal of the plane the functional path lies in, in the functional-start frame, pointing to the side the
@@ -224,7 +234,11 @@ impl Skill {
                         if let Some((last, rest)) = motions.split_last_mut() {
                             let t_start_laststart = rest.iter().fold(Pose::identity(), |t, m| t * m.exp());
                             let t_start_target = start.inverse() * t_goal_motion * start;
-                            last.theta = finite_goal_theta(last, &(t_start_laststart.inverse() * t_start_target));
+                            last.theta = finite_goal_theta_modulo(
+                                last,
+                                &(t_start_laststart.inverse() * t_start_target),
+                                config.symmetry.unwrap_or(1),
+                            );
                         }
                         motions
                     }
@@ -325,6 +339,24 @@ mod tests {
         // Depth off by 1 mm (a third of a turn) still picks the right turn.
         let target = Pose::translation(0.0, 0.0, 0.001) * ScrewMotion::new(axis, 3.3 * TAU).exp();
         assert!((finite_goal_theta(&learned, &target) - 3.3 * TAU).abs() < 1e-9);
+    }
+
+    #[test]
+    fn finite_goal_angle_of_a_symmetric_head_counts_half_turns_from_the_depth() {
+        // 1.5 mm per turn; the goal 1.2 turns, the start seen half a turn off (a slotted head's twin): the rotation
+        // says 0.7 turn (mod 1). Without the symmetry the depth picks 0.7 or 1.7 turns, each 0.75 mm off; with it,
+        // 1.2 turns.
+        let pitch = 0.0015 / TAU;
+        let axis = ScrewAxis::rotation(&Point3::origin(), &Vector3::z(), pitch).unwrap();
+        let learned = ScrewMotion::new(axis, TAU);
+        let twin = Pose::rotation(Vector3::z() * std::f64::consts::PI);
+        let target = twin * ScrewMotion::new(axis, 1.2 * TAU).exp();
+        let plain = finite_goal_theta(&learned, &target);
+        assert!((plain - 1.2 * TAU).abs() > 0.4 * TAU, "{plain}");
+        assert!((finite_goal_theta_modulo(&learned, &target, 2) - 1.2 * TAU).abs() < 1e-9);
+        // a depth 0.3 mm off (a fifth of a turn) still picks the right half turn
+        let target = Pose::translation(0.0, 0.0, 0.0003) * target;
+        assert!((finite_goal_theta_modulo(&learned, &target, 2) - 1.2 * TAU).abs() < 1e-9);
     }
 
     #[test]

@@ -110,6 +110,12 @@ pub struct TaskConfig {
     /// tool comes from). Default (`None`): 0.
     #[serde(default)]
     pub rotation: Option<f64>,
+    /// Finite-Goal tasks: the manipulandum is unchanged by a turn of 2π/n about the learned axis (a slotted screw
+    /// head: 2), so its perceived pose, and with it the goal's turn, is known only modulo 2π/n; the turn is then
+    /// the one of those that the depth along the axis implies ([`crate::apply::finite_goal_theta_modulo`]).
+    /// Default (`None`): 1, no symmetry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetry: Option<u32>,
 }
 
 impl TaskConfig {
@@ -122,6 +128,7 @@ impl TaskConfig {
             circles: None,
             scale: None,
             rotation: None,
+            symmetry: None,
         }
     }
 
@@ -153,6 +160,9 @@ impl TaskConfig {
             && !r.is_finite()
         {
             return Err(ApplyError::InvalidParameter { name: "rotation", expected: "a finite angle (rad)" });
+        }
+        if self.symmetry == Some(0) {
+            return Err(ApplyError::InvalidParameter { name: "symmetry", expected: "an order of at least 1" });
         }
         Ok(Self {
             t_world_man_start: check(&self.t_world_man_start, PoseField::ManipulandumStart)?,

@@ -33,6 +33,9 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
     let task = run.task();
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed ^ (0x51ed_u64 << 20) ^ demo_seed(task));
     let man = &run.manipulandum;
+    // A manipulandum that a half turn about its axis leaves unchanged (a slotted screw head, judged on the mesh as
+    // the writing board is) is perceived only modulo that turn: the skill counts the goal's turn modulo it.
+    let symmetry = crate::evaluate::writing::half_turn_symmetric(&man.mesh).then_some(2);
     (0..params.trials)
         .map(|_| {
             let (x, y, yaw) =
@@ -86,6 +89,8 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
             let perception_seed: u64 = rng.random();
             // The goal is where the user wants the object, in the world; only the start is perceived (below).
             let mut config = TaskConfig::new(start, goal);
+            // (read by Finite-Goal skills only)
+            config.symmetry = symmetry;
             if let Target::Stir { circles } = target {
                 config.circles = Some(circles);
             }
@@ -118,8 +123,8 @@ pub(crate) fn extent_xy(object: &SceneObject) -> f64 {
 
 /// The manipulandum's start pose as the planner sees it: the truth for perfect perception (`noise` 0), else the two
 /// simulated depth sensors with `noise` metres of depth noise, table removal, background subtraction and
-/// registration of the mesh ([`crate::perception`]). A small object that the default resolution barely sees is
-/// looked at again at twice the resolution (a closer look, as a person would take).
+/// registration of the mesh ([`crate::perception`]; a small object that the default resolution barely sees is
+/// looked at again at the sensors' native resolution and refined upright, [`crate::perception::CloseLook`]).
 fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, seed: u64) -> Result<Pose, String> {
     if noise <= 0.0 {
         return Ok(*t_world_man);
@@ -127,17 +132,7 @@ fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, seed: u64) -> Res
     let mut scene = crate::sensor::Scene::with_table();
     let index = scene.add(std::sync::Arc::new(man.clone()), *t_world_man);
     let mode = crate::perception::PerceptionMode::sensors(noise);
-    match crate::perception::estimate_pose(&scene, index, mode, seed) {
-        Ok(e) => Ok(e.t_world_object),
-        Err(crate::perception::PerceptionError::NotSeen { .. }) => {
-            let closer = crate::perception::PerceptionConfig::with_intrinsics(
-                crate::sensor::CameraIntrinsics::azure_kinect_nfov(2),
-            )
-            .map_err(|e| e.to_string())?;
-            crate::perception::estimate_pose_with(&scene, index, mode, &closer, seed)
-                .map(|e| e.t_world_object)
-                .map_err(|e| format!("perception: {e}"))
-        }
-        Err(e) => Err(format!("perception: {e}")),
-    }
+    crate::perception::estimate_pose(&scene, index, mode, seed)
+        .map(|e| e.t_world_object)
+        .map_err(|e| format!("perception: {e}"))
 }
