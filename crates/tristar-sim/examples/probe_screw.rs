@@ -11,13 +11,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let setup = TaskSetup::learn(Task::ScrewDriving)?;
     let run = TaskRun::source(&setup);
     for m in &setup.skill.template.functional {
-        println!("functional: pitch {:?} mm/turn, theta {:.1} deg, omega {:?}", m.axis.pitch().map(|p| p * std::f64::consts::TAU * 1e3), m.theta.to_degrees(), m.axis.omega());
+        println!(
+            "functional: pitch {:?} mm/turn, theta {:.1} deg, omega {:?}",
+            m.axis.pitch().map(|p| p * std::f64::consts::TAU * 1e3),
+            m.theta.to_degrees(),
+            m.axis.omega()
+        );
     }
     let params = ScenarioParams { trials: n, perception_noise: noise, ..ScenarioParams::default() };
     let t0 = std::time::Instant::now();
     let ts = trials(&run, &params);
     println!("perception of {n} trials: {:.2} s", t0.elapsed().as_secs_f64());
-    for t in ts.iter().take(3) { raw_residuals(&run.manipulandum, &t.t_world_man_start, noise); }
+    for t in ts.iter().take(3) {
+        raw_residuals(&run.manipulandum, &t.t_world_man_start, noise);
+    }
     for (i, t) in ts.iter().enumerate() {
         let p = t.config.t_world_man_start;
         let d = p.translation.vector - t.t_world_man_start.translation.vector;
@@ -27,8 +34,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let tilt = (p.rotation * Vector3::z()).angle(&Vector3::z()).to_degrees();
         let rel = p.inverse() * t.config.t_world_man_goal;
         let truth_rel = t.t_world_man_start.inverse() * t.config.t_world_man_goal;
-        let ang = |q: &nalgebra::UnitQuaternion<f64>| { let x = q * Vector3::x(); x.y.atan2(x.x).to_degrees() };
-        println!("   rel: depth {:.3} mm (truth {:.3}) angle {:.1} (truth {:.1}) target {:?}", 1e3 * rel.translation.z, 1e3 * truth_rel.translation.z, ang(&rel.rotation), ang(&truth_rel.rotation), t.target);
+        let ang = |q: &nalgebra::UnitQuaternion<f64>| {
+            let x = q * Vector3::x();
+            x.y.atan2(x.x).to_degrees()
+        };
+        println!(
+            "   rel: depth {:.3} mm (truth {:.3}) angle {:.1} (truth {:.1}) target {:?}",
+            1e3 * rel.translation.z,
+            1e3 * truth_rel.translation.z,
+            ang(&rel.rotation),
+            ang(&truth_rel.rotation),
+            t.target
+        );
         for sym in [None, Some(2)] {
             let mut c = t.config.clone();
             c.symmetry = sym;
@@ -40,7 +57,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let q = w[0].t_world_tool.rotation.inverse() * w[1].t_world_tool.rotation;
                 turn += q.scaled_axis().z.signum() * q.angle();
             }
-            println!("   sym {sym:?}: functional {} waypoints, turn {:.1} deg, segments {}", f.len(), turn.to_degrees(), setup.skill.template.functional.len());
+            println!(
+                "   sym {sym:?}: functional {} waypoints, turn {:.1} deg, segments {}",
+                f.len(),
+                turn.to_degrees(),
+                setup.skill.template.functional.len()
+            );
         }
         let r = run_trial(&run, &arm, t, i, Method::TriStar, &params).result;
         println!(
@@ -51,7 +73,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             tilt,
             t.perception_failed,
             r.aborted.as_deref(),
-            r.outcome.map(|o| (o.success, o.metrics.get("roll_error_deg").copied(), o.metrics.get("depth_error_mm").copied()))
+            r.outcome.map(|o| (
+                o.success,
+                o.metrics.get("roll_error_deg").copied(),
+                o.metrics.get("depth_error_mm").copied()
+            ))
         );
     }
     Ok(())
@@ -69,7 +95,11 @@ pub fn raw_residuals(man: &tristar_sim::world::SceneObject, truth: &nalgebra::Is
         let f = cam.capture_region(&scene, &DepthNoise::gaussian(sigma), 7 + i as u64, &c, 0.05).unwrap();
         let eye = nalgebra::Point3::from(cam.t_world_camera.translation.vector);
         let bgscene = scene.without(0);
-        let bg = cam.capture_region(&bgscene, &DepthNoise::gaussian(sigma), 99 + i as u64, &c, 0.05).unwrap().cloud_world().unwrap();
+        let bg = cam
+            .capture_region(&bgscene, &DepthNoise::gaussian(sigma), 99 + i as u64, &c, 0.05)
+            .unwrap()
+            .cloud_world()
+            .unwrap();
         let params = tristar_sim::perception::PerceptionConfig::default().scene;
         let fgc = f.cloud_world().unwrap();
         let stage = std::env::var("STAGE").unwrap_or_default();
@@ -83,7 +113,9 @@ pub fn raw_residuals(man: &tristar_sim::world::SceneObject, truth: &nalgebra::Is
             let d = (p - eye).normalize();
             let r = (p - eye).norm();
             if let Some(h) = man.mesh.cast_ray(&(inv * eye), &(inv.rotation * d), 5.0) {
-                if h.normal.z.abs() > 0.9 { up.push(r - h.distance); }
+                if h.normal.z.abs() > 0.9 {
+                    up.push(r - h.distance);
+                }
             }
         }
         println!("raw sensor {i}: up {} mean {:.3} mm", up.len(), 1e3 * up.iter().sum::<f64>() / up.len() as f64);

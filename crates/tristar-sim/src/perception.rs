@@ -159,6 +159,11 @@ pub struct CloseLook {
     /// Frames of the second look (default 3, a tenth of a second at 30 Hz): the first registers, all of them
     /// refine. The simulated noise is independent from frame to frame, which a real sensor's is only in part.
     pub frames: usize,
+    /// Frames averaged (pixel by pixel) into the second look's background model (default 16). With a single noisy
+    /// background frame, the highest of the table's noisy points near a low object lift the background
+    /// subtraction's cutoff by a few σ, which drops the points of the object's top whose noise lowered them (a
+    /// 12 mm screw head was fitted 0.3 mm too high at 2 mm of noise).
+    pub background_frames: usize,
     /// After registration, refine the pose as an upright object (x, y, z and yaw free, roll and pitch zero) by
     /// comparing the close look's measured ranges with the ranges the mesh gives at the pose; kept when it
     /// explains the rays better than the registered pose (default true).
@@ -167,7 +172,14 @@ pub struct CloseLook {
 
 impl Default for CloseLook {
     fn default() -> Self {
-        Self { below: 100, intrinsics: CameraIntrinsics::azure_kinect_nfov(1), margin: 0.03, frames: 3, refine_upright: true }
+        Self {
+            below: 100,
+            intrinsics: CameraIntrinsics::azure_kinect_nfov(1),
+            margin: 0.03,
+            frames: 3,
+            background_frames: 16,
+            refine_upright: true,
+        }
     }
 }
 
@@ -268,8 +280,9 @@ pub struct PoseEstimate {
     pub inlier_rmse: f64,
     /// How the sensors were combined.
     pub fusion: Fusion,
-    /// True when the fused pose was refined on both sensors' points ([`PerceptionConfig::refine_on_union`]); the
-    /// fitness and RMSE are then those on both sensors' points.
+    /// True when the fused pose was refined on both sensors' points ([`PerceptionConfig::refine_on_union`]) or,
+    /// after a close look, upright on its rays ([`CloseLook::refine_upright`]); the fitness and RMSE are then those
+    /// on both sensors' points.
     pub refined: bool,
     /// Per sensor (empty for perfect perception).
     pub sensors: Vec<SensorEstimate>,
@@ -397,13 +410,10 @@ pub fn estimate_pose_with(
     // within the object's radius. A few points of a small object stand together in both sensors; the table's
     // noise that survives background subtraction is scattered.
     let all: Vec<Point3<f64>> = first.iter().flat_map(|(_, o)| o.points().iter().copied()).collect();
-    let aim = all
-        .iter()
-        .max_by_key(|p| all.iter().filter(|q| (*q - *p).norm() <= object_radius).count())
-        .map(|p| {
-            let near: Vec<&Point3<f64>> = all.iter().filter(|q| (*q - p).norm() <= object_radius).collect();
-            Point3::from(near.iter().map(|q| q.coords).sum::<Vector3<f64>>() / near.len() as f64)
-        });
+    let aim = all.iter().max_by_key(|p| all.iter().filter(|q| (*q - *p).norm() <= object_radius).count()).map(|p| {
+        let near: Vec<&Point3<f64>> = all.iter().filter(|q| (*q - p).norm() <= object_radius).collect();
+        Point3::from(near.iter().map(|q| q.coords).sum::<Vector3<f64>>() / near.len() as f64)
+    });
     for (i, (camera, (frame_points, mut observed))) in config.rig.cameras.iter().zip(first).enumerate() {
         if let Some(look) = &config.close_look
             && !observed.is_empty()
@@ -417,16 +427,17 @@ pub fn estimate_pose_with(
             let eye = Point3::from(camera.t_world_camera.translation.vector);
             let mut again = PointCloud::default();
             let mut seen = Vec::new();
+            // the background model: the mean of `background_frames` frames of the scene without the object (frames
+            // 2, 3, ... of this sensor), as a robot builds one of a static table at leisure; the object's frames
+            // follow
+            let bg_frames = (0..look.background_frames.max(1) as u64)
+                .map(|k| near.capture_region(&background, &noise, frame_seed(seed, i, 2 + k), &aim, radius))
+                .collect::<Result<Vec<_>, _>>()?;
+            let bg = mean_frame(&bg_frames).cloud_world()?;
+            let first_fg = 2 + look.background_frames.max(1) as u64;
             for k in 0..look.frames.max(1) as u64 {
-                let bg = near.capture_region(&background, &noise, frame_seed(seed, i, 2 + 2 * k), &aim, radius)?;
-                let fg = near.capture_region(scene, &noise, frame_seed(seed, i, 3 + 2 * k), &aim, radius)?;
-                let cloud = if std::env::var_os("NO_OUTLIERS").is_some() {
-                    let mut p2 = params.clone();
-                    p2.outliers = None;
-                    segment_object(&fg.cloud_world()?, Some(&bg.cloud_world()?), &p2).unwrap_or_default()
-                } else {
-                    segment(&fg.cloud_world()?, &bg.cloud_world()?)?
-                };
+                let fg = near.capture_region(scene, &noise, frame_seed(seed, i, first_fg + k), &aim, radius)?;
+                let cloud = segment(&fg.cloud_world()?, &bg)?;
                 seen.extend(cloud.points().iter().filter_map(|p| SensorRay::towards(&eye, p)));
                 if again.is_empty() {
                     again = cloud;
@@ -439,10 +450,9 @@ pub fn estimate_pose_with(
                 }
             }
         }
-        let fg_frame_len = frame_points;
         let mut s = SensorEstimate {
             camera: camera.name.clone(),
-            frame_points: fg_frame_len,
+            frame_points,
             object_points: observed.len(),
             t_world_object: None,
             fitness: 0.0,
@@ -526,27 +536,12 @@ pub fn estimate_pose_with(
             sigma: noise_sigma,
             cutoff: params.background_distance,
         };
-        let truncation = &model;
-        let before = ray_cost(mesh, &rays, &best.t_world_object, truncation);
-        let refined_pose = refine_upright(mesh, &rays, &best.t_world_object, truncation);
-        if std::env::var_os("TRISTAR_DEBUG").is_some() {
-            let yaw = |p: &Isometry3<f64>| { let x = p.rotation * Vector3::x(); x.y.atan2(x.x).to_degrees() };
-            eprintln!("rays {} before {:.3e} refined {:.3e} (yaw {:.1}) truth {:.3e} (yaw {:.1})", rays.len(), before,
-                ray_cost(mesh, &rays, &refined_pose, truncation), yaw(&refined_pose), ray_cost(mesh, &rays, &truth, truncation), yaw(&truth));
-        }
-        if std::env::var_os("TRISTAR_DEBUG").is_some() {
-            let inv = truth.inverse();
-            let mut res: Vec<(f64, bool)> = rays.iter().filter_map(|r| mesh.cast_ray(&(inv * r.origin), &(inv.rotation * r.direction), r.range + 0.01).map(|h| (r.range - h.distance, h.normal.z.abs() > 0.9))).collect();
-            let up: Vec<f64> = res.iter().filter(|x| x.1).map(|x| x.0).collect();
-            let side: Vec<f64> = res.iter().filter(|x| !x.1).map(|x| x.0).collect();
-            res.clear();
-            eprintln!("truth residuals: up {} mean {:.3} mm, side {} mean {:.3} mm, missed {}", up.len(), 1e3 * up.iter().sum::<f64>() / up.len() as f64, side.len(), 1e3 * side.iter().sum::<f64>() / side.len().max(1) as f64, rays.len() - up.len() - side.len());
-        }
-        if ray_cost(mesh, &rays, &refined_pose, truncation) < before {
+        let before = ray_cost(mesh, &rays, &best.t_world_object, &model);
+        let refined_pose = refine_upright(mesh, &rays, &best.t_world_object, &model);
+        if ray_cost(mesh, &rays, &refined_pose, &model) < before {
             let cloud = if union.is_empty() { None } else { Some(&union) };
             let (fitness, inlier_rmse) = cloud.map_or((best.fitness, best.inlier_rmse), |c| {
-                let (f, r, _) =
-                    evaluate_registration(c, &model_tree, &refined_pose.inverse(), params.fitness_distance);
+                let (f, r, _) = evaluate_registration(c, &model_tree, &refined_pose.inverse(), params.fitness_distance);
                 (f, r)
             });
             best = tristar_percept::scene::PoseEstimate { t_world_object: refined_pose, fitness, inlier_rmse };
@@ -745,8 +740,8 @@ fn ln_normal_cdf(x: f64) -> f64 {
     let z = -x / std::f64::consts::SQRT_2;
     let erfc = |z: f64| {
         let t = 1.0 / (1.0 + 0.327_591_1 * z.abs());
-        let poly = t * (0.254_829_592
-            + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+        let poly =
+            t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
         let e = poly * (-z * z).exp();
         if z >= 0.0 { e } else { 2.0 - e }
     };
@@ -886,4 +881,33 @@ pub fn refine_upright(
         }
     }
     pose(&x)
+}
+
+/// The pixel-by-pixel mean of frames of one camera (same pose and intrinsics): each pixel's point averaged over the
+/// frames that measured it (points of one pixel lie on one ray, so this averages ranges). Empty for no frames.
+fn mean_frame(frames: &[crate::sensor::DepthFrame]) -> crate::sensor::DepthFrame {
+    use std::collections::BTreeMap;
+    let Some(first) = frames.first() else {
+        return crate::sensor::DepthFrame {
+            camera: String::new(),
+            t_world_camera: Isometry3::identity(),
+            points_camera: Vec::new(),
+            pixels: Vec::new(),
+        };
+    };
+    let mut sum: BTreeMap<(u32, u32), (Vector3<f64>, usize)> = BTreeMap::new();
+    for f in frames {
+        for (p, px) in f.points_camera.iter().zip(&f.pixels) {
+            let e = sum.entry((px[1], px[0])).or_insert((Vector3::zeros(), 0));
+            e.0 += p.coords;
+            e.1 += 1;
+        }
+    }
+    let (pixels, points_camera) = sum.into_iter().map(|((v, u), (s, n))| ([u, v], Point3::from(s / n as f64))).unzip();
+    crate::sensor::DepthFrame {
+        camera: first.camera.clone(),
+        t_world_camera: first.t_world_camera,
+        points_camera,
+        pixels,
+    }
 }

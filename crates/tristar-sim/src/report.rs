@@ -245,7 +245,39 @@ fn study_intro(study: Study) -> (&'static str, &'static str, &'static str) {
              run too (TRI-STAR only, the Star 3 tasks).",
             "fig11",
         ),
+        Study::Noise => (
+            "Noise sweep: depth noise and grasp perception error",
+            "Star 1's tasks (source objects, new configurations and grasps, the UR5e, TRI-STAR only) under growing \
+             depth noise σ of the two simulated sensors, and, on exact depths, a growing error in the planner's \
+             belief about the tool's pose in the gripper (a translation and a rotation of the given size in a random \
+             direction, per trial; the tool is held at the true grasp). `noise 0 mm` runs the sensor pipeline on \
+             exact depths, so it shows registration's own error. The bars: success rate and the task's first \
+             headline figure, mean ± SD over the trials.",
+            "noise",
+        ),
     }
+}
+
+/// The noise sweep's figures: `(stem suffix, caption, cells)`, the depth-noise conditions (no grasp error) and the
+/// grasp-error conditions (with the exact-depth cell as their zero), each cell's condition shortened for the axis.
+fn noise_panels(cells: &[Cell]) -> Vec<(&'static str, &'static str, Vec<Cell>)> {
+    let depth: Vec<Cell> = cells
+        .iter()
+        .filter(|c| !c.condition.contains("grasp"))
+        .map(|c| Cell { condition: c.condition.replace("noise ", "σ "), ..c.clone() })
+        .collect();
+    let grasp: Vec<Cell> = cells
+        .iter()
+        .filter(|c| c.condition == "noise 0 mm" || c.condition.starts_with("noise 0 mm, grasp"))
+        .map(|c| {
+            let label = c.condition.strip_prefix("noise 0 mm, ").map_or("grasp 0", |g| g);
+            Cell { condition: label.to_string(), ..c.clone() }
+        })
+        .collect();
+    vec![
+        ("depth", "success and headline figure per task against the depth noise σ", depth),
+        ("grasp", "success and headline figure per task against the grasp perception error (exact depths)", grasp),
+    ]
 }
 
 /// The label of a scenario's results within its study's figure: empty for Star 1 (the groups are the perception
@@ -255,6 +287,7 @@ fn entry_label(r: &ScenarioResult) -> String {
         Study::Star1 => String::new(),
         Study::Star2 => r.scenario.objects.label(),
         Study::Star3 => r.scenario.robot.label(),
+        Study::Noise => String::new(),
     }
 }
 
@@ -376,7 +409,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
             Err(source) => Err(ReportError::Plot { name: name.to_string(), source }),
         }
     };
-    for study in [Study::Star1, Study::Star2, Study::Star3] {
+    for study in [Study::Star1, Study::Star2, Study::Star3, Study::Noise] {
         let (heading, intro, fig) = study_intro(study);
         let runs: Vec<&ScenarioResult> = results.iter().filter(|r| r.scenario.study == study).collect();
         let tag = format!("{study:?}").to_lowercase();
@@ -388,6 +421,24 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
         md.push_str(intro);
         md.push('\n');
         let entries: Vec<(String, Vec<Cell>)> = runs.iter().map(|r| (entry_label(r), summarise_scenario(r))).collect();
+        if study == Study::Noise {
+            for (r, (_, cells)) in runs.iter().zip(&entries) {
+                for (suffix, caption, panel_cells) in noise_panels(cells) {
+                    let bars = study_bars(&format!("{}: {caption}", r.scenario.name), &[(String::new(), panel_cells)]);
+                    figure(&mut md, &format!("{fig}_{}_{suffix}", r.scenario.name), caption, &|p| bars.write(p))?;
+                }
+                md.push_str(&format!(
+                    "\n### {} ({} trials per cell, {}, {})\n\n{}\n\n{}",
+                    r.scenario.name,
+                    r.scenario.trials,
+                    r.scenario.robot.label(),
+                    r.scenario.objects.label(),
+                    r.scenario.description,
+                    table(cells)
+                ));
+            }
+            continue;
+        }
         // Star 3 compares arms: the arms of Star 1 runs (the UR5e the skills were taught on) join its figures, with
         // TRI-STAR's cells of the Star 3 tasks.
         let mut arms: Vec<&ScenarioResult> = runs.clone();

@@ -329,3 +329,76 @@ fn other_objects_are_background_and_dropout_is_tolerated() {
     assert!(e.sensors.iter().all(|s| s.object_points > 50 && s.object_points < 400), "{:?}", e.sensors);
     assert!(e.fitness > 0.9);
 }
+
+/// A slotted screw standing in its hole (its head 12 mm above the table, as the Star 1 trials place it): the close
+/// look at native resolution and the upright refinement on its rays find the head within a fraction of a
+/// millimetre and the slot's direction (modulo its half turn) within a few degrees at 2 mm of depth noise; the
+/// first look alone sees too few points to register at all.
+#[test]
+fn the_screws_slot_is_found_at_2_mm_of_noise() {
+    let screw = shipped("slotted_screw");
+    let (_, hi) = screw.mesh.bounds();
+    let no_close = PerceptionConfig { close_look: None, ..PerceptionConfig::default() };
+    for (k, (x, y, yaw)) in [(0.03, -0.04, 0.7), (-0.05, 0.02, 2.4)].into_iter().enumerate() {
+        let truth = Isometry3::from_parts(
+            Vector3::new(x, y, 0.012 - hi.z).into(),
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+        );
+        let mut scene = Scene::with_table();
+        scene.add(screw.clone(), truth);
+        let mode = PerceptionMode::sensors(0.002);
+        assert!(matches!(
+            estimate_pose_with(&scene, 0, mode, &no_close, 300 + k as u64),
+            Err(PerceptionError::NotSeen { .. })
+        ));
+        let e = estimate_pose(&scene, 0, mode, 300 + k as u64).unwrap();
+        let d = e.t_world_object.translation.vector - truth.translation.vector;
+        let slot = Symmetry::Cyclic(2).rotation_error(&e.t_world_object.rotation, &truth.rotation);
+        let msg = format!("{:?} mm, slot {:.1}°, {:?}", d * 1e3, slot.to_degrees(), e.sensors);
+        assert!(d.xy().norm() < 0.001 && d.z.abs() < 0.0005, "{msg}");
+        assert!(slot < 8f64.to_radians(), "{msg}");
+        assert!(e.refined && e.sensors.iter().all(|s| s.object_points >= 40), "{msg}");
+    }
+}
+
+/// The range model's cost is least at the true pose among nearby upright poses when the depths are exact.
+#[test]
+fn the_ray_cost_is_least_at_the_truth_on_exact_depths() {
+    use tristar_sim::perception::{RayModel, SensorRay, ray_cost};
+    let screw = shipped("slotted_screw");
+    let truth = Isometry3::from_parts(
+        Vector3::new(0.01, 0.02, 0.0).into(),
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3),
+    );
+    let mut scene = Scene::with_table();
+    scene.add(screw.clone(), truth);
+    let cam = DepthCamera::look_at(
+        "near",
+        Point3::new(0.10, 0.45, 0.40),
+        Point3::new(0.0, 0.0, 0.02),
+        CameraIntrinsics::azure_kinect_nfov(1),
+    )
+    .unwrap();
+    let c = Point3::from(truth.translation.vector);
+    let frame = cam.capture_region(&scene, &DepthNoise::NONE, 1, &c, 0.04).unwrap();
+    let eye = Point3::from(cam.t_world_camera.translation.vector);
+    let rays: Vec<SensorRay> = frame
+        .cloud_world()
+        .unwrap()
+        .points()
+        .iter()
+        .filter(|p| p.z > 0.001)
+        .filter_map(|p| SensorRay::towards(&eye, p))
+        .collect();
+    assert!(rays.len() > 100, "{} rays", rays.len());
+    let model = RayModel { truncation: 0.004, sigma: 0.0, cutoff: 0.008 };
+    let at_truth = ray_cost(&screw.mesh, &rays, &truth, &model);
+    assert!(at_truth < 1e-12, "{at_truth}");
+    for off in [
+        Isometry3::translation(0.0005, 0.0, 0.0),
+        Isometry3::translation(0.0, 0.0, 0.0003),
+        Isometry3::rotation(Vector3::z() * 10f64.to_radians()),
+    ] {
+        assert!(ray_cost(&screw.mesh, &rays, &(truth * off), &model) > at_truth + 1e-8);
+    }
+}

@@ -25,7 +25,7 @@ pub fn baseline(run: &TaskRun, trial: &TrialSetup, index: usize) -> Option<ToolT
     let tool_keyframes: Vec<Pose> = demo
         .keyframes
         .iter()
-        .map(|k| t_world_man * demo.t_world_man_start.inverse() * k * t_train_tool_ee * trial.t_ee_tool)
+        .map(|k| t_world_man * demo.t_world_man_start.inverse() * k * t_train_tool_ee * trial.t_ee_tool_believed)
         .collect();
     let step = InterpolationStep::default();
     let segment = |a: &Pose, b: &Pose| interpolate(a, b, &step).unwrap_or_else(|_| vec![*a, *b]);

@@ -42,7 +42,7 @@ pub use run::{
     run_scenarios, run_task, run_trial,
 };
 pub use setup::{GraspScore, TaskSetup, arm_grasp, grasp_score, training_grasp, varied_grasp};
-pub use spec::{Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study};
+pub use spec::{GraspError, Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study};
 pub use trials::{TrialSetup, trials};
 
 use serde::{Deserialize, Serialize};
@@ -69,8 +69,15 @@ pub struct ScenarioParams {
     pub trials: usize,
     /// Seed of the trial configurations.
     pub seed: u64,
-    /// Depth noise of the two simulated sensors (m, standard deviation along each ray); 0 is perfect perception.
+    /// Depth noise of the two simulated sensors (m, standard deviation along each ray); 0 is perfect perception
+    /// unless `sensors` is set.
     pub perception_noise: f64,
+    /// Run the sensors even at zero `perception_noise` (a `sensors(noise: 0.0)` condition). Default false.
+    #[serde(default)]
+    pub sensors: bool,
+    /// The error of the planner's belief about the tool's grasp ([`GraspError`]). Default none.
+    #[serde(default)]
+    pub grasp_error: GraspError,
     /// Stirring: circles asked for. Default 1: a whole number, because the winding of a part circle about the
     /// container's axis depends on where the circle's centre lies, and one because a UR5e's last joint has two
     /// turns of range in all (see the teacher).
@@ -83,7 +90,15 @@ pub struct ScenarioParams {
 
 impl Default for ScenarioParams {
     fn default() -> Self {
-        Self { trials: 10, seed: 2021, perception_noise: 0.0, circles: 1.0, range_step: 5f64.to_radians() }
+        Self {
+            trials: 10,
+            seed: 2021,
+            perception_noise: 0.0,
+            sensors: false,
+            grasp_error: GraspError::NONE,
+            circles: 1.0,
+            range_step: 5f64.to_radians(),
+        }
     }
 }
 
@@ -94,6 +109,8 @@ impl ScenarioParams {
             trials: scenario.trials,
             seed: scenario.seed,
             perception_noise: perception.noise(),
+            sensors: perception.uses_sensors(),
+            grasp_error: perception.grasp_error(),
             circles: scenario.circles,
             range_step: scenario.range_step,
         }

@@ -197,10 +197,11 @@ pub fn run_trial(
     };
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
+    // The robot plans with the grasp it believes, and holds the tool at the true one.
     let plan = match plan_execution(
         &arm.robot,
         &trajectories,
-        &trial.t_ee_tool,
+        &trial.t_ee_tool_believed,
         &arm.q_home,
         &arm.execution_options(&run.tool),
     ) {

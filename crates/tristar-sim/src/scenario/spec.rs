@@ -43,6 +43,8 @@ pub enum Study {
     Star2,
     /// Star 3 (paper 3.3): other arms.
     Star3,
+    /// Not in the paper (issue 9): Star 1's tasks under growing depth noise and grasp perception error.
+    Noise,
 }
 
 /// The tool and manipulandum of every task of a scenario.
@@ -114,26 +116,69 @@ impl RobotSpec {
     }
 }
 
-/// How the planner learns the manipulandum's start pose.
+/// How the planner learns the manipulandum's start pose (and how well it knows the tool's grasp).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Perception {
     /// The true pose.
     Perfect,
     /// The two simulated depth sensors with this depth noise, table removal, background subtraction and
-    /// registration of the mesh ([`crate::perception`]).
+    /// registration of the mesh ([`crate::perception`]). `noise: 0.0` runs the same pipeline on exact depths.
     Sensors {
         /// Standard deviation of the depth noise along each ray (m).
         noise: f64,
+        /// The error of the planner's belief about the tool's pose in the gripper ([`GraspError`]); default none.
+        #[serde(default, skip_serializing_if = "GraspError::is_zero")]
+        grasp_error: GraspError,
     },
 }
 
+/// An error in the perceived grasp: the planner believes the tool sits in the gripper at `t_ee_tool · Δ`, where Δ
+/// translates by exactly `translation` along a random direction and turns by exactly `rotation_deg` about a
+/// random axis through the tool frame's origin (seeded per trial); the tool is held, and executed, at the true
+/// `t_ee_tool`. It stands for the error of estimating the tool's pose in the hand (scanning it in the gripper,
+/// or a slip).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspError {
+    /// Translation error (m).
+    #[serde(default)]
+    pub translation: f64,
+    /// Rotation error (degrees).
+    #[serde(default)]
+    pub rotation_deg: f64,
+}
+
+impl GraspError {
+    /// No error.
+    pub const NONE: GraspError = GraspError { translation: 0.0, rotation_deg: 0.0 };
+
+    /// Whether both parts are zero.
+    pub fn is_zero(&self) -> bool {
+        self.translation == 0.0 && self.rotation_deg == 0.0
+    }
+}
+
 impl Perception {
-    /// The condition's name in tables and golden files: `"perfect"`, `"noise 2 mm"`.
+    /// Sensors with depth noise `noise` (m) and no grasp error.
+    pub fn sensors(noise: f64) -> Self {
+        Perception::Sensors { noise, grasp_error: GraspError::NONE }
+    }
+
+    /// The condition's name in tables and golden files: `"perfect"`, `"noise 2 mm"`, `"noise 0 mm, grasp 1 mm
+    /// 1°"`.
     pub fn label(&self) -> String {
         match self {
             Perception::Perfect => "perfect".to_string(),
-            Perception::Sensors { noise } => format!("noise {} mm", fmt_mm(*noise)),
+            Perception::Sensors { noise, grasp_error } if grasp_error.is_zero() => {
+                format!("noise {} mm", fmt_mm(*noise))
+            }
+            Perception::Sensors { noise, grasp_error } => format!(
+                "noise {} mm, grasp {} mm {}°",
+                fmt_mm(*noise),
+                fmt_mm(grasp_error.translation),
+                fmt_num(grasp_error.rotation_deg)
+            ),
         }
     }
 
@@ -141,14 +186,30 @@ impl Perception {
     pub fn noise(&self) -> f64 {
         match self {
             Perception::Perfect => 0.0,
-            Perception::Sensors { noise } => *noise,
+            Perception::Sensors { noise, .. } => *noise,
         }
+    }
+
+    /// The grasp perception error; none for perfect perception.
+    pub fn grasp_error(&self) -> GraspError {
+        match self {
+            Perception::Perfect => GraspError::NONE,
+            Perception::Sensors { grasp_error, .. } => *grasp_error,
+        }
+    }
+
+    /// Whether the sensors run (any `sensors(..)` condition, even at zero noise).
+    pub fn uses_sensors(&self) -> bool {
+        matches!(self, Perception::Sensors { .. })
     }
 }
 
 fn fmt_mm(m: f64) -> String {
-    let mm = m * 1e3;
-    if (mm - mm.round()).abs() < 1e-9 { format!("{mm:.0}") } else { format!("{mm}") }
+    fmt_num(m * 1e3)
+}
+
+fn fmt_num(x: f64) -> String {
+    if (x - x.round()).abs() < 1e-9 { format!("{x:.0}") } else { format!("{x}") }
 }
 
 fn default_perception() -> Vec<Perception> {
@@ -287,6 +348,17 @@ impl Scenario {
             if !(p.noise().is_finite() && p.noise() >= 0.0) {
                 return Err(invalid("perception", format!("noise must be a finite number ≥ 0, got {}", p.noise())));
             }
+            let g = p.grasp_error();
+            if !(g.translation.is_finite() && g.translation >= 0.0 && g.rotation_deg.is_finite() && g.rotation_deg >= 0.0)
+            {
+                return Err(invalid(
+                    "perception",
+                    format!(
+                        "grasp_error must be finite and ≥ 0, got translation {} m, rotation {}°",
+                        g.translation, g.rotation_deg
+                    ),
+                ));
+            }
         }
         if !(s.circles.is_finite() && s.circles > 0.0) {
             return Err(invalid("circles", format!("must be a finite number > 0, got {}", s.circles)));
@@ -358,4 +430,37 @@ pub fn substitute_name(task: Task, role: Role, pair: u8) -> Result<Option<String
     }
     names.sort();
     Ok(names.into_iter().next())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(perception: &str) -> Result<Scenario, SpecError> {
+        let text = format!(
+            "(version: 1, name: \"t\", tasks: [pushing], perception: {perception}, trials: 1, seed: 1)"
+        );
+        Scenario::from_ron_str(&text, Path::new("t.ron"))
+    }
+
+    #[test]
+    fn grasp_errors_are_optional_and_labelled() {
+        let s = parse("[perfect, sensors(noise: 0.002), sensors(noise: 0.0, grasp_error: (translation: 0.001, rotation_deg: 1.0))]")
+            .unwrap();
+        let labels: Vec<String> = s.perception.iter().map(Perception::label).collect();
+        assert_eq!(labels, ["perfect", "noise 2 mm", "noise 0 mm, grasp 1 mm 1°"]);
+        assert_eq!(s.perception[1], Perception::sensors(0.002));
+        assert!(s.perception[2].uses_sensors() && !s.perception[0].uses_sensors());
+        assert_eq!(s.perception[2].grasp_error(), GraspError { translation: 0.001, rotation_deg: 1.0 });
+        // a zero grasp error is not written, so files and golden labels of the plain conditions do not change
+        let written = ron::to_string(&Perception::sensors(0.002)).unwrap();
+        assert!(!written.contains("grasp"), "{written}");
+    }
+
+    #[test]
+    fn negative_or_unknown_grasp_errors_are_refused() {
+        let e = parse("[sensors(noise: 0.0, grasp_error: (translation: -0.001))]").unwrap_err();
+        assert!(e.to_string().contains("grasp_error"), "{e}");
+        assert!(parse("[sensors(noise: 0.0, grasp_error: (translation: 0.001, rotation: 1.0))]").is_err());
+    }
 }

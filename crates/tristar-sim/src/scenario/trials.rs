@@ -22,6 +22,9 @@ pub struct TrialSetup {
     pub config: TaskConfig,
     /// The grasp the tool is actually held with.
     pub t_ee_tool: Pose,
+    /// The grasp the planner believes (`t_ee_tool` unless the condition has a grasp perception error,
+    /// [`crate::scenario::GraspError`]).
+    pub t_ee_tool_believed: Pose,
     /// What the evaluator measures against.
     pub target: Target,
     /// Why perception found no pose, when it did not (the trial then aborts).
@@ -36,8 +39,11 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
     // A manipulandum that a half turn about its axis leaves unchanged (a slotted screw head, judged on the mesh as
     // the writing board is) is perceived only modulo that turn: the skill counts the goal's turn modulo it.
     let symmetry = crate::evaluate::writing::half_turn_symmetric(&man.mesh).then_some(2);
+    // the grasp errors come from their own stream, so that the configurations do not depend on them
+    let mut grasp_rng = ChaCha8Rng::seed_from_u64(params.seed ^ (0x9a5b_u64 << 24) ^ demo_seed(task));
     (0..params.trials)
         .map(|_| {
+            let believed_offset = grasp_offset(&params.grasp_error, &mut grasp_rng);
             let (x, y, yaw) =
                 (rng.random_range(-0.07..0.07), rng.random_range(-0.07..0.07), rng.random_range(-3.1..3.1));
             let roll = rng.random_range(10f64..30.0).to_radians() * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
@@ -99,7 +105,14 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
                 config.rotation = Some(rotation);
             }
             (
-                TrialSetup { t_world_man_start: start, config, t_ee_tool, target, perception_failed: None },
+                TrialSetup {
+                    t_world_man_start: start,
+                    config,
+                    t_ee_tool,
+                    t_ee_tool_believed: t_ee_tool * believed_offset,
+                    target,
+                    perception_failed: None,
+                },
                 perception_seed,
             )
         })
@@ -107,7 +120,7 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
         // Perception is the costly part and independent per trial: in parallel, in trial order.
         .into_par_iter()
         .map(|(mut trial, seed)| {
-            match perceive(man, &trial.t_world_man_start, params.perception_noise, seed) {
+            match perceive(man, &trial.t_world_man_start, params.perception_noise, params.sensors, seed) {
                 Ok(p) => trial.config.t_world_man_start = p,
                 Err(e) => trial.perception_failed = Some(e),
             }
@@ -121,12 +134,13 @@ pub(crate) fn extent_xy(object: &SceneObject) -> f64 {
     (hi.x - lo.x).max(hi.y - lo.y)
 }
 
-/// The manipulandum's start pose as the planner sees it: the truth for perfect perception (`noise` 0), else the two
+/// The manipulandum's start pose as the planner sees it: the truth for perfect perception (`noise` 0 without
+/// `sensors`), else the two
 /// simulated depth sensors with `noise` metres of depth noise, table removal, background subtraction and
 /// registration of the mesh ([`crate::perception`]; a small object that the default resolution barely sees is
 /// looked at again at the sensors' native resolution and refined upright, [`crate::perception::CloseLook`]).
-fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, seed: u64) -> Result<Pose, String> {
-    if noise <= 0.0 {
+fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, sensors: bool, seed: u64) -> Result<Pose, String> {
+    if noise <= 0.0 && !sensors {
         return Ok(*t_world_man);
     }
     let mut scene = crate::sensor::Scene::with_table();
@@ -135,4 +149,46 @@ fn perceive(man: &SceneObject, t_world_man: &Pose, noise: f64, seed: u64) -> Res
     crate::perception::estimate_pose(&scene, index, mode, seed)
         .map(|e| e.t_world_object)
         .map_err(|e| format!("perception: {e}"))
+}
+
+/// A grasp perception error drawn from `rng`: a translation of exactly `error.translation` along a uniformly random
+/// direction and a rotation of exactly `error.rotation_deg` about a uniformly random axis (through the tool frame's
+/// origin). Draws the same number of values whatever the error, so trials stay aligned across conditions.
+fn grasp_offset(error: &super::GraspError, rng: &mut ChaCha8Rng) -> Pose {
+    let mut direction = || loop {
+        let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+        let n = v.norm();
+        if n > 1e-3 && n <= 1.0 {
+            break v / n;
+        }
+    };
+    let t = direction() * error.translation;
+    let axis = nalgebra::Unit::new_normalize(direction());
+    Pose::from_parts(
+        Translation3::from(t),
+        nalgebra::UnitQuaternion::from_axis_angle(&axis, error.rotation_deg.to_radians()),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::GraspError;
+
+    #[test]
+    fn grasp_offsets_have_exactly_the_asked_size() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let e = GraspError { translation: 0.003, rotation_deg: 3.0 };
+        for _ in 0..50 {
+            let d = grasp_offset(&e, &mut rng);
+            assert!((d.translation.vector.norm() - 0.003).abs() < 1e-12);
+            assert!((d.rotation.angle().to_degrees() - 3.0).abs() < 1e-9);
+        }
+        let mut a = ChaCha8Rng::seed_from_u64(5);
+        let mut b = ChaCha8Rng::seed_from_u64(5);
+        assert_eq!(grasp_offset(&GraspError::NONE, &mut a), Pose::identity());
+        grasp_offset(&e, &mut b);
+        // the same number of draws whatever the size: the streams stay aligned
+        assert_eq!(a.random::<u64>(), b.random::<u64>());
+    }
 }
