@@ -349,7 +349,10 @@ impl Scenario {
                 return Err(invalid("perception", format!("noise must be a finite number ≥ 0, got {}", p.noise())));
             }
             let g = p.grasp_error();
-            if !(g.translation.is_finite() && g.translation >= 0.0 && g.rotation_deg.is_finite() && g.rotation_deg >= 0.0)
+            if !(g.translation.is_finite()
+                && g.translation >= 0.0
+                && g.rotation_deg.is_finite()
+                && g.rotation_deg >= 0.0)
             {
                 return Err(invalid(
                     "perception",
@@ -437,9 +440,7 @@ mod tests {
     use super::*;
 
     fn parse(perception: &str) -> Result<Scenario, SpecError> {
-        let text = format!(
-            "(version: 1, name: \"t\", tasks: [pushing], perception: {perception}, trials: 1, seed: 1)"
-        );
+        let text = format!("(version: 1, name: \"t\", tasks: [pushing], perception: {perception}, trials: 1, seed: 1)");
         Scenario::from_ron_str(&text, Path::new("t.ron"))
     }
 
