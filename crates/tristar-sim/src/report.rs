@@ -633,7 +633,8 @@ mod tests {
         let files = write_report(&dir, &results, "preamble line").unwrap();
         let md = std::fs::read_to_string(&files.markdown).unwrap();
         let sections: Vec<&str> = md.lines().filter(|l| l.starts_with("## ")).collect();
-        assert_eq!(sections.len(), 3, "{sections:?}");
+        assert_eq!(sections.len(), 4, "{sections:?}");
+        assert!(md.contains("Not run in this invocation (`cargo xtask scenarios --only noise`"));
         assert!(md.contains("preamble line"));
         assert!(md.contains("Not run in this invocation (`cargo xtask scenarios --only star2`"));
         assert!(md.contains("![") && md.contains("(fig7_star1.png)") && md.contains("(fig11_star3.png)"));
