@@ -246,7 +246,39 @@ fn study_intro(study: Study) -> (&'static str, &'static str, &'static str) {
             "fig11",
         ),
         Study::Scan => ("Tool scanning", "Scan scenarios (see the section on tool scanning).", "scan"),
+        Study::Noise => (
+            "Noise sweep: depth noise and grasp perception error",
+            "Star 1's tasks (source objects, new configurations and grasps, the UR5e, TRI-STAR only) under growing \
+             depth noise σ of the two simulated sensors, and, on exact depths, a growing error in the planner's \
+             belief about the tool's pose in the gripper (a translation and a rotation of the given size in a random \
+             direction, per trial; the tool is held at the true grasp). `noise 0 mm` runs the sensor pipeline on \
+             exact depths, so it shows registration's own error. The bars: success rate and the task's first \
+             headline figure, mean ± SD over the trials.",
+            "noise",
+        ),
     }
+}
+
+/// The noise sweep's figures: `(stem suffix, caption, cells)`, the depth-noise conditions (no grasp error) and the
+/// grasp-error conditions (with the exact-depth cell as their zero), each cell's condition shortened for the axis.
+fn noise_panels(cells: &[Cell]) -> Vec<(&'static str, &'static str, Vec<Cell>)> {
+    let depth: Vec<Cell> = cells
+        .iter()
+        .filter(|c| !c.condition.contains("grasp"))
+        .map(|c| Cell { condition: c.condition.replace("noise ", "σ "), ..c.clone() })
+        .collect();
+    let grasp: Vec<Cell> = cells
+        .iter()
+        .filter(|c| c.condition == "noise 0 mm" || c.condition.starts_with("noise 0 mm, grasp"))
+        .map(|c| {
+            let label = c.condition.strip_prefix("noise 0 mm, ").map_or("grasp 0", |g| g);
+            Cell { condition: label.to_string(), ..c.clone() }
+        })
+        .collect();
+    vec![
+        ("depth", "success and headline figure per task against the depth noise σ", depth),
+        ("grasp", "success and headline figure per task against the grasp perception error (exact depths)", grasp),
+    ]
 }
 
 /// The label of a scenario's results within its study's figure: empty for Star 1 (the groups are the perception
@@ -258,6 +290,7 @@ fn entry_label(r: &ScenarioResult) -> String {
         Study::Star3 => r.scenario.robot.label(),
         // scan scenarios have no trials; their section is `crate::scanning::study::scan_section`
         Study::Scan => r.scenario.name.clone(),
+        Study::Noise => String::new(),
     }
 }
 
@@ -379,7 +412,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
             Err(source) => Err(ReportError::Plot { name: name.to_string(), source }),
         }
     };
-    for study in [Study::Star1, Study::Star2, Study::Star3] {
+    for study in [Study::Star1, Study::Star2, Study::Star3, Study::Noise] {
         let (heading, intro, fig) = study_intro(study);
         let runs: Vec<&ScenarioResult> = results.iter().filter(|r| r.scenario.study == study).collect();
         let tag = format!("{study:?}").to_lowercase();
@@ -391,6 +424,24 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
         md.push_str(intro);
         md.push('\n');
         let entries: Vec<(String, Vec<Cell>)> = runs.iter().map(|r| (entry_label(r), summarise_scenario(r))).collect();
+        if study == Study::Noise {
+            for (r, (_, cells)) in runs.iter().zip(&entries) {
+                for (suffix, caption, panel_cells) in noise_panels(cells) {
+                    let bars = study_bars(&format!("{}: {caption}", r.scenario.name), &[(String::new(), panel_cells)]);
+                    figure(&mut md, &format!("{fig}_{}_{suffix}", r.scenario.name), caption, &|p| bars.write(p))?;
+                }
+                md.push_str(&format!(
+                    "\n### {} ({} trials per cell, {}, {})\n\n{}\n\n{}",
+                    r.scenario.name,
+                    r.scenario.trials,
+                    r.scenario.robot.label(),
+                    r.scenario.objects.label(),
+                    r.scenario.description,
+                    table(cells)
+                ));
+            }
+            continue;
+        }
         // Star 3 compares arms: the arms of Star 1 runs (the UR5e the skills were taught on) join its figures, with
         // TRI-STAR's cells of the Star 3 tasks.
         let mut arms: Vec<&ScenarioResult> = runs.clone();
@@ -585,7 +636,8 @@ mod tests {
         let files = write_report(&dir, &results, "preamble line").unwrap();
         let md = std::fs::read_to_string(&files.markdown).unwrap();
         let sections: Vec<&str> = md.lines().filter(|l| l.starts_with("## ")).collect();
-        assert_eq!(sections.len(), 3, "{sections:?}");
+        assert_eq!(sections.len(), 4, "{sections:?}");
+        assert!(md.contains("Not run in this invocation (`cargo xtask scenarios --only noise`"));
         assert!(md.contains("preamble line"));
         assert!(md.contains("Not run in this invocation (`cargo xtask scenarios --only star2`"));
         assert!(md.contains("![") && md.contains("(fig7_star1.png)") && md.contains("(fig11_star3.png)"));

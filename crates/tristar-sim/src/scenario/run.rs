@@ -215,15 +215,18 @@ pub fn run_trial(
     };
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
-    // The arm's own base and grasp, or (a mobile base that aborts there) the first station that executes.
+    // The robot plans with the grasp it believes and holds the tool at the true one: at its own base and grasp, or
+    // (a mobile base that aborts there) at the first station that executes.
+    let believed = &trial.t_ee_tool_believed;
     let planned = match &run.held {
-        Some(held) => held.plan(&run.tool, &trajectories, &trial.t_ee_tool, None),
-        None => {
-            plan_execution(&arm.robot, &trajectories, &trial.t_ee_tool, &arm.q_home, &arm.execution_options(&run.tool))
-                .map(|plan| HeldPlan { arm: arm.clone(), t_ee_tool: trial.t_ee_tool, plan })
-        }
+        Some(held) => held.plan(&run.tool, &trajectories, believed, None),
+        None => plan_execution(&arm.robot, &trajectories, believed, &arm.q_home, &arm.execution_options(&run.tool))
+            .map(|plan| HeldPlan { arm: arm.clone(), t_ee_tool: *believed, plan }),
     };
-    let HeldPlan { arm, t_ee_tool, plan } = match planned {
+    let (arm, t_ee_tool, plan) = match planned.map(|HeldPlan { arm, t_ee_tool, plan }| {
+        // the true grasp at the station planned for: the same error the belief has at the trial's grasp
+        (arm, t_ee_tool * believed.inverse() * trial.t_ee_tool, plan)
+    }) {
         Ok(p) => p,
         Err(e) => {
             result.aborted = Some(e.to_string());
