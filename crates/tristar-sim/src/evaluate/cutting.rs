@@ -9,6 +9,9 @@
 //! - the edge runs along the cut, within [`ALIGNMENT_TOLERANCE`] (mod 180°): a blade held across the line
 //!   presses a notch across it, it does not cut along it.
 //!
+//! A blade symmetric side for side (a spatula) carries a second edge, `edge_back_start`–`edge_back_end`; a sample
+//! is then cut when either edge cuts it (as a hammer head symmetric end for end strikes with either face).
+//!
 //! Figures: `cut_pct` (cut samples as % of the intended cut inside the putty), `cut_length_mm`,
 //! `intended_length_mm` (the intended cut's length inside the putty), and `min_edge_height_mm` (the lowest the
 //! edge came above the table over the intended cut, left out when it never passed over it).
@@ -43,6 +46,10 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     };
     let edge_a = FeatureRef::get(task, trial.tool, "edge_start")?.point();
     let edge_b = FeatureRef::get(task, trial.tool, "edge_end")?.point();
+    let mut edges = vec![(edge_a, edge_b)];
+    if let (Some(a), Some(b)) = (trial.tool.spec.feature("edge_back_start"), trial.tool.spec.feature("edge_back_end")) {
+        edges.push((a.point, b.point));
+    }
     if (edge_b - edge_a).norm() < 1e-4 {
         return Err(EvalError::FeatureField {
             task,
@@ -82,29 +89,33 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let step_len = line.norm() / n as f64;
     let mut cut = vec![false; inside.len()];
     let mut min_height = f64::INFINITY;
-    let centre = nalgebra::center(&edge_a, &edge_b);
-    let radius = 0.5 * (edge_b - edge_a).norm();
+    // The sphere about every edge's ends, for the subdivision.
+    let ends: Vec<Point3<f64>> = edges.iter().flat_map(|&(a, b)| [a, b]).collect();
+    let centre = Point3::from(ends.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / ends.len() as f64);
+    let radius = ends.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
     let line3 = nalgebra::Vector3::new(line.x, line.y, 0.0);
     for_each_substep(&centre, radius, executed, |t_world_tool| {
-        let a = t_world_tool * edge_a;
-        let b = t_world_tool * edge_b;
-        let e = Vector2::new(b.x - a.x, b.y - a.y);
-        let l2 = e.norm_squared();
-        if l2 < 1e-10 {
-            return; // the edge points straight down: no length seen from above
-        }
-        let angle = angle_between(&nalgebra::Vector3::new(e.x, e.y, 0.0), &line3);
-        let aligned = angle.min(std::f64::consts::PI - angle) <= ALIGNMENT_TOLERANCE;
-        for (q, done) in inside.iter().zip(cut.iter_mut()) {
-            let s = ((q - Vector2::new(a.x, a.y)).dot(&e) / l2).clamp(0.0, 1.0);
-            let lateral = (Vector2::new(a.x, a.y) + e * s - q).norm();
-            if lateral > LATERAL_TOLERANCE {
-                continue;
+        for &(edge_a, edge_b) in &edges {
+            let a = t_world_tool * edge_a;
+            let b = t_world_tool * edge_b;
+            let e = Vector2::new(b.x - a.x, b.y - a.y);
+            let l2 = e.norm_squared();
+            if l2 < 1e-10 {
+                continue; // the edge points straight down: no length seen from above
             }
-            let height = a.z + (b.z - a.z) * s - bottom;
-            min_height = min_height.min(height);
-            if aligned && height <= DEPTH_TOLERANCE {
-                *done = true;
+            let angle = angle_between(&nalgebra::Vector3::new(e.x, e.y, 0.0), &line3);
+            let aligned = angle.min(std::f64::consts::PI - angle) <= ALIGNMENT_TOLERANCE;
+            for (q, done) in inside.iter().zip(cut.iter_mut()) {
+                let s = ((q - Vector2::new(a.x, a.y)).dot(&e) / l2).clamp(0.0, 1.0);
+                let lateral = (Vector2::new(a.x, a.y) + e * s - q).norm();
+                if lateral > LATERAL_TOLERANCE {
+                    continue;
+                }
+                let height = a.z + (b.z - a.z) * s - bottom;
+                min_height = min_height.min(height);
+                if aligned && height <= DEPTH_TOLERANCE {
+                    *done = true;
+                }
             }
         }
     });

@@ -435,6 +435,7 @@ fn pushing() -> Vec<ObjectModel> {
 
     // A butcher knife pushing with the flat of its blade: distinct shape.
     let knife = knife_solid(0.18, 0.05, 0.003, 0.11);
+    let knife_handle = knife.3;
     out.push(model(
         "butcher_knife_pusher",
         Tool,
@@ -445,7 +446,7 @@ fn pushing() -> Vec<ObjectModel> {
         0.001,
         vec![
             feature("tip", [0.0, -0.0015, 0.20], Some([0.0, -1.0, 0.0])),
-            feature("handle", [0.0, 0.0, 0.05], Some([0.0, 0.0, 1.0])),
+            feature("handle", knife_handle, Some([0.0, 0.0, 1.0])),
         ],
     ));
     let mut octopus = vec![at(Solid::Sphere { radius: 0.025 }, 0.0, 0.0, 0.03)];
@@ -505,8 +506,11 @@ fn pushing() -> Vec<ObjectModel> {
 }
 
 /// A knife with its blade in the xz plane: handle along z from 0 to `handle_len`, blade of `length` and `height`
-/// beyond it, edge along the blade's −x side. Returns the solid and the edge's ends.
-fn knife_solid(length: f64, height: f64, thickness: f64, handle_len: f64) -> (Solid, [f64; 3], [f64; 3]) {
+/// beyond it, edge along the blade's −x side. As on a real butcher's knife or cleaver, the handle is in line with
+/// the spine (+x), flush with it, and the blade hangs below it towards the edge; so the knife is not symmetric
+/// edge for spine, and a substitute knife aligned by shape alone (paper 2.3.1) maps edge onto edge. The handle is
+/// 24 mm tall, or 60 % of a lower blade. Returns the solid, the edge's ends and the handle's centre.
+fn knife_solid(length: f64, height: f64, thickness: f64, handle_len: f64) -> (Solid, [f64; 3], [f64; 3], [f64; 3]) {
     let z0 = handle_len;
     let outline = [
         (-0.5 * height, z0),
@@ -516,16 +520,23 @@ fn knife_solid(length: f64, height: f64, thickness: f64, handle_len: f64) -> (So
         (-0.5 * height, z0 + length - 0.02),
     ];
     let blade = plate_xz(&outline, thickness);
-    let handle = cuboid([0.012, 0.009, 0.5 * handle_len + 0.004], 0.004, [0.0, 0.0, 0.5 * handle_len]);
-    (Solid::Union(vec![handle, blade]), [-0.5 * height, 0.0, z0 + 0.01], [-0.5 * height, 0.0, z0 + length - 0.025])
+    let handle_half = 0.012f64.min(0.3 * height);
+    let handle_x = 0.5 * height - handle_half;
+    let handle = cuboid([handle_half, 0.009, 0.5 * handle_len + 0.004], 0.004, [handle_x, 0.0, 0.5 * handle_len]);
+    (
+        Solid::Union(vec![handle, blade]),
+        [-0.5 * height, 0.0, z0 + 0.01],
+        [-0.5 * height, 0.0, z0 + length - 0.025],
+        [handle_x, 0.0, 0.05],
+    )
 }
 
-fn edge_features(start: [f64; 3], end: [f64; 3]) -> Vec<Feature> {
+fn edge_features(start: [f64; 3], end: [f64; 3], handle: [f64; 3]) -> Vec<Feature> {
     let mut s = feature("edge_start", start, Some([-1.0, 0.0, 0.0]));
     s.secondary = Some(Vector3::y());
     let mut e = feature("edge_end", end, Some([-1.0, 0.0, 0.0]));
     e.secondary = Some(Vector3::y());
-    vec![s, e, feature("handle", [0.0, 0.0, 0.05], Some([0.0, 0.0, 1.0]))]
+    vec![s, e, feature("handle", handle, Some([0.0, 0.0, 1.0]))]
 }
 
 fn putty(name: &str, kind: Kind, desc: &str, outline: Vec<Point2<f64>>, height: f64) -> ObjectModel {
@@ -576,7 +587,7 @@ fn cutting() -> Vec<ObjectModel> {
     use Role::*;
     let t = Task::Cutting;
     let mut out = Vec::new();
-    let (s, a, b) = knife_solid(0.18, 0.05, 0.003, 0.11);
+    let (s, a, b, h) = knife_solid(0.18, 0.05, 0.003, 0.11);
     out.push(model(
         "butcher_knife",
         Tool,
@@ -585,33 +596,38 @@ fn cutting() -> Vec<ObjectModel> {
         "butcher knife: straight edge along the blade's lower side",
         s,
         0.001,
-        edge_features(a, b),
+        edge_features(a, b, h),
     ));
     let square =
         vec![Point2::new(-0.04, -0.04), Point2::new(0.04, -0.04), Point2::new(0.04, 0.04), Point2::new(-0.04, 0.04)];
     out.push(putty("square_putty", Source, "square block of putty", square, 0.03));
 
-    // A long spatula cutting with the end of its blade: distinct shape.
+    // A long spatula cutting with a long side of its flat blade, as a spatula is used to cut (paper 3.3.5: Baxter
+    // cut with one): distinct shape. The blade is symmetric side for side, so either side is its edge (`edge_*` and
+    // `edge_back_*`, both of which the cutting evaluator accepts). (Its 32 mm end, the edge before, is shorter than
+    // any putty is wide: no straight cut down could halve one.)
     let (s, mut f) = stick_tool(0.008, 0.18, cuboid([0.016, 0.002, 0.06], 0.001, [0.0, 0.0, 0.24]), 0.3);
-    let mut es = feature("edge_start", [-0.016, 0.0, 0.3], Some([0.0, 0.0, 1.0]));
-    es.secondary = Some(Vector3::y());
-    let mut ee = feature("edge_end", [0.016, 0.0, 0.3], Some([0.0, 0.0, 1.0]));
-    ee.secondary = Some(Vector3::y());
-    f.remove(0); // the blade's end is the edge, not a tip
-    f.extend([es, ee]);
+    f.remove(0); // the blade's sides are the edges, not a tip
+    for (side, names) in [(-1.0, ["edge_start", "edge_end"]), (1.0, ["edge_back_start", "edge_back_end"])] {
+        for (name, z) in names.into_iter().zip([0.19, 0.29]) {
+            let mut e = feature(name, [0.016 * side, 0.0, z], Some([side, 0.0, 0.0]));
+            e.secondary = Some(Vector3::y());
+            f.push(e);
+        }
+    }
     out.push(model(
         "long_spatula",
         Tool,
         t,
         Substitute { pair: 1 },
-        "long spatula cutting with the end of its blade (distinct shape)",
+        "long spatula cutting with a long side of its blade (distinct shape)",
         s,
         0.001,
         f,
     ));
     out.push(putty("circle_putty", Substitute { pair: 1 }, "round disc of putty", circle(0.04, 48), 0.03));
 
-    let (s, a, b) = knife_solid(0.16, 0.08, 0.004, 0.1);
+    let (s, a, b, h) = knife_solid(0.16, 0.08, 0.004, 0.1);
     out.push(model(
         "cleaver",
         Tool,
@@ -620,11 +636,11 @@ fn cutting() -> Vec<ObjectModel> {
         "cleaver: tall rectangular blade",
         s,
         0.001,
-        edge_features(a, b),
+        edge_features(a, b, h),
     ));
     out.push(putty("heart_putty", Substitute { pair: 2 }, "heart-shaped putty", heart(0.09), 0.025));
 
-    let (s, a, b) = knife_solid(0.10, 0.022, 0.003, 0.09);
+    let (s, a, b, h) = knife_solid(0.10, 0.022, 0.003, 0.09);
     out.push(model(
         "plastic_knife",
         Tool,
@@ -633,7 +649,7 @@ fn cutting() -> Vec<ObjectModel> {
         "small plastic knife (smaller)",
         s,
         0.001,
-        edge_features(a, b),
+        edge_features(a, b, h),
     ));
     out.push(putty("star_putty", Substitute { pair: 3 }, "five-pointed star of putty", star(5, 0.05, 0.022), 0.025));
     out

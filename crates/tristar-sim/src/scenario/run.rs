@@ -307,18 +307,23 @@ fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, meth
     }
 }
 
-/// The intended cut of a trial: across the putty, along the direction the blade's edge had where it went deepest,
-/// through the point below the edge's middle there when that lies within [`CUT_PLACEMENT`] of the putty's centre
-/// (else through the centre). Cutting is Non-Pose-Based, so any heading halves the putty; the robot chooses one
+/// The intended cut of a trial: across the putty, along the direction the blade's edge (of a blade with two, the
+/// one that went deeper) had where it went deepest, through the point below the edge's middle there when that lies
+/// within [`CUT_PLACEMENT`] of the putty's centre (else through the centre). Cutting is Non-Pose-Based, so any heading halves the putty; the robot chooses one
 /// among the candidates, and what is scored is whether the cut it made went all the way across at full depth, near
 /// the middle. The line is read from the executed trajectory (what a person watching would see), never from the
 /// plan. `None` when the tool has no edge or nothing was executed.
 fn cut_across(run: &TaskRun, trial: &TrialSetup, executed: &[Pose]) -> Option<Target> {
-    let a = run.tool.spec.feature("edge_start")?.point;
-    let b = run.tool.spec.feature("edge_end")?.point;
-    let deepest = executed
+    let spec = &run.tool.spec;
+    let mut edges = vec![(spec.feature("edge_start")?.point, spec.feature("edge_end")?.point)];
+    if let (Some(a), Some(b)) = (spec.feature("edge_back_start"), spec.feature("edge_back_end")) {
+        edges.push((a.point, b.point)); // a blade symmetric side for side cuts with either edge
+    }
+    let height = |p: &Pose, (a, b): &(nalgebra::Point3<f64>, nalgebra::Point3<f64>)| (p * nalgebra::center(a, b)).z;
+    let (deepest, (a, b)) = executed
         .iter()
-        .min_by(|p, q| (*p * nalgebra::center(&a, &b)).z.total_cmp(&(*q * nalgebra::center(&a, &b)).z))?;
+        .flat_map(|p| edges.iter().map(move |e| (p, *e)))
+        .min_by(|x, y| height(x.0, &x.1).total_cmp(&height(y.0, &y.1)))?;
     let d = deepest * b - deepest * a;
     let d = Vector3::new(d.x, d.y, 0.0).try_normalize(1e-9)?;
     let centre = trial.t_world_man_start.translation.vector;
