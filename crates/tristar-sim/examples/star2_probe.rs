@@ -59,8 +59,51 @@ fn orientation_scores(src: &[Point3<f64>], sub: &[Point3<f64>]) {
     }
 }
 
+/// Replays a pushing trial record: the object's pose at each component's start and where the tool first touched.
+fn replay(path: &str) {
+    use tristar_sim::evaluate::pushing::MAX_STEP;
+    use tristar_sim::physics::{Body, PushedObject};
+    let rec: tristar_sim::scenario::TrialRecord =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("record")).expect("json");
+    let tool = SceneObject::shipped(&rec.objects[0].id).expect("tool");
+    let man = SceneObject::shipped(&rec.objects[1].id).expect("man");
+    let start = rec.objects[1].t_world_start.as_ref().expect("start").to_pose();
+    let goal = rec.objects[1].t_world_goal.as_ref().map(|g| g.to_pose()).unwrap_or(start);
+    let body = Body::new(&tool.mesh, 0.002, 21).expect("body");
+    let mut object = PushedObject::new(&man.mesh, start, 0.002).expect("object");
+    let d = goal.translation.vector - start.translation.vector;
+    println!("start {:.4?} goal {:.4?} push {:.4} m", start.translation.vector.as_slice(), goal.translation.vector.as_slice(), d.norm());
+    let tip = tool.spec.feature("tip").map(|f| f.point).unwrap_or_else(Point3::origin);
+    let mut prev = String::new();
+    let mut touched = false;
+    let poses: Vec<_> = rec.tool_trajectory.iter().map(|t| t.pose.to_pose()).collect();
+    for (i, (w, p)) in rec.joint_trajectory.iter().zip(&poses).enumerate().skip(1) {
+        let steps = if i > 1 { ((poses[i - 1].translation.vector - p.translation.vector).norm() / MAX_STEP).ceil().max(1.0) as usize } else { 1 };
+        for k in 1..=steps {
+            let q = if i > 1 { poses[i - 1].lerp_slerp(p, k as f64 / steps as f64) } else { *p };
+            let r = object.step(&body, &q);
+            if r.moved > 0.0 && !touched {
+                touched = true;
+                let o = object.pose().translation.vector;
+                let t = q * tip;
+                println!("  first touch at waypoint {i} ({}): tool tip {:.4?}, object centre {:.4?}", w.component, t.coords.as_slice(), o.as_slice());
+            }
+        }
+        if w.component != prev {
+            let o = object.pose();
+            println!("  {i:4} {:>12}: object at {:.4?}, yaw {:.2}°, tool tip {:.4?}", w.component, o.translation.vector.as_slice(), o.rotation.euler_angles().2.to_degrees(), (p * tip).coords.as_slice());
+            prev = w.component.clone();
+        }
+    }
+    let o = object.pose().translation.vector;
+    println!("  end: object at {:.4?}, error {:.2} cm", o.as_slice(), ((o - goal.translation.vector).xy()).norm() * 100.0);
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("replay") {
+        return replay(&args[1]);
+    }
     let tasks: Vec<Task> = match args.first() {
         Some(n) => Task::ALL.into_iter().filter(|t| t.name() == n).collect(),
         None => vec![Task::Knocking, Task::Stirring, Task::Pushing, Task::Scooping, Task::Cutting],
@@ -107,6 +150,18 @@ fn main() {
                 }
             }
             let g = setup.skill.geometry.as_ref().expect("geometry");
+            let a = setup.skill.contact_areas.as_ref().expect("areas");
+            let stats = |pts: Vec<Point3<f64>>| {
+                let n = pts.len() as f64;
+                let c = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / n;
+                let lo = pts.iter().fold(nalgebra::Vector3::repeat(f64::INFINITY), |l, p| l.inf(&p.coords));
+                let hi = pts.iter().fold(nalgebra::Vector3::repeat(f64::NEG_INFINITY), |l, p| l.sup(&p.coords));
+                format!("{} pts, centroid {:.4?}, from {:.4?} to {:.4?}", pts.len(), c.as_slice(), lo.as_slice(), hi.as_slice())
+            };
+            println!("  src tool contact: {}", stats(a.tool.iter().map(|&i| g.tool_points[i]).collect()));
+            let t = &sub.plan.tool;
+            println!("  sub tool contact (own frame): {}", stats(t.contact.iter().map(|&i| sub.tool_points[i]).collect()));
+            println!("  sub tool contact (src frame): {}", stats(t.contact.iter().map(|&i| t.t_src_sub * sub.tool_points[i]).collect()));
             println!("  tool orientations:");
             orientation_scores(&g.tool_points, &sub.tool_points);
         }

@@ -246,6 +246,13 @@ impl ScaledMapping {
         self.t_src_frame * Point3::from((self.t_frame_sub * p).coords.component_mul(&self.scale))
     }
 
+    /// The substitute point that [`Self::apply`] maps onto `p` (a source-frame point).
+    pub fn invert(&self, p: &Point3<f64>) -> Point3<f64> {
+        let scaled = (self.t_src_frame.inverse() * p).coords;
+        let unscaled = scaled.zip_map(&self.scale, |x, s| if s.abs() > 1e-12 { x / s } else { x });
+        self.t_frame_sub.inverse() * Point3::from(unscaled)
+    }
+
     /// The rotation part, substitute frame to source frame.
     pub fn rotation(&self) -> UnitQuaternion<f64> {
         self.t_src_frame.rotation * self.t_frame_sub.rotation
@@ -289,6 +296,10 @@ pub struct AlignmentResult {
     /// The substitute's action part (indices into its points).
     pub substitute_action_part: Vec<usize>,
 }
+
+/// How far (rad) the direction from the contact area to the grasp point may turn under a mapping (see
+/// `ThreeStepAlignment::admissible`): 45°.
+pub const ANCHOR_DIRECTION_TOLERANCE: f64 = std::f64::consts::FRAC_PI_4;
 
 /// Neighbours per FPFH descriptor in step 2 (the nearest within the radius; `register_global` takes 100). On
 /// clouds down-sampled at 1/22 of the part, 40 neighbours of a 5-voxel radius still span the part's local
@@ -459,7 +470,17 @@ impl ThreeStepAlignment {
     }
 
     /// Whether a mapping keeps the priors: a manipulandum upright ([`Self::manipulandum_up`]), the anchors
-    /// together ([`AlignmentObject::anchor`]). `diagonal` is the source box's diagonal.
+    /// together ([`AlignmentObject::anchor`]). `diagonal` is the source box's diagonal; `source_centre` the centroid
+    /// of the source's contact area.
+    ///
+    /// The anchors are together when the scaled mapping brings the substitute's within [`Self::anchor_share`] of
+    /// the diagonal of the source's, **and** the substitute is held the same way relative to the part that acts:
+    /// under the mapping's rotation alone (what the robot executes: the rigid mapping), the direction from the
+    /// substitute point the mapping puts on the source's contact centroid to the substitute's anchor lies within
+    /// [`ANCHOR_DIRECTION_TOLERANCE`] of the direction from that centroid to the source's anchor. The scaled test
+    /// alone passes orientations whose per-axis scale crushes a long tool across a short side (a chopstick mapped
+    /// across a spatula's blade, 20 × scaled in thickness, ⅕ in length, lands its handle near the spatula's; rigidly
+    /// it then lies across the stroke).
     fn admissible(
         &self,
         mapping: &ScaledMapping,
@@ -467,6 +488,7 @@ impl ThreeStepAlignment {
         substitute: &AlignmentObject,
         role: ObjectRole,
         diagonal: f64,
+        source_centre: &Point3<f64>,
     ) -> bool {
         if role == ObjectRole::Manipulandum
             && let Some(up) = self.manipulandum_up.and_then(|u| u.try_normalize(1e-12))
@@ -474,10 +496,17 @@ impl ThreeStepAlignment {
         {
             return false;
         }
-        if let (Some(a_src), Some(a_sub)) = (source.anchor, substitute.anchor)
-            && (mapping.apply(&a_sub) - a_src).norm() > self.anchor_share * diagonal
-        {
-            return false;
+        if let (Some(a_src), Some(a_sub)) = (source.anchor, substitute.anchor) {
+            if (mapping.apply(&a_sub) - a_src).norm() > self.anchor_share * diagonal {
+                return false;
+            }
+            let v_src = a_src - source_centre;
+            let v_sub = mapping.rotation() * (a_sub - mapping.invert(source_centre));
+            if let (Some(a), Some(b)) = (v_src.try_normalize(1e-9), v_sub.try_normalize(1e-9))
+                && a.dot(&b) < ANCHOR_DIRECTION_TOLERANCE.cos()
+            {
+                return false;
+            }
         }
         true
     }
@@ -517,7 +546,9 @@ impl ThreeStepAlignment {
         // Admissible orientations (the priors of `admissible`) rank before the others at both stages.
         const FINE_CANDIDATES: usize = 4;
         let diagonal = 2.0 * h_src.norm();
-        let ok: Vec<bool> = mappings.iter().map(|m| self.admissible(m, source, substitute, role, diagonal)).collect();
+        let c_src = centroid(source_contact.iter().copied());
+        let ok: Vec<bool> =
+            mappings.iter().map(|m| self.admissible(m, source, substitute, role, diagonal, &c_src)).collect();
         let coarse_n = (self.score_points / 5).max(10);
         let mut coarse: Vec<(f64, usize)> = mappings
             .iter()
@@ -536,7 +567,6 @@ impl ThreeStepAlignment {
         }
         let (_, score, mapping) = best.expect("24 orientations were scored");
         let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping.apply(p)).collect();
-        let _ = source_contact;
         Ok((mapping, score, mapped, obb_src, obb_sub))
     }
 
@@ -645,7 +675,8 @@ impl ThreeStepAlignment {
         let local = self
             .local_step(source, &source_action_part, substitute, &substitute_action_part, (&obb_src, &obb_sub))
             .and_then(|(mapping2, score2)| {
-                if !self.admissible(&mapping2, source, substitute, role, 2.0 * obb_src.half_extents.norm()) {
+                let c_src = centroid(src_contact.iter().copied());
+                if !self.admissible(&mapping2, source, substitute, role, 2.0 * obb_src.half_extents.norm(), &c_src) {
                     return Err(AlignmentError::InvalidParameter {
                         name: "local registration",
                         expected: "a mapping that keeps the manipulandum upright and the anchors together",

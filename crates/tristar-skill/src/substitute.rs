@@ -13,7 +13,7 @@ use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3, Vector4};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tristar_geom::{Pose, pose};
+use tristar_geom::{Pose, ScrewMotion, pose};
 use tristar_percept::bbox::min_volume_obb;
 
 use crate::alignment::{AlignmentError, AlignmentObject, AlignmentResult, ObjectRole, ThreeStepAlignment};
@@ -122,17 +122,28 @@ impl Skill {
         src_config.t_world_man_start = config.t_world_man_start * t_subman_srcman;
         src_config.t_world_man_goal = config.t_world_man_goal * t_subman_srcman;
         let mut skill = self.clone();
+        // Non-Pose-Based: the shift (tool frame) that brings the tool's working point to the rescaled circle.
+        let mut circle_shift: Option<Vector3<f64>> = None;
         if self.category == TaskCategory::NonPoseBased && sub.functional_scale != 1.0 {
-            skill.template.functional = self
-                .template
-                .functional
-                .iter()
-                .map(|m| m.rescaled(sub.functional_scale))
-                .collect::<Result<_, _>>()
-                .map_err(|_| SubstituteError::InvalidParameter {
-                    name: "functional_scale",
-                    expected: "a finite scale > 0",
-                })?;
+            match self.template.functional.as_slice() {
+                [m] if !m.axis.is_translation() => {
+                    let (axis, shift) = rescaled_circle(&m.axis, &self.working_point(), sub.functional_scale)?;
+                    skill.template.functional = vec![ScrewMotion::new(axis, m.theta)];
+                    circle_shift = Some(shift);
+                }
+                _ => {
+                    skill.template.functional = self
+                        .template
+                        .functional
+                        .iter()
+                        .map(|m| m.rescaled(sub.functional_scale))
+                        .collect::<Result<_, _>>()
+                        .map_err(|_| SubstituteError::InvalidParameter {
+                            name: "functional_scale",
+                            expected: "a finite scale > 0",
+                        })?;
+                }
+            }
         }
         if let (Some(g), Some(a)) = (&sub.geometry, &sub.contact_areas) {
             // The substitutes' points in the source frames, so that the touch adjustment sees the substitutes.
@@ -146,24 +157,83 @@ impl Skill {
         candidates
             .into_iter()
             .map(|c| {
+                // The rescaled circle's shift, in the world: the functional start's orientation turns it.
+                let (shift, t_tool_man) = match circle_shift {
+                    Some(d) => {
+                        let r0 = c
+                            .trajectory
+                            .waypoints()
+                            .iter()
+                            .find(|w| w.component == crate::Component::Functional)
+                            .map_or_else(UnitQuaternion::identity, |w| w.t_world_tool.rotation);
+                        (
+                            Translation3::from(r0 * d),
+                            Pose::from_parts(Translation3::from(-d), UnitQuaternion::identity()) * c.t_tool_man,
+                        )
+                    }
+                    None => (Translation3::identity(), c.t_tool_man),
+                };
                 let waypoints = c
                     .trajectory
                     .waypoints()
                     .iter()
                     .map(|w| crate::ToolWaypoint {
                         component: w.component,
-                        t_world_tool: w.t_world_tool * sub.t_srctool_subtool,
+                        t_world_tool: shift * w.t_world_tool * sub.t_srctool_subtool,
                     })
                     .collect();
                 Ok(Candidate {
                     contact_angle: c.contact_angle,
-                    t_tool_man: sub.t_srctool_subtool.inverse() * c.t_tool_man * sub.t_srcman_subman,
+                    t_tool_man: sub.t_srctool_subtool.inverse() * t_tool_man * sub.t_srcman_subman,
                     touch_offset: c.touch_offset,
                     trajectory: crate::ToolTrajectory::new(waypoints).map_err(ApplyError::from)?,
                 })
             })
             .collect()
     }
+}
+
+impl Skill {
+    /// The source tool's working point, in its frame: the centroid of its contact area when the skill has one,
+    /// else the tool frame's origin.
+    fn working_point(&self) -> Point3<f64> {
+        match (&self.geometry, &self.contact_areas) {
+            (Some(g), Some(a)) if !a.tool.is_empty() => {
+                let pts: Vec<Point3<f64>> = a.tool.iter().filter_map(|&i| g.tool_points.get(i).copied()).collect();
+                Point3::from(pts.iter().map(|p| p.coords).sum::<Vector3<f64>>() / pts.len().max(1) as f64)
+            }
+            _ => Point3::origin(),
+        }
+    }
+}
+
+/// The functional rotation of a Non-Pose-Based task (a stir) rescaled by `scale` about its own axis: the circle
+/// that the tool's working point `c` (tool frame) runs keeps its axis (the container's) and has its radius times
+/// `scale`. Returns the rotation axis in the frame of the shifted tool and the shift `δ` (tool frame): the
+/// functional then starts at `t_world_tool · δ`.
+///
+/// Scaling v alone (the authors' code) scales the circle of the tool frame's *origin* about a point that moves
+/// with it: the circle shrinks towards the start and no longer runs about the container's axis (a chopstick's
+/// frame is 10 cm up its length from its tip: in a mug 0.45 × the bowl, its tip circled 3.5 mm about a point 27 mm
+/// off the axis, into the wall).
+fn rescaled_circle(
+    axis: &tristar_geom::ScrewAxis,
+    c: &Point3<f64>,
+    scale: f64,
+) -> Result<(tristar_geom::ScrewAxis, Vector3<f64>), SubstituteError> {
+    let bad = || SubstituteError::InvalidParameter { name: "functional_scale", expected: "a finite scale > 0" };
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(bad());
+    }
+    let (Some(q), Some(_)) = (axis.point(), axis.pitch()) else { return Err(bad()) };
+    let w = axis.omega();
+    // The working point's offset from the axis, perpendicular to it; the shift moves it to `scale` times that.
+    let r = c - q;
+    let offset = r - w * r.dot(w);
+    let shift = offset * (scale - 1.0);
+    // The same world line, seen from the shifted tool frame (at δ in the old one).
+    let moved = axis.transformed(&Pose::from_parts(Translation3::from(-shift), UnitQuaternion::identity()));
+    Ok((moved, shift))
 }
 
 /// The substitutes to plan for: their sampled surfaces (each in its own frame), optionally segmented, and the

@@ -12,6 +12,8 @@ use tristar_skill::{
     ApplyParams, Component, ContactAreas, Demonstration, LearnParams, ObjectGeometry, Skill, Substitution, TaskConfig,
 };
 
+mod common;
+
 fn hammer_points(n: usize, seed: u64) -> Vec<Point3<f64>> {
     sampling::sample_poisson_disk(&shapes::hammer_mesh().unwrap(), n, seed).unwrap().points().to_vec()
 }
@@ -373,4 +375,109 @@ fn a_manipulandum_stays_upright_and_a_tool_keeps_its_handle_in_hand() {
         .unwrap();
     let mapped_handle = r.t_src_sub * (flipped * handle);
     assert!((mapped_handle - handle).norm() < 0.05, "the substitute's handle lands at {mapped_handle}");
+}
+
+/// A project mesh (models/objects), Poisson-sampled.
+fn project_points(name: &str, n: usize, seed: u64) -> Vec<Point3<f64>> {
+    let path = format!("{}/../../models/objects/{name}.obj", env!("CARGO_MANIFEST_DIR"));
+    let mesh = tristar_percept::io::read_mesh(path).unwrap();
+    sampling::sample_poisson_disk(&mesh, n, seed).unwrap().points().to_vec()
+}
+
+#[test]
+fn knives_map_edge_onto_edge_by_shape() {
+    // The project's knives have their handles in line with the spine and the blade hanging below them towards the
+    // edge (models/objects, the catalogue's `knife_solid`), as real butcher's knives and cleavers do. With no prior
+    // at all (no anchors), shape alone must then map the butcher knife's edge (x = -25 mm, the contact area) onto
+    // each substitute's edge, not its spine: a blade of constant thickness is otherwise symmetric edge for spine.
+    let src = project_points("butcher_knife", 3000, 1);
+    let contact: Vec<usize> =
+        (0..src.len()).filter(|&i| src[i].x < -0.0235 && (-0.023..=0.122).contains(&src[i].z)).collect();
+    let t = Isometry3::from_parts(Translation3::new(0.1, -0.2, 0.3), UnitQuaternion::from_euler_angles(0.3, 0.8, -1.9));
+    // (name, the edge's x in its own frame, its z range)
+    for (name, edge_x, z) in [("cleaver", -0.040009, (-0.018, 0.107)), ("plastic_knife", -0.0109922, (0.007, 0.072))] {
+        let own = project_points(name, 3000, 2);
+        let sub: Vec<Point3<f64>> = own.iter().map(|p| t * p).collect();
+        let r = ThreeStepAlignment::default()
+            .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
+            .unwrap();
+        let c = centroid(&own, &r.contact);
+        // The blade's own -x (its edge's outward direction) turned onto the source's -x.
+        let edge_normal = (r.t_src_sub * t).rotation * -Vector3::x();
+        eprintln!(
+            "{name}: {:?}, {} points, centre {:.1?} mm, edge normal {:.3?}",
+            r.chosen,
+            r.contact.len(),
+            (c.coords * 1e3).as_slice(),
+            edge_normal.as_slice()
+        );
+        assert!((c.x - edge_x).abs() < 0.003, "{name}: the area's centre {c} is not on the edge (x = {edge_x})");
+        assert!(c.z > z.0 - 0.01 && c.z < z.1 + 0.01, "{name}: {c}");
+        assert!(edge_normal.x < -0.99, "{name}: {edge_normal}");
+    }
+}
+
+#[test]
+fn a_thin_stick_is_held_along_the_stroke_not_across_it() {
+    // The spatula (the blade's end is the contact area) and a chopstick, each grasped at its handle. Scaled per
+    // axis, the chopstick also fits the spatula's box laid across it (its 12 mm thickness stretched to the 25 cm
+    // length): the scaled mapping then lands its handle near the spatula's, but the rigid mapping the robot
+    // executes lays it across the stroke. The anchor's direction from the contact area rules that out.
+    let src = project_points("spatula", 3000, 1);
+    let top = src.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+    let contact: Vec<usize> = (0..src.len()).filter(|&i| src[i].z > top - 0.003).collect();
+    let own = project_points("chopstick", 3000, 2);
+    let t = Isometry3::from_parts(Translation3::new(0.0, 0.1, 0.0), UnitQuaternion::from_euler_angles(1.2, 0.3, 0.5));
+    let sub: Vec<Point3<f64>> = own.iter().map(|p| t * p).collect();
+    let r = ThreeStepAlignment::default()
+        .align(
+            &AlignmentObject::new(&src).with_anchor(Point3::new(0.0, 0.0, -0.057)),
+            &contact,
+            &AlignmentObject::new(&sub).with_anchor(t * Point3::new(0.0, 0.0, -0.0255)),
+            ObjectRole::Tool,
+        )
+        .unwrap();
+    let axis = (r.t_src_sub * t).rotation * Vector3::z();
+    let c = centroid(&own, &r.contact);
+    eprintln!(
+        "{:?}, {} points, centre {:.1?} mm, axis {:.3?}",
+        r.chosen,
+        r.contact.len(),
+        (c.coords * 1e3).as_slice(),
+        axis.as_slice()
+    );
+    assert!(axis.z > 0.99, "the chopstick's axis maps to {axis}");
+    assert!(c.z > 0.09, "the contact area is not at the chopstick's tip: {c}");
+}
+
+#[test]
+fn a_stir_in_a_smaller_container_keeps_its_axis() {
+    // The generator's stirring skill: the working point (the tool frame's origin) circles 4 cm off the bowl's axis.
+    // With a container half the size (functional scale 0.5), it must circle 2 cm off the *same* axis. Scaling the
+    // screw's v alone (the authors' code) would turn it about a point 2 cm off the axis instead: its distance
+    // from the axis would run from 0 to 4 cm.
+    let skill = Skill::learn(&common::stirring(20, 5, 0.0), None, &LearnParams::default()).unwrap();
+    let t_world_man = Pose::translation(0.5, 0.1, 0.0);
+    let config = TaskConfig { circles: Some(1.0), ..TaskConfig::at(t_world_man) };
+    let half = Substitution { functional_scale: 0.5, ..Substitution::identity() };
+    let cands = skill.substitute(&half, &config, &ApplyParams::default()).unwrap();
+    assert!(!cands.is_empty());
+    for c in cands.iter().take(5) {
+        let f = c.trajectory.component(Component::Functional);
+        let radii: Vec<f64> = f
+            .iter()
+            .map(|w| (w.t_world_tool.translation.vector - t_world_man.translation.vector).xy().norm())
+            .collect();
+        let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+        assert!(lo > 0.019 && hi < 0.021, "radius from {lo} to {hi}");
+        // It starts where the trajectory before it ends: the whole candidate moved, not the circle alone.
+        let all = c.trajectory.waypoints();
+        let i = all.iter().position(|w| w.component == Component::Functional).unwrap();
+        assert!(i > 0);
+        let gap = (all[i - 1].t_world_tool.translation.vector - all[i].t_world_tool.translation.vector).norm();
+        assert!(gap < 0.003, "{gap}");
+        // t_tool_man relates the shifted tool to the manipulandum.
+        let (_, et) = pose_error(&(f[0].t_world_tool * c.t_tool_man), &t_world_man);
+        assert!(et < 1e-9, "{et}");
+    }
 }
