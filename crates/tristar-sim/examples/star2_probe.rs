@@ -72,13 +72,22 @@ fn replay(path: &str) {
     let body = Body::new(&tool.mesh, 0.002, 21).expect("body");
     let mut object = PushedObject::new(&man.mesh, start, 0.002).expect("object");
     let d = goal.translation.vector - start.translation.vector;
-    println!("start {:.4?} goal {:.4?} push {:.4} m", start.translation.vector.as_slice(), goal.translation.vector.as_slice(), d.norm());
+    println!(
+        "start {:.4?} goal {:.4?} push {:.4} m",
+        start.translation.vector.as_slice(),
+        goal.translation.vector.as_slice(),
+        d.norm()
+    );
     let tip = tool.spec.feature("tip").map(|f| f.point).unwrap_or_else(Point3::origin);
     let mut prev = String::new();
     let mut touched = false;
     let poses: Vec<_> = rec.tool_trajectory.iter().map(|t| t.pose.to_pose()).collect();
     for (i, (w, p)) in rec.joint_trajectory.iter().zip(&poses).enumerate().skip(1) {
-        let steps = if i > 1 { ((poses[i - 1].translation.vector - p.translation.vector).norm() / MAX_STEP).ceil().max(1.0) as usize } else { 1 };
+        let steps = if i > 1 {
+            ((poses[i - 1].translation.vector - p.translation.vector).norm() / MAX_STEP).ceil().max(1.0) as usize
+        } else {
+            1
+        };
         for k in 1..=steps {
             let q = if i > 1 { poses[i - 1].lerp_slerp(p, k as f64 / steps as f64) } else { *p };
             let r = object.step(&body, &q);
@@ -86,17 +95,32 @@ fn replay(path: &str) {
                 touched = true;
                 let o = object.pose().translation.vector;
                 let t = q * tip;
-                println!("  first touch at waypoint {i} ({}): tool tip {:.4?}, object centre {:.4?}", w.component, t.coords.as_slice(), o.as_slice());
+                println!(
+                    "  first touch at waypoint {i} ({}): tool tip {:.4?}, object centre {:.4?}",
+                    w.component,
+                    t.coords.as_slice(),
+                    o.as_slice()
+                );
             }
         }
         if w.component != prev {
             let o = object.pose();
-            println!("  {i:4} {:>12}: object at {:.4?}, yaw {:.2}°, tool tip {:.4?}", w.component, o.translation.vector.as_slice(), o.rotation.euler_angles().2.to_degrees(), (p * tip).coords.as_slice());
+            println!(
+                "  {i:4} {:>12}: object at {:.4?}, yaw {:.2}°, tool tip {:.4?}",
+                w.component,
+                o.translation.vector.as_slice(),
+                o.rotation.euler_angles().2.to_degrees(),
+                (p * tip).coords.as_slice()
+            );
             prev = w.component.clone();
         }
     }
     let o = object.pose().translation.vector;
-    println!("  end: object at {:.4?}, error {:.2} cm", o.as_slice(), ((o - goal.translation.vector).xy()).norm() * 100.0);
+    println!(
+        "  end: object at {:.4?}, error {:.2} cm",
+        o.as_slice(),
+        ((o - goal.translation.vector).xy()).norm() * 100.0
+    );
 }
 
 fn main() {
@@ -156,12 +180,24 @@ fn main() {
                 let c = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / n;
                 let lo = pts.iter().fold(nalgebra::Vector3::repeat(f64::INFINITY), |l, p| l.inf(&p.coords));
                 let hi = pts.iter().fold(nalgebra::Vector3::repeat(f64::NEG_INFINITY), |l, p| l.sup(&p.coords));
-                format!("{} pts, centroid {:.4?}, from {:.4?} to {:.4?}", pts.len(), c.as_slice(), lo.as_slice(), hi.as_slice())
+                format!(
+                    "{} pts, centroid {:.4?}, from {:.4?} to {:.4?}",
+                    pts.len(),
+                    c.as_slice(),
+                    lo.as_slice(),
+                    hi.as_slice()
+                )
             };
             println!("  src tool contact: {}", stats(a.tool.iter().map(|&i| g.tool_points[i]).collect()));
             let t = &sub.plan.tool;
-            println!("  sub tool contact (own frame): {}", stats(t.contact.iter().map(|&i| sub.tool_points[i]).collect()));
-            println!("  sub tool contact (src frame): {}", stats(t.contact.iter().map(|&i| t.t_src_sub * sub.tool_points[i]).collect()));
+            println!(
+                "  sub tool contact (own frame): {}",
+                stats(t.contact.iter().map(|&i| sub.tool_points[i]).collect())
+            );
+            println!(
+                "  sub tool contact (src frame): {}",
+                stats(t.contact.iter().map(|&i| t.t_src_sub * sub.tool_points[i]).collect())
+            );
             println!("  tool orientations:");
             orientation_scores(&g.tool_points, &sub.tool_points);
         }
