@@ -1,0 +1,205 @@
+//! Diagnoses the Star 2 alignments of the scenarios: for each task and substitute pair, where the three-step
+//! alignment puts the substitute's features in the source's frame (next to the source's own), the step chosen,
+//! and step 1's scores of all 24 box orientations.
+//! `cargo run --release -p tristar-sim --example star2_probe -- [TASK] [PAIR]`.
+
+use nalgebra::Point3;
+use tristar_percept::KdTree;
+use tristar_percept::bbox::proper_axis_orderings;
+use tristar_sim::Task;
+use tristar_sim::scenario::{Scenario, TaskRun, TaskSetup};
+use tristar_sim::world::SceneObject;
+use tristar_skill::alignment::fast_obb;
+
+fn features(o: &SceneObject) -> Vec<(String, Point3<f64>)> {
+    o.spec.features.iter().map(|f| (f.name.clone(), f.point)).collect()
+}
+
+fn mean_nn(from: &[Point3<f64>], to: &KdTree) -> f64 {
+    from.iter().map(|p| to.nearest(p).distance_squared.max(0.0).sqrt()).sum::<f64>() / from.len() as f64
+}
+
+fn stride(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
+    if points.len() <= n {
+        return points.to_vec();
+    }
+    (0..n).map(|i| points[i * points.len() / n]).collect()
+}
+
+fn orientation_scores(src: &[Point3<f64>], sub: &[Point3<f64>]) {
+    let (a, b) = (fast_obb(src).expect("box"), fast_obb(sub).expect("box"));
+    println!("    src box half {:.4?}, sub box half {:.4?}", a.half_extents.as_slice(), b.half_extents.as_slice());
+    let mut rows = Vec::new();
+    for (i, r) in proper_axis_orderings().into_iter().enumerate() {
+        let t_sub_box = b.t_world_box
+            * nalgebra::Isometry3::from_parts(
+                nalgebra::Translation3::identity(),
+                nalgebra::UnitQuaternion::from_rotation_matrix(&r),
+            );
+        let h = (r.matrix().transpose() * b.half_extents).abs();
+        let scale = a.half_extents.zip_map(&h, |x, y| if y > 1e-12 { x / y } else { 1.0 });
+        let map =
+            |p: &Point3<f64>| a.t_world_box * Point3::from((t_sub_box.inverse() * p).coords.component_mul(&scale));
+        let score = |n: usize| {
+            let s = stride(src, n);
+            let m: Vec<Point3<f64>> = stride(sub, n).iter().map(map).collect();
+            let (ts, tm) = (KdTree::new(&s).unwrap(), KdTree::new(&m).unwrap());
+            0.5 * (mean_nn(&m, &ts) + mean_nn(&s, &tm))
+        };
+        rows.push((score(100), score(500), score(3000), i));
+    }
+    rows.sort_by(|x, y| x.2.total_cmp(&y.2));
+    for (s100, s500, s3000, i) in rows.iter().take(6) {
+        println!(
+            "    orientation {i:2}: 100 pts {:.3} mm, 500 pts {:.3} mm, all {:.3} mm",
+            s100 * 1e3,
+            s500 * 1e3,
+            s3000 * 1e3
+        );
+    }
+}
+
+/// Replays a pushing trial record: the object's pose at each component's start and where the tool first touched.
+fn replay(path: &str) {
+    use tristar_sim::evaluate::pushing::MAX_STEP;
+    use tristar_sim::physics::{Body, PushedObject};
+    let rec: tristar_sim::scenario::TrialRecord =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("record")).expect("json");
+    let tool = SceneObject::shipped(&rec.objects[0].id).expect("tool");
+    let man = SceneObject::shipped(&rec.objects[1].id).expect("man");
+    let start = rec.objects[1].t_world_start.as_ref().expect("start").to_pose();
+    let goal = rec.objects[1].t_world_goal.as_ref().map(|g| g.to_pose()).unwrap_or(start);
+    let body = Body::new(&tool.mesh, 0.002, 21).expect("body");
+    let mut object = PushedObject::new(&man.mesh, start, 0.002).expect("object");
+    let d = goal.translation.vector - start.translation.vector;
+    println!(
+        "start {:.4?} goal {:.4?} push {:.4} m",
+        start.translation.vector.as_slice(),
+        goal.translation.vector.as_slice(),
+        d.norm()
+    );
+    let tip = tool.spec.feature("tip").map(|f| f.point).unwrap_or_else(Point3::origin);
+    let mut prev = String::new();
+    let mut touched = false;
+    let poses: Vec<_> = rec.tool_trajectory.iter().map(|t| t.pose.to_pose()).collect();
+    for (i, (w, p)) in rec.joint_trajectory.iter().zip(&poses).enumerate().skip(1) {
+        let steps = if i > 1 {
+            ((poses[i - 1].translation.vector - p.translation.vector).norm() / MAX_STEP).ceil().max(1.0) as usize
+        } else {
+            1
+        };
+        for k in 1..=steps {
+            let q = if i > 1 { poses[i - 1].lerp_slerp(p, k as f64 / steps as f64) } else { *p };
+            let r = object.step(&body, &q);
+            if r.moved > 0.0 && !touched {
+                touched = true;
+                let o = object.pose().translation.vector;
+                let t = q * tip;
+                println!(
+                    "  first touch at waypoint {i} ({}): tool tip {:.4?}, object centre {:.4?}",
+                    w.component,
+                    t.coords.as_slice(),
+                    o.as_slice()
+                );
+            }
+        }
+        if w.component != prev {
+            let o = object.pose();
+            println!(
+                "  {i:4} {:>12}: object at {:.4?}, yaw {:.2}°, tool tip {:.4?}",
+                w.component,
+                o.translation.vector.as_slice(),
+                o.rotation.euler_angles().2.to_degrees(),
+                (p * tip).coords.as_slice()
+            );
+            prev = w.component.clone();
+        }
+    }
+    let o = object.pose().translation.vector;
+    println!(
+        "  end: object at {:.4?}, error {:.2} cm",
+        o.as_slice(),
+        ((o - goal.translation.vector).xy()).norm() * 100.0
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("replay") {
+        return replay(&args[1]);
+    }
+    let tasks: Vec<Task> = match args.first() {
+        Some(n) => Task::ALL.into_iter().filter(|t| t.name() == n).collect(),
+        None => vec![Task::Knocking, Task::Stirring, Task::Pushing, Task::Scooping, Task::Cutting],
+    };
+    let pairs: Vec<u8> = args.get(1).map(|p| vec![p.parse().expect("pair")]).unwrap_or(vec![1, 2, 3]);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
+    let scenarios = Scenario::all_in(&dir).expect("scenarios");
+    for task in tasks {
+        let setup = TaskSetup::learn(task).expect("learns");
+        for &pair in &pairs {
+            let Some(sc) = scenarios.iter().find(|s| s.name == format!("star2_pair{pair}")) else { continue };
+            let run = TaskRun::prepare(sc, &setup).expect("prepares");
+            let sub = run.substitution.as_ref().expect("substitutes");
+            println!("== {task} pair {pair}: {} / {}", run.tool.spec.name, run.manipulandum.spec.name);
+            for (label, plan, src_obj, sub_obj) in [
+                ("tool", Some(&sub.plan.tool), &setup.tool, &run.tool),
+                ("manipulandum", sub.plan.manipulandum.as_ref(), &setup.manipulandum, &run.manipulandum),
+            ] {
+                let Some(plan) = plan else {
+                    println!("  {label}: identity (Infinite-Goal)");
+                    continue;
+                };
+                let r = plan.t_src_sub.rotation.scaled_axis();
+                println!(
+                    "  {label}: chosen {:?}, t_src_sub t {:.4?} r {:.3?}; global sim {:.2} mm ({} pts), local {}",
+                    plan.chosen,
+                    plan.t_src_sub.translation.vector.as_slice(),
+                    r.as_slice(),
+                    plan.global.similarity * 1e3,
+                    plan.global.contact.len(),
+                    match &plan.local {
+                        Ok(l) => format!("sim {:.2} mm ({} pts)", l.similarity * 1e3, l.contact.len()),
+                        Err(e) => e.clone(),
+                    }
+                );
+                for (name, p) in features(src_obj) {
+                    println!("    src {name:>14}: {:.4?}", p.coords.as_slice());
+                }
+                for (name, p) in features(sub_obj) {
+                    println!(
+                        "    sub {name:>14}: {:.4?} (in the source frame)",
+                        (plan.t_src_sub * p).coords.as_slice()
+                    );
+                }
+            }
+            let g = setup.skill.geometry.as_ref().expect("geometry");
+            let a = setup.skill.contact_areas.as_ref().expect("areas");
+            let stats = |pts: Vec<Point3<f64>>| {
+                let n = pts.len() as f64;
+                let c = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / n;
+                let lo = pts.iter().fold(nalgebra::Vector3::repeat(f64::INFINITY), |l, p| l.inf(&p.coords));
+                let hi = pts.iter().fold(nalgebra::Vector3::repeat(f64::NEG_INFINITY), |l, p| l.sup(&p.coords));
+                format!(
+                    "{} pts, centroid {:.4?}, from {:.4?} to {:.4?}",
+                    pts.len(),
+                    c.as_slice(),
+                    lo.as_slice(),
+                    hi.as_slice()
+                )
+            };
+            println!("  src tool contact: {}", stats(a.tool.iter().map(|&i| g.tool_points[i]).collect()));
+            let t = &sub.plan.tool;
+            println!(
+                "  sub tool contact (own frame): {}",
+                stats(t.contact.iter().map(|&i| sub.tool_points[i]).collect())
+            );
+            println!(
+                "  sub tool contact (src frame): {}",
+                stats(t.contact.iter().map(|&i| t.t_src_sub * sub.tool_points[i]).collect())
+            );
+            println!("  tool orientations:");
+            orientation_scores(&g.tool_points, &sub.tool_points);
+        }
+    }
+}
