@@ -21,6 +21,7 @@ use tristar_robot::{
     Chain, CollisionModel, CollisionOptions, ExecutionOptions, IkSolver, JacobianFrame, Placements, Robot,
     plan_execution, shipped_models_dir,
 };
+use tristar_sim::scenario::{Arm, Scenario};
 use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
 
 #[derive(Debug, Deserialize)]
@@ -48,6 +49,7 @@ enum Format {
     Mesh,
     Urdf { base: String, tip: String },
     Placements,
+    Scenario,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -196,6 +198,16 @@ fn run_entry(e: &Entry) -> Outcome {
             }
             Ok(format!("{} robot(s) loaded", placements.robots.len()))
         }
+        Format::Scenario => {
+            // what `tristar simulate` does before it runs a trial: read the file, load the arm and every task's
+            // objects (running the trials is the CLI test's part, on the control scenario)
+            let s = Scenario::from_file(&path).map_err(typed("SpecError"))?;
+            Arm::from_spec(&s.robot).map_err(typed("ScenarioError"))?;
+            for &task in &s.tasks {
+                s.objects_for(task).map_err(typed("SpecError"))?;
+            }
+            Ok(format!("{} task(s), arm and objects loaded", s.tasks.len()))
+        }
     }
 }
 
@@ -254,7 +266,7 @@ fn the_manifest_covers_every_file() {
     let listed: BTreeSet<String> = manifest.entries.iter().map(|e| e.file.clone()).collect();
     assert_eq!(listed.len(), manifest.entries.len(), "no file is listed twice");
     let mut on_disk = BTreeSet::new();
-    for top in ["demos", "skills", "tasks", "meshes", "urdf", "placements"] {
+    for top in ["demos", "skills", "tasks", "meshes", "urdf", "placements", "scenarios"] {
         for f in std::fs::read_dir(bad_dir().join(top)).expect("the folder exists") {
             let p = f.expect("an entry").path();
             let rel = format!("{top}/{}", p.file_name().expect("a name").to_string_lossy());
@@ -276,10 +288,11 @@ fn the_manifest_covers_every_file() {
                 Format::Mesh => "mesh",
                 Format::Urdf { .. } => "urdf",
                 Format::Placements => "placements",
+                Format::Scenario => "scenario",
             })
             .or_default() += 1;
     }
-    assert_eq!(formats.len(), 6, "every format has entries: {formats:?}");
+    assert_eq!(formats.len(), 7, "every format has entries: {formats:?}");
 }
 
 /// Writes `fixtures/bad/skills/base.ron`, the skill learned from `demos/control`, which generate.py edits into

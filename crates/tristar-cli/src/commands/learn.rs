@@ -48,7 +48,10 @@ pub fn read_demos(dir: &Path) -> Result<Vec<Demonstration>, Failure> {
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(bad(format!("{}: no demonstration (*.ron) files", dir.display())));
+        return Err(bad(format!(
+            "{}: no demonstration (*.ron) files: learning needs at least 2 demonstrations, got 0",
+            dir.display()
+        )));
     }
     files
         .iter()

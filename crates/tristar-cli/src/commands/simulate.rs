@@ -92,6 +92,10 @@ fn scenario(args: &Args) -> Result<Scenario, Failure> {
         Chain::from_urdf_file(path, base_link, tip_link)
             .map_err(|e| bad(format!("{}: `robot`: {e}", args.scenario.display())))?;
     }
+    // Every task's objects load (a missing named object is bad input, found before anything is run or written).
+    for &task in &s.tasks {
+        s.objects_for(task).map_err(|e| bad(format!("{}: {e}", args.scenario.display())))?;
+    }
     // The arm loads; one that cannot reach its start configuration is a valid request that cannot be met.
     Arm::from_spec(&s.robot).map_err(|e| Failure::NotExecutable(e.to_string()))?;
     Ok(s)
@@ -101,7 +105,6 @@ fn simulate(args: &Args) -> Result<Outcome, Failure> {
     let s = scenario(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("tristar-simulate"));
     let dir = out.join(&s.name);
-    std::fs::create_dir_all(&dir).map_err(|e| bad(format!("--out {}: {e}", dir.display())))?;
 
     let total = s.tasks.len() * s.perception.len() * s.methods.len() * s.trials;
     let bar = indicatif::ProgressBar::new(total as u64);
@@ -118,6 +121,8 @@ fn simulate(args: &Args) -> Result<Outcome, Failure> {
         other => bad(format!("{}: {other}", args.scenario.display())),
     })?;
     let r = &results[0];
+    // The output folder is made once the trials have run, so that a scenario that fails leaves none behind.
+    std::fs::create_dir_all(&dir).map_err(|e| bad(format!("--out {}: {e}", dir.display())))?;
 
     let mut written = 0usize;
     for c in &r.conditions {
