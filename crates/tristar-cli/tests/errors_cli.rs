@@ -7,6 +7,24 @@ use std::path::Path;
 
 use common::{run_in, scratch};
 
+/// Runs `tristar args` in `dir` and checks that it exits with `code` and that stderr names every one of `needles`
+/// (the file, the flag, the reason); returns stderr.
+#[track_caller]
+fn exits(dir: &Path, args: &[&str], code: i32, needles: &[&str]) -> String {
+    let (c, out, e) = run_in(dir, args);
+    assert_eq!(c, code, "`tristar {}`: stdout {out}\nstderr {e}", args.join(" "));
+    for n in needles {
+        assert!(e.contains(n), "`tristar {}`: stderr does not name {n:?}: {e}", args.join(" "));
+    }
+    e
+}
+
+/// Bad input: exit 2, and stderr names every one of `needles`.
+#[track_caller]
+fn bad(dir: &Path, args: &[&str], needles: &[&str]) -> String {
+    exits(dir, args, 2, needles)
+}
+
 /// Learns the knocking skill (with meshes) and pushing (without) into `dir`.
 fn skills(dir: &Path) {
     let (c, _, e) = run_in(
@@ -40,9 +58,7 @@ fn moved_config(dir: &Path, name: &str, dx: f64) {
 #[test]
 fn learn_names_the_bad_file_and_writes_nothing() {
     let dir = scratch("learn-errors");
-    let (c, _, e) = run_in(&dir, &["learn", "no/such/folder", "-o", "s.ron"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("no/such/folder"), "{e}");
+    bad(&dir, &["learn", "no/such/folder", "-o", "s.ron"], &["no/such/folder"]);
 
     let demos = dir.join("demos");
     std::fs::create_dir(&demos).unwrap();
@@ -51,18 +67,15 @@ fn learn_names_the_bad_file_and_writes_nothing() {
         std::fs::copy(dir.join("fixtures/demos/knocking").join(&f), demos.join(&f)).unwrap();
     }
     std::fs::write(demos.join("demo_99.ron"), "(version: 1, task: \"knocking\", tool: 3)").unwrap();
-    let (c, _, e) = run_in(&dir, &["learn", "demos", "-o", "s.ron"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("demo_99.ron"), "{e}");
+    bad(&dir, &["learn", "demos", "-o", "s.ron"], &["demo_99.ron"]);
     assert!(!dir.join("s.ron").exists());
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3, "no temporary file is left: fixtures, models, demos");
 
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &["learn", "fixtures/demos/knocking", "-o", "s.ron", "--tool", "missing.obj", "--manipulandum", "x.obj"],
+        &["--tool", "missing.obj"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("--tool") && e.contains("missing.obj"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -72,21 +85,16 @@ fn apply_and_transfer_exit_codes() {
     skills(&dir);
     // A bad configuration: named, exit 2.
     std::fs::write(dir.join("bad.ron"), "(version: 7, t_world_man_start: ())").unwrap();
-    let (c, _, e) = run_in(&dir, &["apply", "knocking.ron", "--config", "bad.ron"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("bad.ron") && e.contains("version 7"), "{e}");
-    let (c, _, e) = run_in(&dir, &["apply", "missing_skill.ron", "--config", "fixtures/configs/knocking.ron"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("missing_skill.ron"), "{e}");
+    bad(&dir, &["apply", "knocking.ron", "--config", "bad.ron"], &["bad.ron", "version 7"]);
+    bad(&dir, &["apply", "missing_skill.ron", "--config", "fixtures/configs/knocking.ron"], &["missing_skill.ron"]);
     // A skill file that is not one.
-    let (c, _, e) = run_in(&dir, &["apply", "bad.ron", "--config", "fixtures/configs/knocking.ron"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("bad.ron"), "{e}");
-    let (c, _, e) =
-        run_in(&dir, &["apply", "knocking.ron", "--config", "fixtures/configs/knocking.ron", "--robot-name", "r2d2"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("--robot-name") && e.contains("ur5e"), "{e}");
-    let (c, _, e) = run_in(
+    bad(&dir, &["apply", "bad.ron", "--config", "fixtures/configs/knocking.ron"], &["bad.ron"]);
+    bad(
+        &dir,
+        &["apply", "knocking.ron", "--config", "fixtures/configs/knocking.ron", "--robot-name", "r2d2"],
+        &["--robot-name", "ur5e"],
+    );
+    bad(
         &dir,
         &[
             "apply",
@@ -98,9 +106,8 @@ fn apply_and_transfer_exit_codes() {
             "--grasp",
             "0,0,x",
         ],
+        &["--grasp"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("--grasp"), "{e}");
 
     // The block 3 m away: no candidate is executable on the UR5e: exit 1 with the reason, and the existing output
     // file is left as it was.
@@ -140,14 +147,13 @@ fn apply_and_transfer_exit_codes() {
     assert_eq!(status, ["full", "aborted"]);
     assert_eq!(v["joint_names"].as_array().unwrap().len(), 6);
     // A bad file among them is reported before anything is planned.
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &["transfer", "knocking.ron", "--robot-name", "ur5e", "--config", "far.ron", "--config", "bad.ron"],
+        &["bad.ron"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("bad.ron"), "{e}");
     // A configuration the task cannot take (circles for knocking) is found before any trajectory is written.
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &[
             "transfer",
@@ -163,13 +169,10 @@ fn apply_and_transfer_exit_codes() {
             "--range-step",
             "30",
         ],
+        &["stirring.ron", "circles"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("stirring.ron") && e.contains("circles"), "{e}");
     assert!(std::fs::read_dir(dir.join("out")).map(|d| d.count() == 0).unwrap_or(true), "no trajectory was written");
-    let (c, _, e) = run_in(&dir, &["transfer", "knocking.ron", "--config", "far.ron"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("--robot-name"), "{e}");
+    bad(&dir, &["transfer", "knocking.ron", "--config", "far.ron"], &["--robot-name"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -198,16 +201,22 @@ fn a_urdf_arm_runs_the_same_path_as_a_shipped_one() {
     // The same chain at the same base pose: the same joint trajectory (the name differs: the URDF's robot name).
     assert_eq!(a["execution"]["trajectory"], b["execution"]["trajectory"]);
     assert_eq!(a["execution"]["robot"], "ur5e");
+    // One base-pose format for every command, x,y,z,qx,qy,qz,qw: six numbers (x,y,z,roll,pitch,yaw) are refused by
+    // apply, transfer and simulate alike, naming the format.
+    let urdf6 = [&urdf[..7], &["-0.45,0,0,0,0,0"]].concat();
+    let six = ["--base-pose", "got 6", "roll, pitch, yaw are not read"];
+    bad(&dir, &[&common[..], &urdf6, &grasp].concat(), &six);
+    bad(&dir, &[&["transfer", "pushing.ron", "--config", "fixtures/configs/pushing.ron"][..], &urdf6].concat(), &six);
+    bad(&dir, &[&["simulate", "fixtures/tutorial/pushing_one_trial.ron"][..], &urdf6].concat(), &six);
     // --robot without --base is a usage error (clap's exit code 2).
-    let (c, _, e) = run_in(&dir, &[&common[..], &["--robot", "models/robots/ur5e.urdf"]].concat());
-    assert_eq!(c, 2);
-    assert!(e.contains("--base"), "{e}");
+    bad(&dir, &[&common[..], &["--robot", "models/robots/ur5e.urdf"]].concat(), &["--base"]);
     // A bad URDF is named.
     std::fs::write(dir.join("broken.urdf"), "<robot name=\"x\"><link name=\"a\"/>").unwrap();
-    let (c, _, e) =
-        run_in(&dir, &[&common[..], &["--robot", "broken.urdf", "--base", "a", "--tip", "b"], &grasp].concat());
-    assert_eq!(c, 2);
-    assert!(e.contains("broken.urdf"), "{e}");
+    bad(
+        &dir,
+        &[&common[..], &["--robot", "broken.urdf", "--base", "a", "--tip", "b"], &grasp].concat(),
+        &["broken.urdf"],
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -215,7 +224,7 @@ fn a_urdf_arm_runs_the_same_path_as_a_shipped_one() {
 fn substitute_and_segment_errors() {
     let dir = scratch("substitute-errors");
     skills(&dir);
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &[
             "substitute",
@@ -226,10 +235,9 @@ fn substitute_and_segment_errors() {
             "--manipulandum",
             "models/objects/dice.obj",
         ],
+        &["pushing.ron", "geometry"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("pushing.ron") && e.contains("geometry"), "{e}");
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &[
             "substitute",
@@ -240,10 +248,9 @@ fn substitute_and_segment_errors() {
             "--manipulandum",
             "models/objects/dice.obj",
         ],
+        &["--tool", "nothing.obj"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("--tool") && e.contains("nothing.obj"), "{e}");
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &[
             "substitute",
@@ -256,24 +263,15 @@ fn substitute_and_segment_errors() {
             "--segment",
             "3",
         ],
+        &["--segment"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("--segment"), "{e}");
 
     std::fs::write(dir.join("junk.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
-    let (c, _, e) = run_in(&dir, &["segment", "junk.obj", "--k", "2", "--lambda", "0.3", "-o", "junk.ply"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("junk.obj"), "{e}");
+    bad(&dir, &["segment", "junk.obj", "--k", "2", "--lambda", "0.3", "-o", "junk.ply"], &["junk.obj"]);
     assert!(!dir.join("junk.ply").exists());
-    let (c, _, e) = run_in(&dir, &["segment", "models/objects/gavel.obj", "--k", "2", "--lambda", "1.5"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("--lambda"), "{e}");
-    let (c, _, e) = run_in(&dir, &["segment", "models/objects/gavel.obj"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("--sweep"), "{e}");
-    let (c, _, e) = run_in(&dir, &["segment", "models/objects/gavel.obj", "--sweep", "--k-range", "4,2"]);
-    assert_eq!(c, 2);
-    assert!(e.contains("--k-range"), "{e}");
+    bad(&dir, &["segment", "models/objects/gavel.obj", "--k", "2", "--lambda", "1.5"], &["--lambda"]);
+    bad(&dir, &["segment", "models/objects/gavel.obj"], &["--sweep"]);
+    bad(&dir, &["segment", "models/objects/gavel.obj", "--sweep", "--k-range", "4,2"], &["--k-range"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -296,11 +294,10 @@ fn negative_numbers_read_as_values() {
     );
     assert_eq!(c, 0, "{e}");
     assert_eq!(out.split_whitespace().count(), 7);
-    let (c, _, e) = run_in(
+    bad(
         &dir,
         &["fk", "--urdf", "models/robots/ur5e.urdf", "--base", "base", "--tip", "tool0", "--joints", "-1.57,zero,1.2"],
+        &["--joints", "item 2"],
     );
-    assert_eq!(c, 2);
-    assert!(e.contains("--joints") && e.contains("item 2"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

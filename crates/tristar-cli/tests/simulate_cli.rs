@@ -27,7 +27,7 @@ fn bad_input_exits_2_and_names_what_is_wrong() {
         ["--robot", "models/robots/ur5e.urdf", "--base", "base_link", "--tip", "tool0", "--base-pose", "1,2,3"];
     let (code, _, err) = run_in(&dir, &[&["simulate", SCENARIO][..], &bad_pose].concat());
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--base-pose") && err.contains("6 numbers"), "{err}");
+    assert!(err.contains("--base-pose") && err.contains("7 numbers x,y,z,qx,qy,qz,qw"), "{err}");
     assert!(!dir.join("tristar-simulate").exists(), "nothing is written on bad input");
 }
 
@@ -35,7 +35,7 @@ fn bad_input_exits_2_and_names_what_is_wrong() {
 fn an_arm_standing_out_of_reach_exits_1() {
     let dir = scratch("simulate-far");
     let far =
-        ["--robot", "models/robots/ur5e.urdf", "--base", "base_link", "--tip", "tool0", "--base-pose", "5,0,0,0,0,0"];
+        ["--robot", "models/robots/ur5e.urdf", "--base", "base_link", "--tip", "tool0", "--base-pose", "5,0,0,0,0,0,1"];
     let (code, _, err) = run_in(&dir, &[&["simulate", SCENARIO][..], &far].concat());
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("not executable") && err.contains("home"), "{err}");

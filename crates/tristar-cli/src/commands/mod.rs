@@ -91,10 +91,25 @@ pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-/// A pose from x, y, z (m) and a quaternion qx, qy, qz, qw (normalised here; must not be zero).
+/// The one pose format of every command (`ik --pose`, `--base-pose` of `apply`, `transfer` and `simulate`,
+/// `--grasp`): `x,y,z,qx,qy,qz,qw`, translation in metres and a quaternion x y z w (normalised here; must not be
+/// zero), as the poses the commands print. Six numbers (x, y, z and roll, pitch, yaw, which `simulate` once read)
+/// are refused with a message that says so, rather than read as something else. See docs/decisions.md.
+pub fn parse_pose(text: &str, flag: &str) -> Result<Pose, String> {
+    pose_from_values(&parse_list(text, flag)?, flag)
+}
+
+/// A pose from x, y, z (m) and a quaternion qx, qy, qz, qw (normalised here; must not be zero): the numbers of
+/// [`parse_pose`], or of a batch line's `"pose"`.
 pub fn pose_from_values(v: &[f64], what: &str) -> Result<Pose, String> {
+    if v.len() == 6 {
+        return Err(format!(
+            "{what}: expected 7 numbers x,y,z,qx,qy,qz,qw (m; quaternion x y z w), got 6: roll, pitch, yaw are not \
+             read, give the rotation as a quaternion (e.g. no rotation: 0,0,0,1)"
+        ));
+    }
     if v.len() != 7 {
-        return Err(format!("{what}: expected 7 numbers x,y,z,qx,qy,qz,qw, got {}", v.len()));
+        return Err(format!("{what}: expected 7 numbers x,y,z,qx,qy,qz,qw (m; quaternion x y z w), got {}", v.len()));
     }
     if !v.iter().all(|x| x.is_finite()) {
         return Err(format!("{what}: holds a non-finite number"));

@@ -15,7 +15,7 @@ use tristar_robot::{
 };
 use tristar_skill::{Candidate, Demonstration, Skill, ToolTrajectory};
 
-use super::{Failure, bad, parse_list, pose_from_values};
+use super::{Failure, bad, parse_list, parse_pose};
 
 /// The options that choose an arm and how it holds the tool.
 #[derive(Debug, Clone, clap::Args)]
@@ -103,7 +103,7 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
         };
         let chain = Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
         let t_world_base = match &args.base_pose {
-            Some(t) => pose_from_values(&parse_list(t, "--base-pose")?, "--base-pose")?,
+            Some(t) => parse_pose(t, "--base-pose")?,
             None => Pose::identity(),
         };
         let name = chain.robot_name().to_string();
@@ -144,7 +144,7 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
 /// The grasp `t_ee_tool`: `--grasp`, or the scenarios' training grasp of the skill's tool over `candidates`.
 pub fn grasp(args: &RobotArgs, skill: &Skill, candidates: &[Candidate]) -> Result<Pose, Failure> {
     if let Some(t) = &args.grasp {
-        return pose_from_values(&parse_list(t, "--grasp")?, "--grasp").map_err(Failure::Bad);
+        return parse_pose(t, "--grasp").map_err(Failure::Bad);
     }
     let dir = args.objects.clone().unwrap_or_else(tristar_sim::world::shipped_objects_dir);
     let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool).map_err(|e| {

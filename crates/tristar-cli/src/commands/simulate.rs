@@ -14,7 +14,7 @@ use tristar_sim::report::{summarise_scenario, table};
 use tristar_sim::scenario::{Arm, Method, RobotSpec, Scenario, TrialResult, run_scenarios};
 
 use super::files::write_atomic;
-use super::{Failure, Outcome, bad, finish, parse_list};
+use super::{Failure, Outcome, bad, finish, parse_pose};
 
 /// Arguments of `tristar simulate`.
 #[derive(Debug, clap::Args)]
@@ -22,7 +22,7 @@ use super::{Failure, Outcome, bad, finish, parse_list};
   tristar simulate fixtures/scenarios/star1.ron --trials 2
   tristar simulate fixtures/tutorial/pushing_one_trial.ron --out pushing_trials
   tristar simulate fixtures/tutorial/pushing_one_trial.ron --robot models/robots/ur5e.urdf --base base_link \\
-      --tip tool0 --base-pose -0.45,0,0,0,0,0
+      --tip tool0 --base-pose -0.45,0,0,0,0,0,1
 
 Exit codes: 0 the scenario ran (the table gives the scores), 1 nothing could be executed (the arm cannot reach its
 start configuration, or every trial aborted: the reasons are printed), 2 bad input.")]
@@ -39,8 +39,9 @@ pub struct Args {
     /// The tip (flange) link of --robot; the tool's grasp is given in its frame.
     #[arg(long, value_name = "LINK", requires = "robot")]
     pub tip: Option<String>,
-    /// The pose of --robot's base link in the table frame: x,y,z (m), roll,pitch,yaw (rad). Default: the identity
-    /// (the base at the workspace centre, which few arms can work at: give where it stands).
+    /// The pose of --robot's base link in the table frame, x,y,z,qx,qy,qz,qw (m; quaternion x y z w), as for
+    /// `apply` and `transfer`. Default: the identity (the base at the workspace centre, which few arms can work at:
+    /// give where it stands).
     #[arg(long, value_name = "POSE", allow_hyphen_values = true, requires = "robot")]
     pub base_pose: Option<String>,
     /// Trials per task, condition and method, instead of the scenario's.
@@ -68,11 +69,11 @@ fn scenario(args: &Args) -> Result<Scenario, Failure> {
         Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
         let t_world_base = match &args.base_pose {
             Some(text) => {
-                let v = parse_list(text, "--base-pose")?;
-                if v.len() != 6 {
-                    return Err(bad(format!("--base-pose: expected 6 numbers x,y,z,roll,pitch,yaw, got {}", v.len())));
-                }
-                PoseRecord { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]] }
+                // the scenario file keeps a base pose as xyz and rpy (as the placements file does)
+                let t = parse_pose(text, "--base-pose")?;
+                let (roll, pitch, yaw) = t.rotation.euler_angles();
+                let p = t.translation.vector;
+                PoseRecord { xyz: [p.x, p.y, p.z], rpy: [roll, pitch, yaw] }
             }
             None => PoseRecord { xyz: [0.0; 3], rpy: [0.0; 3] },
         };
