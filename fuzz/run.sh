@@ -2,7 +2,8 @@
 # Runs one fuzz target for a number of executions, seeding its corpus from the project's own files.
 # Usage: fuzz/run.sh TARGET [RUNS [SECONDS]]   (TARGET: ply obj stl urdf demo_ron skill_ron learn; RUNS default
 # 1000000; SECONDS, a wall-clock limit, default none)
-# Needs cargo-fuzz (`cargo install cargo-fuzz`) and the nightly toolchain. Crashes land in fuzz/artifacts/TARGET/.
+# Needs cargo-fuzz (`cargo install cargo-fuzz`) and the nightly toolchain. Crashes land in fuzz/artifacts/TARGET/,
+# libFuzzer's log (run counts, coverage, final stats) in fuzz/logs/TARGET/fuzz-0.log.
 set -euo pipefail
 cd "$(dirname "$0")"
 target=$1
@@ -25,5 +26,17 @@ case $target in
     learn) ;;
     *) echo "unknown target $target" >&2; exit 2 ;;
 esac
-exec cargo +nightly fuzz run -O "$target" "$corpus" -- -runs="$runs" -max_total_time="$seconds" -max_len=16384 -rss_limit_mb=2048 -timeout=20 \
-    -print_final_stats=1
+# Niced, one job: the machine is shared. With -jobs=1 libFuzzer writes its output to fuzz-0.log in the current
+# folder, so each target runs in logs/TARGET/ (targets may run side by side); run.sh prints the log's end.
+nice -n 19 cargo +nightly fuzz build -O "$target"
+here=$(pwd)
+mkdir -p "logs/$target"
+rm -f "logs/$target/fuzz-0.log"
+start=$(date +%s)
+status=0
+(cd "logs/$target" && nice -n 19 cargo +nightly fuzz run --fuzz-dir "$here" -O "$target" "$here/$corpus" -- -jobs=1 \
+    -runs="$runs" -max_total_time="$seconds" -max_len=16384 -rss_limit_mb=2048 -timeout=20 -print_final_stats=1) || status=$?
+end=$(date +%s)
+tail -n 20 "logs/$target/fuzz-0.log" || true
+echo "$target: exit $status after $((end - start)) s; log in fuzz/logs/$target/fuzz-0.log"
+exit $status

@@ -1,5 +1,5 @@
-//! URDF text -> kinematic chain (`Chain::from_urdf_str`) for a few base/tip pairs, then FK, the Jacobian and one
-//! IK solve on whatever chain comes out.
+//! URDF text -> kinematic chain (`Chain::from_urdf_robot` on urdf-rs's parse, as `Chain::from_urdf_str` does) for a
+//! few base/tip pairs, then FK, the Jacobian and one IK solve on whatever chain comes out.
 #![no_main]
 
 use nalgebra::Matrix6xX;
@@ -7,17 +7,18 @@ use tristar_robot::{Chain, IkSolver, JacobianFrame};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    // base and tip from the file's own link names when urdf-rs can read it, so that the chain builder is reached
-    let links: Vec<String> = match urdf_rs::read_from_string(text) {
-        Ok(r) => r.links.iter().map(|l| l.name.clone()).collect(),
-        Err(_) => vec!["base".into(), "tip".into()],
-    };
+    // The XML is parsed once (what `Chain::from_urdf_str` does first; a text urdf-rs refuses is a `ModelError::Parse`
+    // there and goes no further), and the chain builder runs on the parsed robot for base/tip pairs taken from the
+    // file's own link names, so that it is reached.
+    let Ok(robot) = urdf_rs::read_from_string(text) else { return };
+    let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
     if links.is_empty() {
+        let _ = Chain::from_urdf_robot(&robot, "fuzz", "base", "tip");
         return;
     }
     let pairs = [(0, links.len() - 1), (links.len() - 1, 0), (0, links.len() / 2)];
     for (b, t) in pairs {
-        let Ok(chain) = Chain::from_urdf_str(text, "fuzz", &links[b], &links[t]) else { continue };
+        let Ok(chain) = Chain::from_urdf_robot(&robot, "fuzz", &links[b], &links[t]) else { continue };
         let n = chain.dof();
         let q: Vec<f64> = chain.joints().iter().map(|j| 0.5 * (j.lower.max(-10.0) + j.upper.min(10.0))).collect();
         assert_eq!(q.len(), n);
