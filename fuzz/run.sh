@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a number of executions, seeding its corpus from the project's own files.
-# Usage: fuzz/run.sh TARGET [RUNS [SECONDS]]   (TARGET: ply obj stl urdf demo_ron skill_ron learn; RUNS default
-# 1000000; SECONDS, a wall-clock limit, default none)
+# Usage: fuzz/run.sh TARGET [RUNS [SECONDS]]   (TARGET: ply obj stl urdf demo_ron skill_ron learn placements_ron
+# scenario_ron; RUNS default 1000000; SECONDS, a wall-clock limit, default none)
 # Needs cargo-fuzz (`cargo install cargo-fuzz`) and the nightly toolchain. Crashes land in fuzz/artifacts/TARGET/,
 # libFuzzer's log (run counts, coverage, final stats) in fuzz/logs/TARGET/fuzz-0.log.
 set -euo pipefail
@@ -23,18 +23,22 @@ case $target in
         cp ../fixtures/demos/knocking/demo_00.ron "$corpus"/real-knocking.ron
         cp ../fixtures/bad/tasks/*.ron "$corpus"/ ;;
     skill_ron) cp ../fixtures/bad/skills/*.ron "$corpus"/ ;;
+    placements_ron) cp ../fixtures/bad/placements/*.ron ../models/robots/placements.ron "$corpus"/ ;;
+    scenario_ron) cp ../fixtures/bad/scenarios/*.ron ../fixtures/scenarios/*.ron ../fixtures/tutorial/*.ron "$corpus"/ ;;
     learn) ;;
     *) echo "unknown target $target" >&2; exit 2 ;;
 esac
 # Niced, one job: the machine is shared. With -jobs=1 libFuzzer writes its output to fuzz-0.log in the current
 # folder, so each target runs in logs/TARGET/ (targets may run side by side); run.sh prints the log's end.
-nice -n 19 cargo +nightly fuzz build -O "$target"
+features=()
+[ "$target" = scenario_ron ] && features=(--features sim)
+nice -n 19 cargo +nightly fuzz build -O "${features[@]}" "$target"
 here=$(pwd)
 mkdir -p "logs/$target"
 rm -f "logs/$target/fuzz-0.log"
 start=$(date +%s)
 status=0
-(cd "logs/$target" && nice -n 19 cargo +nightly fuzz run --fuzz-dir "$here" -O "$target" "$here/$corpus" -- -jobs=1 \
+(cd "logs/$target" && nice -n 19 cargo +nightly fuzz run --fuzz-dir "$here" -O "${features[@]}" "$target" "$here/$corpus" -- -jobs=1 \
     -runs="$runs" -max_total_time="$seconds" -max_len=16384 -rss_limit_mb=2048 -timeout=20 -print_final_stats=1) || status=$?
 end=$(date +%s)
 tail -n 20 "logs/$target/fuzz-0.log" || true

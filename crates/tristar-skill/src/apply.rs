@@ -97,6 +97,35 @@ fn sampled(component: Component, from: &Pose, to: &Pose, step: &InterpolationSte
     interpolate(from, to, step).map_err(|source| ApplyError::Interpolation { component, source })
 }
 
+/// The most tool poses one application may give over all its candidates, [`tristar_geom::interpolation::MAX_SAMPLES`]
+/// (about 0.6 GB of waypoints). Each candidate's poses are counted before they are sampled, so a skill or a
+/// configuration that would give more (a motion kilometres long at a 1 mm step, or many such candidates: found by
+/// the `learn` fuzz target, a demonstration keyframe 14.6 km away) is refused instead of exhausting memory.
+pub const MAX_POSES: usize = tristar_geom::interpolation::MAX_SAMPLES;
+
+/// The poses sampling `from` → `to` gives (as [`interpolate`] counts them), without sampling them.
+fn poses_between(component: Component, from: &Pose, to: &Pose, step: &InterpolationStep) -> Result<usize, ApplyError> {
+    let err = |source| ApplyError::Interpolation { component, source };
+    match ScrewMotion::between_body(from, to) {
+        None => Ok(2),
+        Some(m) => step.intervals(&m).map(|n| n + 1).map_err(err),
+    }
+}
+
+/// Refuses a running total of poses over [`MAX_POSES`], naming the component that went over.
+fn within_budget(component: Component, total: usize) -> Result<(), ApplyError> {
+    if total > MAX_POSES {
+        return Err(ApplyError::Interpolation {
+            component,
+            source: tristar_geom::GeomError::InvalidParameter {
+                name: "interpolation step",
+                expected: "a step that gives at most 10,000,000 poses over all candidates",
+            },
+        });
+    }
+    Ok(())
+}
+
 impl Skill {
     /// Generates one candidate tool trajectory per contact pose for a new configuration (paper 2.2.2).
     ///
@@ -206,6 +235,8 @@ impl Skill {
             .map_err(|_| ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" })?;
         let step = &params.step;
         let mut out = Vec::with_capacity(angles.len());
+        // Tool poses of the candidates so far, against MAX_POSES.
+        let mut total = 0usize;
         for theta in angles {
             let t_tool_manref = self.contact.pose(theta);
             let mut t_world_funcstart = t_world_manref * t_tool_manref.inverse();
@@ -269,9 +300,27 @@ impl Skill {
                     touch_offset_found = Some(s);
                 }
             }
+            // The candidate's poses are counted first (the functional motions, the preparation and the contact;
+            // the finishing once the functional end is known), so that a skill that would give too many is refused
+            // before they are sampled.
+            let motions = motions_from(&t_world_funcstart);
+            let t_world_prepstart = t_world_funcstart * self.template.t_funcstart_prepstart;
+            let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend;
+            let mut poses = 0usize;
+            for m in &motions {
+                poses = poses.saturating_add(
+                    step.intervals(m)
+                        .map_err(|source| ApplyError::Interpolation { component: Component::Functional, source })?,
+                );
+                within_budget(Component::Functional, total.saturating_add(poses))?;
+            }
+            poses = poses
+                .saturating_add(poses_between(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?)
+                .saturating_add(poses_between(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?);
+            within_budget(Component::Contact, total.saturating_add(poses))?;
             // Functional component.
             let mut func = vec![t_world_funcstart];
-            for m in motions_from(&t_world_funcstart) {
+            for m in motions {
                 let from = *func.last().expect("the functional component starts with its start pose");
                 let poses = m
                     .sample_body(&from, step)
@@ -280,12 +329,13 @@ impl Skill {
             }
             let t_world_funcend = *func.last().expect("the functional component starts with its start pose");
             // Peripheral components, re-anchored.
-            let t_world_prepstart = t_world_funcstart * self.template.t_funcstart_prepstart;
-            let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend;
             let prep = sampled(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?;
             let contact = sampled(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?;
             let contact = if contact.len() > 2 { contact[1..contact.len() - 1].to_vec() } else { Vec::new() };
             let t_world_finend = t_world_funcend * self.template.t_funcend_finend;
+            poses = poses.saturating_add(poses_between(Component::Finishing, &t_world_funcend, &t_world_finend, step)?);
+            total = total.saturating_add(poses);
+            within_budget(Component::Finishing, total)?;
             let fin = sampled(Component::Finishing, &t_world_funcend, &t_world_finend, step)?;
             let trajectory = ToolTrajectory::from_components(&prep, &contact, &func, &fin[1..])?;
             out.push(Candidate {

@@ -1,0 +1,18 @@
+//! Scenario RON (`Scenario::from_ron_str`, what `tristar simulate` and `cargo xtask scenarios` read): whatever it
+//! accepts is written back (`ron`) and read again to the same text, so a scenario a user edits and saves keeps its
+//! meaning. (Running the scenario is the scenario tests'; the fuzzed file's paths are not opened.)
+#![no_main]
+
+use std::path::Path;
+
+use tristar_sim::scenario::Scenario;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(s) = Scenario::from_ron_str(text, Path::new("fuzz.ron")) else { return };
+    assert!(!s.tasks.is_empty() && s.trials > 0 && s.circles.is_finite() && s.range_step.is_finite());
+    let written = ron::to_string(&s).expect("a scenario serialises");
+    let again = Scenario::from_ron_str(&written, Path::new("fuzz.ron"))
+        .unwrap_or_else(|e| panic!("a written scenario reads back: {e}\n{written}"));
+    assert_eq!(ron::to_string(&again).expect("serialises"), written, "the round trip keeps the scenario");
+});
