@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a number of executions, seeding its corpus from the project's own files.
 # Usage: fuzz/run.sh TARGET [RUNS [SECONDS]]   (TARGET: ply obj stl urdf demo_ron skill_ron learn placements_ron
-# scenario_ron; RUNS default 1000000; SECONDS, a wall-clock limit, default none)
+# scenario_ron; RUNS default 1000000; SECONDS, a wall-clock limit, default none). MAX_LEN in the environment: the
+# longest input (default 16384).
 # Needs cargo-fuzz (`cargo install cargo-fuzz`) and the nightly toolchain. Crashes land in fuzz/artifacts/TARGET/,
 # libFuzzer's log (run counts, coverage, final stats) in fuzz/logs/TARGET/fuzz-0.log.
 set -euo pipefail
@@ -39,7 +40,7 @@ rm -f "logs/$target/fuzz-0.log"
 start=$(date +%s)
 status=0
 (cd "logs/$target" && nice -n 19 cargo +nightly fuzz run --fuzz-dir "$here" -O "${features[@]}" "$target" "$here/$corpus" -- -jobs=1 \
-    -runs="$runs" -max_total_time="$seconds" -max_len=16384 -rss_limit_mb=2048 -timeout=20 -print_final_stats=1) || status=$?
+    -runs="$runs" -max_total_time="$seconds" -max_len="${MAX_LEN:-16384}" -rss_limit_mb=2048 -timeout=20 -print_final_stats=1) || status=$?
 end=$(date +%s)
 tail -n 20 "logs/$target/fuzz-0.log" || true
 echo "$target: exit $status after $((end - start)) s; log in fuzz/logs/$target/fuzz-0.log"
