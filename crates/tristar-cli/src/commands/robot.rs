@@ -15,7 +15,7 @@ use tristar_robot::{
 };
 use tristar_skill::{Candidate, Skill, ToolTrajectory};
 
-use super::{Failure, bad, parse_list, pose_from_values};
+use super::{Failure, bad, parse_list, parse_pose};
 
 /// The options that choose an arm and how it holds the tool.
 #[derive(Debug, Clone, clap::Args)]
@@ -112,7 +112,7 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
         };
         let chain = Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
         let t_world_base = match &args.base_pose {
-            Some(t) => pose_from_values(&parse_list(t, "--base-pose")?, "--base-pose")?,
+            Some(t) => parse_pose(t, "--base-pose")?,
             None => Pose::identity(),
         };
         let name = chain.robot_name().to_string();
@@ -190,7 +190,7 @@ pub fn hold(args: &RobotArgs, arm: &Arm, skill: &Skill, candidates: &[Candidate]
         arm.stations.clone(),
     );
     if let Some(t) = &args.grasp {
-        let t_ee_tool = pose_from_values(&parse_list(t, "--grasp")?, "--grasp").map_err(Failure::Bad)?;
+        let t_ee_tool = parse_pose(t, "--grasp").map_err(Failure::Bad)?;
         let options = match &tool {
             Ok(tool) => sim_arm.execution_options(tool),
             Err(_) => ExecutionOptions::default(),
