@@ -134,22 +134,10 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         );
         let golden_path = root.join("fixtures/golden").join(format!("{}.ron", r.scenario.name));
         if opts.update_golden {
-            let pretty = ron::ser::PrettyConfig::new();
-            std::fs::write(&golden_path, ron::ser::to_string_pretty(&ScanGolden::of(r), pretty)? + "\n")?;
-            println!("golden values rewritten: {} (review the diff)\n", golden_path.display());
+            write_golden(&golden_path, &ScanGolden::of(r))?;
         } else if opts.as_written() {
-            let text = std::fs::read_to_string(&golden_path).with_context(|| {
-                format!("{}: no golden values yet; review a run, then `--update-golden`", golden_path.display())
-            })?;
-            let golden: ScanGolden =
-                ron::from_str(&text).with_context(|| format!("{}: not a scan golden file", golden_path.display()))?;
-            if golden.version != SCAN_GOLDEN_VERSION {
-                bail!(
-                    "{}: scan golden format version {} (this build reads {SCAN_GOLDEN_VERSION})",
-                    golden_path.display(),
-                    golden.version
-                );
-            }
+            let golden: ScanGolden = read_golden(&golden_path, "scan golden")?;
+            check_version(&golden_path, "scan golden", golden.version, SCAN_GOLDEN_VERSION)?;
             differences.extend(
                 compare_scans(&r.tools, &golden, &ScanTolerance::default())
                     .into_iter()
@@ -170,22 +158,10 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         if opts.update_golden {
             let golden =
                 Golden { version: GOLDEN_VERSION, scenario: r.scenario.name.clone(), trials: r.scenario.trials, cells };
-            let pretty = ron::ser::PrettyConfig::new();
-            std::fs::write(&golden_path, ron::ser::to_string_pretty(&golden, pretty)? + "\n")?;
-            println!("golden values rewritten: {} (review the diff)\n", golden_path.display());
+            write_golden(&golden_path, &golden)?;
         } else if opts.as_written() {
-            let text = std::fs::read_to_string(&golden_path).with_context(|| {
-                format!("{}: no golden values yet; review a run, then `--update-golden`", golden_path.display())
-            })?;
-            let golden: Golden =
-                ron::from_str(&text).with_context(|| format!("{}: not a golden file", golden_path.display()))?;
-            if golden.version != GOLDEN_VERSION {
-                bail!(
-                    "{}: golden format version {} (this build reads {GOLDEN_VERSION})",
-                    golden_path.display(),
-                    golden.version
-                );
-            }
+            let golden: Golden = read_golden(&golden_path, "golden")?;
+            check_version(&golden_path, "golden", golden.version, GOLDEN_VERSION)?;
             differences.extend(
                 compare(&cells, &golden, &Tolerance::default())
                     .into_iter()
@@ -235,6 +211,28 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
 }
 
 /// Every trial's record as `trials/<scenario>/<task>_<condition>_<method>_<index>.json`.
+/// Writes a golden file (pretty RON) and says so.
+fn write_golden(path: &Path, golden: &impl serde::Serialize) -> anyhow::Result<()> {
+    std::fs::write(path, ron::ser::to_string_pretty(golden, ron::ser::PrettyConfig::new())? + "\n")?;
+    println!("golden values rewritten: {} (review the diff)\n", path.display());
+    Ok(())
+}
+
+/// Reads a golden file of kind `what` ("golden", "scan golden").
+fn read_golden<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> anyhow::Result<T> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: no golden values yet; review a run, then `--update-golden`", path.display()))?;
+    ron::from_str(&text).with_context(|| format!("{}: not a {what} file", path.display()))
+}
+
+/// Refuses a golden file written in another format version than this build reads.
+fn check_version(path: &Path, what: &str, found: u32, reads: u32) -> anyhow::Result<()> {
+    if found != reads {
+        bail!("{}: {what} format version {found} (this build reads {reads})", path.display());
+    }
+    Ok(())
+}
+
 fn write_records(report_dir: &Path, r: &ScenarioResult) -> anyhow::Result<()> {
     let dir = report_dir.join("trials").join(&r.scenario.name);
     if dir.exists() {
