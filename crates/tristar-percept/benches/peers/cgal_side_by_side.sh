@@ -12,7 +12,7 @@ for l in sys.stdin:
     if l.startswith('{'):
         d=json.loads(l); print('cgal: sdf %.0f ms wall, sweep %.0f ms wall' % (d['sdf_ms'], d['sweep_ms']))
     else: print(l)"
-    for t in 1 2; do ./target/release/examples/segprobe $PEERS_DATA/$m.obj --threads $t | head -1 | sed "s/^/tristar $t thread(s): /"; done
+    for t in 1 2; do ./target/release/examples/segprobe $PEERS_DATA/$m.obj --threads $t | sed -n 1p | sed "s/^/tristar $t thread(s): /"; done
   done
 done
 echo "== done $(date +%T) load $(cut -d' ' -f1 /proc/loadavg)"
