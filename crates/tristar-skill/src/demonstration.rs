@@ -78,14 +78,28 @@ impl Demonstration {
             .enumerate()
             .map(|(k, t)| check(t, PoseField::Keyframe(k)))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
-            t_world_man_start: check(&self.t_world_man_start, PoseField::ManipulandumStart)?,
-            t_world_man_goal: check(&self.t_world_man_goal, PoseField::ManipulandumGoal)?,
-            keyframes,
-            ..self.clone()
-        })
+        let t_world_man_start = check(&self.t_world_man_start, PoseField::ManipulandumStart)?;
+        let t_world_man_goal = check(&self.t_world_man_goal, PoseField::ManipulandumGoal)?;
+        let centre = t_world_man_start.translation.vector;
+        let far = std::iter::once((PoseField::ManipulandumGoal, &t_world_man_goal))
+            .chain(keyframes.iter().enumerate().map(|(k, t)| (PoseField::Keyframe(k), t)))
+            .map(|(field, t)| (field, (t.translation.vector - centre).norm()))
+            .find(|(_, distance)| *distance > MAX_DEMONSTRATION_EXTENT);
+        if let Some((field, distance)) = far {
+            return Err(LearnError::TooFarFromManipulandum { index, field, distance, limit: MAX_DEMONSTRATION_EXTENT });
+        }
+        Ok(Self { t_world_man_start, t_world_man_goal, keyframes, ..self.clone() })
     }
 }
+
+/// How far (m) a demonstration's tool keyframes and the manipulandum's goal may be from the manipulandum's start.
+///
+/// A hand-held tool acts on an object within arm's reach of it: 5 m is more than any tabletop demonstration
+/// spans (a push of a metre, an arm's length of approach) and far less than what a wrong unit or a wrong frame
+/// gives (millimetres read as metres put a 30 cm approach 300 m away; a pose in another frame is as far as that
+/// frame's origin). Learning refuses such a demonstration rather than learning a trajectory from it; the limit is
+/// measured from the start pose, so it does not depend on where the world frame is.
+pub const MAX_DEMONSTRATION_EXTENT: f64 = 5.0;
 
 /// A new configuration of a task to apply a skill to (paper 2.2.2), with the task's own parameters.
 ///

@@ -88,6 +88,21 @@ pub enum LearnError {
         /// What tristar-geom found wrong with it.
         source: GeomError,
     },
+    /// A keyframe or the manipulandum's goal is implausibly far from the manipulandum's start (a wrong unit or a
+    /// wrong frame; see [`MAX_DEMONSTRATION_EXTENT`](crate::demonstration::MAX_DEMONSTRATION_EXTENT)).
+    #[error(
+        "demonstration {index}, {field}: {distance:.3} m from the manipulandum's start, more than the {limit} m a hand-held tool's demonstration can span; are the positions in metres and all in one world frame?"
+    )]
+    TooFarFromManipulandum {
+        /// The demonstration's index in the input.
+        index: usize,
+        /// Which pose.
+        field: PoseField,
+        /// Its distance from the manipulandum's start (m).
+        distance: f64,
+        /// The limit (m).
+        limit: f64,
+    },
     /// The tool never moves: every keyframe is the same pose.
     #[error("demonstration {index}: the tool does not move (all {keyframes} keyframes are the same pose)")]
     NoMotion {

@@ -84,6 +84,37 @@ fn empty_and_motionless_keyframes() {
 }
 
 #[test]
+fn keyframes_in_the_wrong_unit_or_frame() {
+    // Millimetres read as metres: one keyframe of a demonstration 1000 times too far out.
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    let start = demos[2].t_world_man_start.translation.vector;
+    let k = &mut demos[2].keyframes[1].translation.vector;
+    *k = start + (*k - start) * 1000.0;
+    let err = learn(&demos).unwrap_err();
+    assert!(
+        matches!(err, LearnError::TooFarFromManipulandum { index: 2, field: PoseField::Keyframe(1), limit, .. } if limit == 5.0),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("are the positions in metres"), "{err}");
+    // A goal 14.6 km from the start (what fuzzing found: it ran `apply` out of memory before its budget existed).
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    demos[0].t_world_man_goal.translation.vector.x += 14_600.0;
+    assert!(matches!(
+        learn(&demos).unwrap_err(),
+        LearnError::TooFarFromManipulandum { index: 0, field: PoseField::ManipulandumGoal, .. }
+    ));
+    // The whole demonstration set moved 1 km away in the world frame is still learned: the limit is relative.
+    let (mut demos, _) = knocking(4, 1, None, 1.0);
+    let far = Pose::from_parts(Translation3::new(1000.0, -800.0, 3.0), UnitQuaternion::identity());
+    for d in &mut demos {
+        d.t_world_man_start = far * d.t_world_man_start;
+        d.t_world_man_goal = far * d.t_world_man_goal;
+        d.keyframes.iter_mut().for_each(|t| *t = far * *t);
+    }
+    assert!(learn(&demos).is_ok());
+}
+
+#[test]
 fn too_few_keyframes_for_the_category() {
     // A knock with only a preparation (two keyframes): one segment, where preparation and finishing need two.
     let (mut demos, _) = knocking(4, 1, None, 1.0);
