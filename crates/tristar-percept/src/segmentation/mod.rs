@@ -242,6 +242,24 @@ pub struct SweepParams {
     pub one_segment_factor: f64,
 }
 
+impl SweepParams {
+    /// Refuses ranges the sweep cannot run (k from 1 up, λ tenths within 0..=10, each range non-empty) and a
+    /// one-segment factor below 1 or not finite.
+    fn check(&self) -> Result<()> {
+        let ((k0, k1), (l0, l1)) = (self.k_range, self.lambda_tenths);
+        if k0 == 0 || k1 < k0 || l1 < l0 || l1 > 10 {
+            return Err(PerceptError::InvalidParameter {
+                name: "sweep",
+                message: "k range from 1 up, λ tenths within 0..=10, each range non-empty".into(),
+            });
+        }
+        if !(self.one_segment_factor.is_finite() && self.one_segment_factor >= 1.0) {
+            return Err(PerceptError::InvalidParameter { name: "one_segment_factor", message: "must be >= 1".into() });
+        }
+        Ok(())
+    }
+}
+
 impl Default for SweepParams {
     fn default() -> Self {
         Self {
@@ -295,17 +313,7 @@ pub fn sweep(
     params: &SweepParams,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<SweepResult> {
-    let (k0, k1) = params.k_range;
-    let (l0, l1) = params.lambda_tenths;
-    if k0 == 0 || k1 < k0 || l1 < l0 || l1 > 10 {
-        return Err(PerceptError::InvalidParameter {
-            name: "sweep",
-            message: "k range from 1 up, λ tenths within 0..=10, each range non-empty".into(),
-        });
-    }
-    if !(params.one_segment_factor.is_finite() && params.one_segment_factor >= 1.0) {
-        return Err(PerceptError::InvalidParameter { name: "one_segment_factor", message: "must be >= 1".into() });
-    }
+    params.check()?;
     let graph = FaceGraph::new(mesh);
     let sdf = sdf_values(mesh, &graph, &params.segment.sdf)?;
     sweep_from_sdf(&graph, sdf, params, progress)
@@ -318,14 +326,9 @@ pub fn sweep_from_sdf(
     params: &SweepParams,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<SweepResult> {
+    params.check()?;
     let (k0, k1) = params.k_range;
     let (l0, l1) = params.lambda_tenths;
-    if k0 == 0 || k1 < k0 || l1 < l0 || l1 > 10 {
-        return Err(PerceptError::InvalidParameter {
-            name: "sweep",
-            message: "k range from 1 up, λ tenths within 0..=10, each range non-empty".into(),
-        });
-    }
     if sdf.normalized.len() != graph.faces() {
         return Err(PerceptError::LengthMismatch {
             what: "SDF values",
@@ -433,5 +436,28 @@ mod tests {
         assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 4);
         let h = count_histogram([1, 1, 1, 1, 1, 1, 4, 4]);
         assert_eq!(choose_count(&h, ONE_SEGMENT_FACTOR), 1);
+    }
+
+    #[test]
+    fn both_sweeps_refuse_the_same_bad_parameters() {
+        let bad = [
+            SweepParams { k_range: (0, 3), ..SweepParams::default() },
+            SweepParams { k_range: (4, 3), ..SweepParams::default() },
+            SweepParams { lambda_tenths: (1, 11), ..SweepParams::default() },
+            SweepParams { one_segment_factor: f64::NAN, ..SweepParams::default() },
+            SweepParams { one_segment_factor: 0.5, ..SweepParams::default() },
+        ];
+        let mesh =
+            voxel::voxel_boxes_mesh(&[(Point3::origin(), nalgebra::Vector3::new(0.02, 0.02, 0.02))], 0.01).unwrap();
+        let graph = FaceGraph::new(&mesh);
+        let sdf =
+            SdfValues { raw: vec![0.01; graph.faces()], normalized: vec![0.5; graph.faces()], range: (0.01, 0.01) };
+        for p in &bad {
+            assert!(matches!(sweep(&mesh, p, None), Err(PerceptError::InvalidParameter { .. })), "{p:?}");
+            assert!(
+                matches!(sweep_from_sdf(&graph, sdf.clone(), p, None), Err(PerceptError::InvalidParameter { .. })),
+                "{p:?}"
+            );
+        }
     }
 }
