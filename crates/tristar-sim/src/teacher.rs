@@ -285,12 +285,13 @@ impl Teacher<'_> {
         let (lo, hi) = self.man.mesh.bounds();
         let half_height = 0.5 * (hi.z - lo.z);
         let half_length = 0.5 * (hi.x - lo.x).max(hi.y - lo.y);
-        // Approach along the table from any heading with the opening facing the object, slide it in, turn the
-        // opening up about the horizontal axis through the cavity, and lift.
+        // Approach along the table from any heading with the opening facing the object and the handle rising
+        // above the cup (its direction, handle towards cup, pointing down), slide it in, turn the opening up about
+        // the horizontal axis through the cavity, so that the handle trails behind the cup, and lift.
         let alpha = rng.random_range(-PI..PI);
         let u = Vector3::new(alpha.cos(), alpha.sin(), 0.0);
         let side = Vector3::z().cross(&u);
-        let r = align(&dir(&cavity), &dir(&handle), &u, &Vector3::z());
+        let r = align(&dir(&cavity), &dir(&handle), &u, &-Vector3::z());
         let centre = t_world_man.translation.vector;
         let cavity_height = inner + 0.004;
         let engulf = place_point(r, &cavity.point, &Point3::from(Vector3::new(centre.x, centre.y, cavity_height)));
