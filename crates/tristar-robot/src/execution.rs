@@ -66,6 +66,13 @@ pub struct ExecutionOptions {
     /// [`IkOptions::tool_axis`]: crate::IkOptions::tool_axis
     #[serde(default)]
     pub kept_tool_axis: Option<nalgebra::Vector3<f64>>,
+    /// With [`ExecutionOptions::kept_tool_axis`]: a point (in the **tool** frame) of the line about which the
+    /// tool may turn, i.e. the point whose position is kept with the axis; the rotation an arm with fewer than 6
+    /// joints is free to choose is then about the line through it along the axis. It is the task's invariant
+    /// line: a turn about a strike face's normal through the face leaves a knock where it was, a turn about a
+    /// blade's edge leaves the cut. `None`: the end effector's origin (the line through the tip along the axis).
+    #[serde(default)]
+    pub kept_tool_point: Option<nalgebra::Point3<f64>>,
     /// The orientation residual (rad) up to which a functional component counts as executed as planned rather
     /// than adjusted: an arm with fewer than 6 joints that reaches only position and tool axis leaves the roll
     /// about the axis to its own geometry. Viable candidates executed as planned are preferred to adjusted ones
@@ -87,6 +94,7 @@ impl Default for ExecutionOptions {
             max_rotation_step: 1f64.to_radians(),
             max_start_solutions: 8,
             kept_tool_axis: None,
+            kept_tool_point: None,
             adjustment_tolerance: default_adjustment_tolerance(),
         }
     }
@@ -440,7 +448,8 @@ pub fn plan_execution(
     }
     let t_tool_ee = t_ee_tool.inverse();
     let t_base_world = robot.t_world_base.inverse();
-    // An arm with fewer than 6 joints keeps the task's tool axis: the same direction in the end-effector frame.
+    // An arm with fewer than 6 joints keeps the task's tool line (its axis through its point): the same line in
+    // the end-effector frame.
     let with_axis;
     let robot = match options.kept_tool_axis {
         Some(axis) if chain.dof() < 6 => {
@@ -448,7 +457,12 @@ pub fn plan_execution(
             let Some(axis_ee) = axis_ee.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
                 return Err(ExecutionError::BadInput(format!("the kept tool axis {axis:?} is not a direction")));
             };
-            let ik = crate::IkOptions { tool_axis: axis_ee, ..robot.solver.options().clone() };
+            let point_ee = match options.kept_tool_point {
+                Some(p) if p.iter().all(|v| v.is_finite()) => (t_ee_tool * p).coords,
+                Some(p) => return Err(ExecutionError::BadInput(format!("the kept tool point {p:?} is not finite"))),
+                None => nalgebra::Vector3::zeros(),
+            };
+            let ik = crate::IkOptions { tool_axis: axis_ee, tool_point: point_ee, ..robot.solver.options().clone() };
             with_axis = Robot { solver: IkSolver::with_options(chain.clone(), ik), ..robot.clone() };
             &with_axis
         }

@@ -4,7 +4,7 @@
 
 use tristar_geom::Pose;
 use tristar_sim::Task;
-use tristar_sim::scenario::{Arm, TaskSetup, arm_grasp, arm_grasp_over, grasp_score, hold_tool, kept_tool_axis};
+use tristar_sim::scenario::{Arm, TaskSetup, arm_grasp, arm_grasp_over, grasp_score, hold_tool, kept_tool_line};
 
 fn poses(setup: &TaskSetup) -> Vec<Pose> {
     setup.demonstrations.iter().flat_map(|d| d.keyframes.iter().copied()).collect()
@@ -22,7 +22,7 @@ fn the_ur5e_holds_the_tool_as_the_demonstrations_did() {
             "{task:?}: {g:?} vs {:?}",
             setup.training_grasp
         );
-        let s = grasp_score(&arm, &g, &poses(&setup), &kept_tool_axis(&setup.tool));
+        let s = grasp_score(&arm, &g, &poses(&setup), &kept_tool_line(&setup.tool));
         assert_eq!(s.reached, poses(&setup).len(), "{task:?}: the UR5e reaches every demonstrated pose");
     }
 }
@@ -32,13 +32,13 @@ fn the_youbot_chooses_a_grasp_it_can_use() {
     let arm = Arm::shipped("youbot_arm").unwrap();
     let setup = TaskSetup::learn(Task::Writing).unwrap();
     let p = poses(&setup);
-    let axis = kept_tool_axis(&setup.tool);
+    let line = kept_tool_line(&setup.tool);
     let g = arm_grasp(&arm, &setup.tool, &setup.demonstrations, &Pose::identity());
-    let chosen = grasp_score(&arm, &g, &p, &axis);
+    let chosen = grasp_score(&arm, &g, &p, &line);
     // the demonstrations' grasp, moved to the youBot's own grasp depth (the tcp is already the grasp point)
     let mut training = setup.training_grasp;
     training.translation.vector.z -= 0.15 - arm.grasp_depth;
-    let theirs = grasp_score(&arm, &training, &p, &axis);
+    let theirs = grasp_score(&arm, &training, &p, &line);
     assert!(chosen.reached >= theirs.reached, "{chosen:?} vs {theirs:?}");
     assert!(chosen.reached > 0, "{chosen:?}");
 }

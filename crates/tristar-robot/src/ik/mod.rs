@@ -48,6 +48,12 @@ pub struct IkOptions {
     pub axis_fallback: bool,
     /// The tool axis in the tip frame used by the position + axis goal.
     pub tool_axis: Vector3<f64>,
+    /// The point (tip frame) whose position the position + axis goal keeps: with [`IkOptions::tool_axis`] it names
+    /// the line about which a chain with fewer than 6 joints may turn the tip (the tip's origin by default, i.e.
+    /// the line through the tip along the axis). A task whose outcome does not change under a turn about some
+    /// line of the tool (a strike face's normal through the face, a blade's edge) names that line here.
+    #[serde(default = "Vector3::zeros")]
+    pub tool_point: Vector3<f64>,
     /// Path tracking ([`IkSolver::track`]) accepts a descent that stopped short of the convergence tolerances
     /// when its residual is within this (m and rad): a descent near a joint limit or a singularity can stall a few
     /// nanometres short of `position_tolerance`, which no path needs.
@@ -100,6 +106,7 @@ impl Default for IkOptions {
             use_analytic: true,
             axis_fallback: true,
             tool_axis: Vector3::z(),
+            tool_point: Vector3::zeros(),
             track_tolerance: default_track_tolerance(),
             limit_margin: default_limit_margin(),
             axis_weight: default_axis_weight(),
@@ -113,10 +120,14 @@ impl Default for IkOptions {
 pub enum IkGoal {
     /// The full tip pose.
     Pose,
-    /// The tip position and the direction of `axis` (a unit vector in the tip frame); rotation about it is free.
+    /// The position of `point` and the direction of `axis` (both in the tip frame): the line through `point`
+    /// along `axis` is kept, and rotation about it is free.
     PositionAndAxis {
         /// The tool axis in the tip frame.
         axis: Vector3<f64>,
+        /// The point of the line whose position is kept, in the tip frame (the tip's origin when zero).
+        #[serde(default = "Vector3::zeros")]
+        point: Vector3<f64>,
     },
 }
 
@@ -124,7 +135,15 @@ impl IkGoal {
     pub(crate) fn axis_or_z(&self) -> Vector3<f64> {
         match self {
             IkGoal::Pose => Vector3::z(),
-            IkGoal::PositionAndAxis { axis } => *axis,
+            IkGoal::PositionAndAxis { axis, .. } => *axis,
+        }
+    }
+
+    /// The tip-frame point whose position the goal measures (the tip's origin for the full pose).
+    pub(crate) fn point_or_origin(&self) -> Vector3<f64> {
+        match self {
+            IkGoal::Pose => Vector3::zeros(),
+            IkGoal::PositionAndAxis { point, .. } => *point,
         }
     }
 }
@@ -136,7 +155,8 @@ pub struct IkSolution {
     pub q: Vec<f64>,
     /// What was reached: the full pose, or position and tool axis only.
     pub goal: IkGoal,
-    /// Distance between the reached and the requested tip position (m).
+    /// Distance between the reached and the requested tip position (m); for a position + axis goal, the position
+    /// of its point.
     pub position_error: f64,
     /// Rotation angle between the reached and the requested tip orientation (rad).
     pub orientation_error: f64,
@@ -230,7 +250,7 @@ impl IkSolver {
 
     fn solution(&self, q: Vec<f64>, target: &Xf, goal: IkGoal, iterations: usize, attempts: usize) -> IkSolution {
         let cur = self.chain.fk_xf(&q);
-        let (pe, oe, ae) = numeric::residuals(&cur, target, &goal.axis_or_z());
+        let (pe, oe, ae) = numeric::residuals(&cur, target, &goal.axis_or_z(), &goal.point_or_origin());
         IkSolution { q, goal, position_error: pe, orientation_error: oe, axis_error: ae, iterations, attempts }
     }
 
@@ -297,7 +317,7 @@ impl IkSolver {
         }
         // position + tool axis (as many equations as joints), each hit carried on to the full pose
         let partial = numeric
-            .solve_goal_then(target, seed, IkGoal::PositionAndAxis { axis }, restarts, true)
+            .solve_goal_then(target, seed, IkGoal::PositionAndAxis { axis, point: self.options.tool_point }, restarts, true)
             .map_err(|b| IkError::Unreachable { best: Box::new(b) })?;
         if partial.reaches_pose() {
             return Ok(partial);
@@ -378,7 +398,7 @@ impl IkSolver {
                     if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
                 };
                 numeric
-                    .solve_goal_then(&target, prev, IkGoal::PositionAndAxis { axis }, 0, true)
+                    .solve_goal_then(&target, prev, IkGoal::PositionAndAxis { axis, point: self.options.tool_point }, 0, true)
                     .map_err(|b| IkError::Unreachable { best: Box::new(b) })
             }
         }

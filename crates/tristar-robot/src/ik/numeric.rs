@@ -11,9 +11,10 @@ use crate::chain::Chain;
 use crate::fk::Xf;
 use crate::jacobian::JacobianFrame;
 
-/// Residual of a pose `cur` against `target`: (position error, orientation error angle, axis error angle).
-pub(crate) fn residuals(cur: &Xf, target: &Xf, axis: &Vector3<f64>) -> (f64, f64, f64) {
-    let pe = (target.p - cur.p).norm();
+/// Residual of a pose `cur` against `target`: (position error of the tip-frame `point`, orientation error angle,
+/// axis error angle).
+pub(crate) fn residuals(cur: &Xf, target: &Xf, axis: &Vector3<f64>, point: &Vector3<f64>) -> (f64, f64, f64) {
+    let pe = (target.p + target.r * point - cur.p - cur.r * point).norm();
     let r_err = target.r * cur.r.transpose();
     let oe = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_err)).angle();
     let za = cur.r * axis;
@@ -22,15 +23,16 @@ pub(crate) fn residuals(cur: &Xf, target: &Xf, axis: &Vector3<f64>) -> (f64, f64
     (pe, oe, ae)
 }
 
-/// The error twist (ω; v) in base-frame axes, for the goal.
+/// The error twist (ω; v) in base-frame axes, for the goal (v: the position error of the goal's point).
 fn error(cur: &Xf, target: &Xf, goal: &IkGoal) -> Vector6<f64> {
-    let dp = target.p - cur.p;
+    let point = goal.point_or_origin();
+    let dp = target.p + target.r * point - cur.p - cur.r * point;
     let w = match goal {
         IkGoal::Pose => {
             let r_err = target.r * cur.r.transpose();
             UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_err)).scaled_axis()
         }
-        IkGoal::PositionAndAxis { axis } => {
+        IkGoal::PositionAndAxis { axis, .. } => {
             let za: Vector3<f64> = cur.r * axis;
             let zb: Vector3<f64> = target.r * axis;
             let cr = za.cross(&zb);
@@ -140,6 +142,7 @@ impl<'c> NumericIk<'c> {
         let mut cost = e.norm_squared();
         let mut checkpoint = cost;
         let axis = goal.axis_or_z();
+        let point = goal.point_or_origin();
         let done = |e: &Vector6<f64>| {
             e.fixed_rows::<3>(3).norm() <= opt.position_tolerance
                 && e.fixed_rows::<3>(0).norm() <= opt.orientation_tolerance * wa
@@ -158,14 +161,21 @@ impl<'c> NumericIk<'c> {
                 checkpoint = cost;
             }
             if let IkGoal::PositionAndAxis { .. } = goal {
+                // the goal's point moves at v + ω × r (r: the point from the tip's origin, in base axes), and
                 // rotations about the tool axis do not change the axis: project them out of the angular rows
+                let r = cur.r * point;
                 let z = cur.r * axis;
                 let p = (nalgebra::Matrix3::identity() - z * z.transpose()) * wa;
                 for mut col in w.j.column_iter_mut() {
-                    let wv = p * Vector3::new(col[0], col[1], col[2]);
+                    let om = Vector3::new(col[0], col[1], col[2]);
+                    let v = Vector3::new(col[3], col[4], col[5]) + om.cross(&r);
+                    let wv = p * om;
                     col[0] = wv.x;
                     col[1] = wv.y;
                     col[2] = wv.z;
+                    col[3] = v.x;
+                    col[4] = v.y;
+                    col[5] = v.z;
                 }
             }
             // joints at a limit whose descent direction (Jᵀe) points outward are held this iteration (active set),
@@ -293,7 +303,7 @@ impl<'c> NumericIk<'c> {
         let polished = |sol: &IkSolution| {
             let (full, qf) = self.polish(target, &sol.q, IkGoal::Pose);
             full.then(|| {
-                let (pe, oe, ae) = residuals(&self.chain.fk_xf(&qf), target, &axis);
+                let (pe, oe, ae) = residuals(&self.chain.fk_xf(&qf), target, &axis, &Vector3::zeros());
                 IkSolution {
                     q: qf,
                     goal: IkGoal::Pose,
@@ -312,7 +322,7 @@ impl<'c> NumericIk<'c> {
             let (ok, its) = self.descend(target, &mut q, Some(seed), &goal, &mut w);
             total_iterations += its;
             let cur = self.chain.fk_xf(&q);
-            let (pe, oe, ae) = residuals(&cur, target, &axis);
+            let (pe, oe, ae) = residuals(&cur, target, &axis, &goal.point_or_origin());
             let near = !ok && self.near_axis(&goal, pe, ae);
             let sol = IkSolution {
                 q: q.clone(),
@@ -389,7 +399,7 @@ impl<'c> NumericIk<'c> {
         self.clamp(&mut q);
         let (ok, its) = self.descend(target, &mut q, Some(pull), &goal, &mut w);
         let cur = self.chain.fk_xf(&q);
-        let (pe, oe, ae) = residuals(&cur, target, &goal.axis_or_z());
+        let (pe, oe, ae) = residuals(&cur, target, &goal.axis_or_z(), &goal.point_or_origin());
         let sol = IkSolution {
             q,
             goal,

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{
     ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution, shipped_models_dir,
@@ -113,9 +113,14 @@ impl Arm {
     }
 
     /// The execution rules' settings for holding `tool`: the defaults, and for an arm with fewer than 6 joints the
-    /// tool axis to keep when the full pose is out of reach ([`kept_tool_axis`]).
+    /// tool line to keep when the full pose is out of reach ([`kept_tool_line`]).
     pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
-        ExecutionOptions { kept_tool_axis: Some(kept_tool_axis(tool)), ..ExecutionOptions::default() }
+        let line = kept_tool_line(tool);
+        ExecutionOptions {
+            kept_tool_axis: Some(line.direction),
+            kept_tool_point: Some(line.point),
+            ..ExecutionOptions::default()
+        }
     }
 }
 
@@ -227,18 +232,54 @@ pub fn hold_tool(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> HeldTool {
     HeldTool { arm: chosen, t_ee_tool, score, alternatives }
 }
 
-/// The tool axis an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the direction of
-/// the tool's `handle` feature (its long axis; the tool frame's z axis when the tool names no handle direction).
+/// A line of a tool, in the tool's frame: the line about which a turn of the tool leaves its task's outcome
+/// unchanged ([`kept_tool_line`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolLine {
+    /// A point of the line (tool frame).
+    pub point: Point3<f64>,
+    /// Its direction (tool frame, unit length).
+    pub direction: Vector3<f64>,
+}
+
+/// The line an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the tool may turn
+/// about it, and the arm's own geometry chooses that turn (the executed waypoints report the residual). It is the
+/// line about which a turn leaves what the tool does to the manipulandum unchanged, as the evaluators see it, read
+/// off the tool's features, the same for every arm:
 ///
-/// This is a task-level choice, the same for every arm and every task: every shipped tool works along its long
-/// axis (a stirrer's or a spatula's shaft, a pen's or brush's axis, a plunger's stick, a gavel's handle, a knife's
-/// blade line, a scoop's handle), and a turn about that axis changes least what the tool does to the
-/// manipulandum, because the task's contact geometry lies along it. What is given up is the roll about it, which
-/// the arm's own geometry then decides; the executed waypoints report that residual.
+/// - a striking tool (a `strike_face` feature: knocking): the face's normal through the face. The face's point
+///   stays where it was at every waypoint, so the knock lands on the same spot from the same direction; the
+///   head of a hammer or gavel is round about that line, so no other part of it comes nearer the target.
+/// - a blade (`edge_start` and `edge_end`: cutting): the edge's line. The edge sweeps the same cut at the same
+///   depth; only the blade's flat tilts about it.
+/// - any other tool (stirring, pushing, scooping, writing): the `handle` feature's line (its point along its
+///   direction; the tool frame's z axis when the tool names no handle). Those tools work along their long axis
+///   (a stirrer's or a spatula's shaft, a plunger's stick, a pen's or brush's axis, a scoop's handle), most of
+///   them round about it, and their contact lies on or near it.
+///
+/// Before, every tool kept its handle's axis: a gavel rolled its head about the handle and the strike face landed
+/// 20 mm from the target, a knife swung its edge about the spine.
+pub fn kept_tool_line(tool: &SceneObject) -> ToolLine {
+    let spec = &tool.spec;
+    let unit = |d: Option<Vector3<f64>>| d.and_then(|d| d.try_normalize(1e-12)).filter(|d| d.iter().all(|v| v.is_finite()));
+    if let Some(face) = spec.feature("strike_face")
+        && let Some(direction) = unit(face.direction)
+    {
+        return ToolLine { point: face.point, direction };
+    }
+    if let (Some(a), Some(b)) = (spec.feature("edge_start"), spec.feature("edge_end"))
+        && let Some(direction) = unit(Some(b.point - a.point))
+    {
+        return ToolLine { point: a.point, direction };
+    }
+    let handle = spec.feature("handle");
+    ToolLine {
+        point: handle.map(|f| f.point).unwrap_or_else(Point3::origin),
+        direction: unit(handle.and_then(|f| f.direction)).unwrap_or_else(Vector3::z),
+    }
+}
+
+/// The direction of [`kept_tool_line`] (tool frame).
 pub fn kept_tool_axis(tool: &SceneObject) -> Vector3<f64> {
-    tool.spec
-        .feature("handle")
-        .and_then(|f| f.direction)
-        .and_then(|d| d.try_normalize(1e-12))
-        .unwrap_or_else(Vector3::z)
+    kept_tool_line(tool).direction
 }

@@ -6,7 +6,7 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_skill::{Demonstration, LearnParams, ObjectGeometry, Skill};
 
-use super::arm::kept_tool_axis;
+use super::arm::{ToolLine, kept_tool_line};
 use super::{Arm, ScenarioError};
 use crate::Task;
 use crate::teacher::source_objects;
@@ -166,13 +166,14 @@ impl GraspScore {
 }
 
 /// The score of grasp `t_ee_tool` for `arm` over the demonstrated tool poses `poses` (world frame), keeping
-/// `kept_axis` (tool frame) on an arm with fewer than 6 joints.
-pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept_axis: &Vector3<f64>) -> GraspScore {
+/// the line `kept` (tool frame, [`kept_tool_line`]) on an arm with fewer than 6 joints.
+pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept: &ToolLine) -> GraspScore {
     let chain = arm.robot.solver.chain();
     // a few restarts suffice to tell reachable from not; the scoring must stay cheap (24 grasps x every keyframe)
     let mut opts = IkOptions { max_restarts: 40, ..arm.robot.solver.options().clone() };
     if chain.dof() < 6 {
-        opts.tool_axis = t_ee_tool.rotation * kept_axis;
+        opts.tool_axis = t_ee_tool.rotation * kept.direction;
+        opts.tool_point = (t_ee_tool * kept.point).coords;
     }
     let solver = IkSolver::with_options(chain.clone(), opts);
     let t_base_world = arm.robot.t_world_base.inverse();
@@ -193,8 +194,8 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept_axis: &Vect
 /// own gripper, so the grasp is the arm's free choice. The rule is general, computed from the arm's model alone
 /// (no per-robot code): of the 24 candidate grasps of [`training_grasp`] (at the arm's own grasp depth, from its
 /// placement), the one with which the arm reaches the
-/// most demonstrated tool poses (the full pose; for an arm with fewer than 6 joints, position and the tool's
-/// [`kept_tool_axis`]), then the least orientation residual over them (which only an arm with fewer than 6
+/// most demonstrated tool poses (the full pose; for an arm with fewer than 6 joints, the tool's
+/// [`kept_tool_line`]), then the least orientation residual over them (which only an arm with fewer than 6
 /// joints has: it prefers the grasp whose free roll lands nearest the demonstrated one), then, as the person
 /// mounting the tool would, the flange pointing down the most. An arm that reaches every demonstrated pose with
 /// every grasp (the UR5e) so holds the tool with [`training_grasp`].
@@ -205,10 +206,10 @@ pub fn arm_grasp(arm: &Arm, tool: &SceneObject, demonstrations: &[Demonstration]
 
 /// [`arm_grasp`]'s rule over given tool poses (world frame), with the chosen grasp's score.
 pub fn arm_grasp_over(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> (GraspScore, Pose) {
-    let axis = kept_tool_axis(tool);
+    let kept = kept_tool_line(tool);
     let mut best: Option<(GraspScore, Pose)> = None;
     for t_ee_tool in candidate_grasps(tool, arm.grasp_depth) {
-        let score = grasp_score(arm, &t_ee_tool, poses, &axis);
+        let score = grasp_score(arm, &t_ee_tool, poses, &kept);
         if best.as_ref().is_none_or(|(s, _)| score.better_than(s)) {
             best = Some((score, t_ee_tool));
         }
