@@ -32,7 +32,7 @@ use tristar_skill::{Component, ToolTrajectory};
 
 use crate::collision::CollisionModel;
 use crate::ik::{IkSolver, distance};
-use crate::path::{FailureReason, PathOptions, interpolate, plan_path, plan_path_within};
+use crate::path::{FailureReason, PathOptions, interpolate, plan_path_within};
 
 /// An arm standing in the world: its IK solver (which holds the chain), optional collision model and base pose.
 #[derive(Debug, Clone)]
@@ -73,6 +73,12 @@ pub struct ExecutionOptions {
     /// blade's edge leaves the cut. `None`: the end effector's origin (the line through the tip along the axis).
     #[serde(default)]
     pub kept_tool_point: Option<nalgebra::Point3<f64>>,
+    /// For arms with fewer than 6 joints: a direction fixed in the **world** (e.g. the vertical) in place of
+    /// [`ExecutionOptions::kept_tool_axis`]: the tool may turn about the line through
+    /// [`ExecutionOptions::kept_tool_point`] along it, pose by pose (a stirrer's tip may lean its shaft any way
+    /// about the vertical through it). Ignored for arms with 6 or more joints.
+    #[serde(default)]
+    pub kept_world_axis: Option<nalgebra::Vector3<f64>>,
     /// The orientation residual (rad) up to which a functional component counts as executed as planned rather
     /// than adjusted: an arm with fewer than 6 joints that reaches only position and tool axis leaves the roll
     /// about the axis to its own geometry. Viable candidates executed as planned are preferred to adjusted ones
@@ -95,6 +101,7 @@ impl Default for ExecutionOptions {
             max_start_solutions: 8,
             kept_tool_axis: None,
             kept_tool_point: None,
+            kept_world_axis: None,
             adjustment_tolerance: default_adjustment_tolerance(),
         }
     }
@@ -241,17 +248,21 @@ struct CandidatePlan {
 struct Prepared {
     dense: Vec<Dense>,
     poses: Vec<Pose>,
+    /// The kept axis in the tip frame, pose by pose, when it is fixed in the world.
+    axes: Option<Vec<nalgebra::Vector3<f64>>>,
     f0: usize,
     f1: usize,
 }
 
-fn prepare(dense: Vec<Dense>) -> Result<Prepared, (usize, FailureReason)> {
+/// `world_axis`: a kept direction fixed in the world, here in the base frame.
+fn prepare(dense: Vec<Dense>, world_axis: Option<&nalgebra::Vector3<f64>>) -> Result<Prepared, (usize, FailureReason)> {
     let is_functional = |d: &Dense| d.component == Component::Functional;
     let (Some(f0), Some(f1)) = (dense.iter().position(is_functional), dense.iter().rposition(is_functional)) else {
         return Err((0, FailureReason::BadInput("no functional waypoint".to_string())));
     };
-    let poses = dense.iter().map(|d| d.pose).collect();
-    Ok(Prepared { dense, poses, f0, f1 })
+    let poses: Vec<Pose> = dense.iter().map(|d| d.pose).collect();
+    let axes = world_axis.map(|u| poses.iter().map(|p| p.rotation.inverse_transform_vector(u)).collect());
+    Ok(Prepared { dense, poses, axes, f0, f1 })
 }
 
 /// The starts of a candidate's functional path: the IK solutions of its first functional pose that the options
@@ -262,7 +273,11 @@ fn starts_of(
     q_current: &[f64],
     opts: &ExecutionOptions,
 ) -> Result<Vec<Vec<f64>>, (usize, FailureReason)> {
-    let starts = match robot.solver.solve_all(&p.poses[p.f0], q_current) {
+    let solved = match &p.axes {
+        Some(axes) => robot.solver.solve_all_with_axis(&p.poses[p.f0], q_current, &axes[p.f0]),
+        None => robot.solver.solve_all(&p.poses[p.f0], q_current),
+    };
+    let starts = match solved {
         Ok(s) => s,
         Err(crate::ik::IkError::Unreachable { best }) => {
             return Err((
@@ -311,6 +326,7 @@ fn plan_from_start(
     let strict = PathOptions { bound_first_step: true, ..opts.path.clone() };
     let chain = solver.chain();
     let functional_poses = &p.poses[p.f0..=p.f1];
+    let functional_axes = p.axes.as_ref().map(|a| &a[p.f0..=p.f1]);
     // The functional component in full, from this start; if it runs into a limit, from the same configuration
     // with the last joint a turn further either way (a joint with more than one turn of range reaches the same
     // pose at q and q ± 2π, and a tool that turns, as in stirring or screw-driving, needs the right one).
@@ -321,7 +337,7 @@ fn plan_from_start(
         if lower > budget {
             return None;
         }
-        plan_path_within(solver, collision, functional_poses, q, &strict, budget - lower)
+        plan_path_within(solver, collision, functional_poses, functional_axes, q, &strict, budget - lower)
     };
     let mut tries = vec![start.to_vec()];
     if let Some(last) = chain.dof().checked_sub(1) {
@@ -357,11 +373,24 @@ fn plan_from_start(
     // preparation + contact backwards from the functional start
     let before_idx: Vec<usize> = (0..p.f0).rev().collect();
     let before_poses: Vec<Pose> = before_idx.iter().map(|&k| p.poses[k]).collect();
-    let before = plan_path(solver, collision, &before_poses, &functional.q[0], &strict);
+    let before_axes: Option<Vec<_>> = p.axes.as_ref().map(|a| before_idx.iter().map(|&k| a[k]).collect());
+    let unbounded = "an infinite motion budget is never exceeded";
+    let before = plan_path_within(
+        solver,
+        collision,
+        &before_poses,
+        before_axes.as_deref(),
+        &functional.q[0],
+        &strict,
+        f64::INFINITY,
+    )
+    .expect(unbounded);
     // finishing forwards from the functional end
     let after_poses = &p.poses[p.f1 + 1..];
+    let after_axes = p.axes.as_ref().map(|a| &a[p.f1 + 1..]);
     let last = functional.q.last().expect("a complete functional path has a configuration per pose");
-    let after = plan_path(solver, collision, after_poses, last, &strict);
+    let after =
+        plan_path_within(solver, collision, after_poses, after_axes, last, &strict, f64::INFINITY).expect(unbounded);
 
     let mut executed: Vec<(usize, Vec<f64>)> = Vec::with_capacity(before.q.len() + functional.q.len() + after.q.len());
     for (k, q) in before.q.iter().enumerate().rev() {
@@ -451,7 +480,16 @@ pub fn plan_execution(
     // An arm with fewer than 6 joints keeps the task's tool line (its axis through its point): the same line in
     // the end-effector frame.
     let with_axis;
-    let robot = match options.kept_tool_axis {
+    let world_axis = match options.kept_world_axis {
+        Some(u) if chain.dof() < 6 => {
+            let Some(u) = u.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
+                return Err(ExecutionError::BadInput(format!("the kept world axis {u:?} is not a direction")));
+            };
+            Some(t_base_world.rotation * u)
+        }
+        _ => None,
+    };
+    let robot = match options.kept_tool_axis.or(options.kept_world_axis.map(|_| nalgebra::Vector3::z())) {
         Some(axis) if chain.dof() < 6 => {
             let axis_ee = t_ee_tool.rotation * axis;
             let Some(axis_ee) = axis_ee.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
@@ -479,7 +517,7 @@ pub fn plan_execution(
     let mut queue: Vec<(f64, usize, usize, Vec<f64>)> = Vec::new();
     for (c, traj) in candidates.iter().enumerate() {
         let dense = densify(traj, &t_base_world, &t_tool_ee, options);
-        let p = match prepare(dense) {
+        let p = match prepare(dense, world_axis.as_ref()) {
             Ok(p) => p,
             Err((k, reason)) => {
                 reports[c].failure = Some((k, reason));

@@ -150,16 +150,18 @@ pub fn plan_path(
     q_start: &[f64],
     options: &PathOptions,
 ) -> JointPath {
-    plan_path_within(solver, collision, poses, q_start, options, f64::INFINITY)
+    plan_path_within(solver, collision, poses, None, q_start, options, f64::INFINITY)
         .expect("an infinite motion budget is never exceeded")
 }
 
 /// [`plan_path`] that gives up (`None`) as soon as the joint motion from `q_start` along the path exceeds
 /// `budget`: the execution planner's branch and bound, which needs no path longer than the best found so far.
+/// `axes`, one per pose, replace the solver's kept tool axis (tip frame) pose by pose (a line fixed in the world).
 pub(crate) fn plan_path_within(
     solver: &IkSolver,
     collision: Option<&CollisionModel>,
     poses: &[Pose],
+    axes: Option<&[nalgebra::Vector3<f64>]>,
     q_start: &[f64],
     options: &PathOptions,
     budget: f64,
@@ -171,7 +173,11 @@ pub(crate) fn plan_path_within(
     let mut link_poses = vec![Pose::identity(); chain.links().len()];
     for (index, pose) in poses.iter().enumerate() {
         let fail = |reason| Some(PathFailure { index, reason });
-        let sol = match solver.track(pose, &prev) {
+        let tracked = match axes.and_then(|a| a.get(index)) {
+            Some(axis) => solver.track_with_axis(pose, &prev, axis),
+            None => solver.track(pose, &prev),
+        };
+        let sol = match tracked {
             Ok(s) => s,
             Err(IkError::Unreachable { best }) => {
                 out.failure = fail(FailureReason::Unreachable {

@@ -289,6 +289,13 @@ impl IkSolver {
     /// from the seed or a restart. For chains with fewer than 6 joints the answer may reach only position and
     /// tool axis; check [`IkSolution::goal`].
     pub fn solve(&self, t_base_tip: &Pose, seed: &[f64]) -> Result<IkSolution, IkError> {
+        self.solve_with_axis(t_base_tip, seed, &self.options.tool_axis)
+    }
+
+    /// [`IkSolver::solve`] with the position + axis goal of a chain with fewer than 6 joints keeping `axis` (tip
+    /// frame) in place of [`IkOptions::tool_axis`]: a line whose direction is fixed in the world, not in the tool,
+    /// has a tip-frame axis of its own at every pose.
+    pub fn solve_with_axis(&self, t_base_tip: &Pose, seed: &[f64], axis: &Vector3<f64>) -> Result<IkSolution, IkError> {
         self.check(t_base_tip, seed)?;
         let target = Xf::from_pose(t_base_tip);
         if let Some(ur) = &self.ur
@@ -296,10 +303,10 @@ impl IkSolver {
         {
             return Ok(best);
         }
-        self.solve_numeric(&target, seed)
+        self.solve_numeric(&target, seed, axis)
     }
 
-    pub(crate) fn solve_numeric(&self, target: &Xf, seed: &[f64]) -> Result<IkSolution, IkError> {
+    pub(crate) fn solve_numeric(&self, target: &Xf, seed: &[f64], axis: &Vector3<f64>) -> Result<IkSolution, IkError> {
         let numeric = self.numeric();
         let restarts = self.options.max_restarts;
         if self.chain.dof() >= 6 || !self.options.axis_fallback {
@@ -307,10 +314,7 @@ impl IkSolver {
                 .solve_goal(target, seed, IkGoal::Pose, restarts)
                 .map_err(|b| IkError::Unreachable { best: Box::new(b) });
         }
-        let axis = {
-            let a = self.options.tool_axis;
-            if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
-        };
+        let axis = if axis.norm() > 0.0 { axis.normalize() } else { Vector3::z() };
         // the full pose straight from the seed (cheap, and the usual case on a path)
         if let Ok(full) = numeric.solve_goal(target, seed, IkGoal::Pose, 0) {
             return Ok(full);
@@ -332,6 +336,17 @@ impl IkSolver {
     /// Several distinct solutions: every closed-form branch for UR-family chains (up to 8, nearest the seed
     /// first), otherwise the distinct numerical solutions found from the seed and the restarts.
     pub fn solve_all(&self, t_base_tip: &Pose, seed: &[f64]) -> Result<Vec<IkSolution>, IkError> {
+        self.solve_all_with_axis(t_base_tip, seed, &self.options.tool_axis)
+    }
+
+    /// [`IkSolver::solve_all`] keeping `axis` (tip frame) in place of [`IkOptions::tool_axis`] (see
+    /// [`IkSolver::solve_with_axis`]).
+    pub fn solve_all_with_axis(
+        &self,
+        t_base_tip: &Pose,
+        seed: &[f64],
+        axis: &Vector3<f64>,
+    ) -> Result<Vec<IkSolution>, IkError> {
         self.check(t_base_tip, seed)?;
         let target = Xf::from_pose(t_base_tip);
         if let Some(ur) = &self.ur {
@@ -340,7 +355,7 @@ impl IkSolver {
                 return Ok(all);
             }
         }
-        let first = self.solve_numeric(&target, seed)?;
+        let first = self.solve_numeric(&target, seed, axis)?;
         let mut out = vec![first.clone()];
         if self.chain.dof() < 6 && !first.reaches_pose() {
             return Ok(out);
@@ -374,6 +389,12 @@ impl IkSolver {
     /// chains take the closed-form branch nearest `prev`; other chains one descent from `prev` (no restarts, which
     /// would jump branches). Chains with fewer than 6 joints may return a position + axis solution.
     pub fn track(&self, t_base_tip: &Pose, prev: &[f64]) -> Result<IkSolution, IkError> {
+        self.track_with_axis(t_base_tip, prev, &self.options.tool_axis)
+    }
+
+    /// [`IkSolver::track`] keeping `axis` (tip frame) in place of [`IkOptions::tool_axis`] (see
+    /// [`IkSolver::solve_with_axis`]).
+    pub fn track_with_axis(&self, t_base_tip: &Pose, prev: &[f64], axis: &Vector3<f64>) -> Result<IkSolution, IkError> {
         self.check(t_base_tip, prev)?;
         let target = Xf::from_pose(t_base_tip);
         if let Some(ur) = &self.ur
@@ -393,10 +414,7 @@ impl IkSolver {
                 Err(IkError::Unreachable { best: Box::new(best) })
             }
             Err(_) => {
-                let axis = {
-                    let a = self.options.tool_axis;
-                    if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
-                };
+                let axis = if axis.norm() > 0.0 { axis.normalize() } else { Vector3::z() };
                 numeric
                     .solve_goal_then(&target, prev, IkGoal::PositionAndAxis { axis, point: self.options.tool_point }, 0, true)
                     .map_err(|b| IkError::Unreachable { best: Box::new(b) })

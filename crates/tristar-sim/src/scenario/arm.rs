@@ -116,9 +116,12 @@ impl Arm {
     /// tool line to keep when the full pose is out of reach ([`kept_tool_line`]).
     pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
         let line = kept_tool_line(tool);
+        let (tool_axis, world_axis) =
+            if line.in_world { (None, Some(line.direction)) } else { (Some(line.direction), None) };
         ExecutionOptions {
-            kept_tool_axis: Some(line.direction),
+            kept_tool_axis: tool_axis,
             kept_tool_point: Some(line.point),
+            kept_world_axis: world_axis,
             ..ExecutionOptions::default()
         }
     }
@@ -238,8 +241,11 @@ pub fn hold_tool(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> HeldTool {
 pub struct ToolLine {
     /// A point of the line (tool frame).
     pub point: Point3<f64>,
-    /// Its direction (tool frame, unit length).
+    /// Its direction (unit length): in the tool frame, or in the world when `in_world`.
     pub direction: Vector3<f64>,
+    /// Whether the direction is fixed in the world (the line then moves with the point, not with the tool's
+    /// orientation).
+    pub in_world: bool,
 }
 
 /// The line an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the tool may turn
@@ -252,6 +258,10 @@ pub struct ToolLine {
 ///   head of a hammer or gavel is round about that line, so no other part of it comes nearer the target.
 /// - a blade (`edge_start` and `edge_end`: cutting): the edge's line. The edge sweeps the same cut at the same
 ///   depth; only the blade's flat tilts about it.
+/// - a stirrer (a tool whose sidecar names stirring as its task, with a `tip`): the vertical through its tip, a
+///   line fixed in the world. The tip stirs the same circle at the same depth whichever way the shaft leans
+///   about the vertical; the arm leans it toward itself rather than keeping the demonstrated lean, which turns
+///   once about the bowl with the stir.
 /// - any other tool (stirring, pushing, scooping, writing): the `handle` feature's line (its point along its
 ///   direction; the tool frame's z axis when the tool names no handle). Those tools work along their long axis
 ///   (a stirrer's or a spatula's shaft, a plunger's stick, a pen's or brush's axis, a scoop's handle), most of
@@ -265,21 +275,23 @@ pub fn kept_tool_line(tool: &SceneObject) -> ToolLine {
     if let Some(face) = spec.feature("strike_face")
         && let Some(direction) = unit(face.direction)
     {
-        return ToolLine { point: face.point, direction };
+        return ToolLine { point: face.point, direction, in_world: false };
     }
     if let (Some(a), Some(b)) = (spec.feature("edge_start"), spec.feature("edge_end"))
         && let Some(direction) = unit(Some(b.point - a.point))
     {
-        return ToolLine { point: a.point, direction };
+        return ToolLine { point: a.point, direction, in_world: false };
+    }
+    if spec.task == crate::Task::Stirring
+        && let Some(tip) = spec.feature("tip")
+    {
+        return ToolLine { point: tip.point, direction: Vector3::z(), in_world: true };
     }
     let handle = spec.feature("handle");
     ToolLine {
         point: handle.map(|f| f.point).unwrap_or_else(Point3::origin),
         direction: unit(handle.and_then(|f| f.direction)).unwrap_or_else(Vector3::z),
+        in_world: false,
     }
 }
 
-/// The direction of [`kept_tool_line`] (tool frame).
-pub fn kept_tool_axis(tool: &SceneObject) -> Vector3<f64> {
-    kept_tool_line(tool).direction
-}

@@ -31,7 +31,7 @@ mod setup;
 pub mod spec;
 mod trials;
 
-pub use arm::{Arm, HeldPlan, HeldTool, ToolLine, hold_tool, kept_tool_axis, kept_tool_line};
+pub use arm::{Arm, HeldPlan, HeldTool, ToolLine, hold_tool, kept_tool_line};
 pub use baseline::baseline;
 pub use record::{
     JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RobotRecord, TimedPose,

@@ -172,16 +172,23 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept: &ToolLine)
     // a few restarts suffice to tell reachable from not; the scoring must stay cheap (24 grasps x every keyframe)
     let mut opts = IkOptions { max_restarts: 40, ..arm.robot.solver.options().clone() };
     if chain.dof() < 6 {
-        opts.tool_axis = t_ee_tool.rotation * kept.direction;
+        if !kept.in_world {
+            opts.tool_axis = t_ee_tool.rotation * kept.direction;
+        }
         opts.tool_point = (t_ee_tool * kept.point).coords;
     }
     let solver = IkSolver::with_options(chain.clone(), opts);
     let t_base_world = arm.robot.t_world_base.inverse();
     let t_tool_ee = t_ee_tool.inverse();
     let (mut reached, mut error) = (0usize, 0.0);
+    let world_axis = kept.in_world.then(|| t_base_world.rotation * kept.direction);
     for p in poses {
         let t_base_ee = t_base_world * p * t_tool_ee;
-        if let Ok(s) = solver.solve(&t_base_ee, &arm.q_home) {
+        let solved = match &world_axis {
+            Some(u) => solver.solve_with_axis(&t_base_ee, &arm.q_home, &t_base_ee.rotation.inverse_transform_vector(u)),
+            None => solver.solve(&t_base_ee, &arm.q_home),
+        };
+        if let Ok(s) = solved {
             reached += 1;
             error += s.orientation_error;
         }
