@@ -229,6 +229,40 @@ fn youbot_unreachable_orientation_falls_back_to_position_and_axis() {
 }
 
 #[test]
+fn youbot_keeps_a_line_through_a_point_off_the_tip() {
+    // a tool line 0.12 m out along the tip's z axis, pointing along x (a gavel's strike face held across the
+    // gripper): a target turned about that line is out of exact reach (the tip's z axis would leave the arm's
+    // plane), but the line itself is where the configuration `q` put it, so position + axis at the line's point
+    // must be met exactly, with the tip's origin moved off its target
+    let chain = youbot();
+    let q = [2.6, 1.0, -1.8, 1.7, 2.0];
+    let t = chain.fk(&q).unwrap();
+    let (c, d) = (nalgebra::Vector3::new(0.0, 0.0, 0.12), nalgebra::Vector3::x());
+    let about = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(d), 0.4);
+    let t_tip_turned = Pose::from_parts((c - about * c).into(), about);
+    let target = t * t_tip_turned;
+    assert!(((target * nalgebra::Point3::from(c)) - (t * nalgebra::Point3::from(c))).norm() < 1e-12);
+    let solver = IkSolver::with_options(chain.clone(), IkOptions { tool_axis: d, tool_point: c, ..IkOptions::default() });
+    let s = solver.solve(&target, &q).unwrap();
+    assert!(matches!(s.goal, IkGoal::PositionAndAxis { .. }), "{s:?}");
+    let reached = chain.fk(&s.q).unwrap();
+    let point = |p: &Pose| p * nalgebra::Point3::from(c);
+    assert!((point(&reached) - point(&target)).norm() < 1e-6, "{}", (point(&reached) - point(&target)).norm());
+    assert!((reached.rotation * d).angle(&(target.rotation * d)) < 1e-6);
+    assert!(s.position_error < 1e-6 && s.axis_error < 1e-6, "{s:?}");
+    assert!((reached.translation.vector - target.translation.vector).norm() > 1e-3, "the tip kept its origin");
+    assert!(chain.within_limits(&s.q, 0.0));
+    // the axis given per call (`track_with_axis`, as a line fixed in the world is) and tracked from `q`: `q`
+    // itself keeps the line, so tracking stays there
+    let tracked = solver.track_with_axis(&target, &q, &d).unwrap();
+    assert!(distance(&tracked.q, &q) < 1e-4, "{:?} vs {q:?}", tracked.q);
+}
+
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum()
+}
+
+#[test]
 fn unreachable_pose_reports_the_residual() {
     let chain = ur5e();
     let solver = IkSolver::with_options(chain, IkOptions { max_restarts: 3, ..IkOptions::default() });
