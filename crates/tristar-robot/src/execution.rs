@@ -239,6 +239,8 @@ struct CandidatePlan {
     motion: f64,
     /// Whether the functional component needed an adjustment (a residual over the adjustment tolerance).
     adjusted: bool,
+    /// Dense poses of the other components not executed (cut).
+    cut: usize,
     /// (dense index where the backward tracking stopped, reason), (dense index where the forward one stopped, reason)
     before_cut: Option<(usize, FailureReason)>,
     after_cut: Option<(usize, FailureReason)>,
@@ -411,10 +413,12 @@ fn plan_from_start(
     if motion > budget {
         return StartOutcome::Pruned;
     }
+    let cut = (before_poses.len() - before.q.len()) + (after_poses.len() - after.q.len());
     StartOutcome::Viable(CandidatePlan {
         executed,
         motion,
         adjusted: functional.max_orientation_error > opts.adjustment_tolerance,
+        cut,
         before_cut: before.failure.map(|f| (before_idx[f.index], f.reason)),
         after_cut: after.failure.map(|f| (p.f1 + 1 + f.index, f.reason)),
     })
@@ -539,8 +543,9 @@ pub fn plan_execution(
     let mut best: Option<(usize, usize, CandidatePlan)> = None;
     for (lower, c, s, q) in &queue {
         let Some(p) = prepared[*c].as_ref() else { continue };
-        // An adjusted plan bounds nothing: a plan run as planned beats it whatever its motion.
-        let budget = best.as_ref().filter(|b| !b.2.adjusted).map_or(f64::INFINITY, |b| b.2.motion);
+        // A plan that cuts something or is adjusted bounds nothing: a plan that runs more of the trajectory, or
+        // runs it as planned, beats it whatever its motion.
+        let budget = best.as_ref().filter(|b| !b.2.adjusted && b.2.cut == 0).map_or(f64::INFINITY, |b| b.2.motion);
         if *lower > budget {
             if !reports[*c].viable {
                 reports[*c].pruned = true;
@@ -555,9 +560,9 @@ pub fn plan_execution(
                 r.pruned = false;
                 r.joint_motion = Some(r.joint_motion.map_or(plan.motion, |m: f64| m.min(plan.motion)));
                 let better = best.as_ref().is_none_or(|(bc, bs, b)| {
-                    (!plan.adjusted && b.adjusted)
-                        || (plan.adjusted == b.adjusted
-                            && (plan.motion < b.motion || (plan.motion == b.motion && (*c, *s) < (*bc, *bs))))
+                    (plan.cut, plan.adjusted).cmp(&(b.cut, b.adjusted)).then(plan.motion.total_cmp(&b.motion)).then(
+                        (*c, *s).cmp(&(*bc, *bs)),
+                    ) == std::cmp::Ordering::Less
                 });
                 if better {
                     best = Some((*c, *s, plan));
