@@ -11,11 +11,14 @@
 //!    joint limits and the joint-step bound, without collision;
 //! 3. among viable candidates the one needing the **least joint motion** is chosen. The measure is the sum of
 //!    absolute joint changes, `Σ_k Σ_i |q_k,i − q_k−1,i|`, along the executed joint path, starting from the
-//!    current configuration (so the move to the first executed waypoint counts). For an arm with fewer than 6
-//!    joints, candidates whose functional component runs as planned (orientation residual within
-//!    [`ExecutionOptions::adjustment_tolerance`]) come before those the arm can only run adjusted (position and
-//!    tool axis, the roll about it left to the arm: the paper's "slightly adjust a trajectory", 1.4), and the
-//!    least motion is chosen within the first group that has a viable candidate;
+//!    current configuration (so the move to the first executed waypoint counts). Two things come before it:
+//!    a plan (candidate and start) that **cuts fewer** poses of the preparation, contact and finishing beats one
+//!    that cuts more (by the triangle inequality a plan that skips its preparation always moves less, so least
+//!    motion alone prefers cutting; a redundant arm whose functional start lies at a joint limit then ran only
+//!    its functional component); then, for an arm with fewer than 6 joints, a plan whose functional component
+//!    runs as planned (orientation residual within [`ExecutionOptions::adjustment_tolerance`]) beats one the arm
+//!    can only run adjusted (position and the kept tool line, the turn about it left to the arm: the paper's
+//!    "slightly adjust a trajectory", 1.4);
 //! 4. if none is viable the plan is refused with each candidate's reason ([`ExecutionError::NoViableCandidate`]);
 //! 5. otherwise as much of the other components as possible is executed: the preparation and contact poses are
 //!    tracked backwards from the functional start and the finishing poses forwards from its end, and each stops
@@ -24,7 +27,10 @@
 //!    a free move for a motion planner).
 //!
 //! Arms with fewer than 6 joints may execute waypoints with position and tool axis only (see
-//! [`PathOptions::accept_position_and_axis`]); each [`ExecutedWaypoint`] carries its orientation residual.
+//! [`PathOptions::accept_position_and_axis`]); each [`ExecutedWaypoint`] carries its orientation residual. What
+//! they keep is a line of the tool ([`ExecutionOptions::kept_tool_axis`] through
+//! [`ExecutionOptions::kept_tool_point`], or a direction fixed in the world, [`ExecutionOptions::kept_world_axis`]):
+//! the task's invariant line, about which the arm's geometry chooses the turn.
 
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;

@@ -260,6 +260,30 @@ fn unreachable_preparation_is_cut_and_reported() {
 }
 
 #[test]
+fn a_plan_that_cuts_less_beats_one_that_moves_less() {
+    let robot = ur5e_robot();
+    let grasp = Pose::translation(0.0, 0.0, 0.12);
+    let q_now = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
+    // the same stroke twice: once with a preparation that rises from under the table (cut where the arm meets the
+    // table, so it starts near the functional component), once with a long one from above and aside (runs in
+    // full, and moves more)
+    let candidates = vec![
+        stroke([0.0, -0.05, -0.2], [0.0, -0.05, 0.05], 0.0),
+        stroke([-0.3, 0.4, 0.45], [0.0, -0.05, 0.05], 0.0),
+    ];
+    let alone = |c: usize| {
+        plan_execution(&robot, &candidates[c..=c], &grasp, &q_now, &ExecutionOptions::default()).unwrap()
+    };
+    let (cut, full) = (alone(0), alone(1));
+    assert!(!cut.cuts.is_empty() && full.cuts.is_empty(), "{:?} / {:?}", cut.cuts, full.cuts);
+    assert!(cut.joint_motion < full.joint_motion, "{} vs {}", cut.joint_motion, full.joint_motion);
+    let plan = plan_execution(&robot, &candidates, &grasp, &q_now, &ExecutionOptions::default()).unwrap();
+    assert_eq!(plan.candidate, 1);
+    assert!(plan.cuts.is_empty(), "{:?}", plan.cuts);
+    assert!((plan.joint_motion - full.joint_motion).abs() < 1e-12);
+}
+
+#[test]
 fn no_viable_candidate_aborts_with_reasons() {
     let robot = ur5e_robot();
     let grasp = Pose::translation(0.0, 0.0, 0.12);
