@@ -64,14 +64,43 @@ fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
     // every 4th demonstrated keyframe keeps the test quick; the scenarios use them all
     let p: Vec<Pose> = poses(&setup).into_iter().step_by(4).collect();
     let held = hold_tool(&arm, &setup.tool, &p);
-    // from its shared base the long stirrer held low is almost out of reach (a few poses at best)
+    // the arm leaves its shared base only for a station that reaches strictly more of the poses (the stirrer
+    // now keeps only the vertical through its tip, so its shaft may lean toward the arm: the shared base reaches
+    // some of them too), and the chosen one reaches most of them
     let (at_home, _) = arm_grasp_over(&arm, &setup.tool, &p);
-    assert!(held.score.reached > 2 * at_home.reached.max(1), "{:?} vs {at_home:?}", held.score);
-    assert!(held.arm.robot.t_world_base != arm.robot.t_world_base);
-    assert!(arm.stations.contains(&held.arm.robot.t_world_base));
-    // the home configuration belongs to the new base; the alternatives are the other stations, each once
+    assert!(held.score.reached >= at_home.reached, "{:?} vs {at_home:?}", held.score);
+    if held.arm.robot.t_world_base != arm.robot.t_world_base {
+        assert!(held.score.reached > at_home.reached, "{:?} vs {at_home:?}", held.score);
+        assert!(arm.stations.contains(&held.arm.robot.t_world_base));
+    }
+    assert!(2 * held.score.reached > p.len(), "{:?} of {}", held.score, p.len());
+    // the alternatives are the other stations, each once
     assert!(held.alternatives.len() <= arm.stations.len());
     for (alt, _) in &held.alternatives {
         assert!(alt.robot.t_world_base != held.arm.robot.t_world_base);
     }
+}
+
+#[test]
+fn each_tool_keeps_the_line_its_task_does_not_depend_on() {
+    use tristar_sim::world::SceneObject;
+    let line = |name: &str| {
+        let tool = SceneObject::shipped(name).unwrap();
+        (kept_tool_line(&tool), tool)
+    };
+    // the gavel: the strike face's normal through the face
+    let (l, gavel) = line("gavel");
+    let face = gavel.spec.feature("strike_face").unwrap();
+    assert!(!l.in_world && l.point == face.point && (l.direction - face.direction.unwrap()).norm() < 1e-12);
+    // the knife: the edge's line
+    let (l, knife) = line("butcher_knife");
+    let (a, b) = (knife.spec.feature("edge_start").unwrap().point, knife.spec.feature("edge_end").unwrap().point);
+    assert!(!l.in_world && l.point == a && l.direction.cross(&(b - a)).norm() < 1e-12 && l.direction.dot(&(b - a)) > 0.0);
+    // the stirrer: the vertical through its tip, fixed in the world
+    let (l, spatula) = line("spatula");
+    assert!(l.in_world && l.point == spatula.spec.feature("tip").unwrap().point && l.direction == nalgebra::Vector3::z());
+    // the plunger (a pusher): its handle's axis
+    let (l, plunger) = line("plunger");
+    let handle = plunger.spec.feature("handle").unwrap();
+    assert!(!l.in_world && l.point == handle.point && (l.direction - handle.direction.unwrap()).norm() < 1e-12);
 }
