@@ -566,9 +566,11 @@ pub fn plan_execution(
                 r.pruned = false;
                 r.joint_motion = Some(r.joint_motion.map_or(plan.motion, |m: f64| m.min(plan.motion)));
                 let better = best.as_ref().is_none_or(|(bc, bs, b)| {
-                    (plan.cut, plan.adjusted).cmp(&(b.cut, b.adjusted)).then(plan.motion.total_cmp(&b.motion)).then(
-                        (*c, *s).cmp(&(*bc, *bs)),
-                    ) == std::cmp::Ordering::Less
+                    (plan.cut, plan.adjusted)
+                        .cmp(&(b.cut, b.adjusted))
+                        .then(plan.motion.total_cmp(&b.motion))
+                        .then((*c, *s).cmp(&(*bc, *bs)))
+                        == std::cmp::Ordering::Less
                 });
                 if better {
                     best = Some((*c, *s, plan));

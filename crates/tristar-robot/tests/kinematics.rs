@@ -242,7 +242,8 @@ fn youbot_keeps_a_line_through_a_point_off_the_tip() {
     let t_tip_turned = Pose::from_parts((c - about * c).into(), about);
     let target = t * t_tip_turned;
     assert!(((target * nalgebra::Point3::from(c)) - (t * nalgebra::Point3::from(c))).norm() < 1e-12);
-    let solver = IkSolver::with_options(chain.clone(), IkOptions { tool_axis: d, tool_point: c, ..IkOptions::default() });
+    let solver =
+        IkSolver::with_options(chain.clone(), IkOptions { tool_axis: d, tool_point: c, ..IkOptions::default() });
     let s = solver.solve(&target, &q).unwrap();
     assert!(matches!(s.goal, IkGoal::PositionAndAxis { .. }), "{s:?}");
     let reached = chain.fk(&s.q).unwrap();

@@ -267,13 +267,10 @@ fn a_plan_that_cuts_less_beats_one_that_moves_less() {
     // the same stroke twice: once with a preparation that rises from under the table (cut where the arm meets the
     // table, so it starts near the functional component), once with a long one from above and aside (runs in
     // full, and moves more)
-    let candidates = vec![
-        stroke([0.0, -0.05, -0.2], [0.0, -0.05, 0.05], 0.0),
-        stroke([-0.3, 0.4, 0.45], [0.0, -0.05, 0.05], 0.0),
-    ];
-    let alone = |c: usize| {
-        plan_execution(&robot, &candidates[c..=c], &grasp, &q_now, &ExecutionOptions::default()).unwrap()
-    };
+    let candidates =
+        vec![stroke([0.0, -0.05, -0.2], [0.0, -0.05, 0.05], 0.0), stroke([-0.3, 0.4, 0.45], [0.0, -0.05, 0.05], 0.0)];
+    let alone =
+        |c: usize| plan_execution(&robot, &candidates[c..=c], &grasp, &q_now, &ExecutionOptions::default()).unwrap();
     let (cut, full) = (alone(0), alone(1));
     assert!(!cut.cuts.is_empty() && full.cuts.is_empty(), "{:?} / {:?}", cut.cuts, full.cuts);
     assert!(cut.joint_motion < full.joint_motion, "{} vs {}", cut.joint_motion, full.joint_motion);

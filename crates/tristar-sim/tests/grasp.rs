@@ -95,10 +95,14 @@ fn each_tool_keeps_the_line_its_task_does_not_depend_on() {
     // the knife: the edge's line
     let (l, knife) = line("butcher_knife");
     let (a, b) = (knife.spec.feature("edge_start").unwrap().point, knife.spec.feature("edge_end").unwrap().point);
-    assert!(!l.in_world && l.point == a && l.direction.cross(&(b - a)).norm() < 1e-12 && l.direction.dot(&(b - a)) > 0.0);
+    assert!(
+        !l.in_world && l.point == a && l.direction.cross(&(b - a)).norm() < 1e-12 && l.direction.dot(&(b - a)) > 0.0
+    );
     // the stirrer: the vertical through its tip, fixed in the world
     let (l, spatula) = line("spatula");
-    assert!(l.in_world && l.point == spatula.spec.feature("tip").unwrap().point && l.direction == nalgebra::Vector3::z());
+    assert!(
+        l.in_world && l.point == spatula.spec.feature("tip").unwrap().point && l.direction == nalgebra::Vector3::z()
+    );
     // the plunger (a pusher): its handle's axis
     let (l, plunger) = line("plunger");
     let handle = plunger.spec.feature("handle").unwrap();

@@ -321,7 +321,13 @@ impl IkSolver {
         }
         // position + tool axis (as many equations as joints), each hit carried on to the full pose
         let partial = numeric
-            .solve_goal_then(target, seed, IkGoal::PositionAndAxis { axis, point: self.options.tool_point }, restarts, true)
+            .solve_goal_then(
+                target,
+                seed,
+                IkGoal::PositionAndAxis { axis, point: self.options.tool_point },
+                restarts,
+                true,
+            )
             .map_err(|b| IkError::Unreachable { best: Box::new(b) })?;
         if partial.reaches_pose() {
             return Ok(partial);
@@ -416,7 +422,13 @@ impl IkSolver {
             Err(_) => {
                 let axis = if axis.norm() > 0.0 { axis.normalize() } else { Vector3::z() };
                 numeric
-                    .solve_goal_then(&target, prev, IkGoal::PositionAndAxis { axis, point: self.options.tool_point }, 0, true)
+                    .solve_goal_then(
+                        &target,
+                        prev,
+                        IkGoal::PositionAndAxis { axis, point: self.options.tool_point },
+                        0,
+                        true,
+                    )
                     .map_err(|b| IkError::Unreachable { best: Box::new(b) })
             }
         }

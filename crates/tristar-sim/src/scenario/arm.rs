@@ -271,7 +271,8 @@ pub struct ToolLine {
 /// 20 mm from the target, a knife swung its edge about the spine.
 pub fn kept_tool_line(tool: &SceneObject) -> ToolLine {
     let spec = &tool.spec;
-    let unit = |d: Option<Vector3<f64>>| d.and_then(|d| d.try_normalize(1e-12)).filter(|d| d.iter().all(|v| v.is_finite()));
+    let unit =
+        |d: Option<Vector3<f64>>| d.and_then(|d| d.try_normalize(1e-12)).filter(|d| d.iter().all(|v| v.is_finite()));
     if let Some(face) = spec.feature("strike_face")
         && let Some(direction) = unit(face.direction)
     {
@@ -294,4 +295,3 @@ pub fn kept_tool_line(tool: &SceneObject) -> ToolLine {
         in_world: false,
     }
 }
-
