@@ -11,11 +11,14 @@
 //!    joint limits and the joint-step bound, without collision;
 //! 3. among viable candidates the one needing the **least joint motion** is chosen. The measure is the sum of
 //!    absolute joint changes, `Σ_k Σ_i |q_k,i − q_k−1,i|`, along the executed joint path, starting from the
-//!    current configuration (so the move to the first executed waypoint counts). For an arm with fewer than 6
-//!    joints, candidates whose functional component runs as planned (orientation residual within
-//!    [`ExecutionOptions::adjustment_tolerance`]) come before those the arm can only run adjusted (position and
-//!    tool axis, the roll about it left to the arm: the paper's "slightly adjust a trajectory", 1.4), and the
-//!    least motion is chosen within the first group that has a viable candidate;
+//!    current configuration (so the move to the first executed waypoint counts). Two things come before it:
+//!    a plan (candidate and start) that **cuts fewer** poses of the preparation, contact and finishing beats one
+//!    that cuts more (by the triangle inequality a plan that skips its preparation always moves less, so least
+//!    motion alone prefers cutting; a redundant arm whose functional start lies at a joint limit then ran only
+//!    its functional component); then, for an arm with fewer than 6 joints, a plan whose functional component
+//!    runs as planned (orientation residual within [`ExecutionOptions::adjustment_tolerance`]) beats one the arm
+//!    can only run adjusted (position and the kept tool line, the turn about it left to the arm: the paper's
+//!    "slightly adjust a trajectory", 1.4);
 //! 4. if none is viable the plan is refused with each candidate's reason ([`ExecutionError::NoViableCandidate`]);
 //! 5. otherwise as much of the other components as possible is executed: the preparation and contact poses are
 //!    tracked backwards from the functional start and the finishing poses forwards from its end, and each stops
@@ -24,7 +27,10 @@
 //!    a free move for a motion planner).
 //!
 //! Arms with fewer than 6 joints may execute waypoints with position and tool axis only (see
-//! [`PathOptions::accept_position_and_axis`]); each [`ExecutedWaypoint`] carries its orientation residual.
+//! [`PathOptions::accept_position_and_axis`]); each [`ExecutedWaypoint`] carries its orientation residual. What
+//! they keep is a line of the tool ([`ExecutionOptions::kept_tool_axis`] through
+//! [`ExecutionOptions::kept_tool_point`], or a direction fixed in the world, [`ExecutionOptions::kept_world_axis`]):
+//! the task's invariant line, about which the arm's geometry chooses the turn.
 
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
@@ -32,7 +38,7 @@ use tristar_skill::{Component, ToolTrajectory};
 
 use crate::collision::CollisionModel;
 use crate::ik::{IkSolver, distance};
-use crate::path::{FailureReason, PathOptions, interpolate, plan_path, plan_path_within};
+use crate::path::{FailureReason, PathOptions, interpolate, plan_path_within};
 
 /// An arm standing in the world: its IK solver (which holds the chain), optional collision model and base pose.
 #[derive(Debug, Clone)]
@@ -66,6 +72,19 @@ pub struct ExecutionOptions {
     /// [`IkOptions::tool_axis`]: crate::IkOptions::tool_axis
     #[serde(default)]
     pub kept_tool_axis: Option<nalgebra::Vector3<f64>>,
+    /// With [`ExecutionOptions::kept_tool_axis`]: a point (in the **tool** frame) of the line about which the
+    /// tool may turn, i.e. the point whose position is kept with the axis; the rotation an arm with fewer than 6
+    /// joints is free to choose is then about the line through it along the axis. It is the task's invariant
+    /// line: a turn about a strike face's normal through the face leaves a knock where it was, a turn about a
+    /// blade's edge leaves the cut. `None`: the end effector's origin (the line through the tip along the axis).
+    #[serde(default)]
+    pub kept_tool_point: Option<nalgebra::Point3<f64>>,
+    /// For arms with fewer than 6 joints: a direction fixed in the **world** (e.g. the vertical) in place of
+    /// [`ExecutionOptions::kept_tool_axis`]: the tool may turn about the line through
+    /// [`ExecutionOptions::kept_tool_point`] along it, pose by pose (a stirrer's tip may lean its shaft any way
+    /// about the vertical through it). Ignored for arms with 6 or more joints.
+    #[serde(default)]
+    pub kept_world_axis: Option<nalgebra::Vector3<f64>>,
     /// The orientation residual (rad) up to which a functional component counts as executed as planned rather
     /// than adjusted: an arm with fewer than 6 joints that reaches only position and tool axis leaves the roll
     /// about the axis to its own geometry. Viable candidates executed as planned are preferred to adjusted ones
@@ -87,6 +106,8 @@ impl Default for ExecutionOptions {
             max_rotation_step: 1f64.to_radians(),
             max_start_solutions: 8,
             kept_tool_axis: None,
+            kept_tool_point: None,
+            kept_world_axis: None,
             adjustment_tolerance: default_adjustment_tolerance(),
         }
     }
@@ -224,6 +245,8 @@ struct CandidatePlan {
     motion: f64,
     /// Whether the functional component needed an adjustment (a residual over the adjustment tolerance).
     adjusted: bool,
+    /// Dense poses of the other components not executed (cut).
+    cut: usize,
     /// (dense index where the backward tracking stopped, reason), (dense index where the forward one stopped, reason)
     before_cut: Option<(usize, FailureReason)>,
     after_cut: Option<(usize, FailureReason)>,
@@ -233,17 +256,21 @@ struct CandidatePlan {
 struct Prepared {
     dense: Vec<Dense>,
     poses: Vec<Pose>,
+    /// The kept axis in the tip frame, pose by pose, when it is fixed in the world.
+    axes: Option<Vec<nalgebra::Vector3<f64>>>,
     f0: usize,
     f1: usize,
 }
 
-fn prepare(dense: Vec<Dense>) -> Result<Prepared, (usize, FailureReason)> {
+/// `world_axis`: a kept direction fixed in the world, here in the base frame.
+fn prepare(dense: Vec<Dense>, world_axis: Option<&nalgebra::Vector3<f64>>) -> Result<Prepared, (usize, FailureReason)> {
     let is_functional = |d: &Dense| d.component == Component::Functional;
     let (Some(f0), Some(f1)) = (dense.iter().position(is_functional), dense.iter().rposition(is_functional)) else {
         return Err((0, FailureReason::BadInput("no functional waypoint".to_string())));
     };
-    let poses = dense.iter().map(|d| d.pose).collect();
-    Ok(Prepared { dense, poses, f0, f1 })
+    let poses: Vec<Pose> = dense.iter().map(|d| d.pose).collect();
+    let axes = world_axis.map(|u| poses.iter().map(|p| p.rotation.inverse_transform_vector(u)).collect());
+    Ok(Prepared { dense, poses, axes, f0, f1 })
 }
 
 /// The starts of a candidate's functional path: the IK solutions of its first functional pose that the options
@@ -254,7 +281,11 @@ fn starts_of(
     q_current: &[f64],
     opts: &ExecutionOptions,
 ) -> Result<Vec<Vec<f64>>, (usize, FailureReason)> {
-    let starts = match robot.solver.solve_all(&p.poses[p.f0], q_current) {
+    let solved = match &p.axes {
+        Some(axes) => robot.solver.solve_all_with_axis(&p.poses[p.f0], q_current, &axes[p.f0]),
+        None => robot.solver.solve_all(&p.poses[p.f0], q_current),
+    };
+    let starts = match solved {
         Ok(s) => s,
         Err(crate::ik::IkError::Unreachable { best }) => {
             return Err((
@@ -303,6 +334,7 @@ fn plan_from_start(
     let strict = PathOptions { bound_first_step: true, ..opts.path.clone() };
     let chain = solver.chain();
     let functional_poses = &p.poses[p.f0..=p.f1];
+    let functional_axes = p.axes.as_ref().map(|a| &a[p.f0..=p.f1]);
     // The functional component in full, from this start; if it runs into a limit, from the same configuration
     // with the last joint a turn further either way (a joint with more than one turn of range reaches the same
     // pose at q and q ± 2π, and a tool that turns, as in stirring or screw-driving, needs the right one).
@@ -313,7 +345,7 @@ fn plan_from_start(
         if lower > budget {
             return None;
         }
-        plan_path_within(solver, collision, functional_poses, q, &strict, budget - lower)
+        plan_path_within(solver, collision, functional_poses, functional_axes, q, &strict, budget - lower)
     };
     let mut tries = vec![start.to_vec()];
     if let Some(last) = chain.dof().checked_sub(1) {
@@ -349,11 +381,24 @@ fn plan_from_start(
     // preparation + contact backwards from the functional start
     let before_idx: Vec<usize> = (0..p.f0).rev().collect();
     let before_poses: Vec<Pose> = before_idx.iter().map(|&k| p.poses[k]).collect();
-    let before = plan_path(solver, collision, &before_poses, &functional.q[0], &strict);
+    let before_axes: Option<Vec<_>> = p.axes.as_ref().map(|a| before_idx.iter().map(|&k| a[k]).collect());
+    let unbounded = "an infinite motion budget is never exceeded";
+    let before = plan_path_within(
+        solver,
+        collision,
+        &before_poses,
+        before_axes.as_deref(),
+        &functional.q[0],
+        &strict,
+        f64::INFINITY,
+    )
+    .expect(unbounded);
     // finishing forwards from the functional end
     let after_poses = &p.poses[p.f1 + 1..];
+    let after_axes = p.axes.as_ref().map(|a| &a[p.f1 + 1..]);
     let last = functional.q.last().expect("a complete functional path has a configuration per pose");
-    let after = plan_path(solver, collision, after_poses, last, &strict);
+    let after =
+        plan_path_within(solver, collision, after_poses, after_axes, last, &strict, f64::INFINITY).expect(unbounded);
 
     let mut executed: Vec<(usize, Vec<f64>)> = Vec::with_capacity(before.q.len() + functional.q.len() + after.q.len());
     for (k, q) in before.q.iter().enumerate().rev() {
@@ -374,10 +419,12 @@ fn plan_from_start(
     if motion > budget {
         return StartOutcome::Pruned;
     }
+    let cut = (before_poses.len() - before.q.len()) + (after_poses.len() - after.q.len());
     StartOutcome::Viable(CandidatePlan {
         executed,
         motion,
         adjusted: functional.max_orientation_error > opts.adjustment_tolerance,
+        cut,
         before_cut: before.failure.map(|f| (before_idx[f.index], f.reason)),
         after_cut: after.failure.map(|f| (p.f1 + 1 + f.index, f.reason)),
     })
@@ -440,15 +487,30 @@ pub fn plan_execution(
     }
     let t_tool_ee = t_ee_tool.inverse();
     let t_base_world = robot.t_world_base.inverse();
-    // An arm with fewer than 6 joints keeps the task's tool axis: the same direction in the end-effector frame.
+    // An arm with fewer than 6 joints keeps the task's tool line (its axis through its point): the same line in
+    // the end-effector frame.
     let with_axis;
-    let robot = match options.kept_tool_axis {
+    let world_axis = match options.kept_world_axis {
+        Some(u) if chain.dof() < 6 => {
+            let Some(u) = u.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
+                return Err(ExecutionError::BadInput(format!("the kept world axis {u:?} is not a direction")));
+            };
+            Some(t_base_world.rotation * u)
+        }
+        _ => None,
+    };
+    let robot = match options.kept_tool_axis.or(options.kept_world_axis.map(|_| nalgebra::Vector3::z())) {
         Some(axis) if chain.dof() < 6 => {
             let axis_ee = t_ee_tool.rotation * axis;
             let Some(axis_ee) = axis_ee.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
                 return Err(ExecutionError::BadInput(format!("the kept tool axis {axis:?} is not a direction")));
             };
-            let ik = crate::IkOptions { tool_axis: axis_ee, ..robot.solver.options().clone() };
+            let point_ee = match options.kept_tool_point {
+                Some(p) if p.iter().all(|v| v.is_finite()) => (t_ee_tool * p).coords,
+                Some(p) => return Err(ExecutionError::BadInput(format!("the kept tool point {p:?} is not finite"))),
+                None => nalgebra::Vector3::zeros(),
+            };
+            let ik = crate::IkOptions { tool_axis: axis_ee, tool_point: point_ee, ..robot.solver.options().clone() };
             with_axis = Robot { solver: IkSolver::with_options(chain.clone(), ik), ..robot.clone() };
             &with_axis
         }
@@ -465,7 +527,7 @@ pub fn plan_execution(
     let mut queue: Vec<(f64, usize, usize, Vec<f64>)> = Vec::new();
     for (c, traj) in candidates.iter().enumerate() {
         let dense = densify(traj, &t_base_world, &t_tool_ee, options);
-        let p = match prepare(dense) {
+        let p = match prepare(dense, world_axis.as_ref()) {
             Ok(p) => p,
             Err((k, reason)) => {
                 reports[c].failure = Some((k, reason));
@@ -487,8 +549,9 @@ pub fn plan_execution(
     let mut best: Option<(usize, usize, CandidatePlan)> = None;
     for (lower, c, s, q) in &queue {
         let Some(p) = prepared[*c].as_ref() else { continue };
-        // An adjusted plan bounds nothing: a plan run as planned beats it whatever its motion.
-        let budget = best.as_ref().filter(|b| !b.2.adjusted).map_or(f64::INFINITY, |b| b.2.motion);
+        // A plan that cuts something or is adjusted bounds nothing: a plan that runs more of the trajectory, or
+        // runs it as planned, beats it whatever its motion.
+        let budget = best.as_ref().filter(|b| !b.2.adjusted && b.2.cut == 0).map_or(f64::INFINITY, |b| b.2.motion);
         if *lower > budget {
             if !reports[*c].viable {
                 reports[*c].pruned = true;
@@ -503,9 +566,11 @@ pub fn plan_execution(
                 r.pruned = false;
                 r.joint_motion = Some(r.joint_motion.map_or(plan.motion, |m: f64| m.min(plan.motion)));
                 let better = best.as_ref().is_none_or(|(bc, bs, b)| {
-                    (!plan.adjusted && b.adjusted)
-                        || (plan.adjusted == b.adjusted
-                            && (plan.motion < b.motion || (plan.motion == b.motion && (*c, *s) < (*bc, *bs))))
+                    (plan.cut, plan.adjusted)
+                        .cmp(&(b.cut, b.adjusted))
+                        .then(plan.motion.total_cmp(&b.motion))
+                        .then((*c, *s).cmp(&(*bc, *bs)))
+                        == std::cmp::Ordering::Less
                 });
                 if better {
                     best = Some((*c, *s, plan));

@@ -48,6 +48,12 @@ pub struct IkOptions {
     pub axis_fallback: bool,
     /// The tool axis in the tip frame used by the position + axis goal.
     pub tool_axis: Vector3<f64>,
+    /// The point (tip frame) whose position the position + axis goal keeps: with [`IkOptions::tool_axis`] it names
+    /// the line about which a chain with fewer than 6 joints may turn the tip (the tip's origin by default, i.e.
+    /// the line through the tip along the axis). A task whose outcome does not change under a turn about some
+    /// line of the tool (a strike face's normal through the face, a blade's edge) names that line here.
+    #[serde(default = "Vector3::zeros")]
+    pub tool_point: Vector3<f64>,
     /// Path tracking ([`IkSolver::track`]) accepts a descent that stopped short of the convergence tolerances
     /// when its residual is within this (m and rad): a descent near a joint limit or a singularity can stall a few
     /// nanometres short of `position_tolerance`, which no path needs.
@@ -100,6 +106,7 @@ impl Default for IkOptions {
             use_analytic: true,
             axis_fallback: true,
             tool_axis: Vector3::z(),
+            tool_point: Vector3::zeros(),
             track_tolerance: default_track_tolerance(),
             limit_margin: default_limit_margin(),
             axis_weight: default_axis_weight(),
@@ -113,10 +120,14 @@ impl Default for IkOptions {
 pub enum IkGoal {
     /// The full tip pose.
     Pose,
-    /// The tip position and the direction of `axis` (a unit vector in the tip frame); rotation about it is free.
+    /// The position of `point` and the direction of `axis` (both in the tip frame): the line through `point`
+    /// along `axis` is kept, and rotation about it is free.
     PositionAndAxis {
         /// The tool axis in the tip frame.
         axis: Vector3<f64>,
+        /// The point of the line whose position is kept, in the tip frame (the tip's origin when zero).
+        #[serde(default = "Vector3::zeros")]
+        point: Vector3<f64>,
     },
 }
 
@@ -124,7 +135,15 @@ impl IkGoal {
     pub(crate) fn axis_or_z(&self) -> Vector3<f64> {
         match self {
             IkGoal::Pose => Vector3::z(),
-            IkGoal::PositionAndAxis { axis } => *axis,
+            IkGoal::PositionAndAxis { axis, .. } => *axis,
+        }
+    }
+
+    /// The tip-frame point whose position the goal measures (the tip's origin for the full pose).
+    pub(crate) fn point_or_origin(&self) -> Vector3<f64> {
+        match self {
+            IkGoal::Pose => Vector3::zeros(),
+            IkGoal::PositionAndAxis { point, .. } => *point,
         }
     }
 }
@@ -136,7 +155,8 @@ pub struct IkSolution {
     pub q: Vec<f64>,
     /// What was reached: the full pose, or position and tool axis only.
     pub goal: IkGoal,
-    /// Distance between the reached and the requested tip position (m).
+    /// Distance between the reached and the requested tip position (m); for a position + axis goal, the position
+    /// of its point.
     pub position_error: f64,
     /// Rotation angle between the reached and the requested tip orientation (rad).
     pub orientation_error: f64,
@@ -230,7 +250,7 @@ impl IkSolver {
 
     fn solution(&self, q: Vec<f64>, target: &Xf, goal: IkGoal, iterations: usize, attempts: usize) -> IkSolution {
         let cur = self.chain.fk_xf(&q);
-        let (pe, oe, ae) = numeric::residuals(&cur, target, &goal.axis_or_z());
+        let (pe, oe, ae) = numeric::residuals(&cur, target, &goal.axis_or_z(), &goal.point_or_origin());
         IkSolution { q, goal, position_error: pe, orientation_error: oe, axis_error: ae, iterations, attempts }
     }
 
@@ -269,6 +289,13 @@ impl IkSolver {
     /// from the seed or a restart. For chains with fewer than 6 joints the answer may reach only position and
     /// tool axis; check [`IkSolution::goal`].
     pub fn solve(&self, t_base_tip: &Pose, seed: &[f64]) -> Result<IkSolution, IkError> {
+        self.solve_with_axis(t_base_tip, seed, &self.options.tool_axis)
+    }
+
+    /// [`IkSolver::solve`] with the position + axis goal of a chain with fewer than 6 joints keeping `axis` (tip
+    /// frame) in place of [`IkOptions::tool_axis`]: a line whose direction is fixed in the world, not in the tool,
+    /// has a tip-frame axis of its own at every pose.
+    pub fn solve_with_axis(&self, t_base_tip: &Pose, seed: &[f64], axis: &Vector3<f64>) -> Result<IkSolution, IkError> {
         self.check(t_base_tip, seed)?;
         let target = Xf::from_pose(t_base_tip);
         if let Some(ur) = &self.ur
@@ -276,10 +303,10 @@ impl IkSolver {
         {
             return Ok(best);
         }
-        self.solve_numeric(&target, seed)
+        self.solve_numeric(&target, seed, axis)
     }
 
-    pub(crate) fn solve_numeric(&self, target: &Xf, seed: &[f64]) -> Result<IkSolution, IkError> {
+    pub(crate) fn solve_numeric(&self, target: &Xf, seed: &[f64], axis: &Vector3<f64>) -> Result<IkSolution, IkError> {
         let numeric = self.numeric();
         let restarts = self.options.max_restarts;
         if self.chain.dof() >= 6 || !self.options.axis_fallback {
@@ -287,17 +314,20 @@ impl IkSolver {
                 .solve_goal(target, seed, IkGoal::Pose, restarts)
                 .map_err(|b| IkError::Unreachable { best: Box::new(b) });
         }
-        let axis = {
-            let a = self.options.tool_axis;
-            if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
-        };
+        let axis = if axis.norm() > 0.0 { axis.normalize() } else { Vector3::z() };
         // the full pose straight from the seed (cheap, and the usual case on a path)
         if let Ok(full) = numeric.solve_goal(target, seed, IkGoal::Pose, 0) {
             return Ok(full);
         }
         // position + tool axis (as many equations as joints), each hit carried on to the full pose
         let partial = numeric
-            .solve_goal_then(target, seed, IkGoal::PositionAndAxis { axis }, restarts, true)
+            .solve_goal_then(
+                target,
+                seed,
+                IkGoal::PositionAndAxis { axis, point: self.options.tool_point },
+                restarts,
+                true,
+            )
             .map_err(|b| IkError::Unreachable { best: Box::new(b) })?;
         if partial.reaches_pose() {
             return Ok(partial);
@@ -312,6 +342,17 @@ impl IkSolver {
     /// Several distinct solutions: every closed-form branch for UR-family chains (up to 8, nearest the seed
     /// first), otherwise the distinct numerical solutions found from the seed and the restarts.
     pub fn solve_all(&self, t_base_tip: &Pose, seed: &[f64]) -> Result<Vec<IkSolution>, IkError> {
+        self.solve_all_with_axis(t_base_tip, seed, &self.options.tool_axis)
+    }
+
+    /// [`IkSolver::solve_all`] keeping `axis` (tip frame) in place of [`IkOptions::tool_axis`] (see
+    /// [`IkSolver::solve_with_axis`]).
+    pub fn solve_all_with_axis(
+        &self,
+        t_base_tip: &Pose,
+        seed: &[f64],
+        axis: &Vector3<f64>,
+    ) -> Result<Vec<IkSolution>, IkError> {
         self.check(t_base_tip, seed)?;
         let target = Xf::from_pose(t_base_tip);
         if let Some(ur) = &self.ur {
@@ -320,7 +361,7 @@ impl IkSolver {
                 return Ok(all);
             }
         }
-        let first = self.solve_numeric(&target, seed)?;
+        let first = self.solve_numeric(&target, seed, axis)?;
         let mut out = vec![first.clone()];
         if self.chain.dof() < 6 && !first.reaches_pose() {
             return Ok(out);
@@ -354,6 +395,12 @@ impl IkSolver {
     /// chains take the closed-form branch nearest `prev`; other chains one descent from `prev` (no restarts, which
     /// would jump branches). Chains with fewer than 6 joints may return a position + axis solution.
     pub fn track(&self, t_base_tip: &Pose, prev: &[f64]) -> Result<IkSolution, IkError> {
+        self.track_with_axis(t_base_tip, prev, &self.options.tool_axis)
+    }
+
+    /// [`IkSolver::track`] keeping `axis` (tip frame) in place of [`IkOptions::tool_axis`] (see
+    /// [`IkSolver::solve_with_axis`]).
+    pub fn track_with_axis(&self, t_base_tip: &Pose, prev: &[f64], axis: &Vector3<f64>) -> Result<IkSolution, IkError> {
         self.check(t_base_tip, prev)?;
         let target = Xf::from_pose(t_base_tip);
         if let Some(ur) = &self.ur
@@ -373,12 +420,15 @@ impl IkSolver {
                 Err(IkError::Unreachable { best: Box::new(best) })
             }
             Err(_) => {
-                let axis = {
-                    let a = self.options.tool_axis;
-                    if a.norm() > 0.0 { a.normalize() } else { Vector3::z() }
-                };
+                let axis = if axis.norm() > 0.0 { axis.normalize() } else { Vector3::z() };
                 numeric
-                    .solve_goal_then(&target, prev, IkGoal::PositionAndAxis { axis }, 0, true)
+                    .solve_goal_then(
+                        &target,
+                        prev,
+                        IkGoal::PositionAndAxis { axis, point: self.options.tool_point },
+                        0,
+                        true,
+                    )
                     .map_err(|b| IkError::Unreachable { best: Box::new(b) })
             }
         }
