@@ -22,6 +22,11 @@ pub struct CollisionOptions {
     pub t_base_table: Option<Pose>,
     /// Extra distance kept from the table and between links (m).
     pub clearance: f64,
+    /// How far two links' capsules may overlap before it counts as a self-collision (m). The capsules bound the
+    /// URDF's cylinders, and a capsule's end caps overhang its cylinder by its radius (4-6 cm on the UR5e), so a
+    /// graze of two caps at a joint is not a collision of the links. 0 (the default): any overlap counts.
+    #[serde(default)]
+    pub link_allowance: f64,
     /// Links fewer than this many joints apart in the chain are not checked against each other.
     pub min_joint_separation: usize,
     /// Only links moved by at least this many joints are checked against the table (the base and the first links
@@ -33,6 +38,17 @@ pub struct CollisionOptions {
     pub always_share: f64,
     /// Seed of the sampling.
     pub rng_seed: u64,
+    /// For a movable joint none of whose links has a collision shape (a URDF whose collision geometry is meshes
+    /// only, or none): add its skeleton, the segment from the joint's origin to the next joint's origin (or the
+    /// tip), with this radius (m), so a link driven through the table is still caught. `None`: no skeleton.
+    #[serde(default = "default_skeleton_radius")]
+    pub skeleton_radius: Option<f64>,
+}
+
+/// The default [`CollisionOptions::skeleton_radius`]: the bare segment (no volume is guessed for a link whose
+/// size the URDF does not give).
+fn default_skeleton_radius() -> Option<f64> {
+    Some(0.0)
 }
 
 impl Default for CollisionOptions {
@@ -40,11 +56,13 @@ impl Default for CollisionOptions {
         CollisionOptions {
             t_base_table: None,
             clearance: 0.0,
+            link_allowance: 0.0,
             min_joint_separation: 2,
             table_min_joints: 2,
             samples: 300,
             always_share: 0.95,
             rng_seed: 11,
+            skeleton_radius: default_skeleton_radius(),
         }
     }
 }
@@ -57,6 +75,12 @@ pub enum Contact {
         /// The link.
         link: String,
         /// How far below (m).
+        depth: f64,
+    },
+    /// The held tool reaches below the table top by more than its allowance
+    /// ([`CollisionModel::with_held_tool`]).
+    HeldToolTable {
+        /// How far below the table top its lowest point is (m).
         depth: f64,
     },
     /// Two links overlap (plus clearance).
@@ -74,6 +98,7 @@ impl std::fmt::Display for Contact {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Contact::Table { link, depth } => write!(f, "link `{link}` is {:.1} mm into the table", depth * 1e3),
+            Contact::HeldToolTable { depth } => write!(f, "the held tool is {:.1} mm into the table", depth * 1e3),
             Contact::Links { a, b, depth } => write!(f, "links `{a}` and `{b}` overlap by {:.1} mm", depth * 1e3),
         }
     }
@@ -87,6 +112,49 @@ pub struct CollisionModel {
     table: Option<(Vector3<f64>, f64)>,
     table_shapes: Vec<usize>,
     clearance: f64,
+    link_allowance: f64,
+    /// The held tool: points in the chain's tip frame (its convex hull's vertices bound it exactly against a
+    /// plane) and how far below the table top they may reach.
+    held: Option<HeldTool>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct HeldTool {
+    tip_link: usize,
+    t_link_tip: Pose,
+    points: Vec<Point3<f64>>,
+    allowance: f64,
+}
+
+/// The overlap of two links' capsules that [`CollisionModel::at_table`] still accepts (m): see
+/// [`CollisionOptions::link_allowance`].
+pub const AT_TABLE_LINK_ALLOWANCE: f64 = 0.01;
+
+/// The skeleton capsules of the movable joints none of whose links has a shape: from the joint's origin to the next
+/// joint's origin (the tip after the last joint), on the first link the joint moves. Both ends are rigid in that
+/// link's frame, so the segment is computed once, at q = 0 (clamped into the limits).
+fn skeleton(chain: &Chain, radius: f64) -> Vec<(usize, Capsule)> {
+    let links = chain.links();
+    let q0: Vec<f64> = chain.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+    let (Ok(frames), Ok(poses), Ok(tip)) = (chain.joint_frames(&q0), chain.link_poses(&q0), chain.fk(&q0)) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for j in 0..chain.dof() {
+        let moved_by_j = |l: &crate::chain::Link| l.after_joint == Some(j);
+        if links.iter().any(|l| moved_by_j(l) && !l.collision.is_empty()) {
+            continue;
+        }
+        let Some(link) = links.iter().position(moved_by_j) else { continue };
+        let end = frames.get(j + 1).map_or(tip.translation.vector, |f| f.translation.vector);
+        let to_link = poses[link].inverse();
+        let a = to_link * Point3::from(frames[j].translation.vector);
+        let b = to_link * Point3::from(end);
+        if (b - a).norm() > 1e-9 || radius > 0.0 {
+            out.push((link, Capsule { a, b, radius }));
+        }
+    }
+    out
 }
 
 /// Closest distance between segments p1-q1 and p2-q2 (Ericson, Real-Time Collision Detection 5.1.9).
@@ -140,6 +208,9 @@ impl CollisionModel {
                 shapes.push((i, *c));
             }
         }
+        if let Some(radius) = options.skeleton_radius {
+            shapes.extend(skeleton(chain, radius.max(0.0)));
+        }
         let moved = |link: usize| chain.links()[link].after_joint.map(|j| j + 1).unwrap_or(0);
         let mut pairs = Vec::new();
         for a in 0..shapes.len() {
@@ -155,7 +226,15 @@ impl CollisionModel {
             (n, n.dot(&t.translation.vector))
         });
         let table_shapes = (0..shapes.len()).filter(|&s| moved(shapes[s].0) >= options.table_min_joints).collect();
-        let mut model = CollisionModel { shapes, pairs, table, table_shapes, clearance: options.clearance };
+        let mut model = CollisionModel {
+            shapes,
+            pairs,
+            table,
+            table_shapes,
+            clearance: options.clearance,
+            link_allowance: options.link_allowance.max(0.0),
+            held: None,
+        };
         if options.samples > 0 && !model.pairs.is_empty() {
             let mut hits = vec![0usize; model.pairs.len()];
             let mut rng = ChaCha8Rng::seed_from_u64(options.rng_seed);
@@ -171,7 +250,7 @@ impl CollisionModel {
                     break;
                 }
                 for (k, &(a, b)) in model.pairs.iter().enumerate() {
-                    if model.pair_depth(&poses, a, b) > 0.0 {
+                    if model.pair_depth(&poses, a, b) > model.link_allowance {
                         hits[k] += 1;
                     }
                 }
@@ -185,6 +264,63 @@ impl CollisionModel {
             });
         }
         model
+    }
+
+    /// The model of an arm standing at a table: link capsules, self-collision and the table top, for a chain whose
+    /// base stands at `t_world_base` in a world whose z = 0 plane is the table top and +z is up (the table frame
+    /// of `models/robots/placements.ron`, and the frame of the task configurations), with
+    /// [`AT_TABLE_LINK_ALLOWANCE`] for the links' overlap; default options otherwise.
+    pub fn at_table(chain: &Chain, t_world_base: &Pose) -> CollisionModel {
+        CollisionModel::new(
+            chain,
+            &CollisionOptions {
+                t_base_table: Some(t_world_base.inverse()),
+                link_allowance: AT_TABLE_LINK_ALLOWANCE,
+                ..CollisionOptions::default()
+            },
+        )
+    }
+
+    /// The same model with a tool held at the tip: `points` (in the tool frame; e.g. its mesh's vertices, or only
+    /// those of its convex hull) held with `t_tip_tool` (the grasp `t_ee_tool`), checked against the table top.
+    /// The tool may reach `allowance` metres below it (a tool that works on the table top touches it; the
+    /// allowance absorbs that and perception noise) before it counts as a collision. The tool is not checked
+    /// against the arm's links (the gripper holds it, so it touches them). Without a table this adds nothing.
+    pub fn with_held_tool(&self, chain: &Chain, points: &[Point3<f64>], t_tip_tool: &Pose, allowance: f64) -> Self {
+        let mut out = self.clone();
+        out.held = None;
+        if self.table.is_none() || points.is_empty() {
+            return out;
+        }
+        // the tip's pose relative to a link the chain computes (the tip link itself when it is one)
+        let q0: Vec<f64> = chain.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+        let (Ok(poses), Ok(tip)) = (chain.link_poses(&q0), chain.fk(&q0)) else { return out };
+        let last = chain.dof().checked_sub(1);
+        let link = chain
+            .link_index(chain.tip_link())
+            .or_else(|| chain.links().iter().rposition(|l| l.after_joint == last))
+            .unwrap_or(0);
+        let points: Vec<Point3<f64>> =
+            points.iter().map(|p| t_tip_tool * p).filter(|p| p.coords.iter().all(|v| v.is_finite())).collect();
+        if !points.is_empty() {
+            out.held = Some(HeldTool {
+                tip_link: link,
+                t_link_tip: poses[link].inverse() * tip,
+                points,
+                allowance: allowance.max(0.0),
+            });
+        }
+        out
+    }
+
+    /// Whether a held tool is checked.
+    pub fn has_held_tool(&self) -> bool {
+        self.held.is_some()
+    }
+
+    /// Number of capsules (the URDF's shapes and any skeleton segments).
+    pub fn shape_count(&self) -> usize {
+        self.shapes.len()
     }
 
     fn world(&self, poses: &[Pose], s: usize) -> (Point3<f64>, Point3<f64>, f64) {
@@ -219,10 +355,17 @@ impl CollisionModel {
                     return Some(Contact::Table { link: chain.links()[self.shapes[s].0].name.clone(), depth: d - low });
                 }
             }
+            if let Some(h) = &self.held {
+                let t = poses[h.tip_link] * h.t_link_tip;
+                let low = h.points.iter().map(|p| n.dot(&(t * p).coords)).fold(f64::INFINITY, f64::min);
+                if low + h.allowance < d {
+                    return Some(Contact::HeldToolTable { depth: d - low });
+                }
+            }
         }
         for &(a, b) in &self.pairs {
             let depth = self.pair_depth(poses, a, b);
-            if depth > 0.0 {
+            if depth > self.link_allowance {
                 let links = chain.links();
                 return Some(Contact::Links {
                     a: links[self.shapes[a].0].name.clone(),

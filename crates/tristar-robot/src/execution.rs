@@ -73,10 +73,24 @@ pub struct ExecutionOptions {
     /// authors' code gave MoveIt for the youBot.
     #[serde(default = "default_adjustment_tolerance")]
     pub adjustment_tolerance: f64,
+    /// The held tool's shape for the collision check against the table: points in the **tool** frame (its mesh's
+    /// vertices), carried with the grasp. Empty (the default): the tool is not checked. Checked only when the
+    /// robot has a collision model with a table ([`CollisionModel::with_held_tool`]).
+    #[serde(default)]
+    pub held_tool_points: Vec<nalgebra::Point3<f64>>,
+    /// How far below the table top the held tool may reach before it counts as a collision (m): tools that work on
+    /// the table top (a spatula pushing a block, a scoop) touch it. Default 0.01.
+    #[serde(default = "default_held_tool_allowance")]
+    pub held_tool_allowance: f64,
 }
 
 fn default_adjustment_tolerance() -> f64 {
     0.05
+}
+
+/// The default [`ExecutionOptions::held_tool_allowance`] (m).
+pub fn default_held_tool_allowance() -> f64 {
+    0.01
 }
 
 impl Default for ExecutionOptions {
@@ -88,6 +102,8 @@ impl Default for ExecutionOptions {
             max_start_solutions: 8,
             kept_tool_axis: None,
             adjustment_tolerance: default_adjustment_tolerance(),
+            held_tool_points: Vec::new(),
+            held_tool_allowance: default_held_tool_allowance(),
         }
     }
 }
@@ -451,6 +467,16 @@ pub fn plan_execution(
             let ik = crate::IkOptions { tool_axis: axis_ee, ..robot.solver.options().clone() };
             with_axis = Robot { solver: IkSolver::with_options(chain.clone(), ik), ..robot.clone() };
             &with_axis
+        }
+        _ => robot,
+    };
+    // The held tool joins the collision check against the table.
+    let with_tool;
+    let robot = match &robot.collision {
+        Some(model) if !options.held_tool_points.is_empty() => {
+            let model = model.with_held_tool(chain, &options.held_tool_points, t_ee_tool, options.held_tool_allowance);
+            with_tool = Robot { collision: Some(model), ..robot.clone() };
+            &with_tool
         }
         _ => robot,
     };

@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{
-    CandidateReport, Chain, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot,
-    plan_execution, shipped_models_dir,
+    CandidateReport, Chain, CollisionModel, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements,
+    Robot, plan_execution, shipped_models_dir,
 };
 use tristar_skill::{Candidate, Skill, ToolTrajectory};
 
@@ -95,13 +95,23 @@ impl Arm {
     }
 }
 
-/// The flange 0.3 m above the world origin, pointing down (where the scenarios' arms start).
-fn home(solver: &IkSolver, t_world_base: &Pose) -> Vec<f64> {
+/// The flange 0.3 m above the world origin, pointing down (where the scenarios' arms start): of the IK solutions
+/// (nearest zero first) the first clear of the table and of the arm itself, else the nearest.
+fn home(solver: &IkSolver, collision: &CollisionModel, t_world_base: &Pose) -> Vec<f64> {
     let chain = solver.chain();
     let zero: Vec<f64> = chain.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
     let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
-    solver.solve(&(t_world_base.inverse() * t_world_home), &zero).map(|s| s.q).unwrap_or(zero)
+    let target = t_world_base.inverse() * t_world_home;
+    let Ok(first) = solver.solve(&target, &zero) else { return zero };
+    if matches!(collision.check(chain, &first.q), Ok(None)) {
+        return first.q;
+    }
+    let clear = solver
+        .solve_all(&target, &zero)
+        .ok()
+        .and_then(|all| all.into_iter().find(|s| s.reaches_pose() && matches!(collision.check(chain, &s.q), Ok(None))));
+    clear.map_or(first.q, |s| s.q)
 }
 
 /// Loads the arm the options name; `None` when none was asked for.
@@ -137,6 +147,9 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
     } else {
         return Ok(None);
     };
+    // The world frame is the table frame (the task configurations' frame): the table top is its z = 0 plane, for
+    // a shipped arm and for --robot alike.
+    let collision = CollisionModel::at_table(&chain, &t_world_base);
     let solver = IkSolver::new(chain);
     let q_start = match &args.start_joints {
         Some(t) => {
@@ -147,10 +160,10 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
             }
             q
         }
-        None => home(&solver, &t_world_base),
+        None => home(&solver, &collision, &t_world_base),
     };
     Ok(Some(Arm {
-        robot: Robot { name, solver, collision: None, t_world_base },
+        robot: Robot { name, solver, collision: Some(collision), t_world_base },
         q_start,
         start_given: args.start_joints.is_some(),
         urdf,

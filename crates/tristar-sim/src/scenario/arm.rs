@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{
-    ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution, shipped_models_dir,
+    CollisionModel, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements, Robot, plan_execution,
+    shipped_models_dir,
 };
 use tristar_skill::ToolTrajectory;
 
@@ -60,11 +61,13 @@ impl Arm {
     }
 
     fn new(name: &str, chain: tristar_robot::Chain, t_world_base: Pose, urdf: PathBuf) -> Result<Self, ScenarioError> {
+        // The world frame is the table frame: the table top is its z = 0 plane.
+        let collision = CollisionModel::at_table(&chain, &t_world_base);
         let solver = IkSolver::new(chain);
-        let q_home = home_configuration(&solver, &t_world_base)
+        let q_home = home_configuration(&solver, Some(&collision), &t_world_base)
             .map_err(|e| ScenarioError::Robot(format!("{name} cannot reach its home pose: {e}")))?;
         Ok(Self {
-            robot: Robot { name: name.to_string(), solver, collision: None, t_world_base },
+            robot: Robot { name: name.to_string(), solver, collision: Some(collision), t_world_base },
             q_home,
             urdf,
             grasp_depth: tristar_robot::default_grasp_depth(),
@@ -83,13 +86,16 @@ impl Arm {
     /// reach that pose, the closest configuration the solver found (the move from home to the first waypoint is
     /// a free move for a motion planner, not part of the executed trajectory).
     pub fn at_base(&self, t_world_base: Pose) -> Self {
-        let q_home = match home_configuration(&self.robot.solver, &t_world_base) {
+        // the table stays where it is: the collision model moves into the new base frame
+        let collision =
+            self.robot.collision.as_ref().map(|_| CollisionModel::at_table(self.robot.solver.chain(), &t_world_base));
+        let q_home = match home_configuration(&self.robot.solver, collision.as_ref(), &t_world_base) {
             Ok(q) => q,
             Err(tristar_robot::IkError::Unreachable { best }) => best.q,
             Err(_) => self.q_home.clone(),
         };
         Self {
-            robot: Robot { t_world_base, ..self.robot.clone() },
+            robot: Robot { t_world_base, collision, ..self.robot.clone() },
             q_home,
             urdf: self.urdf.clone(),
             grasp_depth: self.grasp_depth,
@@ -115,16 +121,37 @@ impl Arm {
     /// The execution rules' settings for holding `tool`: the defaults, and for an arm with fewer than 6 joints the
     /// tool axis to keep when the full pose is out of reach ([`kept_tool_axis`]).
     pub fn execution_options(&self, tool: &SceneObject) -> ExecutionOptions {
-        ExecutionOptions { kept_tool_axis: Some(kept_tool_axis(tool)), ..ExecutionOptions::default() }
+        ExecutionOptions {
+            kept_tool_axis: Some(kept_tool_axis(tool)),
+            held_tool_points: tool.mesh.vertices().to_vec(),
+            ..ExecutionOptions::default()
+        }
     }
 }
 
-/// Where every trial starts: the flange 0.3 m above the workspace centre, pointing down.
-fn home_configuration(solver: &IkSolver, t_world_base: &Pose) -> Result<Vec<f64>, tristar_robot::IkError> {
+/// Where every trial starts: the flange 0.3 m above the workspace centre, pointing down; of the IK solutions
+/// (nearest q = 0 first) the first that `collision` finds clear of the table and of itself (an elbow-down branch
+/// of a table-mounted arm puts its upper arm through the table top), else the nearest.
+fn home_configuration(
+    solver: &IkSolver,
+    collision: Option<&CollisionModel>,
+    t_world_base: &Pose,
+) -> Result<Vec<f64>, tristar_robot::IkError> {
     let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
-    let seed = vec![0.0; solver.chain().dof()];
-    solver.solve(&(t_world_base.inverse() * t_world_home), &seed).map(|s| s.q)
+    let chain = solver.chain();
+    let seed = vec![0.0; chain.dof()];
+    let target = t_world_base.inverse() * t_world_home;
+    let first = solver.solve(&target, &seed)?;
+    let Some(model) = collision else { return Ok(first.q) };
+    if matches!(model.check(chain, &first.q), Ok(None)) {
+        return Ok(first.q);
+    }
+    let clear = solver
+        .solve_all(&target, &seed)
+        .ok()
+        .and_then(|all| all.into_iter().find(|s| s.reaches_pose() && matches!(model.check(chain, &s.q), Ok(None))));
+    Ok(clear.map_or(first.q, |s| s.q))
 }
 
 /// How an arm takes up a tool for a task ([`hold_tool`]).
