@@ -181,7 +181,7 @@ fn a_urdf_arm_runs_the_same_path_as_a_shipped_one() {
     let dir = scratch("urdf-arm");
     skills(&dir);
     let common = ["apply", "pushing.ron", "--config", "fixtures/configs/pushing.ron", "--format", "json"];
-    let grasp = ["--grasp", "0,0,0.15,1,0,0,0"];
+    let grasp = ["--grasp", "0,0,0.15,0,0,0,1"];
     let urdf = [
         "--robot",
         "models/robots/ur5e.urdf",
@@ -299,5 +299,47 @@ fn negative_numbers_read_as_values() {
         &["fk", "--urdf", "models/robots/ur5e.urdf", "--base", "base", "--tip", "tool0", "--joints", "-1.57,zero,1.2"],
         &["--joints", "item 2"],
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The arms stand at the table with their collision model: a plan that would drive the arm through the table top
+/// is refused (exit 1) with the link named, for a shipped arm and for a URDF arm whose collision geometry is meshes
+/// only (its links' skeletons are checked), and nothing is written.
+#[test]
+fn a_plan_through_the_table_is_refused_with_the_link_named() {
+    let dir = scratch("through-the-table");
+    skills(&dir);
+    // Holding the pusher upside down (the grasp turned half a turn about x) puts the flange 4 cm above the table
+    // at the stroke, facing up: every IK branch has the forearm or upper arm under the table top.
+    let upside_down = ["--grasp", "0,0,0.15,1,0,0,0"];
+    let common = ["apply", "pushing.ron", "--config", "fixtures/configs/pushing.ron", "-o", "out.csv"];
+    let e = exits(&dir, &[&common[..], &["--robot-name", "ur5e"], &upside_down].concat(), 1, &["into the table"]);
+    assert!(
+        ["upper_arm_link", "forearm_link", "wrist_1_link"].iter().any(|l| e.contains(&format!("link `{l}`"))),
+        "{e}"
+    );
+    assert!(!dir.join("out.csv").exists(), "no trajectory was written");
+    // the same arm from a URDF whose collision shapes are meshes only
+    let text = std::fs::read_to_string(dir.join("models/robots/ur5e.urdf")).unwrap();
+    let mut bare = String::new();
+    let mut rest = text.as_str();
+    while let Some(a) = rest.find("<collision>") {
+        bare.push_str(&rest[..a]);
+        rest = &rest[rest[a..].find("</collision>").unwrap() + a + "</collision>".len()..];
+        bare.push_str(r#"<collision><geometry><mesh filename="package://ur/link.stl"/></geometry></collision>"#);
+    }
+    bare.push_str(rest);
+    std::fs::write(dir.join("bare.urdf"), bare).unwrap();
+    let urdf = ["--robot", "bare.urdf", "--base", "base_link", "--tip", "tool0", "--base-pose", "-0.45,0,0,0,0,0,1"];
+    let e = exits(&dir, &[&common[..], &urdf, &upside_down].concat(), 1, &["into the table", "link `"]);
+    assert!(!dir.join("out.csv").exists(), "{e}");
+    // held the right way up, both arms run the stroke
+    let upright = ["--grasp", "0,0,0.15,0,0,0,1"];
+    for arm in [&["--robot-name", "ur5e"][..], &urdf] {
+        let (c, out, e) = run_in(&dir, &[&common[..], arm, &upright].concat());
+        assert_eq!(c, 0, "{out}\n{e}");
+        assert!(out.contains("1 of 1 candidates executable"), "{out}");
+        std::fs::remove_file(dir.join("out.csv")).unwrap();
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

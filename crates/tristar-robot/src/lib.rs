@@ -62,10 +62,11 @@ pub mod path;
 pub mod placement;
 
 pub use chain::{Capsule, Chain, Joint, JointKind, Link};
-pub use collision::{CollisionModel, CollisionOptions, Contact};
+pub use collision::{AT_TABLE_LINK_ALLOWANCE, CollisionModel, CollisionOptions, Contact};
 pub use error::{KinematicsError, ModelError};
 pub use execution::{
-    CandidateReport, Cut, ExecutedWaypoint, ExecutionError, ExecutionOptions, ExecutionPlan, Robot, plan_execution,
+    CandidateReport, Cut, ExecutedWaypoint, ExecutionError, ExecutionOptions, ExecutionPlan, Robot,
+    default_held_tool_allowance, plan_execution,
 };
 pub use ik::{IkError, IkGoal, IkOptions, IkSolution, IkSolver, NumericIk, UrKinematics, distance};
 pub use jacobian::JacobianFrame;

@@ -411,3 +411,98 @@ fn baxter_executes_a_stroke_in_the_shared_workspace() {
         assert!(step <= ExecutionOptions::default().path.max_joint_step + 1e-12);
     }
 }
+
+/// A URDF whose collision geometry is meshes only: its movable links get their skeleton segments, so an arm driven
+/// through the table is still caught, naming a link.
+#[test]
+fn links_without_shapes_get_their_skeleton() {
+    let text = std::fs::read_to_string(shipped_models_dir().join("ur5e.urdf")).unwrap();
+    let mut bare = String::new();
+    let mut rest = text.as_str();
+    while let Some(a) = rest.find("<collision>") {
+        bare.push_str(&rest[..a]);
+        let b = rest[a..].find("</collision>").unwrap() + a + "</collision>".len();
+        bare.push_str(r#"<collision><geometry><mesh filename="package://ur/upper_arm.stl"/></geometry></collision>"#);
+        rest = &rest[b..];
+    }
+    bare.push_str(rest);
+    let chain = Chain::from_urdf_str(&bare, "bare.urdf", "base_link", "tool0").unwrap();
+    assert!(chain.links().iter().all(|l| l.collision.is_empty()), "meshes give no capsules");
+    let table = Pose::identity();
+    let none = CollisionOptions { t_base_table: Some(table), skeleton_radius: None, ..CollisionOptions::default() };
+    assert_eq!(CollisionModel::new(&chain, &none).shape_count(), 0);
+    let model = CollisionModel::at_table(&chain, &table);
+    // one segment per movable joint, except where the next joint's origin is the joint's own (the UR shoulder pan
+    // and lift axes meet; tool0 is wrist 3's frame): a bare point of radius 0 bounds nothing
+    assert_eq!(model.shape_count(), 4);
+    assert_eq!(model.check(&chain, &HOME).unwrap(), None);
+    // the arm lowered through the table top: the upper arm's skeleton is below it
+    match model.check(&chain, &[0.0, 0.6, 0.0, 0.0, 0.0, 0.0]).unwrap() {
+        Some(Contact::Table { link, depth }) => {
+            assert!(depth > 0.1, "{link}: {depth}");
+            assert!(chain.link_index(&link).is_some());
+        }
+        other => panic!("{other:?}"),
+    }
+    // the shipped model keeps its own shapes: no skeleton is added where a link has one
+    let shipped = CollisionModel::at_table(&ur5e(), &table);
+    let own: usize = ur5e().links().iter().map(|l| l.collision.len()).sum();
+    assert_eq!(shipped.shape_count(), own);
+}
+
+/// The held tool is checked against the table top (with its allowance), not against the links.
+#[test]
+fn the_held_tool_is_checked_against_the_table() {
+    let robot = ur5e_robot();
+    let grasp = Pose::translation(0.0, 0.0, 0.12);
+    let q_now = [0.0, -1.9, 1.9, -1.57, -1.57, 0.0];
+    // a 10 cm stick along the tool's z axis (pointing down), its tip at the tool frame's origin + 2 cm
+    let stick: Vec<nalgebra::Point3<f64>> =
+        (0..=10).map(|k| nalgebra::Point3::new(0.0, 0.0, 0.02 - 0.01 * k as f64)).collect();
+    let with_stick = |allowance: f64| ExecutionOptions {
+        held_tool_points: stick.clone(),
+        held_tool_allowance: allowance,
+        ..ExecutionOptions::default()
+    };
+    // the stroke runs with the tool frame 5 cm above the table: the stick's tip 3 cm above it
+    let high = [stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.05], 0.0)];
+    assert!(plan_execution(&robot, &high, &grasp, &q_now, &with_stick(0.0)).is_ok());
+    // 4 cm lower the tip is 1 cm into the table: refused without an allowance, accepted with 1.5 cm
+    let low = [stroke([0.0, -0.1, 0.3], [0.0, -0.05, 0.01], 0.0)];
+    assert!(plan_execution(&robot, &low, &grasp, &q_now, &ExecutionOptions::default()).is_ok(), "no tool, no check");
+    match plan_execution(&robot, &low, &grasp, &q_now, &with_stick(0.0)) {
+        Err(ExecutionError::NoViableCandidate { reports }) => {
+            let (_, why) = reports[0].failure.clone().unwrap();
+            match why {
+                FailureReason::Collision(Contact::HeldToolTable { depth }) => {
+                    assert!((depth - 0.01).abs() < 1e-6, "{depth}")
+                }
+                other => panic!("{other:?}"),
+            }
+            assert!(why.to_string().contains("the held tool is 10.0 mm into the table"), "{why}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(plan_execution(&robot, &low, &grasp, &q_now, &with_stick(0.015)).is_ok());
+    // without a table nothing is checked
+    let no_table =
+        Robot { collision: Some(CollisionModel::new(robot.solver.chain(), &CollisionOptions::default())), ..robot };
+    assert!(plan_execution(&no_table, &low, &grasp, &q_now, &with_stick(0.0)).is_ok());
+}
+
+/// `at_table` stands the model at the world's z = 0 plane and tolerates a graze of the capsules' end caps.
+#[test]
+fn at_table_puts_the_table_at_world_z_zero() {
+    let chain = ur5e();
+    let t_world_base = Pose::translation(-0.45, 0.0, 0.0);
+    let model = CollisionModel::at_table(&chain, &t_world_base);
+    assert_eq!(model.check(&chain, &HOME).unwrap(), None);
+    assert!(matches!(model.check(&chain, &[0.0, 0.6, 0.0, 0.0, 0.0, 0.0]).unwrap(), Some(Contact::Table { .. })));
+    // raised 0.5 m on a pedestal the same lowered arm clears the table
+    let raised = CollisionModel::at_table(&chain, &Pose::translation(-0.45, 0.0, 0.5));
+    assert_eq!(raised.check(&chain, &[0.0, 0.6, 0.0, 0.0, 0.0, 0.0]).unwrap(), None);
+    // the folded elbow is a real self-collision, far beyond the allowance
+    assert!(
+        matches!(model.check(&chain, &[0.0, -1.0, 3.1, 0.0, 0.0, 0.0]).unwrap(), Some(Contact::Links { depth, .. }) if depth > AT_TABLE_LINK_ALLOWANCE)
+    );
+}

@@ -13,15 +13,13 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use nalgebra::{Matrix6xX, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Matrix6xX;
 use serde::Deserialize;
 use tristar_geom::Pose;
 use tristar_percept::{io, sampling, segmentation};
-use tristar_robot::{
-    Chain, CollisionModel, CollisionOptions, ExecutionOptions, IkSolver, JacobianFrame, Placements, Robot,
-    plan_execution, shipped_models_dir,
-};
+use tristar_robot::{Chain, ExecutionOptions, JacobianFrame, Placements, plan_execution};
 use tristar_sim::scenario::{Arm, Scenario};
+use tristar_sim::world::{SceneObject, shipped_objects_dir};
 use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
 
 #[derive(Debug, Deserialize)]
@@ -121,22 +119,17 @@ fn read_config(path: &Path) -> Result<TaskConfig, (String, String)> {
     TaskConfig::from_ron(&text).map_err(typed("FormatError"))
 }
 
-/// The UR5e at its place at the table, with its collision model (links and table), as in tristar-robot's tests.
-fn ur5e() -> &'static (Robot, Vec<f64>) {
-    static ROBOT: OnceLock<(Robot, Vec<f64>)> = OnceLock::new();
+/// The UR5e at its place at the table as the scenarios and the CLI stand it there
+/// ([`Arm::shipped`]: link capsules, self-collision and the table top), with the execution options for the
+/// control set's tool, the gavel ([`Arm::execution_options`]: the gavel's mesh checked against the table too).
+fn ur5e() -> &'static (Arm, ExecutionOptions) {
+    static ROBOT: OnceLock<(Arm, ExecutionOptions)> = OnceLock::new();
     ROBOT.get_or_init(|| {
-        let dir = shipped_models_dir();
-        let placements = Placements::from_file(dir.join("placements.ron")).expect("shipped placements");
-        let (chain, t_table_base) = placements.load_chain("ur5e", &dir).expect("shipped UR5e");
-        let collision = CollisionModel::new(
-            &chain,
-            &CollisionOptions { t_base_table: Some(t_table_base.inverse()), ..CollisionOptions::default() },
-        );
-        let solver = IkSolver::new(chain);
-        let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-        let home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
-        let q_home = solver.solve(&(t_table_base.inverse() * home), &[0.0; 6]).expect("the home pose is reachable").q;
-        (Robot { name: "ur5e".into(), solver, collision: Some(collision), t_world_base: t_table_base }, q_home)
+        let arm = Arm::shipped("ur5e").expect("the shipped UR5e");
+        assert!(arm.robot.collision.is_some(), "the scenario arm has its collision model");
+        let gavel = SceneObject::load(shipped_objects_dir(), &control_skill().tool).expect("the control set's tool");
+        let options = arm.execution_options(&gavel);
+        (arm, options)
     })
 }
 
@@ -144,10 +137,10 @@ fn ur5e() -> &'static (Robot, Vec<f64>) {
 fn apply_and_plan(skill: &Skill, config: &TaskConfig) -> Outcome {
     let cands = skill.apply(config, &ApplyParams::default()).map_err(typed("ApplyError"))?;
     let trajectories: Vec<_> = cands.into_iter().map(|c| c.trajectory).collect();
-    let (robot, q_home) = ur5e();
+    let (arm, options) = ur5e();
     let grasp = Pose::translation(0.0, 0.0, 0.12);
-    let plan = plan_execution(robot, &trajectories, &grasp, q_home, &ExecutionOptions::default())
-        .map_err(typed("ExecutionError"))?;
+    let plan =
+        plan_execution(&arm.robot, &trajectories, &grasp, &arm.q_home, options).map_err(typed("ExecutionError"))?;
     Ok(format!("planned candidate {} of {}, {} waypoints", plan.candidate, trajectories.len(), plan.waypoints.len()))
 }
 
