@@ -79,7 +79,9 @@ pub struct ExecutionOptions {
     #[serde(default)]
     pub held_tool_points: Vec<nalgebra::Point3<f64>>,
     /// How far below the table top the held tool may reach before it counts as a collision (m): tools that work on
-    /// the table top (a spatula pushing a block, a scoop) touch it. Default 0.01.
+    /// the table top (a plunger pushing a block, a knife cutting down to it) touch it, and in the kinematic
+    /// simulation a strike runs on through its target (the bad-input catalogue's control knocking, learned from
+    /// hand-made demonstrations, reaches 10.4 mm under the top). Default 0.02.
     #[serde(default = "default_held_tool_allowance")]
     pub held_tool_allowance: f64,
 }
@@ -90,7 +92,7 @@ fn default_adjustment_tolerance() -> f64 {
 
 /// The default [`ExecutionOptions::held_tool_allowance`] (m).
 pub fn default_held_tool_allowance() -> f64 {
-    0.01
+    0.02
 }
 
 impl Default for ExecutionOptions {

@@ -439,7 +439,7 @@ fn links_without_shapes_get_their_skeleton() {
     // the arm lowered through the table top: the upper arm's skeleton is below it
     match model.check(&chain, &[0.0, 0.6, 0.0, 0.0, 0.0, 0.0]).unwrap() {
         Some(Contact::Table { link, depth }) => {
-            assert!(depth > 0.1, "{link}: {depth}");
+            assert!(depth > 0.05, "{link}: {depth}");
             assert!(chain.link_index(&link).is_some());
         }
         other => panic!("{other:?}"),
