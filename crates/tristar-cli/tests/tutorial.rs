@@ -115,7 +115,7 @@ fn every_tutorial_command_runs() {
     assert!(rows.iter().any(|r| r[1] == "functional"));
     // The tutorial's fk/ik step quotes the first row, rounded.
     let first: Vec<f64> = rows[0][3..9].iter().map(|v| v.parse().unwrap()).collect();
-    let quoted = [-0.0951, 0.1302, -1.9659, 0.2766, -1.5883, -1.9065];
+    let quoted = [-0.0951, -1.2486, 1.4595, 1.3715, 1.5883, 1.2351];
     assert!(
         first.iter().zip(quoted).all(|(a, b)| (a - b).abs() < 1e-3),
         "the tutorial quotes {quoted:?} as the first row, which is now {first:?}"

@@ -277,7 +277,15 @@ fn apply(args: &Args) -> Result<Outcome, Failure> {
     }
     let candidates = candidates(&skill, &config, args.range_step, substitution.as_ref(), &args.config)?;
     let held = match &arm {
-        Some(arm) => Some(hold(&args.robot, arm, &skill, &candidates)?),
+        Some(arm) => {
+            let mut h = hold(&args.robot, arm, &skill, &candidates)?;
+            // The tool model `hold` found is the skill's source tool; the substitute held here is known to the
+            // candidates only through the mapping, not by its mesh, so it is not checked against the table.
+            if substitution.is_some() {
+                h.options.held_tool_points.clear();
+            }
+            Some(h)
+        }
         None => None,
     };
     let trajectories: Vec<_> = candidates.iter().map(|c| c.trajectory.clone()).collect();

@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use serde_json::{Value, json};
 use tristar_skill::alignment::{AlignmentObject, AlignmentResult, AlignmentStep, ThreeStepAlignment};
 use tristar_skill::substitute::{SubstituteObjects, plan_substitution};
@@ -188,7 +188,11 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
         source_tool_segments: source_labels.as_deref(),
         source_tool_anchor: None,
     };
-    let plan = plan_substitution(&skill, &objects, &ThreeStepAlignment::default())
+    // The manipulanda rest upright on the table (the world's z is up), as in the scenarios: a mapping that turns
+    // the substitute manipulandum over would put the tool's trajectory under the table top, where the arm's
+    // collision model refuses it (the wooden block was mapped upside down, the mallet struck it from below).
+    let params = ThreeStepAlignment { manipulandum_up: Some(Vector3::z()), ..ThreeStepAlignment::default() };
+    let plan = plan_substitution(&skill, &objects, &params)
         .map_err(|e| Failure::NotExecutable(format!("{}: {e}", args.tool.display())))?;
     let sub = &plan.substitution;
     if let Some(p) = &args.save {
