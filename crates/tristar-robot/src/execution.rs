@@ -81,7 +81,7 @@ pub struct ExecutionOptions {
     /// How far below the table top the held tool may reach before it counts as a collision (m): tools that work on
     /// the table top (a plunger pushing a block, a knife cutting down to it) touch it, and in the kinematic
     /// simulation a strike runs on through its target (the bad-input catalogue's control knocking, learned from
-    /// hand-made demonstrations, reaches 10.4 mm under the top). Default 0.02.
+    /// hand-made demonstrations, reached 10.4 mm under it before they were raised). Default 0.01.
     #[serde(default = "default_held_tool_allowance")]
     pub held_tool_allowance: f64,
 }
@@ -92,7 +92,7 @@ fn default_adjustment_tolerance() -> f64 {
 
 /// The default [`ExecutionOptions::held_tool_allowance`] (m).
 pub fn default_held_tool_allowance() -> f64 {
-    0.02
+    0.01
 }
 
 impl Default for ExecutionOptions {
