@@ -12,7 +12,8 @@
 use nalgebra::Isometry3;
 use tristar_percept::normals::estimate_normals_covariances;
 use tristar_percept::registration::{
-    IcpParams, RegistrationResult, evaluate_registration, gicp, icp_point_to_plane, icp_point_to_point, pose_error,
+    IcpParams, RegistrationResult, evaluate_registration, gicp, icp_point_to_plane, icp_point_to_plane_elementwise,
+    icp_point_to_point, pose_error,
 };
 use tristar_percept::{KdTree, PointCloud, io};
 
@@ -103,6 +104,10 @@ fn main() {
         if run("plane") {
             let (ms, r) = time(|| icp_point_to_plane(&s, &t, None, &id, &p).expect("plane"));
             report("plane", ms, &r, &s, &t, &truth);
+        }
+        if run("eplane") {
+            let (ms, r) = time(|| icp_point_to_plane_elementwise(&s, &t, None, &id, &p).expect("eplane"));
+            report("eplane", ms, &r, &s, &t, &truth);
         }
         if run("gicp") {
             let (ms, r) = time(|| gicp(&s, &t, None, &id, &p).expect("gicp"));

@@ -26,14 +26,21 @@ use crate::error::{PerceptError, Result};
 type Tree =
     kiddo::KdTree<f32, u32, kiddo::stem_strategies::Eytzinger, kiddo::leaf_strategies::FlatVec<f32, u32, 3, 16>, 3, 16>;
 
-/// A spatially coherent visiting order of `points` (Morton / Z-order on a 21-bit grid per axis over the bounding
-/// box; ties by index). Queries issued in this order hit the same tree nodes one after another, which keeps them in
-/// cache. Deterministic.
+/// A spatially coherent visiting order of `points` (Morton / Z-order on a 1024-cell grid per axis over the
+/// bounding box; ties by index). Queries issued in this order hit the same tree nodes one after another, which
+/// keeps them in cache. Deterministic.
 pub fn morton_order(points: &[Point3<f64>]) -> Vec<u32> {
     morton_order_rows(points.iter().map(arr), points.len())
 }
 
-/// [`morton_order`] of `n` rows.
+/// Bits of the Morton grid per axis: 3 × 10 bits of key above the 32-bit index in one `u64`. A 1024-cell grid is
+/// finer than the point spacing of the clouds this crate handles (0.3 mm cells on a 30 cm object), and locality,
+/// not a total spatial order, is all the order is for.
+const MORTON_BITS: u32 = 10;
+
+/// [`morton_order`] of `n` rows: a stable LSD radix sort (8-bit digits) of `key << 32 | index`, so equal cells
+/// keep their index order. Several times faster than a comparison sort of (key, index) pairs at 5k–200k points,
+/// which mattered for building a tree per registration call.
 fn morton_order_rows(rows: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> Vec<u32> {
     if n == 0 {
         return Vec::new();
@@ -46,25 +53,46 @@ fn morton_order_rows(rows: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> 
             hi[a] = hi[a].max(p[a]);
         }
     }
-    let scale: [f64; 3] = std::array::from_fn(|a| if hi[a] > lo[a] { 2097151.0 / (hi[a] - lo[a]) } else { 0.0 });
+    let cells = ((1u64 << MORTON_BITS) - 1) as f64;
+    let scale: [f64; 3] = std::array::from_fn(|a| if hi[a] > lo[a] { cells / (hi[a] - lo[a]) } else { 0.0 });
+    // Spreads 10 bits to every third bit.
     let spread = |mut x: u64| {
-        x &= 0x1f_ffff;
-        x = (x | x << 32) & 0x1f00000000ffff;
-        x = (x | x << 16) & 0x1f0000ff0000ff;
-        x = (x | x << 8) & 0x100f00f00f00f00f;
-        x = (x | x << 4) & 0x10c30c30c30c30c3;
-        x = (x | x << 2) & 0x1249249249249249;
+        x &= 0x3ff;
+        x = (x | x << 16) & 0x30000ff;
+        x = (x | x << 8) & 0x300f00f;
+        x = (x | x << 4) & 0x30c30c3;
+        x = (x | x << 2) & 0x9249249;
         x
     };
-    let mut keyed: Vec<(u64, u32)> = rows
+    let max = (1u64 << MORTON_BITS) - 1;
+    let mut keys: Vec<u64> = rows
         .enumerate()
         .map(|(i, p)| {
-            let c = |a: usize| (((p[a] - lo[a]) * scale[a]) as u64).min(0x1f_ffff);
-            (spread(c(0)) | spread(c(1)) << 1 | spread(c(2)) << 2, i as u32)
+            let c = |a: usize| (((p[a] - lo[a]) * scale[a]) as u64).min(max);
+            (spread(c(0)) | spread(c(1)) << 1 | spread(c(2)) << 2) << 32 | i as u64
         })
         .collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|k| k.1).collect()
+    let mut tmp = vec![0u64; n];
+    for pass in 0..(3 * MORTON_BITS).div_ceil(8) {
+        let shift = 32 + 8 * pass;
+        let mut count = [0usize; 257];
+        for &k in &keys {
+            count[((k >> shift) & 0xff) as usize + 1] += 1;
+        }
+        if count[1..].iter().any(|&c| c == n) {
+            continue; // every key has the same digit: the pass would not move anything
+        }
+        for d in 0..256 {
+            count[d + 1] += count[d];
+        }
+        for &k in &keys {
+            let d = ((k >> shift) & 0xff) as usize;
+            tmp[count[d]] = k;
+            count[d] += 1;
+        }
+        std::mem::swap(&mut keys, &mut tmp);
+    }
+    keys.into_iter().map(|k| k as u32).collect()
 }
 
 /// `f(state, i)` for every index in `order` (a permutation), in parallel chunks of that order (one `init()` state

@@ -45,7 +45,7 @@ pub fn gicp(
 /// off-diagonal block `AᵀM` is `−Bᵀ`, and `Jᵀ M e = [p × (M e), M e]`: written out, only the upper triangle is
 /// formed, with half the multiplications of the matrix products.
 #[inline(always)]
-fn add_factor(acc: &mut Normal6, m: &Matrix3<f64>, p: &Vector3<f64>, e: &Vector3<f64>) {
+pub(crate) fn add_factor(acc: &mut Normal6, m: &Matrix3<f64>, p: &Vector3<f64>, e: &Vector3<f64>) {
     let (x, y, z) = (p.x, p.y, p.z);
     let (m0, m1, m2) = (m.column(0), m.column(1), m.column(2));
     // The columns of B = M [p]×, [p]× = [[0, −z, y], [z, 0, −x], [−y, x, 0]].

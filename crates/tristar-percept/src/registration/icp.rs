@@ -1,6 +1,6 @@
 //! Point-to-point ICP (closed-form SVD step, Arun/Kabsch) and point-to-plane ICP (Gauss–Newton).
 
-use super::{IcpParams, Matcher, Normal6, RegistrationResult, add_scalar, gauss_newton, target_tree};
+use super::{IcpParams, Matcher, Normal6, RegistrationResult, RobustKernel, add_scalar, gauss_newton, target_tree};
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
@@ -134,6 +134,73 @@ pub fn icp_point_to_plane(
         let c = pm.coords.cross(&n);
         add_scalar(acc, &[c.x, c.y, c.z, n.x, n.y, n.z], r, w);
     })
+}
+
+/// Point-to-plane ICP with small_gicp's element-wise residual (its `PLANE_ICP`): minimises
+/// `Σ w ‖n_q ⊙ (T p − q)‖²` (the component-wise product with the target normal), i.e. a point-to-point residual
+/// weighted per axis by `diag(n_q²)`. Unlike the projected residual of [`icp_point_to_plane`] it keeps a pull along
+/// the surface wherever the normal is not axis-aligned, which converges in fewer iterations and, on partial
+/// targets, biases the rotation less (see the crate README's accuracy table). The target must have normals.
+/// Returns `t_target_source`; a robust kernel acts on `‖n_q ⊙ (T p − q)‖`.
+pub fn icp_point_to_plane_elementwise(
+    source: &PointCloud,
+    target: &PointCloud,
+    target_tree: Option<&KdTree>,
+    init: &Isometry3<f64>,
+    params: &IcpParams,
+) -> Result<RegistrationResult> {
+    let normals = target.normals().ok_or(PerceptError::MissingAttribute { cloud: "target", what: "normals" })?;
+    params.validate()?;
+    let mut owned = None;
+    let tree = self::target_tree(target, target_tree, &mut owned)?;
+    // diag(n²) per target slot: the information matrix of the element-wise residual.
+    let info: Vec<Vector3<f64>> = tree.to_slot_order(normals).iter().map(|n| n.component_mul(n)).collect();
+    let kernel = params.kernel;
+    gauss_newton(Matcher::new(source.points(), tree), init, params, |_, pm, _, slot, acc: &mut Normal6| {
+        let d = pm - tree.slot_point(slot);
+        let m = info[slot as usize];
+        let w = if kernel == RobustKernel::None { 1.0 } else { kernel.weight(d.dot(&m.component_mul(&d)).sqrt()) };
+        if w <= 0.0 {
+            return;
+        }
+        add_diagonal_factor(acc, &(m * w), &pm.coords, &d);
+    })
+}
+
+/// [`super::gicp::add_factor`] for a diagonal information matrix `diag(m)`: residual `e = T p − q`, Jacobian
+/// `J = [−[p]×, I]`; adds the upper triangle of `Jᵀ diag(m) J` and `Jᵀ diag(m) e`.
+#[inline(always)]
+fn add_diagonal_factor(acc: &mut Normal6, m: &Vector3<f64>, p: &Vector3<f64>, e: &Vector3<f64>) {
+    let (x, y, z) = (p.x, p.y, p.z);
+    let (a, b, c) = (m.x, m.y, m.z);
+    // −[p]×ᵀ diag(m) (−[p]×) = [p]×ᵀ diag(m) [p]×, [p]× = [[0, −z, y], [z, 0, −x], [−y, x, 0]].
+    let h = &mut acc.h;
+    h[(0, 0)] += b * z * z + c * y * y;
+    h[(0, 1)] -= c * x * y;
+    h[(0, 2)] -= b * x * z;
+    h[(1, 1)] += a * z * z + c * x * x;
+    h[(1, 2)] -= a * y * z;
+    h[(2, 2)] += a * y * y + b * x * x;
+    // (−[p]×)ᵀ diag(m) = [p]× diag(m): row i of [p]× times m.
+    h[(0, 4)] -= z * b;
+    h[(0, 5)] += y * c;
+    h[(1, 3)] += z * a;
+    h[(1, 5)] -= x * c;
+    h[(2, 3)] -= y * a;
+    h[(2, 4)] += x * b;
+    h[(3, 3)] += a;
+    h[(4, 4)] += b;
+    h[(5, 5)] += c;
+    let me = m.component_mul(e);
+    let pme = p.cross(&me);
+    acc.b[0] += pme.x;
+    acc.b[1] += pme.y;
+    acc.b[2] += pme.z;
+    acc.b[3] += me.x;
+    acc.b[4] += me.y;
+    acc.b[5] += me.z;
+    acc.n += 1;
+    acc.err += e.dot(&me);
 }
 
 #[cfg(test)]

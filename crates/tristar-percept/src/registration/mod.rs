@@ -26,7 +26,7 @@ pub use gicp::gicp;
 pub use global::{
     GlobalParams, RansacParams, match_features, ransac_correspondences, register_global, register_ransac,
 };
-pub use icp::{icp_point_to_plane, icp_point_to_point};
+pub use icp::{icp_point_to_plane, icp_point_to_plane_elementwise, icp_point_to_point};
 
 /// Points per chunk of every parallel sum (fixed, so sums do not depend on the thread count).
 pub const CHUNK: usize = 1024;
@@ -297,22 +297,34 @@ impl<'a> Matcher<'a> {
             .enumerate()
             .map(|(c, (ps, pv))| {
                 let mut acc = init();
+                // Whether the previously visited (spatially adjacent) point found a partner well inside the bound.
+                let mut near = false;
                 for (j, (p, prev)) in ps.iter().zip(pv.iter_mut()).enumerate() {
                     let pm = Point3::from(rot * p.coords + tr);
                     let q = [pm.x, pm.y, pm.z];
                     let prev_d =
                         if *prev != NONE { (tree.slot_point(*prev) - pm).norm_squared() } else { f64::INFINITY };
-                    // The bound is part of every search: a point whose previous partner is still within the
-                    // bound has its true nearest neighbour within that distance too, so the fast nearest-one
-                    // search returns the bounded answer; otherwise a radius-bounded search runs.
-                    let found =
-                        if prev_d <= r2 { Some(tree.nearest_slot(&q)) } else { tree.nearest_within_slot(&q, r2) };
+                    // The bound is part of every search that may end beyond it: a point whose previous partner is
+                    // still within the bound has its true nearest neighbour within that distance too, so the fast
+                    // nearest-one search returns the bounded answer; so does it for a point whose spatial
+                    // neighbour (the previous point visited) found a partner within half the bound, which is then
+                    // very likely within the bound too (the answer is the same either way: the distance test below
+                    // applies to both). Otherwise a radius-bounded search runs, which prunes far points early.
+                    let found = if prev_d <= r2 || near {
+                        Some(tree.nearest_slot(&q))
+                    } else {
+                        tree.nearest_within_slot(&q, r2)
+                    };
                     match found {
                         Some((slot, d2)) if d2 <= r2 => {
                             *prev = slot;
+                            near = d2 <= 0.25 * r2;
                             f(&mut acc, c * CHUNK + j, &pm, slot, d2);
                         }
-                        _ => *prev = NONE,
+                        _ => {
+                            *prev = NONE;
+                            near = false;
+                        }
                     }
                 }
                 acc
