@@ -79,7 +79,7 @@ fn morton_order_rows(rows: impl Iterator<Item = [f64; 3]> + Clone, n: usize) -> 
         for &k in &keys {
             count[((k >> shift) & 0xff) as usize + 1] += 1;
         }
-        if count[1..].iter().any(|&c| c == n) {
+        if count[1..].contains(&n) {
             continue; // every key has the same digit: the pass would not move anything
         }
         for d in 0..256 {

@@ -9,6 +9,12 @@ import numpy as np, small_gicp
 sys.path.insert(0, "/work/shared/peers")
 from make_clouds import read_ply_points
 I4 = np.eye(4)
+import json
+_gt = np.array(json.load(open("/tmp/peersdata/ground_truth.json"))["T_target_source"])
+def pose_err(T):
+    d = np.linalg.inv(T) @ _gt
+    c = np.clip((np.trace(d[:3, :3]) - 1) / 2, -1, 1)
+    return np.degrees(np.arccos(c)), np.linalg.norm(T[:3, 3] - _gt[:3, 3]) * 1e3
 BATCH_S, BATCHES = 0.3, 3
 def t(fn):
     out = fn(); best = 1e9
@@ -29,5 +35,5 @@ for n in [int(x) for x in sys.argv[1:]]:
     res = {}
     for rt in ("PLANE_ICP", "GICP", "ICP"):
         ms, r = t(lambda: small_gicp.align(g, s, small_gicp.KdTree(g, num_threads=1), init_T_target_source=I4, registration_type=rt, max_correspondence_distance=0.05, num_threads=1, max_iterations=30))
-        res[rt] = (ms, r.iterations + 1)
-    print(f"SG n={n} normals {tn:.2f} | build {tb:.2f} + nn {tq:.2f} = {tb+tq:.2f}, together {tbq:.2f} | " + " | ".join(f"{k} {v[0]:.2f} ms it {v[1]}" for k, v in res.items()), flush=True)
+        res[rt] = (ms, r.iterations + 1, *pose_err(r.T_target_source))
+    print(f"SG n={n} normals {tn:.2f} | build {tb:.2f} + nn {tq:.2f} = {tb+tq:.2f}, together {tbq:.2f} | " + " | ".join(f"{k} {v[0]:.2f} ms it {v[1]} rot {v[2]:.3f} trans {v[3]:.2f}" for k, v in res.items()), flush=True)

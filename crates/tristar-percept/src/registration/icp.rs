@@ -261,6 +261,48 @@ mod tests {
     }
 
     #[test]
+    fn diagonal_factor_matches_the_general_one() {
+        let m = Vector3::new(0.36, 0.64, 1e-3);
+        let p = Vector3::new(0.12, -0.07, 0.31);
+        let e = Vector3::new(0.004, -0.002, 0.001);
+        let mut a = Normal6::zero();
+        add_diagonal_factor(&mut a, &m, &p, &e);
+        let mut b = Normal6::zero();
+        crate::registration::gicp::add_factor(&mut b, &Matrix3::from_diagonal(&m), &p, &e);
+        for i in 0..6 {
+            for j in i..6 {
+                assert!((a.h[(i, j)] - b.h[(i, j)]).abs() < 1e-15, "H[{i},{j}]: {} vs {}", a.h[(i, j)], b.h[(i, j)]);
+            }
+            assert!((a.b[i] - b.b[i]).abs() < 1e-16);
+        }
+        assert!((a.err - b.err).abs() < 1e-18);
+    }
+
+    #[test]
+    fn elementwise_point_to_plane_clean_noisy_partial() {
+        for (noise, cut, max_rot_deg, max_t_mm) in [(0.0, 0.0, 0.1, 0.5), (1e-3, 0.0, 0.3, 1.0), (1e-3, 0.1, 3.0, 4.0)]
+        {
+            let (src, tgt, t) = hammer_pair(4000, noise, cut, 2);
+            let tgt = with_normals(&tgt);
+            let r = icp_point_to_plane_elementwise(&src, &tgt, None, &Isometry3::identity(), &IcpParams::default())
+                .unwrap();
+            let (er, et) = pose_error(&r.t_target_source, &t);
+            assert!(
+                er.to_degrees() < max_rot_deg && et * 1e3 < max_t_mm,
+                "noise {noise} cut {cut}: rot {} deg trans {} mm",
+                er.to_degrees(),
+                et * 1e3
+            );
+            assert!(r.converged && r.fitness > 0.85, "{r:?}");
+        }
+        let (src, tgt, _) = hammer_pair(500, 0.0, 0.0, 4);
+        assert!(matches!(
+            icp_point_to_plane_elementwise(&src, &tgt, None, &Isometry3::identity(), &IcpParams::default()),
+            Err(PerceptError::MissingAttribute { .. })
+        ));
+    }
+
+    #[test]
     fn tukey_kernel_reduces_partial_overlap_bias() {
         let (src, tgt, t) = hammer_pair(4000, 1e-3, 0.1, 3);
         let tgt = with_normals(&tgt);
