@@ -96,4 +96,4 @@ for n in [int(s) for s in sizes]:
             if o[1] is not None:
                 ok = ok and o[2] <= s[2] and o[3] <= s[3]
             verdict = "met" if ok else "**missed**"
-        print(f"| {n:,} | {names[op]} | {o[0]:.2f} | {s[0]:.2f} | {ratio:.2f} | {'≤ ' + str(tgt) if tgt else '–'} | {verdict} | {acc_o} | {acc_s} |")
+        print(f"| {n:,} | {names[op]} | {o[0]:.2f} | {s[0]:.2f} | {ratio:.3f} | {'≤ ' + str(tgt) if tgt else '–'} | {verdict} | {acc_o} | {acc_s} |")
