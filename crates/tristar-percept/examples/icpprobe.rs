@@ -2,7 +2,7 @@
 //! makes on small_gicp, on the files of `shared/peers/make_clouds.py`.
 //!
 //! `cargo run --release -p tristar-percept --example icpprobe -- [--only OP,OP] 5000 50000 200000`
-//! (OP: normals, nn, plane, gicp, p2p).
+//! (OP: normals, nn, plane, eplane, gicp, p2p; eplane is the element-wise point-to-plane ICP).
 //!
 //! Timing: CPU time of this thread, which is the rayon pool's only worker, so other processes' load hardly
 //! matters. The kernel updates `/proc/thread-self/schedstat` only at scheduler ticks and switches (a few ms), so a
