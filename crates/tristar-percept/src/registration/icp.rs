@@ -1,6 +1,6 @@
 //! Point-to-point ICP (closed-form SVD step, Arun/Kabsch) and point-to-plane ICP (Gauss–Newton).
 
-use super::{IcpParams, Matcher, Normal6, RegistrationResult, add_scalar, gauss_newton, target_tree};
+use super::{IcpParams, Matcher, Normal6, RegistrationResult, RobustKernel, add_scalar, gauss_newton, target_tree};
 use crate::cloud::PointCloud;
 use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
@@ -136,6 +136,73 @@ pub fn icp_point_to_plane(
     })
 }
 
+/// Point-to-plane ICP with small_gicp's element-wise residual (its `PLANE_ICP`): minimises
+/// `Σ w ‖n_q ⊙ (T p − q)‖²` (the component-wise product with the target normal), i.e. a point-to-point residual
+/// weighted per axis by `diag(n_q²)`. Unlike the projected residual of [`icp_point_to_plane`] it keeps a pull along
+/// the surface wherever the normal is not axis-aligned, which converges in fewer iterations and, on partial
+/// targets, biases the rotation less (see the crate README's accuracy table). The target must have normals.
+/// Returns `t_target_source`; a robust kernel acts on `‖n_q ⊙ (T p − q)‖`.
+pub fn icp_point_to_plane_elementwise(
+    source: &PointCloud,
+    target: &PointCloud,
+    target_tree: Option<&KdTree>,
+    init: &Isometry3<f64>,
+    params: &IcpParams,
+) -> Result<RegistrationResult> {
+    let normals = target.normals().ok_or(PerceptError::MissingAttribute { cloud: "target", what: "normals" })?;
+    params.validate()?;
+    let mut owned = None;
+    let tree = self::target_tree(target, target_tree, &mut owned)?;
+    // diag(n²) per target slot: the information matrix of the element-wise residual.
+    let info: Vec<Vector3<f64>> = tree.to_slot_order(normals).iter().map(|n| n.component_mul(n)).collect();
+    let kernel = params.kernel;
+    gauss_newton(Matcher::new(source.points(), tree), init, params, |_, pm, _, slot, acc: &mut Normal6| {
+        let d = pm - tree.slot_point(slot);
+        let m = info[slot as usize];
+        let w = if kernel == RobustKernel::None { 1.0 } else { kernel.weight(d.dot(&m.component_mul(&d)).sqrt()) };
+        if w <= 0.0 {
+            return;
+        }
+        add_diagonal_factor(acc, &(m * w), &pm.coords, &d);
+    })
+}
+
+/// [`super::gicp::add_factor`] for a diagonal information matrix `diag(m)`: residual `e = T p − q`, Jacobian
+/// `J = [−[p]×, I]`; adds the upper triangle of `Jᵀ diag(m) J` and `Jᵀ diag(m) e`.
+#[inline(always)]
+fn add_diagonal_factor(acc: &mut Normal6, m: &Vector3<f64>, p: &Vector3<f64>, e: &Vector3<f64>) {
+    let (x, y, z) = (p.x, p.y, p.z);
+    let (a, b, c) = (m.x, m.y, m.z);
+    // −[p]×ᵀ diag(m) (−[p]×) = [p]×ᵀ diag(m) [p]×, [p]× = [[0, −z, y], [z, 0, −x], [−y, x, 0]].
+    let h = &mut acc.h;
+    h[(0, 0)] += b * z * z + c * y * y;
+    h[(0, 1)] -= c * x * y;
+    h[(0, 2)] -= b * x * z;
+    h[(1, 1)] += a * z * z + c * x * x;
+    h[(1, 2)] -= a * y * z;
+    h[(2, 2)] += a * y * y + b * x * x;
+    // (−[p]×)ᵀ diag(m) = [p]× diag(m): row i of [p]× times m.
+    h[(0, 4)] -= z * b;
+    h[(0, 5)] += y * c;
+    h[(1, 3)] += z * a;
+    h[(1, 5)] -= x * c;
+    h[(2, 3)] -= y * a;
+    h[(2, 4)] += x * b;
+    h[(3, 3)] += a;
+    h[(4, 4)] += b;
+    h[(5, 5)] += c;
+    let me = m.component_mul(e);
+    let pme = p.cross(&me);
+    acc.b[0] += pme.x;
+    acc.b[1] += pme.y;
+    acc.b[2] += pme.z;
+    acc.b[3] += me.x;
+    acc.b[4] += me.y;
+    acc.b[5] += me.z;
+    acc.n += 1;
+    acc.err += e.dot(&me);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -191,6 +258,48 @@ mod tests {
             );
             assert!(r.converged);
         }
+    }
+
+    #[test]
+    fn diagonal_factor_matches_the_general_one() {
+        let m = Vector3::new(0.36, 0.64, 1e-3);
+        let p = Vector3::new(0.12, -0.07, 0.31);
+        let e = Vector3::new(0.004, -0.002, 0.001);
+        let mut a = Normal6::zero();
+        add_diagonal_factor(&mut a, &m, &p, &e);
+        let mut b = Normal6::zero();
+        crate::registration::gicp::add_factor(&mut b, &Matrix3::from_diagonal(&m), &p, &e);
+        for i in 0..6 {
+            for j in i..6 {
+                assert!((a.h[(i, j)] - b.h[(i, j)]).abs() < 1e-15, "H[{i},{j}]: {} vs {}", a.h[(i, j)], b.h[(i, j)]);
+            }
+            assert!((a.b[i] - b.b[i]).abs() < 1e-16);
+        }
+        assert!((a.err - b.err).abs() < 1e-18);
+    }
+
+    #[test]
+    fn elementwise_point_to_plane_clean_noisy_partial() {
+        for (noise, cut, max_rot_deg, max_t_mm) in [(0.0, 0.0, 0.1, 0.5), (1e-3, 0.0, 0.3, 1.0), (1e-3, 0.1, 3.0, 4.0)]
+        {
+            let (src, tgt, t) = hammer_pair(4000, noise, cut, 2);
+            let tgt = with_normals(&tgt);
+            let r = icp_point_to_plane_elementwise(&src, &tgt, None, &Isometry3::identity(), &IcpParams::default())
+                .unwrap();
+            let (er, et) = pose_error(&r.t_target_source, &t);
+            assert!(
+                er.to_degrees() < max_rot_deg && et * 1e3 < max_t_mm,
+                "noise {noise} cut {cut}: rot {} deg trans {} mm",
+                er.to_degrees(),
+                et * 1e3
+            );
+            assert!(r.converged && r.fitness > 0.85, "{r:?}");
+        }
+        let (src, tgt, _) = hammer_pair(500, 0.0, 0.0, 4);
+        assert!(matches!(
+            icp_point_to_plane_elementwise(&src, &tgt, None, &Isometry3::identity(), &IcpParams::default()),
+            Err(PerceptError::MissingAttribute { .. })
+        ));
     }
 
     #[test]
