@@ -2,7 +2,8 @@
 # Runs one fuzz target for a number of executions, seeding its corpus from the project's own files.
 # Usage: fuzz/run.sh TARGET [RUNS [SECONDS]]   (TARGET: ply obj stl urdf demo_ron skill_ron learn placements_ron
 # scenario_ron; RUNS default 1000000; SECONDS, a wall-clock limit, default none). MAX_LEN in the environment: the
-# longest input (default 16384).
+# longest input (default 16384). SANITIZER in the environment: cargo-fuzz's sanitizer (default address); any other
+# builds into target-SANITIZER/ so that it does not rebuild the AddressSanitizer build of the other targets.
 # Needs cargo-fuzz (`cargo install cargo-fuzz`) and the nightly toolchain. Crashes land in fuzz/artifacts/TARGET/,
 # libFuzzer's log (run counts, coverage, final stats) in fuzz/logs/TARGET/fuzz-0.log.
 set -euo pipefail
@@ -33,13 +34,16 @@ esac
 # folder, so each target runs in logs/TARGET/ (targets may run side by side); run.sh prints the log's end.
 features=()
 [ "$target" = scenario_ron ] && features=(--features sim)
-nice -n 19 cargo +nightly fuzz build -O "${features[@]}" "$target"
+sanitizer=${SANITIZER:-address}
+build=(-O -s "$sanitizer")
+[ "$sanitizer" = address ] || build+=(--target-dir "$(pwd)/target-$sanitizer")
+nice -n 19 cargo +nightly fuzz build "${build[@]}" "${features[@]}" "$target"
 here=$(pwd)
 mkdir -p "logs/$target"
 rm -f "logs/$target/fuzz-0.log"
 start=$(date +%s)
 status=0
-(cd "logs/$target" && nice -n 19 cargo +nightly fuzz run --fuzz-dir "$here" -O "${features[@]}" "$target" "$here/$corpus" -- -jobs=1 \
+(cd "logs/$target" && nice -n 19 cargo +nightly fuzz run --fuzz-dir "$here" "${build[@]}" "${features[@]}" "$target" "$here/$corpus" -- -jobs=1 \
     -runs="$runs" -max_total_time="$seconds" -max_len="${MAX_LEN:-16384}" -rss_limit_mb=2048 -timeout=20 -print_final_stats=1) || status=$?
 end=$(date +%s)
 tail -n 20 "logs/$target/fuzz-0.log" || true

@@ -4,6 +4,8 @@
 //! - `cargo xtask gen-demos`: regenerate the teacher's demonstrations in `fixtures/demos/`.
 //! - `cargo xtask gen-objects`: regenerate the object meshes and sidecars of `models/objects/`.
 
+#![forbid(unsafe_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

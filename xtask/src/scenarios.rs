@@ -210,7 +210,6 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     }
 }
 
-/// Every trial's record as `trials/<scenario>/<task>_<condition>_<method>_<index>.json`.
 /// Writes a golden file (pretty RON) and says so.
 fn write_golden(path: &Path, golden: &impl serde::Serialize) -> anyhow::Result<()> {
     std::fs::write(path, ron::ser::to_string_pretty(golden, ron::ser::PrettyConfig::new())? + "\n")?;
@@ -233,25 +232,13 @@ fn check_version(path: &Path, what: &str, found: u32, reads: u32) -> anyhow::Res
     Ok(())
 }
 
+/// Every trial's record as `trials/<scenario>/<task>_<condition>_<method>_<index>.json`, in a folder emptied first
+/// (so that no record of an earlier run with more trials stays beside this run's).
 fn write_records(report_dir: &Path, r: &ScenarioResult) -> anyhow::Result<()> {
     let dir = report_dir.join("trials").join(&r.scenario.name);
     if dir.exists() {
         std::fs::remove_dir_all(&dir)?;
     }
-    std::fs::create_dir_all(&dir)?;
-    for c in &r.conditions {
-        for t in &c.trials {
-            let rec = &t.record;
-            let condition: String =
-                rec.condition.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' }).collect();
-            let method = match rec.method {
-                tristar_sim::scenario::Method::TriStar => "tristar",
-                tristar_sim::scenario::Method::Baseline => "baseline",
-            };
-            let path = dir.join(format!("{}_{condition}_{method}_{:02}.json", rec.task, rec.index));
-            let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
-            serde_json::to_writer(file, rec).with_context(|| path.display().to_string())?;
-        }
-    }
+    tristar_sim::scenario::write_records(&dir, r)?;
     Ok(())
 }

@@ -8,62 +8,14 @@
 //!
 //! The binary runs directly (not through cargo), two entries at a time.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use serde::Deserialize;
-
-#[derive(Debug, Deserialize)]
-struct Manifest {
-    entries: Vec<Entry>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Entry {
-    file: String,
-    format: Format,
-    what: String,
-    expect: Expect,
-    cli: String,
-    cli_exit: i32,
-    /// Why the CLI does not detect a fault the library does: the command exits 0, and the test says so.
-    #[serde(default)]
-    cli_gap: Option<String>,
-}
-
-/// The formats of the catalogue (the URDF entries carry their base and tip, which the `cli` line repeats).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
-enum Format {
-    DemoSet,
-    Skill,
-    TaskConfig,
-    Mesh,
-    #[serde(rename = "Urdf")]
-    Urdf {},
-    Placements,
-    Scenario,
-}
-
-#[derive(Debug, Deserialize)]
-enum Expect {
-    Error {
-        #[allow(dead_code)] // the library test checks the variant; the CLI prints the message
-        kind: String,
-        message: String,
-    },
-    WorksAnyway {
-        why: String,
-    },
-    Undetected {
-        why: String,
-    },
-}
-
-fn bad_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/bad")
-}
+#[path = "../../../fixtures/bad/manifest.rs"]
+mod manifest;
+use manifest::{Entry, Expect, Format, bad_dir, manifest};
 
 /// Runs one entry in its own scratch folder; `Err` with what went wrong.
 fn check(e: &Entry, scratch: &Path) -> Result<String, String> {
@@ -124,8 +76,7 @@ fn check(e: &Entry, scratch: &Path) -> Result<String, String> {
 
 #[test]
 fn every_catalogue_entry_exits_as_the_manifest_says() {
-    let text = std::fs::read_to_string(bad_dir().join("manifest.ron")).expect("the manifest exists");
-    let manifest: Manifest = ron::from_str(&text).expect("the manifest parses");
+    let manifest = manifest();
     let scratch = std::env::temp_dir().join(format!("tristar-bad-inputs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&scratch);
     let next = AtomicUsize::new(0);
@@ -154,22 +105,12 @@ fn every_catalogue_entry_exits_as_the_manifest_says() {
         }
     }
     assert_eq!(results.len(), manifest.entries.len(), "every entry ran");
-    let mut formats: Vec<Format> = manifest.entries.iter().map(|e| e.format).collect();
+    let mut formats: Vec<&str> = manifest.entries.iter().map(|e| e.format.name()).collect();
     formats.sort();
     formats.dedup();
-    assert_eq!(
-        formats,
-        [
-            Format::DemoSet,
-            Format::Skill,
-            Format::TaskConfig,
-            Format::Mesh,
-            Format::Urdf {},
-            Format::Placements,
-            Format::Scenario
-        ],
-        "every format the project reads is in the catalogue"
-    );
+    let mut all = Format::NAMES;
+    all.sort();
+    assert_eq!(formats, all, "every format the project reads is in the catalogue");
     assert!(
         failures.is_empty(),
         "{} of {} catalogue entries failed through the CLI:\n{}",

@@ -239,8 +239,13 @@ impl Chain {
 
     /// The tip transform at `q` (no length check): FMA code path when the CPU has it (checked once, cached by
     /// the standard library), portable code otherwise. Both give the same numbers up to rounding.
+    ///
+    /// Unsafe, and why: calling the `#[target_feature]` kernel. Measured need (`cargo bench -p tristar-robot --bench
+    /// kinematics -- 'ur5e/fk_tool0_pose'`, against `ur5e/fk_tool0_pose_portable`, criterion medians): 673 vs
+    /// 1141 ns and 735 vs 1549 ns, the vectorised path 0.47–0.59 of the portable time (docs/reliability.md,
+    /// "Unsafe code"). Checked against the portable path under Miri by `simd_paths_agree_on_chains_in_memory`.
     #[inline]
-    #[allow(unsafe_code)] // calling a #[target_feature] function; see the crate docs, "Unsafe code"
+    #[allow(unsafe_code)] // calling a #[target_feature] function: measured need in the doc comment above
     pub(crate) fn fk_xf(&self, q: &[f64]) -> Xf {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
@@ -262,10 +267,14 @@ impl Chain {
     /// The vectorised sweep over the joints (at most 8): the running product as four 4-wide columns, each joint's
     /// `(acc O_i) Rz(q_i)` in 16 vector operations with the sines and cosines of all joints computed up front.
     /// `frame(i, z, p)` sees each joint's internal frame (axis `z` and origin `p` in the base frame).
+    ///
+    /// Unsafe, and why: the unaligned 4-wide loads and stores of the columns. The benchmarks that keep it are those
+    /// of [`Self::fk_xf`] and `Chain::jacobian_space_xf` (FK 0.47–0.59, the space Jacobian 0.41 of the portable
+    /// time on the UR5e); Miri runs it in `simd_paths_agree_on_chains_in_memory`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "fma,avx2")]
     #[inline]
-    #[allow(unsafe_code)] // unaligned AVX loads and stores of [f64; 4]; see the crate docs, "Unsafe code"
+    #[allow(unsafe_code)] // unaligned AVX loads and stores of [f64; 4]: measured need in the doc comment above
     pub(crate) fn sweep_avx(&self, q: &[f64], mut frame: impl FnMut(usize, [f64; 4], [f64; 4])) -> Xf {
         use std::arch::x86_64::{
             __m256d, _mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,

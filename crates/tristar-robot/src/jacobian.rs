@@ -28,8 +28,13 @@ pub enum JacobianFrame {
 
 impl Chain {
     /// Writes the space Jacobian into `j` (6 x n) and returns the tip transform.
+    ///
+    /// Unsafe, and why: calling the `#[target_feature]` kernel. Measured need (`cargo bench -p tristar-robot --bench
+    /// kinematics -- 'ur5e/jacobian_space'`, against `ur5e/jacobian_space_portable`, criterion medians): 607 vs
+    /// 1495 ns, 0.41 of the portable time (docs/reliability.md, "Unsafe code"). Checked against the portable path
+    /// under Miri by `fk::tests::simd_paths_agree_on_chains_in_memory`.
     #[inline]
-    #[allow(unsafe_code)] // calling a #[target_feature] function; see the crate docs, "Unsafe code"
+    #[allow(unsafe_code)] // calling a #[target_feature] function: measured need in the doc comment above
     pub(crate) fn jacobian_space_xf(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Xf {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {

@@ -14,7 +14,6 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use nalgebra::{Matrix6xX, Translation3, UnitQuaternion, Vector3};
-use serde::Deserialize;
 use tristar_geom::Pose;
 use tristar_percept::{io, sampling, segmentation};
 use tristar_robot::{
@@ -24,49 +23,9 @@ use tristar_robot::{
 use tristar_sim::scenario::{Arm, Scenario};
 use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
 
-#[derive(Debug, Deserialize)]
-struct Manifest {
-    entries: Vec<Entry>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Entry {
-    file: String,
-    format: Format,
-    what: String,
-    expect: Expect,
-    #[allow(dead_code)] // read by the CLI side
-    cli: String,
-    #[allow(dead_code)]
-    cli_exit: i32,
-}
-
-#[derive(Debug, Deserialize)]
-enum Format {
-    DemoSet,
-    Skill,
-    TaskConfig,
-    Mesh,
-    Urdf { base: String, tip: String },
-    Placements,
-    Scenario,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-enum Expect {
-    Error {
-        kind: String,
-        message: String,
-    },
-    WorksAnyway {
-        why: String,
-    },
-    /// A fault not detected yet: the input goes through. Recorded so that this test fails (and the entry is
-    /// updated) once it is detected.
-    Undetected {
-        why: String,
-    },
-}
+#[path = "../../../fixtures/bad/manifest.rs"]
+mod manifest;
+use manifest::{Entry, Expect, Format, bad_dir, manifest};
 
 /// What reading an entry came to: `Ok` with a note of what was done, or the error as `Type::Variant` and its
 /// message.
@@ -78,15 +37,6 @@ fn typed<E: Debug + std::fmt::Display>(ty: &str) -> impl Fn(E) -> (String, Strin
         let variant: String = debug.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
         (format!("{ty}::{variant}"), e.to_string())
     }
-}
-
-fn bad_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/bad")
-}
-
-fn manifest() -> Manifest {
-    let text = std::fs::read_to_string(bad_dir().join("manifest.ron")).expect("fixtures/bad/manifest.ron exists");
-    ron::from_str(&text).expect("the manifest parses")
 }
 
 fn read_demo_set(dir: &Path) -> Result<Vec<Demonstration>, (String, String)> {
@@ -280,19 +230,9 @@ fn the_manifest_covers_every_file() {
     let mut formats: BTreeMap<&str, usize> = BTreeMap::new();
     for e in &manifest.entries {
         assert!(readme.contains(&format!("`{}`", e.file)), "README.md lists {}", e.file);
-        *formats
-            .entry(match e.format {
-                Format::DemoSet => "demo",
-                Format::Skill => "skill",
-                Format::TaskConfig => "task",
-                Format::Mesh => "mesh",
-                Format::Urdf { .. } => "urdf",
-                Format::Placements => "placements",
-                Format::Scenario => "scenario",
-            })
-            .or_default() += 1;
+        *formats.entry(e.format.name()).or_default() += 1;
     }
-    assert_eq!(formats.len(), 7, "every format has entries: {formats:?}");
+    assert!(formats.keys().copied().eq(BTreeSet::from(Format::NAMES)), "every format has entries: {formats:?}");
 }
 
 /// Writes `fixtures/bad/skills/base.ron`, the skill learned from `demos/control`, which generate.py edits into

@@ -17,24 +17,33 @@ use tristar_skill::{Candidate, Skill, ToolTrajectory};
 
 use super::{Failure, bad, parse_list, parse_pose};
 
-/// The options that choose an arm and how it holds the tool.
+/// The options that name any serial arm by its URDF alone (Star 3's "fourth arm"), shared by `apply`, `transfer`
+/// (in [`RobotArgs`]) and `simulate`: `--robot URDF --base LINK --tip LINK [--base-pose POSE]`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct RobotArgs {
+pub struct UrdfArmArgs {
     /// The arm's URDF file (any serial chain; give --base and --tip).
-    #[arg(long, value_name = "URDF", requires_all = ["base", "tip"], conflicts_with = "robot_name")]
+    #[arg(long, value_name = "URDF", requires_all = ["base", "tip"])]
     pub robot: Option<PathBuf>,
     /// The base link of --robot.
     #[arg(long, value_name = "LINK", requires = "robot")]
     pub base: Option<String>,
-    /// The tip (end-effector) link of --robot; the grasp is the tool's pose in this link's frame.
+    /// The tip (end-effector, flange) link of --robot; the grasp is the tool's pose in this link's frame.
     #[arg(long, value_name = "LINK", requires = "robot")]
     pub tip: Option<String>,
-    /// The pose of --robot's base link in the world, x,y,z,qx,qy,qz,qw (m; quaternion x y z w). Default: the
-    /// identity.
+    /// The pose of --robot's base link in the world (table) frame, x,y,z,qx,qy,qz,qw (m; quaternion x y z w).
+    /// Default: the identity (the base at the workspace centre, where few arms can work: give where it stands).
     #[arg(long, value_name = "POSE", allow_hyphen_values = true, requires = "robot")]
     pub base_pose: Option<String>,
+}
+
+/// The options that choose an arm and how it holds the tool.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArgs {
+    /// Any arm by its URDF: --robot, --base, --tip, --base-pose.
+    #[command(flatten)]
+    pub urdf: UrdfArmArgs,
     /// A shipped arm by its name in the placements file (ur5e, baxter_left_arm, youbot_arm), at its base pose there.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", conflicts_with = "robot")]
     pub robot_name: Option<String>,
     /// The placements file for --robot-name. Default: the shipped models/robots/placements.ron.
     #[arg(long, value_name = "FILE", requires = "robot_name")]
@@ -57,7 +66,7 @@ pub struct RobotArgs {
 impl RobotArgs {
     /// Whether an arm was asked for.
     pub fn given(&self) -> bool {
-        self.robot.is_some() || self.robot_name.is_some()
+        self.urdf.robot.is_some() || self.robot_name.is_some()
     }
 }
 
@@ -106,12 +115,12 @@ fn home(solver: &IkSolver, t_world_base: &Pose) -> Vec<f64> {
 
 /// Loads the arm the options name; `None` when none was asked for.
 pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
-    let (chain, t_world_base, name, urdf, grasp_depth, stations) = if let Some(urdf) = &args.robot {
-        let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
+    let (chain, t_world_base, name, urdf, grasp_depth, stations) = if let Some(urdf) = &args.urdf.robot {
+        let (Some(base), Some(tip)) = (&args.urdf.base, &args.urdf.tip) else {
             return Err(bad("--robot needs --base LINK and --tip LINK"));
         };
         let chain = Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
-        let t_world_base = match &args.base_pose {
+        let t_world_base = match &args.urdf.base_pose {
             Some(t) => parse_pose(t, "--base-pose")?,
             None => Pose::identity(),
         };

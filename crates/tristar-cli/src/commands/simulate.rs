@@ -11,9 +11,9 @@ use std::path::PathBuf;
 
 use tristar_robot::{Chain, Placements, PoseRecord, shipped_models_dir};
 use tristar_sim::report::{summarise_scenario, table};
-use tristar_sim::scenario::{Arm, Method, RobotSpec, Scenario, TrialResult, run_scenarios};
+use tristar_sim::scenario::{Arm, RobotSpec, Scenario, TrialResult, run_scenarios};
 
-use super::files::write_atomic;
+use super::robot::UrdfArmArgs;
 use super::{Failure, Outcome, bad, finish, parse_pose};
 
 /// Arguments of `tristar simulate`.
@@ -30,20 +30,10 @@ pub struct Args {
     /// The scenario file (RON).
     #[arg(value_name = "SCENARIO.ron")]
     pub scenario: PathBuf,
-    /// Run on this arm instead of the scenario's: any serial chain in a URDF file (give --base and --tip).
-    #[arg(long, value_name = "URDF", requires_all = ["base", "tip"])]
-    pub robot: Option<PathBuf>,
-    /// The base link of --robot.
-    #[arg(long, value_name = "LINK", requires = "robot")]
-    pub base: Option<String>,
-    /// The tip (flange) link of --robot; the tool's grasp is given in its frame.
-    #[arg(long, value_name = "LINK", requires = "robot")]
-    pub tip: Option<String>,
-    /// The pose of --robot's base link in the table frame, x,y,z,qx,qy,qz,qw (m; quaternion x y z w), as for
-    /// `apply` and `transfer`. Default: the identity (the base at the workspace centre, which few arms can work at:
-    /// give where it stands).
-    #[arg(long, value_name = "POSE", allow_hyphen_values = true, requires = "robot")]
-    pub base_pose: Option<String>,
+    /// Run on this arm instead of the scenario's: any serial chain in a URDF file (--robot, --base, --tip,
+    /// --base-pose, as for `apply` and `transfer`).
+    #[command(flatten)]
+    pub arm: UrdfArmArgs,
     /// Trials per task, condition and method, instead of the scenario's.
     #[arg(long, value_name = "N")]
     pub trials: Option<usize>,
@@ -70,12 +60,12 @@ fn scenario(args: &Args) -> Result<Scenario, Failure> {
         }
         s.trials = n;
     }
-    if let Some(urdf) = &args.robot {
-        let (Some(base), Some(tip)) = (&args.base, &args.tip) else {
+    if let Some(urdf) = &args.arm.robot {
+        let (Some(base), Some(tip)) = (&args.arm.base, &args.arm.tip) else {
             return Err(bad("--robot needs --base LINK and --tip LINK"));
         };
         Chain::from_urdf_file(urdf, base, tip).map_err(|e| bad(format!("--robot: {e}")))?;
-        let t_world_base = match &args.base_pose {
+        let t_world_base = match &args.arm.base_pose {
             Some(text) => {
                 // the scenario file keeps a base pose as xyz and rpy (as the placements file does)
                 let t = parse_pose(text, "--base-pose")?;
@@ -133,22 +123,8 @@ fn simulate(args: &Args) -> Result<Outcome, Failure> {
     // The output folder is made once the trials have run, so that a scenario that fails leaves none behind.
     std::fs::create_dir_all(&dir).map_err(|e| bad(format!("--out {}: {e}", dir.display())))?;
 
-    let mut written = 0usize;
-    for c in &r.conditions {
-        for t in &c.trials {
-            let rec = &t.record;
-            let condition: String =
-                rec.condition.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' }).collect();
-            let method = match rec.method {
-                Method::TriStar => "tristar",
-                Method::Baseline => "baseline",
-            };
-            let path = dir.join(format!("{}_{condition}_{method}_{:02}.json", rec.task, rec.index));
-            let json = serde_json::to_vec(rec).map_err(|e| bad(format!("{}: {e}", path.display())))?;
-            write_atomic(&path, &json, "--out")?;
-            written += 1;
-        }
-    }
+    let written =
+        tristar_sim::scenario::write_records(&dir, r).map_err(|e| bad(format!("--out {}: {e}", dir.display())))?;
     let cells = summarise_scenario(r);
     println!("{} ({} trials per cell, {}): {}\n\n{}", s.name, s.trials, s.robot.label(), s.description, table(&cells));
     println!("{written} trial records in {}", dir.display());

@@ -34,8 +34,8 @@ mod trials;
 pub use arm::{Arm, HeldPlan, HeldTool, hold_tool, kept_tool_axis};
 pub use baseline::baseline;
 pub use record::{
-    JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RobotRecord, TimedPose,
-    TrialRecord,
+    JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RecordWriteError,
+    RobotRecord, TimedPose, TrialRecord, write_records,
 };
 pub use run::{
     CUT_PLACEMENT, ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, component_name, run_condition,

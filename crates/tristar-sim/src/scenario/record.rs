@@ -7,10 +7,12 @@
 //! [`NOMINAL_ANGULAR_SPEED`] (rad/s, or m/s for a prismatic joint). The joint trajectory starts at the arm's home
 //! configuration (component `"approach"`), as the arm did.
 
+use std::path::{Path, PathBuf};
+
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
 
-use super::Method;
+use super::{Method, ScenarioResult};
 use crate::Task;
 use crate::evaluate::Outcome;
 
@@ -160,6 +162,61 @@ pub struct TrialRecord {
     pub outcome: Option<Outcome>,
 }
 
+impl TrialRecord {
+    /// The record's file name, `<task>_<condition>_<method>_<NN>.json` (`pushing_noise_2_mm_tristar_03.json`): the
+    /// condition's label with every character but ASCII letters and digits made `_`, the method `tristar` or
+    /// `baseline`, the trial index in two digits at least. Unique within a scenario's result.
+    pub fn file_name(&self) -> String {
+        let condition: String =
+            self.condition.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' }).collect();
+        let method = match self.method {
+            Method::TriStar => "tristar",
+            Method::Baseline => "baseline",
+        };
+        format!("{}_{condition}_{method}_{:02}.json", self.task, self.index)
+    }
+}
+
+/// A trial record that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: cannot write the trial record: {source}", path = .path.display())]
+pub struct RecordWriteError {
+    /// The file (or the folder, when it could not be made).
+    pub path: PathBuf,
+    /// Why.
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// Writes every trial's record of `r` as JSON into `dir` (made if missing), each under
+/// [`TrialRecord::file_name`], and returns how many it wrote. This is the one writer of trial records, for
+/// `tristar simulate` and `cargo xtask scenarios`, so that a record's file name is defined in one place.
+///
+/// Each file is written to a hidden temporary file beside it (`.<name>.tmp-<pid>`) and renamed over it once
+/// complete, so an error never leaves a half-written record (records written before the error stay). The files are
+/// not synced to disk: they are outputs a run makes again.
+pub fn write_records(dir: &Path, r: &ScenarioResult) -> Result<usize, RecordWriteError> {
+    std::fs::create_dir_all(dir).map_err(|source| RecordWriteError { path: dir.into(), source })?;
+    let mut written = 0;
+    for rec in r.conditions.iter().flat_map(|c| c.trials.iter().map(|t| &t.record)) {
+        let name = rec.file_name();
+        let path = dir.join(&name);
+        let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+        let write = || -> std::io::Result<()> {
+            let mut file = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+            serde_json::to_writer(&mut file, rec)?;
+            file.into_inner().map_err(std::io::IntoInnerError::into_error)?;
+            std::fs::rename(&tmp, &path)
+        };
+        write().map_err(|source| {
+            let _ = std::fs::remove_file(&tmp);
+            RecordWriteError { path, source }
+        })?;
+        written += 1;
+    }
+    Ok(written)
+}
+
 /// Times of consecutive configurations and their tool poses at the nominal speeds (see the module docs).
 pub(crate) fn nominal_times(joints: &[Vec<f64>], tools: &[Pose]) -> Vec<f64> {
     let mut t = 0.0;
@@ -187,4 +244,113 @@ pub(crate) fn project_relative(path: &std::path::Path) -> String {
         return path.display().to_string();
     };
     p.strip_prefix(&r).map_or_else(|_| p.display().to_string(), |rel| rel.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{ConditionResult, Scenario, TrialResult, TrialRun};
+
+    fn record(task: Task, method: Method, condition: &str, index: usize) -> TrialRecord {
+        let origin = PoseJson::from(&Pose::identity());
+        TrialRecord {
+            version: RECORD_VERSION,
+            scenario: "records".into(),
+            task,
+            method,
+            condition: condition.into(),
+            index,
+            robot: RobotRecord {
+                name: "ur5e".into(),
+                urdf: "models/robots/ur5e.urdf".into(),
+                base_link: "base".into(),
+                tip_link: "tool0".into(),
+                t_world_base: origin,
+                joint_names: vec!["j1".into()],
+            },
+            t_ee_tool: origin,
+            objects: Vec::new(),
+            letter: None,
+            perceived_start: origin,
+            candidates: 1,
+            chosen_candidate: Some(0),
+            chosen_contact: None,
+            joint_trajectory: vec![JointWaypoint { time: 0.0, q: vec![0.25], component: "approach".into() }],
+            tool_trajectory: Vec::new(),
+            aborted: None,
+            cut: Vec::new(),
+            outcome: None,
+        }
+    }
+
+    fn run(record: TrialRecord) -> TrialRun {
+        let result = TrialResult {
+            task: record.task,
+            method: record.method,
+            index: record.index,
+            candidates: record.candidates,
+            aborted: None,
+            cut: Vec::new(),
+            outcome: None,
+        };
+        TrialRun { result, record }
+    }
+
+    #[test]
+    fn file_names_spell_task_condition_method_and_index() {
+        assert_eq!(
+            record(Task::Pushing, Method::TriStar, "noise 2 mm", 3).file_name(),
+            "pushing_noise_2_mm_tristar_03.json"
+        );
+        assert_eq!(
+            record(Task::Knocking, Method::Baseline, "perfect", 12).file_name(),
+            "knocking_perfect_baseline_12.json"
+        );
+    }
+
+    #[test]
+    fn write_records_writes_each_record_once_and_leaves_no_temporary_file() {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/bad/scenarios/control.ron");
+        let text = std::fs::read_to_string(&file).expect("the catalogue's control scenario");
+        let scenario = Scenario::from_ron_str(&text, &file).expect("a valid scenario");
+        let records = [
+            record(Task::Pushing, Method::TriStar, "perfect", 0),
+            record(Task::Pushing, Method::Baseline, "perfect", 0),
+            record(Task::Pushing, Method::TriStar, "noise 2 mm", 0),
+        ];
+        let result = ScenarioResult {
+            scenario,
+            conditions: vec![
+                ConditionResult {
+                    task: Task::Pushing,
+                    condition: "perfect".into(),
+                    trials: vec![run(records[0].clone()), run(records[1].clone())],
+                },
+                ConditionResult {
+                    task: Task::Pushing,
+                    condition: "noise 2 mm".into(),
+                    trials: vec![run(records[2].clone())],
+                },
+            ],
+            contact_maps: Vec::new(),
+        };
+        let dir = std::env::temp_dir().join(format!("tristar-records-{}", std::process::id())).join("nested");
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(write_records(&dir, &result).expect("written"), 3);
+        let mut names: Vec<String> =
+            std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        let mut expected: Vec<String> = records.iter().map(TrialRecord::file_name).collect();
+        expected.sort();
+        assert_eq!(names, expected, "one file per record and nothing else");
+        for rec in &records {
+            let text = std::fs::read_to_string(dir.join(rec.file_name())).unwrap();
+            assert_eq!(&serde_json::from_str::<TrialRecord>(&text).unwrap(), rec);
+        }
+        // a folder that cannot be made is a typed error naming it
+        let blocked = dir.join(expected[0].as_str()).join("sub");
+        let e = write_records(&blocked, &result).expect_err("a file where the folder should be");
+        assert_eq!(e.path, blocked);
+        std::fs::remove_dir_all(dir.parent().unwrap()).unwrap();
+    }
 }
