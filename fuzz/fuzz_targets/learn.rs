@@ -1,11 +1,19 @@
 //! Learning from arbitrary demonstration sets (`Skill::learn`), then applying the skill: the demonstrations are
 //! built from small steps (centimetres, multiples of π/8 about a coordinate axis, sometimes a raw number), so that
 //! coincident keyframes, exact half turns, motionless tools and mixed ids all come up often.
+//!
+//! The skill is applied with steps of 1 cm and 10° (poses and contact-range angles) instead of the default 1 mm and
+//! 1°: the steps only scale how many poses and candidates are made, every branch of the application (interpolation,
+//! the contact range, the touch search, the pose budget) runs the same. At the default steps an input whose set
+//! learns is applied as up to 181 candidates (a contact range at 1°) of thousands of poses each (1 mm), and the
+//! target slowed to 330–380 executions a second as its corpus filled with such sets, short of 1,000,000 executions
+//! in the time there was; at ten times the steps there are a tenth of the candidates and of the poses of each. The
+//! pose budget (fault 13) is still reached, by raw components of kilometres.
 #![no_main]
 
 use arbitrary::Arbitrary;
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
-use tristar_geom::Pose;
+use tristar_geom::{InterpolationStep, Pose};
 use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
 
 #[derive(Debug, Arbitrary)]
@@ -81,7 +89,12 @@ libfuzzer_sys::fuzz_target!(|input: Input| {
     let Ok(skill) = Skill::learn(&demos, None, &LearnParams::default()) else { return };
     let start = input.config_start.pose();
     let config = TaskConfig::new(start, start * input.config_goal.pose());
-    if let Ok(cands) = skill.apply(&config, &ApplyParams::default()) {
+    let params = ApplyParams {
+        step: InterpolationStep { angular: 10f64.to_radians(), linear: 0.01 },
+        range_step: 10f64.to_radians(),
+        ..ApplyParams::default()
+    };
+    if let Ok(cands) = skill.apply(&config, &params) {
         for c in cands {
             assert!(
                 c.trajectory.waypoints().iter().all(|w| w

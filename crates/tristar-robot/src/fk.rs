@@ -499,6 +499,10 @@ mod tests {
             child_link: format!("l{i}"),
         };
         let steps = if cfg!(miri) { 3 } else { 50 };
+        // Built with the target features (as the Miri command above does), the dispatch must take the AVX2 path,
+        // so that the comparison below runs the unsafe code and not the portable code twice.
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2", target_feature = "fma"))]
+        assert!(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"));
         for n in [1, 2, 6, 7, 8, 9] {
             let chain = Chain::from_parts(
                 "mem",

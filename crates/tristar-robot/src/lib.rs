@@ -45,7 +45,8 @@
 //! `cargo bench -p tristar-robot --bench kinematics -- 'ur5e/(fk_tool0_pose|jacobian_space)'` compares them with
 //! the portable path (`*_portable`): on the UR5e the vectorised FK took 0.47–0.59 and the Jacobian 0.41 of the
 //! portable time (docs/reliability.md, "Unsafe code"). `fk::tests::simd_paths_agree_on_chains_in_memory` checks
-//! both paths against each other and is written so that Miri can run it.
+//! both paths against each other and passes under Miri with the AVX2 path taken (`RUSTFLAGS="-C
+//! target-feature=+avx2,+fma" cargo +nightly miri test -p tristar-robot --lib simd_paths`; docs/reliability.md).
 
 #![warn(missing_docs)]
 // Unsafe code is denied except where a local allow cites its benchmark: see "Unsafe code" above.
