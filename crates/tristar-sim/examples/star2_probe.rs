@@ -133,15 +133,32 @@ fn main() {
         None => vec![Task::Knocking, Task::Stirring, Task::Pushing, Task::Scooping, Task::Cutting],
     };
     let pairs: Vec<u8> = args.get(1).map(|p| vec![p.parse().expect("pair")]).unwrap_or(vec![1, 2, 3]);
+    // `noseg` as third argument: the tools taken as one segment each (the action part is the whole tool).
+    let segmented = args.get(2).map(String::as_str) != Some("noseg");
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
     let scenarios = Scenario::all_in(&dir).expect("scenarios");
     for task in tasks {
         let setup = TaskSetup::learn(task).expect("learns");
         for &pair in &pairs {
             let Some(sc) = scenarios.iter().find(|s| s.name == format!("star2_pair{pair}")) else { continue };
-            let run = TaskRun::prepare(sc, &setup).expect("prepares");
+            let run = TaskRun::prepare_with(sc, &setup, segmented).expect("prepares");
             let sub = run.substitution.as_ref().expect("substitutes");
             println!("== {task} pair {pair}: {} / {}", run.tool.spec.name, run.manipulandum.spec.name);
+            let sizes = |labels: &Option<Vec<usize>>| match labels {
+                None => "not segmented".to_string(),
+                Some(l) => {
+                    let n = l.iter().max().map_or(0, |m| m + 1);
+                    let counts: Vec<usize> = (0..n).map(|s| l.iter().filter(|&&x| x == s).count()).collect();
+                    format!("{n} segments, points per segment {counts:?}")
+                }
+            };
+            println!("  source tool: {}", sizes(&sub.source_tool_segments));
+            println!("  substitute tool: {}", sizes(&sub.tool_segments));
+            println!(
+                "  action parts: source {} pts, substitute {} pts",
+                sub.plan.tool.source_action_part.len(),
+                sub.plan.tool.substitute_action_part.len()
+            );
             for (label, plan, src_obj, sub_obj) in [
                 ("tool", Some(&sub.plan.tool), &setup.tool, &run.tool),
                 ("manipulandum", sub.plan.manipulandum.as_ref(), &setup.manipulandum, &run.manipulandum),

@@ -27,6 +27,7 @@ mod arm;
 mod baseline;
 mod record;
 mod run;
+pub mod segments;
 mod setup;
 pub mod spec;
 mod trials;

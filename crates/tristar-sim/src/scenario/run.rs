@@ -14,6 +14,7 @@ use super::record::{
     JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
     nominal_times, project_relative,
 };
+use super::segments::segment_labels;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
@@ -51,6 +52,10 @@ pub struct Substitutes {
     pub tool_points: Vec<nalgebra::Point3<f64>>,
     /// The substitute manipulandum's sampled surface, in its frame.
     pub manipulandum_points: Vec<nalgebra::Point3<f64>>,
+    /// The segment of each of `tool_points` ([`super::segments`]); `None` when the tools were not segmented.
+    pub tool_segments: Option<Vec<usize>>,
+    /// The segment of each of the skill's source tool points (`skill.geometry.tool_points`).
+    pub source_tool_segments: Option<Vec<usize>>,
 }
 
 impl<'a> TaskRun<'a> {
@@ -68,7 +73,16 @@ impl<'a> TaskRun<'a> {
 
     /// The task with the objects `scenario` names; substitutes are aligned with the source objects here (once per
     /// scenario and task: the alignment works on the object models, not on a trial's sensor data).
+    ///
+    /// The tools are segmented by the paper's sweep ([`super::segments`]), so that each tool's action part is the
+    /// segment holding its contact area (paper 2.3.1).
     pub fn prepare(scenario: &Scenario, setup: &'a TaskSetup) -> Result<Self, ScenarioError> {
+        Self::prepare_with(scenario, setup, true)
+    }
+
+    /// [`TaskRun::prepare`], with the tools segmented (`segmented`) or each taken as one segment (the action part
+    /// is then the whole tool; for comparisons).
+    pub fn prepare_with(scenario: &Scenario, setup: &'a TaskSetup, segmented: bool) -> Result<Self, ScenarioError> {
         let task = setup.task;
         if scenario.objects == Objects::Source {
             return Ok(Self::source(setup));
@@ -79,22 +93,39 @@ impl<'a> TaskRun<'a> {
         }
         // With `tool_models: scanned` the planner knows the substitute tool only by its scan; the trials still
         // execute and score with the true tool.
-        let tool_points = match scenario.tool_models {
-            ToolModels::True => sample(&tool, 21)?,
+        let scanned;
+        let tool_model = match scenario.tool_models {
+            ToolModels::True => &tool,
             ToolModels::Scanned => {
-                sample(&crate::scanning::scanned_model(&tool, &scenario.scan.params(scenario.seed))?, 21)?
+                scanned = crate::scanning::scanned_model(&tool, &scenario.scan.params(scenario.seed))?;
+                &scanned
             }
         };
+        let tool_points = sample(tool_model, 21)?;
         let man_points = sample(&manipulandum, 22)?;
+        // Both tools segmented on the models the planner knows (a scanned tool by its scan); the source tool's
+        // labels are those of the skill's own samples of it.
+        let (tool_labels, source_labels) = if segmented {
+            let g = setup.skill.geometry.as_ref().ok_or(ScenarioError::Substitute {
+                task,
+                source: tristar_skill::substitute::SubstituteError::MissingGeometry("geometry"),
+            })?;
+            (
+                Some(segment_labels(&tool_model.mesh, &tool_points)?),
+                Some(segment_labels(&setup.tool.mesh, &g.tool_points)?),
+            )
+        } else {
+            (None, None)
+        };
         // The robot knows where it holds each tool (at its handle) and that the manipulanda rest upright on the
         // table: the alignment uses both (see ThreeStepAlignment::manipulandum_up, AlignmentObject::anchor).
         let handle = |o: &SceneObject| o.spec.feature("handle").map(|f| f.point);
-        let mut tool_object = AlignmentObject::new(&tool_points);
-        tool_object.anchor = handle(&tool);
+        let tool_object =
+            AlignmentObject { points: &tool_points, segments: tool_labels.as_deref(), anchor: handle(&tool) };
         let objects = SubstituteObjects {
             tool: tool_object,
             manipulandum: AlignmentObject::new(&man_points),
-            source_tool_segments: None,
+            source_tool_segments: source_labels.as_deref(),
             source_tool_anchor: handle(&setup.tool),
         };
         let params = ThreeStepAlignment { manipulandum_up: Some(Vector3::z()), ..ThreeStepAlignment::default() };
@@ -106,7 +137,13 @@ impl<'a> TaskRun<'a> {
             tool,
             manipulandum,
             training_grasp,
-            substitution: Some(Substitutes { plan, tool_points, manipulandum_points: man_points }),
+            substitution: Some(Substitutes {
+                plan,
+                tool_points,
+                manipulandum_points: man_points,
+                tool_segments: tool_labels,
+                source_tool_segments: source_labels,
+            }),
             held: None,
         })
     }
