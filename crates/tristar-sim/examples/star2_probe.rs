@@ -26,7 +26,50 @@ fn stride(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     (0..n).map(|i| points[i * points.len() / n]).collect()
 }
 
-fn orientation_scores(src: &[Point3<f64>], sub: &[Point3<f64>]) {
+/// The contact area an orientation gives (substitute points within 3 mm of a source contact point, the
+/// alignment's rule without its widening), its size and its symmetric mean distance to the source's (mm).
+fn contact_of(src_contact: &[Point3<f64>], mapped: &[Point3<f64>], own: &[Point3<f64>]) -> (usize, f64, Point3<f64>) {
+    let tree = KdTree::new(src_contact).unwrap();
+    let idx: Vec<usize> = (0..mapped.len()).filter(|&i| tree.nearest_within(&mapped[i], 0.003).is_some()).collect();
+    let area: Vec<Point3<f64>> = idx.iter().map(|&i| mapped[i]).collect();
+    if area.len() < 2 {
+        return (area.len(), f64::INFINITY, Point3::origin());
+    }
+    let ta = KdTree::new(&area).unwrap();
+    // the area's centroid in the substitute's own frame
+    let c = Point3::from(idx.iter().map(|&i| own[i].coords).sum::<nalgebra::Vector3<f64>>() / idx.len() as f64);
+    (area.len(), 0.5 * (mean_nn(src_contact, &ta) + mean_nn(&area, &tree)) * 1e3, c)
+}
+
+/// Share of nearest-neighbour pairs (both ways) whose outward normals point more than 90° apart.
+fn normal_disagreement(
+    a: &[Point3<f64>],
+    na: &[nalgebra::Vector3<f64>],
+    b: &[Point3<f64>],
+    nb: &[nalgebra::Vector3<f64>],
+) -> f64 {
+    let (ta, tb) = (KdTree::new(a).unwrap(), KdTree::new(b).unwrap());
+    let mut bad = 0;
+    for (p, n) in a.iter().zip(na) {
+        if n.dot(&nb[tb.nearest(p).index]) < 0.0 {
+            bad += 1;
+        }
+    }
+    for (p, n) in b.iter().zip(nb) {
+        if n.dot(&na[ta.nearest(p).index]) < 0.0 {
+            bad += 1;
+        }
+    }
+    bad as f64 / (a.len() + b.len()) as f64
+}
+
+fn orientation_scores(
+    src: &[Point3<f64>],
+    sub: &[Point3<f64>],
+    src_contact: &[Point3<f64>],
+    face: Option<Point3<f64>>,
+    normals: (&[nalgebra::Vector3<f64>], &[nalgebra::Vector3<f64>]),
+) {
     let (a, b) = (fast_obb(src).expect("box"), fast_obb(sub).expect("box"));
     println!("    src box half {:.4?}, sub box half {:.4?}", a.half_extents.as_slice(), b.half_extents.as_slice());
     let mut rows = Vec::new();
@@ -46,12 +89,24 @@ fn orientation_scores(src: &[Point3<f64>], sub: &[Point3<f64>]) {
             let (ts, tm) = (KdTree::new(&s).unwrap(), KdTree::new(&m).unwrap());
             0.5 * (mean_nn(&m, &ts) + mean_nn(&s, &tm))
         };
-        rows.push((score(100), score(500), score(3000), i));
+        let mapped: Vec<Point3<f64>> = sub.iter().map(map).collect();
+        let (n, sim, c) = contact_of(src_contact, &mapped, sub);
+        let f = face.map_or(f64::NAN, |f| (f - c).norm() * 1e3);
+        // normals under the scaled mapping: R_src S^-1 R_sub n
+        let r_sub = t_sub_box.inverse().rotation;
+        let mapped_n: Vec<nalgebra::Vector3<f64>> = normals
+            .1
+            .iter()
+            .map(|n| a.t_world_box.rotation * (r_sub * n).component_div(&scale).normalize())
+            .collect();
+        let nd = normal_disagreement(src, normals.0, &mapped, &mapped_n);
+        rows.push((score(100), score(500), score(3000), i, n, sim, f, nd));
     }
     rows.sort_by(|x, y| x.2.total_cmp(&y.2));
-    for (s100, s500, s3000, i) in rows.iter().take(6) {
+    for (s100, s500, s3000, i, n, sim, f, nd) in rows.iter().take(8) {
         println!(
-            "    orientation {i:2}: 100 pts {:.3} mm, 500 pts {:.3} mm, all {:.3} mm",
+            "    orientation {i:2}: 100 pts {:.3} mm, 500 pts {:.3} mm, all {:.3} mm; contact {n} pts, sim {sim:.2} mm, strike face {f:.1} mm off its centroid; normals disagree {:.1} %",
+            nd * 100.0,
             s100 * 1e3,
             s500 * 1e3,
             s3000 * 1e3
@@ -216,7 +271,13 @@ fn main() {
                 stats(t.contact.iter().map(|&i| t.t_src_sub * sub.tool_points[i]).collect())
             );
             println!("  tool orientations:");
-            orientation_scores(&g.tool_points, &sub.tool_points);
+            let src_contact: Vec<Point3<f64>> = a.tool.iter().map(|&i| g.tool_points[i]).collect();
+            let face = run.tool.spec.feature("strike_face").or(run.tool.spec.feature("tip")).map(|f| f.point);
+            let nrm = |o: &SceneObject, seed| {
+                tristar_percept::sampling::sample_uniform(&o.mesh, 3000, seed).unwrap().normals().unwrap().to_vec()
+            };
+            let (n_src, n_sub) = (nrm(&setup.tool, 11), nrm(&run.tool, 21));
+            orientation_scores(&g.tool_points, &sub.tool_points, &src_contact, face, (&n_src, &n_sub));
         }
     }
 }
