@@ -94,11 +94,8 @@ fn orientation_scores(
         let f = face.map_or(f64::NAN, |f| (f - c).norm() * 1e3);
         // normals under the scaled mapping: R_src S^-1 R_sub n
         let r_sub = t_sub_box.inverse().rotation;
-        let mapped_n: Vec<nalgebra::Vector3<f64>> = normals
-            .1
-            .iter()
-            .map(|n| a.t_world_box.rotation * (r_sub * n).component_div(&scale).normalize())
-            .collect();
+        let mapped_n: Vec<nalgebra::Vector3<f64>> =
+            normals.1.iter().map(|n| a.t_world_box.rotation * (r_sub * n).component_div(&scale).normalize()).collect();
         let nd = normal_disagreement(src, normals.0, &mapped, &mapped_n);
         rows.push((score(100), score(500), score(3000), i, n, sim, f, nd));
     }
@@ -207,7 +204,24 @@ fn main() {
                     format!("{n} segments, points per segment {counts:?}")
                 }
             };
-            println!("  source tool: {}", sizes(&sub.source_tool_segments));
+            let per_segment = |labels: &Option<Vec<usize>>, contact: &[usize]| match labels {
+                None => String::new(),
+                Some(l) => {
+                    let n = l.iter().max().map_or(0, |m| m + 1);
+                    let c: Vec<usize> = (0..n).map(|s| contact.iter().filter(|&&i| l[i] == s).count()).collect();
+                    format!("; contact points per segment {c:?}")
+                }
+            };
+            let src_areas = setup.skill.contact_areas.as_ref().expect("areas");
+            println!(
+                "  source tool: {}{}",
+                sizes(&sub.source_tool_segments),
+                per_segment(&sub.source_tool_segments, &src_areas.tool)
+            );
+            println!(
+                "  substitute tool (global step's contact): {}",
+                per_segment(&sub.tool_segments, &sub.plan.tool.global.contact)
+            );
             println!("  substitute tool: {}", sizes(&sub.tool_segments));
             println!(
                 "  action parts: source {} pts, substitute {} pts",

@@ -295,6 +295,10 @@ pub struct AlignmentResult {
     pub source_action_part: Vec<usize>,
     /// The substitute's action part (indices into its points).
     pub substitute_action_part: Vec<usize>,
+    /// Why step 2 could not register the action parts, when they came from a segmentation and step 2 then
+    /// registered the whole objects instead (`local` is that registration). `None` otherwise.
+    #[serde(default)]
+    pub local_fallback: Option<String>,
 }
 
 /// How far (rad) the direction from the contact area to the grasp point may turn under a mapping (see
@@ -671,30 +675,47 @@ impl ThreeStepAlignment {
             all_sub.clone()
         };
 
-        // Step 2.
-        let local = self
-            .local_step(source, &source_action_part, substitute, &substitute_action_part, (&obb_src, &obb_sub))
-            .and_then(|(mapping2, score2)| {
-                let c_src = centroid(src_contact.iter().copied());
-                if !self.admissible(&mapping2, source, substitute, role, 2.0 * obb_src.half_extents.norm(), &c_src) {
-                    return Err(AlignmentError::InvalidParameter {
-                        name: "local registration",
-                        expected: "a mapping that keeps the manipulandum upright and the anchors together",
-                    });
-                }
-                let mapped2: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping2.apply(p)).collect();
-                let contact2 = self.contact_area(&src_contact, &mapped2, &substitute_action_part)?;
-                let similarity2 = self.similarity(&src_contact, &mapped2, &contact2);
-                Ok(AlignmentCandidate {
-                    step: AlignmentStep::Local,
-                    mapping: mapping2,
-                    t_src_sub: Self::rigid(&mapping2, &src_contact, substitute.points, &contact2),
-                    contact: contact2,
-                    alignment_score: score2,
-                    similarity: similarity2,
-                })
-            })
-            .map_err(|e| e.to_string());
+        // Step 2, on the action parts; when parts cut out by a segmentation cannot be registered (too unlike for
+        // RANSAC's checks: a contact patch against a whole segment), on the whole objects, which is step 2 as it is
+        // without segments.
+        let local_on = |src_part: &[usize], sub_part: &[usize]| {
+            self.local_step(source, src_part, substitute, sub_part, (&obb_src, &obb_sub)).and_then(
+                |(mapping2, score2)| {
+                    let c_src = centroid(src_contact.iter().copied());
+                    if !self.admissible(&mapping2, source, substitute, role, 2.0 * obb_src.half_extents.norm(), &c_src)
+                    {
+                        return Err(AlignmentError::InvalidParameter {
+                            name: "local registration",
+                            expected: "a mapping that keeps the manipulandum upright and the anchors together",
+                        });
+                    }
+                    let mapped2: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping2.apply(p)).collect();
+                    let contact2 = self.contact_area(&src_contact, &mapped2, sub_part)?;
+                    let similarity2 = self.similarity(&src_contact, &mapped2, &contact2);
+                    Ok(AlignmentCandidate {
+                        step: AlignmentStep::Local,
+                        mapping: mapping2,
+                        t_src_sub: Self::rigid(&mapping2, &src_contact, substitute.points, &contact2),
+                        contact: contact2,
+                        alignment_score: score2,
+                        similarity: similarity2,
+                    })
+                },
+            )
+        };
+        let all_src: Vec<usize> = (0..source.points.len()).collect();
+        let segmented = role == ObjectRole::Tool && (source.segments.is_some() || substitute.segments.is_some());
+        let parts_are_whole =
+            source_action_part.len() == all_src.len() && substitute_action_part.len() == all_sub.len();
+        let mut local_fallback = None;
+        let local = match local_on(&source_action_part, &substitute_action_part) {
+            Err(e) if segmented && !parts_are_whole => {
+                local_fallback = Some(e.to_string());
+                local_on(&all_src, &all_sub)
+            }
+            r => r,
+        }
+        .map_err(|e| e.to_string());
 
         // Step 3.
         let chosen = match &local {
@@ -717,6 +738,7 @@ impl ThreeStepAlignment {
             local: local.clone(),
             source_action_part,
             substitute_action_part,
+            local_fallback,
         })
     }
 }
@@ -738,6 +760,36 @@ mod tests {
         // (1, 0, 0) turns to (0, 1, 0), scales to (0, 3, 0), moves to (1, 3, 0).
         let p = m.apply(&Point3::new(1.0, 0.0, 0.0));
         assert!((p - Point3::new(1.0, 3.0, 0.0)).norm() < 1e-12);
+    }
+
+    /// A segmentation whose action part cannot be registered (a segment of a dozen points) sends step 2 to the
+    /// whole objects, and says why; without segments step 2 never falls back.
+    #[test]
+    fn step_two_falls_back_to_the_whole_objects_when_the_parts_cannot_be_registered() {
+        let mesh = tristar_percept::segmentation::voxel::voxel_boxes_mesh(
+            &[
+                (Point3::new(0.0, 0.0, 0.0), Vector3::repeat(0.06)),
+                (Point3::new(0.0, 0.0, 0.09), Vector3::new(0.01, 0.01, 0.12)),
+            ],
+            0.005,
+        )
+        .unwrap();
+        let points = tristar_percept::sampling::sample_uniform(&mesh, 2000, 5).unwrap().points().to_vec();
+        let top = Point3::new(0.0, 0.0, 0.15);
+        let contact: Vec<usize> = (0..points.len()).filter(|&i| (points[i] - top).norm() < 0.004).collect();
+        assert!(contact.len() > 5, "{}", contact.len());
+        let labels: Vec<usize> = points.iter().map(|p| usize::from((p - top).norm() < 0.008)).collect();
+        let source = AlignmentObject::new(&points);
+        let params = ThreeStepAlignment::default();
+        let plain = params.align(&source, &contact, &AlignmentObject::new(&points), ObjectRole::Tool).unwrap();
+        assert!(plain.local_fallback.is_none());
+        let segmented = AlignmentObject::with_segments(&points, &labels);
+        let r = params.align(&source, &contact, &segmented, ObjectRole::Tool).unwrap();
+        let part = labels.iter().filter(|&&l| l == 1).count();
+        assert_eq!(r.substitute_action_part.len(), part, "the action part is the small segment");
+        assert!(r.local_fallback.is_some(), "{:?}", r.local);
+        // The whole objects were registered instead: the same step 2 as without segments.
+        assert_eq!(r.local.as_ref().map(|l| l.t_src_sub).ok(), plain.local.as_ref().map(|l| l.t_src_sub).ok());
     }
 
     #[test]

@@ -25,6 +25,8 @@ use super::{Failure, Outcome, bad, finish, pose_values};
       --manipulandum models/objects/gavel_target.obj --format json --picture mapping.svg
   tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj \\
       --segment 3,0.3 --source-tool models/objects/gavel.obj --save mallet.substitution.ron
+  tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj \\
+      --sweep --source-tool models/objects/gavel.obj
 
 The skill must have been learned with --tool and --manipulandum meshes (it needs their contact areas). Poses are
 x,y,z,qx,qy,qz,qw (metres, quaternion x y z w); t_srctool_subtool is the substitute tool's frame in the source
@@ -45,10 +47,15 @@ pub struct Args {
     /// Segment the substitute tool (and, with --source-tool, the source tool) with k clusters and smoothness λ,
     /// K,LAMBDA, so the action part is the segment holding the contact area. Default: no segmentation (the
     /// action part is the contact area).
-    #[arg(long, value_name = "K,LAMBDA")]
+    #[arg(long, value_name = "K,LAMBDA", conflicts_with = "sweep")]
     pub segment: Option<String>,
-    /// The source tool's mesh the skill was learned with, to segment its sampled points (with --segment).
-    #[arg(long, value_name = "MESH", requires = "segment")]
+    /// Segment the substitute tool (and, with --source-tool, the source tool) by the paper's sweep (k = 2..8,
+    /// λ = 0.1..0.7, the segment count by the paper's rule), as the scenarios do.
+    #[arg(long)]
+    pub sweep: bool,
+    /// The source tool's mesh the skill was learned with, to segment its sampled points (with --segment or
+    /// --sweep).
+    #[arg(long, value_name = "MESH")]
     pub source_tool: Option<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = SummaryFormat::Text)]
@@ -85,6 +92,29 @@ fn labels(
     let at = |e: tristar_percept::PerceptError| bad(format!("{flag} {}: segmenting: {e}", path.display()));
     let s = segment(mesh, k, lambda, &SegmentParams::default()).map_err(at)?;
     label_points(mesh, &s, points).map_err(at)
+}
+
+/// How the tools are segmented.
+#[derive(Debug, Clone, Copy)]
+enum Segmenting {
+    /// One run with k clusters and smoothness λ.
+    Once(usize, f64),
+    /// The paper's sweep.
+    Sweep,
+}
+
+fn labels_by(
+    how: Segmenting,
+    mesh: &tristar_percept::TriangleMesh,
+    points: &[Point3<f64>],
+    flag: &str,
+    path: &std::path::Path,
+) -> Result<Vec<usize>, Failure> {
+    match how {
+        Segmenting::Once(k, l) => labels(mesh, points, k, l, flag, path),
+        Segmenting::Sweep => tristar_sim::scenario::segments::segment_labels(mesh, points)
+            .map_err(|e| bad(format!("{flag} {}: segmenting: {e}", path.display()))),
+    }
 }
 
 fn centroid(points: &[Point3<f64>], idx: &[usize]) -> Option<[f64; 3]> {
@@ -151,9 +181,13 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
             if k == 0 || !(0.0..=1.0).contains(&l) {
                 return Err(bad(format!("--segment: k must be >= 1 and λ within [0, 1], got `{t}`")));
             }
-            Some((k, l))
+            Some(Segmenting::Once(k, l))
         }
     };
+    let segment = if args.sweep { Some(Segmenting::Sweep) } else { segment };
+    if args.source_tool.is_some() && segment.is_none() {
+        return Err(bad("--source-tool: only used to segment the source tool, with --segment or --sweep"));
+    }
     let skill = read_skill(&args.skill)?;
     let Some(geometry) = &skill.geometry else {
         return Err(bad(format!(
@@ -170,12 +204,12 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
     let man_points = sample(&man_mesh, args.samples, 22, "--manipulandum", &args.manipulandum)?;
     let (tool_labels, source_labels) = match segment {
         None => (None, None),
-        Some((k, l)) => {
-            let t = labels(&tool_mesh, &tool_points, k, l, "--tool", &args.tool)?;
+        Some(how) => {
+            let t = labels_by(how, &tool_mesh, &tool_points, "--tool", &args.tool)?;
             let s = match &args.source_tool {
                 Some(p) => {
                     let m = read_mesh(p, "--source-tool")?;
-                    Some(labels(&m, &geometry.tool_points, k, l, "--source-tool", p)?)
+                    Some(labels_by(how, &m, &geometry.tool_points, "--source-tool", p)?)
                 }
                 None => None,
             };
