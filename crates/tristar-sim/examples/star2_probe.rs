@@ -26,7 +26,50 @@ fn stride(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     (0..n).map(|i| points[i * points.len() / n]).collect()
 }
 
-fn orientation_scores(src: &[Point3<f64>], sub: &[Point3<f64>]) {
+/// The contact area an orientation gives (substitute points within 3 mm of a source contact point, the
+/// alignment's rule without its widening), its size and its symmetric mean distance to the source's (mm).
+fn contact_of(src_contact: &[Point3<f64>], mapped: &[Point3<f64>], own: &[Point3<f64>]) -> (usize, f64, Point3<f64>) {
+    let tree = KdTree::new(src_contact).unwrap();
+    let idx: Vec<usize> = (0..mapped.len()).filter(|&i| tree.nearest_within(&mapped[i], 0.003).is_some()).collect();
+    let area: Vec<Point3<f64>> = idx.iter().map(|&i| mapped[i]).collect();
+    if area.len() < 2 {
+        return (area.len(), f64::INFINITY, Point3::origin());
+    }
+    let ta = KdTree::new(&area).unwrap();
+    // the area's centroid in the substitute's own frame
+    let c = Point3::from(idx.iter().map(|&i| own[i].coords).sum::<nalgebra::Vector3<f64>>() / idx.len() as f64);
+    (area.len(), 0.5 * (mean_nn(src_contact, &ta) + mean_nn(&area, &tree)) * 1e3, c)
+}
+
+/// Share of nearest-neighbour pairs (both ways) whose outward normals point more than 90° apart.
+fn normal_disagreement(
+    a: &[Point3<f64>],
+    na: &[nalgebra::Vector3<f64>],
+    b: &[Point3<f64>],
+    nb: &[nalgebra::Vector3<f64>],
+) -> f64 {
+    let (ta, tb) = (KdTree::new(a).unwrap(), KdTree::new(b).unwrap());
+    let mut bad = 0;
+    for (p, n) in a.iter().zip(na) {
+        if n.dot(&nb[tb.nearest(p).index]) < 0.0 {
+            bad += 1;
+        }
+    }
+    for (p, n) in b.iter().zip(nb) {
+        if n.dot(&na[ta.nearest(p).index]) < 0.0 {
+            bad += 1;
+        }
+    }
+    bad as f64 / (a.len() + b.len()) as f64
+}
+
+fn orientation_scores(
+    src: &[Point3<f64>],
+    sub: &[Point3<f64>],
+    src_contact: &[Point3<f64>],
+    face: Option<Point3<f64>>,
+    normals: (&[nalgebra::Vector3<f64>], &[nalgebra::Vector3<f64>]),
+) {
     let (a, b) = (fast_obb(src).expect("box"), fast_obb(sub).expect("box"));
     println!("    src box half {:.4?}, sub box half {:.4?}", a.half_extents.as_slice(), b.half_extents.as_slice());
     let mut rows = Vec::new();
@@ -46,12 +89,21 @@ fn orientation_scores(src: &[Point3<f64>], sub: &[Point3<f64>]) {
             let (ts, tm) = (KdTree::new(&s).unwrap(), KdTree::new(&m).unwrap());
             0.5 * (mean_nn(&m, &ts) + mean_nn(&s, &tm))
         };
-        rows.push((score(100), score(500), score(3000), i));
+        let mapped: Vec<Point3<f64>> = sub.iter().map(map).collect();
+        let (n, sim, c) = contact_of(src_contact, &mapped, sub);
+        let f = face.map_or(f64::NAN, |f| (f - c).norm() * 1e3);
+        // normals under the scaled mapping: R_src S^-1 R_sub n
+        let r_sub = t_sub_box.inverse().rotation;
+        let mapped_n: Vec<nalgebra::Vector3<f64>> =
+            normals.1.iter().map(|n| a.t_world_box.rotation * (r_sub * n).component_div(&scale).normalize()).collect();
+        let nd = normal_disagreement(src, normals.0, &mapped, &mapped_n);
+        rows.push((score(100), score(500), score(3000), i, n, sim, f, nd));
     }
     rows.sort_by(|x, y| x.2.total_cmp(&y.2));
-    for (s100, s500, s3000, i) in rows.iter().take(6) {
+    for (s100, s500, s3000, i, n, sim, f, nd) in rows.iter().take(8) {
         println!(
-            "    orientation {i:2}: 100 pts {:.3} mm, 500 pts {:.3} mm, all {:.3} mm",
+            "    orientation {i:2}: 100 pts {:.3} mm, 500 pts {:.3} mm, all {:.3} mm; contact {n} pts, sim {sim:.2} mm, strike face {f:.1} mm off its centroid; normals disagree {:.1} %",
+            nd * 100.0,
             s100 * 1e3,
             s500 * 1e3,
             s3000 * 1e3
@@ -133,15 +185,49 @@ fn main() {
         None => vec![Task::Knocking, Task::Stirring, Task::Pushing, Task::Scooping, Task::Cutting],
     };
     let pairs: Vec<u8> = args.get(1).map(|p| vec![p.parse().expect("pair")]).unwrap_or(vec![1, 2, 3]);
+    // `noseg` as third argument: the tools taken as one segment each (the action part is the whole tool).
+    let segmented = args.get(2).map(String::as_str) != Some("noseg");
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
     let scenarios = Scenario::all_in(&dir).expect("scenarios");
     for task in tasks {
         let setup = TaskSetup::learn(task).expect("learns");
         for &pair in &pairs {
             let Some(sc) = scenarios.iter().find(|s| s.name == format!("star2_pair{pair}")) else { continue };
-            let run = TaskRun::prepare(sc, &setup).expect("prepares");
+            let run = TaskRun::prepare_with(sc, &setup, segmented).expect("prepares");
             let sub = run.substitution.as_ref().expect("substitutes");
             println!("== {task} pair {pair}: {} / {}", run.tool.spec.name, run.manipulandum.spec.name);
+            let sizes = |labels: &Option<Vec<usize>>| match labels {
+                None => "not segmented".to_string(),
+                Some(l) => {
+                    let n = l.iter().max().map_or(0, |m| m + 1);
+                    let counts: Vec<usize> = (0..n).map(|s| l.iter().filter(|&&x| x == s).count()).collect();
+                    format!("{n} segments, points per segment {counts:?}")
+                }
+            };
+            let per_segment = |labels: &Option<Vec<usize>>, contact: &[usize]| match labels {
+                None => String::new(),
+                Some(l) => {
+                    let n = l.iter().max().map_or(0, |m| m + 1);
+                    let c: Vec<usize> = (0..n).map(|s| contact.iter().filter(|&&i| l[i] == s).count()).collect();
+                    format!("; contact points per segment {c:?}")
+                }
+            };
+            let src_areas = setup.skill.contact_areas.as_ref().expect("areas");
+            println!(
+                "  source tool: {}{}",
+                sizes(&sub.source_tool_segments),
+                per_segment(&sub.source_tool_segments, &src_areas.tool)
+            );
+            println!(
+                "  substitute tool (global step's contact): {}",
+                per_segment(&sub.tool_segments, &sub.plan.tool.global.contact)
+            );
+            println!("  substitute tool: {}", sizes(&sub.tool_segments));
+            println!(
+                "  action parts: source {} pts, substitute {} pts",
+                sub.plan.tool.source_action_part.len(),
+                sub.plan.tool.substitute_action_part.len()
+            );
             for (label, plan, src_obj, sub_obj) in [
                 ("tool", Some(&sub.plan.tool), &setup.tool, &run.tool),
                 ("manipulandum", sub.plan.manipulandum.as_ref(), &setup.manipulandum, &run.manipulandum),
@@ -199,7 +285,13 @@ fn main() {
                 stats(t.contact.iter().map(|&i| t.t_src_sub * sub.tool_points[i]).collect())
             );
             println!("  tool orientations:");
-            orientation_scores(&g.tool_points, &sub.tool_points);
+            let src_contact: Vec<Point3<f64>> = a.tool.iter().map(|&i| g.tool_points[i]).collect();
+            let face = run.tool.spec.feature("strike_face").or(run.tool.spec.feature("tip")).map(|f| f.point);
+            let nrm = |o: &SceneObject, seed| {
+                tristar_percept::sampling::sample_uniform(&o.mesh, 3000, seed).unwrap().normals().unwrap().to_vec()
+            };
+            let (n_src, n_sub) = (nrm(&setup.tool, 11), nrm(&run.tool, 21));
+            orientation_scores(&g.tool_points, &sub.tool_points, &src_contact, face, (&n_src, &n_sub));
         }
     }
 }
