@@ -295,7 +295,45 @@ pub struct AlignmentResult {
     pub source_action_part: Vec<usize>,
     /// The substitute's action part (indices into its points).
     pub substitute_action_part: Vec<usize>,
+    /// When the source is a body of revolution about one of its box axes, the roll about that axis that step 1
+    /// chose from the contact areas (see [`FreeRoll`]); `None` when the source's shape fixes every rotation.
+    #[serde(default)]
+    pub free_roll: Option<FreeRoll>,
 }
+
+/// A roll about the source's axis of revolution that shape cannot decide, decided by the contact areas.
+///
+/// When the source turns into itself about a box axis (a plunger about its stick: its box's two other extents are
+/// equal and its turned copies lie on it), every roll of the substitute about that axis fits the source's shape
+/// equally well, and step 1's box axes, which then lie anywhere about the axis, would pick one at random. The roll
+/// is then chosen so that the substitute's contact area, under the rigid mapping, spreads the way the source's
+/// does: the widest direction of each across the axis (the largest principal axis of its points projected on the
+/// plane perpendicular to it) made to coincide. The demonstrations touched the manipulandum with a strip of the
+/// plunger's face along its long side; a rake's bar, a turner's edge or a knife's end then lie along that strip,
+/// level across the push, instead of tilted by the arbitrary box roll.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FreeRoll {
+    /// The axis of revolution, a unit vector in the source frame.
+    pub axis: Vector3<f64>,
+    /// The roll applied about it to step 1's best box orientation (rad, in (−π, π]); 0 when one of the contact
+    /// areas has no widest direction (round within [`CONTACT_ELONGATION`]).
+    pub angle: f64,
+    /// The turned source's mean distance to itself over the sampling's own (see [`REVOLUTION_TOLERANCE`]).
+    pub symmetry_ratio: f64,
+}
+
+/// A box axis of the source is tested for rotational symmetry when the two other extents are within this ratio.
+pub const ROLL_EXTENT_RATIO: f64 = 0.9;
+
+/// The source is a body of revolution about a box axis when its copies turned by 30°, 60°, ..., 150° about it lie
+/// on it as closely as an independent sampling of the same surface does, within this factor: the symmetric mean
+/// nearest-neighbour distance of a turned even subset to a second, disjoint subset, over that of the two subsets
+/// unturned. A cylinder's copies score 1.0-1.1; a rake's bar turned by 30° moves by centimetres.
+pub const REVOLUTION_TOLERANCE: f64 = 1.3;
+
+/// A contact area has a widest direction across the axis only when the variance of its points along it is at
+/// least this multiple of the variance across it (a strip at least 1.4 times as long as it is wide).
+pub const CONTACT_ELONGATION: f64 = 2.0;
 
 /// How far (rad) the direction from the contact area to the grasp point may turn under a mapping (see
 /// `ThreeStepAlignment::admissible`): 45°.
@@ -307,7 +345,7 @@ pub const ANCHOR_DIRECTION_TOLERANCE: f64 = std::f64::consts::FRAC_PI_4;
 const FPFH_NEIGHBOURS: usize = 40;
 
 /// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
-type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb);
+type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb, Option<FreeRoll>);
 
 fn stride_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     if points.len() <= n {
@@ -365,6 +403,96 @@ pub fn fast_obb(points: &[Point3<f64>]) -> Result<Obb, AlignmentError> {
 
 fn longest_side(points: &[Point3<f64>]) -> Result<f64, AlignmentError> {
     Ok(2.0 * fast_obb(points)?.half_extents.x)
+}
+
+/// The second of two disjoint even subsets of `n` points (the first is [`stride_subset`]'s): the points half a
+/// stride further on.
+fn offset_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
+    let n = n.min(points.len() / 2).max(1);
+    (0..n).map(|i| points[((2 * i + 1) * points.len() / (2 * n)).min(points.len() - 1)]).collect()
+}
+
+/// The box axis (unit, in the points' frame) about which `points` are a body of revolution, with the ratio of
+/// [`REVOLUTION_TOLERANCE`], or `None`. Only axes whose two other extents are within [`ROLL_EXTENT_RATIO`] are
+/// tested; the copies turn about the box's centre.
+fn revolution_axis(points: &[Point3<f64>], obb: &Obb, n: usize) -> Result<Option<(Vector3<f64>, f64)>, AlignmentError> {
+    let h = obb.half_extents;
+    let axes = obb.t_world_box.rotation.to_rotation_matrix().into_inner();
+    let centre = Point3::from(obb.t_world_box.translation.vector);
+    if points.len() < 20 {
+        return Ok(None);
+    }
+    let a = stride_subset(points, n.min(points.len() / 2));
+    let b = offset_subset(points, n);
+    let (ta, tb) = (KdTree::new(&a)?, KdTree::new(&b)?);
+    let floor = 0.5 * (mean_nn(&a, &tb) + mean_nn(&b, &ta));
+    if floor <= 0.0 {
+        return Ok(None);
+    }
+    for k in 0..3 {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        let (lo, hi) = (h[i].min(h[j]), h[i].max(h[j]));
+        if !(hi > 0.0 && lo / hi >= ROLL_EXTENT_RATIO) {
+            continue;
+        }
+        let axis = nalgebra::Unit::new_normalize(axes.column(k).into_owned());
+        let mut worst: f64 = 0.0;
+        for deg in [30.0f64, 60.0, 90.0, 120.0, 150.0] {
+            let q = UnitQuaternion::from_axis_angle(&axis, deg.to_radians());
+            let turned: Vec<Point3<f64>> = a.iter().map(|p| centre + q * (p - centre)).collect();
+            let tt = KdTree::new(&turned)?;
+            worst = worst.max(0.5 * (mean_nn(&turned, &tb) + mean_nn(&b, &tt)) / floor);
+            if worst > REVOLUTION_TOLERANCE {
+                break;
+            }
+        }
+        if worst <= REVOLUTION_TOLERANCE {
+            return Ok(Some((axis.into_inner(), worst)));
+        }
+    }
+    Ok(None)
+}
+
+/// The widest direction of `points` across `axis` (unit): the largest principal axis of the points projected on
+/// the plane perpendicular to it, when its variance is at least [`CONTACT_ELONGATION`] times the other's.
+fn widest_across(points: &[Point3<f64>], axis: &Vector3<f64>) -> Option<Vector3<f64>> {
+    if points.len() < 3 {
+        return None;
+    }
+    let helper = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let u = axis.cross(&helper).normalize();
+    let v = axis.cross(&u);
+    let c = centroid(points.iter().copied());
+    let (mut suu, mut suv, mut svv) = (0.0, 0.0, 0.0);
+    for p in points {
+        let d = p - c;
+        let (x, y) = (d.dot(&u), d.dot(&v));
+        suu += x * x;
+        suv += x * y;
+        svv += y * y;
+    }
+    let mean = 0.5 * (suu + svv);
+    let root = (0.25 * (suu - svv).powi(2) + suv * suv).sqrt();
+    let (l1, l2) = (mean + root, mean - root);
+    if !(l1 > 0.0 && l1 >= CONTACT_ELONGATION * l2.max(0.0)) {
+        return None;
+    }
+    let theta = 0.5 * (2.0 * suv).atan2(suu - svv);
+    Some(u * theta.cos() + v * theta.sin())
+}
+
+/// `mapping` turned by `angle` about the line through `centre` along `axis` (source frame).
+fn rolled(mapping: &ScaledMapping, axis: &Vector3<f64>, centre: &Point3<f64>, angle: f64) -> ScaledMapping {
+    let q = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(*axis), angle);
+    let turn = Isometry3::from_parts(Translation3::from(centre.coords - q * centre.coords), q);
+    ScaledMapping { t_src_frame: turn * mapping.t_src_frame, ..*mapping }
+}
+
+/// An angle wrapped into (−π, π].
+fn wrapped(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let w = a - t * (a / t).round();
+    if w <= -std::f64::consts::PI { w + t } else { w }
 }
 
 impl ThreeStepAlignment {
@@ -511,6 +639,66 @@ impl ThreeStepAlignment {
         true
     }
 
+    /// Step 1's free roll (see [`FreeRoll`]): when the source is a body of revolution about a box axis, `best` turned
+    /// about it so that the substitute's contact area's widest direction across the axis (under the rigid rotation)
+    /// lies on the source's. Of the two such rolls (a half turn apart) the admissible one with the better score on
+    /// `score_points` is kept (ties: the smaller turn). Two passes, since the substitute's contact area moves with
+    /// the roll. `None` when the source is not a body of revolution; an angle of 0 when a contact area is round or
+    /// no roll keeps the priors that `best` keeps.
+    #[allow(clippy::too_many_arguments)]
+    fn free_roll(
+        &self,
+        best: ScaledMapping,
+        obb_src: &Obb,
+        source: &AlignmentObject,
+        source_contact: &[Point3<f64>],
+        substitute: &AlignmentObject,
+        role: ObjectRole,
+        score: &dyn Fn(&ScaledMapping) -> Result<f64, AlignmentError>,
+    ) -> Result<(ScaledMapping, Option<FreeRoll>), AlignmentError> {
+        let Some((axis, symmetry_ratio)) = revolution_axis(source.points, obb_src, self.score_points)? else {
+            return Ok((best, None));
+        };
+        let centre = Point3::from(obb_src.t_world_box.translation.vector);
+        let diagonal = 2.0 * obb_src.half_extents.norm();
+        let c_src = centroid(source_contact.iter().copied());
+        let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
+        let mut current = best;
+        let mut total = 0.0;
+        let Some(e_src) = widest_across(source_contact, &axis) else {
+            return Ok((best, Some(FreeRoll { axis, angle: 0.0, symmetry_ratio })));
+        };
+        for _ in 0..2 {
+            let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| current.apply(p)).collect();
+            let contact = self.contact_area(source_contact, &mapped, &all_sub)?;
+            let r = current.rotation();
+            let sub_area: Vec<Point3<f64>> = contact.iter().map(|&i| r * substitute.points[i]).collect();
+            let Some(e_sub) = widest_across(&sub_area, &axis) else { break };
+            let phi = axis.dot(&e_sub.cross(&e_src)).atan2(e_sub.dot(&e_src));
+            let mut pick: Option<(f64, f64, ScaledMapping)> = None;
+            for a in [wrapped(phi), wrapped(phi + std::f64::consts::PI)] {
+                let m = rolled(&current, &axis, &centre, a);
+                if !self.admissible(&m, source, substitute, role, diagonal, &c_src) {
+                    continue;
+                }
+                let s = score(&m)?;
+                if pick
+                    .as_ref()
+                    .is_none_or(|(ps, pa, _)| s < *ps - 1e-12 || ((s - ps).abs() <= 1e-12 && a.abs() < pa.abs()))
+                {
+                    pick = Some((s, a, m));
+                }
+            }
+            let Some((_, a, m)) = pick else { break };
+            current = m;
+            total = wrapped(total + a);
+            if a.abs() < 1f64.to_radians() {
+                break;
+            }
+        }
+        Ok((current, Some(FreeRoll { axis, angle: total, symmetry_ratio })))
+    }
+
     /// Step 1: the 24 box orientations with per-axis scaling; the best admissible one, or the best of all when
     /// none is admissible.
     fn global_step(
@@ -565,9 +753,18 @@ impl ThreeStepAlignment {
                 best = Some((ok[i], s, mappings[i]));
             }
         }
-        let (_, score, mapping) = best.expect("24 orientations were scored");
+        let (best_ok, score0, mapping) = best.expect("24 orientations were scored");
+        // A roll about the source's axis of revolution is free by shape; the contact areas decide it. Only from an
+        // admissible mapping (always, without priors), and the roll must keep the priors too.
+        let fine = |m: &ScaledMapping| score(self.score_points, m);
+        let (mapping, roll) = if best_ok {
+            self.free_roll(mapping, &obb_src, source, source_contact, substitute, role, &fine)?
+        } else {
+            (mapping, None)
+        };
+        let score = if roll.is_some_and(|r| r.angle != 0.0) { fine(&mapping)? } else { score0 };
         let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping.apply(p)).collect();
-        Ok((mapping, score, mapped, obb_src, obb_sub))
+        Ok((mapping, score, mapped, obb_src, obb_sub, roll))
     }
 
     /// Step 2: the action parts, the substitute's scaled uniformly, registered globally then by ICP.
@@ -653,7 +850,8 @@ impl ThreeStepAlignment {
         let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
 
         // Step 1.
-        let (mapping1, score1, mapped1, obb_src, obb_sub) = self.global_step(source, &src_contact, substitute, role)?;
+        let (mapping1, score1, mapped1, obb_src, obb_sub, free_roll) =
+            self.global_step(source, &src_contact, substitute, role)?;
         let contact1 = self.contact_area(&src_contact, &mapped1, &all_sub)?;
         let similarity1 = self.similarity(&src_contact, &mapped1, &contact1);
         let global = AlignmentCandidate {
@@ -717,6 +915,7 @@ impl ThreeStepAlignment {
             local: local.clone(),
             source_action_part,
             substitute_action_part,
+            free_roll,
         })
     }
 }
