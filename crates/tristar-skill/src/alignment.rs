@@ -306,9 +306,12 @@ pub struct AlignmentResult {
 /// When the source turns into itself about a box axis (a plunger about its stick: its box's two other extents are
 /// equal and its turned copies lie on it), every roll of the substitute about that axis fits the source's shape
 /// equally well, and step 1's box axes, which then lie anywhere about the axis, would pick one at random. The roll
-/// is then chosen so that the substitute's contact area, under the rigid mapping, spreads the way the source's
-/// does: the widest direction of each across the axis (the largest principal axis of its points projected on the
-/// plane perpendicular to it) made to coincide. The demonstrations touched the manipulandum with a strip of the
+/// is then chosen so that the substitute's contact face, under the rigid mapping, spreads the way the source's
+/// contact area does: the widest direction of each across the axis (the largest principal axis of its points
+/// projected on the plane perpendicular to it) made to coincide. The source's is its contact area's (how the
+/// demonstrations touched); the substitute's is its cross-section at its contact area (its points within the
+/// area's span along the axis), since a contact area found by proximity is only the patch of that face that the
+/// source's outline covers. The demonstrations touched the manipulandum with a strip of the
 /// plunger's face along its long side; a rake's bar, a turner's edge or a knife's end then lie along that strip,
 /// level across the push, instead of tilted by the arbitrary box roll.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -412,16 +415,25 @@ fn offset_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     (0..n).map(|i| points[((2 * i + 1) * points.len() / (2 * n)).min(points.len() - 1)]).collect()
 }
 
-/// The box axis (unit, in the points' frame) about which `points` are a body of revolution, with the ratio of
-/// [`REVOLUTION_TOLERANCE`], or `None`. Only axes whose two other extents are within [`ROLL_EXTENT_RATIO`] are
-/// tested; the copies turn about the box's centre.
-fn revolution_axis(points: &[Point3<f64>], obb: &Obb, n: usize) -> Result<Option<(Vector3<f64>, f64)>, AlignmentError> {
+/// The axis (unit, in the points' frame), a point on it and the ratio of [`REVOLUTION_TOLERANCE`] about which
+/// `points` are a body of revolution, or `None`. Only box axes whose two other extents are within
+/// [`ROLL_EXTENT_RATIO`] are tested, and each as the principal axis of all the points nearest to it, through their
+/// centroid (a body of revolution's axis is a principal axis and holds its centroid): the box's axes come from a
+/// subset and may be a degree off, which turns the ends of a 30 cm stick by millimetres.
+type Revolution = (Vector3<f64>, Point3<f64>, f64);
+
+fn revolution_axis(points: &[Point3<f64>], obb: &Obb, n: usize) -> Result<Option<Revolution>, AlignmentError> {
     let h = obb.half_extents;
     let axes = obb.t_world_box.rotation.to_rotation_matrix().into_inner();
-    let centre = Point3::from(obb.t_world_box.translation.vector);
     if points.len() < 20 {
         return Ok(None);
     }
+    let centre = centroid(points.iter().copied());
+    let cov = points.iter().fold(nalgebra::Matrix3::zeros(), |m, p| {
+        let d = p - centre;
+        m + d * d.transpose()
+    }) / points.len() as f64;
+    let principal = nalgebra::SymmetricEigen::new(cov).eigenvectors;
     let a = stride_subset(points, n.min(points.len() / 2));
     let b = offset_subset(points, n);
     let (ta, tb) = (KdTree::new(&a)?, KdTree::new(&b)?);
@@ -435,7 +447,12 @@ fn revolution_axis(points: &[Point3<f64>], obb: &Obb, n: usize) -> Result<Option
         if !(hi > 0.0 && lo / hi >= ROLL_EXTENT_RATIO) {
             continue;
         }
-        let axis = nalgebra::Unit::new_normalize(axes.column(k).into_owned());
+        let box_axis = axes.column(k).into_owned();
+        let axis = (0..3)
+            .map(|c| principal.column(c).into_owned())
+            .max_by(|a, b| a.dot(&box_axis).abs().total_cmp(&b.dot(&box_axis).abs()))
+            .expect("three principal axes");
+        let axis = nalgebra::Unit::new_normalize(axis);
         let mut worst: f64 = 0.0;
         for deg in [30.0f64, 60.0, 90.0, 120.0, 150.0] {
             let q = UnitQuaternion::from_axis_angle(&axis, deg.to_radians());
@@ -447,7 +464,7 @@ fn revolution_axis(points: &[Point3<f64>], obb: &Obb, n: usize) -> Result<Option
             }
         }
         if worst <= REVOLUTION_TOLERANCE {
-            return Ok(Some((axis.into_inner(), worst)));
+            return Ok(Some((axis.into_inner(), centre, worst)));
         }
     }
     Ok(None)
@@ -642,7 +659,7 @@ impl ThreeStepAlignment {
     /// Step 1's free roll (see [`FreeRoll`]): when the source is a body of revolution about a box axis, `best` turned
     /// about it so that the substitute's contact area's widest direction across the axis (under the rigid rotation)
     /// lies on the source's. Of the two such rolls (a half turn apart) the admissible one with the better score on
-    /// `score_points` is kept (ties: the smaller turn). Two passes, since the substitute's contact area moves with
+    /// `score_points` is kept (ties: the smaller turn). Up to four passes, since the substitute's contact area moves with
     /// the roll. `None` when the source is not a body of revolution; an angle of 0 when a contact area is round or
     /// no roll keeps the priors that `best` keeps.
     #[allow(clippy::too_many_arguments)]
@@ -656,10 +673,9 @@ impl ThreeStepAlignment {
         role: ObjectRole,
         score: &dyn Fn(&ScaledMapping) -> Result<f64, AlignmentError>,
     ) -> Result<(ScaledMapping, Option<FreeRoll>), AlignmentError> {
-        let Some((axis, symmetry_ratio)) = revolution_axis(source.points, obb_src, self.score_points)? else {
+        let Some((axis, centre, symmetry_ratio)) = revolution_axis(source.points, obb_src, self.score_points)? else {
             return Ok((best, None));
         };
-        let centre = Point3::from(obb_src.t_world_box.translation.vector);
         let diagonal = 2.0 * obb_src.half_extents.norm();
         let c_src = centroid(source_contact.iter().copied());
         let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
@@ -668,12 +684,25 @@ impl ThreeStepAlignment {
         let Some(e_src) = widest_across(source_contact, &axis) else {
             return Ok((best, Some(FreeRoll { axis, angle: 0.0, symmetry_ratio })));
         };
-        for _ in 0..2 {
+        for _ in 0..4 {
             let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| current.apply(p)).collect();
             let contact = self.contact_area(source_contact, &mapped, &all_sub)?;
+            // The substitute's cross-section at its contact area (its points within the area's span along the
+            // axis, and `contact_distance` more): a contact area found by proximity is a patch of the face
+            // whose outline follows the source's, while the face itself says how the substitute spreads.
             let r = current.rotation();
-            let sub_area: Vec<Point3<f64>> = contact.iter().map(|&i| r * substitute.points[i]).collect();
-            let Some(e_sub) = widest_across(&sub_area, &axis) else { break };
+            let along = |p: &Point3<f64>| axis.dot(&(r * p.coords));
+            let (lo, hi) = contact.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                let t = along(&substitute.points[i]);
+                (lo.min(t), hi.max(t))
+            });
+            let section: Vec<Point3<f64>> = substitute
+                .points
+                .iter()
+                .filter(|p| (lo - self.contact_distance..=hi + self.contact_distance).contains(&along(p)))
+                .map(|p| r * p)
+                .collect();
+            let Some(e_sub) = widest_across(&section, &axis) else { break };
             let phi = axis.dot(&e_sub.cross(&e_src)).atan2(e_sub.dot(&e_src));
             let mut pick: Option<(f64, f64, ScaledMapping)> = None;
             for a in [wrapped(phi), wrapped(phi + std::f64::consts::PI)] {

@@ -481,3 +481,73 @@ fn a_stir_in_a_smaller_container_keeps_its_axis() {
         assert!(et < 1e-9, "{et}");
     }
 }
+
+#[test]
+fn a_body_of_revolution_leaves_the_roll_to_the_contact_areas() {
+    // The plunger turns into itself about its stick, so its box's axes about the stick are arbitrary and shape
+    // cannot say how a flat pusher should be rolled. Its contact area here is a strip of its face (as the
+    // demonstrations touch a puck's rim with it: 24 mm wide, off the axis), laid along a direction at 37° in the
+    // face plane that neither box axis knows. Each flat substitute must lay its widest contact direction along that
+    // strip (the rake's bar, the turner's blade, the knife's blade height) and keep its end face on the face.
+    // The scenario's sampling: uniform, 3,000 points, and the grasp points (handles) as anchors.
+    let uniform = |name: &str, seed: u64| {
+        let path = format!("{}/../../models/objects/{name}.obj", env!("CARGO_MANIFEST_DIR"));
+        let mesh = tristar_percept::io::read_mesh(path).unwrap();
+        sampling::sample_uniform(&mesh, 3000, seed).unwrap().points().to_vec()
+    };
+    let src = uniform("plunger", 11);
+    let beta = 127f64.to_radians();
+    let across = Vector3::new(beta.cos(), beta.sin(), 0.0);
+    let along = Vector3::z().cross(&across);
+    let contact: Vec<usize> =
+        (0..src.len()).filter(|&i| src[i].z > 0.1595 && (0.0065..0.03).contains(&src[i].coords.dot(&across))).collect();
+    assert!(contact.len() > 30, "{}", contact.len());
+    let source = AlignmentObject::new(&src).with_anchor(Point3::new(0.0, 0.0, -0.052));
+    let t = Isometry3::from_parts(Translation3::new(0.2, 0.1, -0.1), UnitQuaternion::from_euler_angles(-0.4, 0.9, 2.2));
+    // (name, its handle, its widest direction across the stick)
+    for (name, handle) in [
+        ("rake", Point3::new(0.0, 0.0, -0.041)),
+        ("turner", Point3::new(0.0, 0.0, -0.062)),
+        ("butcher_knife_pusher", Point3::new(0.013, 0.0, -0.093)),
+    ] {
+        let own = uniform(name, 21);
+        let sub: Vec<Point3<f64>> = own.iter().map(|p| t * p).collect();
+        let r = ThreeStepAlignment::default()
+            .align(&source, &contact, &AlignmentObject::new(&sub).with_anchor(t * handle), ObjectRole::Tool)
+            .unwrap();
+        let roll = r.free_roll.expect("the plunger is a body of revolution");
+        let rot = (r.t_src_sub * t).rotation;
+        let (w, n) = (rot * Vector3::x(), rot * Vector3::z());
+        let lo = r.contact.iter().fold(Vector3::repeat(1.0), |l, &i| l.inf(&own[i].coords));
+        let hi = r.contact.iter().fold(Vector3::repeat(-1.0), |l, &i| l.sup(&own[i].coords));
+        eprintln!(
+            "{name}: {:?}, roll {:.1}° about {:.3?} (symmetry {:.2}), widest {:.3?}, end normal {:.3?}, contact {} \
+             points from {:.4?} to {:.4?}",
+            r.chosen,
+            roll.angle.to_degrees(),
+            roll.axis.as_slice(),
+            roll.symmetry_ratio,
+            w.as_slice(),
+            n.as_slice(),
+            r.contact.len(),
+            lo.as_slice(),
+            hi.as_slice()
+        );
+        assert!(roll.axis.z.abs() > 0.999, "{name}: axis {}", roll.axis);
+        assert!(w.dot(&along).abs() > 5f64.to_radians().cos(), "{name}: widest direction {w}, strip {along}");
+        assert!(n.z > 5f64.to_radians().cos(), "{name}: end face normal {n}");
+    }
+    // A tool without such a symmetry keeps the box orientation: no free roll.
+    let gavel = project_points("gavel", 3000, 3);
+    let face: Vec<usize> =
+        (0..gavel.len()).filter(|&i| gavel[i].x > gavel.iter().map(|p| p.x).fold(f64::MIN, f64::max) - 5e-4).collect();
+    let r = ThreeStepAlignment::default()
+        .align(
+            &AlignmentObject::new(&gavel),
+            &face,
+            &AlignmentObject::new(&project_points("gavel", 3000, 4)),
+            ObjectRole::Tool,
+        )
+        .unwrap();
+    assert!(r.free_roll.is_none(), "{:?}", r.free_roll);
+}
