@@ -18,7 +18,7 @@ use tristar_percept::bbox::min_volume_obb;
 
 use crate::alignment::{AlignmentError, AlignmentObject, AlignmentResult, ObjectRole, ThreeStepAlignment};
 use crate::error::ApplyError;
-use crate::{ApplyParams, Candidate, ContactAreas, ObjectGeometry, Skill, TaskCategory, TaskConfig};
+use crate::{ApplyParams, Candidate, ContactAreas, ContactMeshes, ObjectGeometry, Skill, TaskCategory, TaskConfig};
 
 /// Why a substitution could not be planned or applied.
 #[derive(Debug, thiserror::Error)]
@@ -116,6 +116,22 @@ impl Skill {
         config: &TaskConfig,
         params: &ApplyParams,
     ) -> Result<Vec<Candidate>, SubstituteError> {
+        self.substitute_with_meshes(substitution, config, params, None)
+    }
+
+    /// [`Skill::substitute`] with the touch adjustment of Pose-Based tasks on the substitutes' meshes (each in its
+    /// own frame: the substitute tool's and the substitute manipulandum's), as [`Skill::apply_with_meshes`] does
+    /// for the source objects: the contact pose slides until the meshes meet, instead of until the sampled points
+    /// come as close as they did in the demonstrations. That median gap was measured between the *source* objects'
+    /// samples, and a substitute sampled at another spacing (a larger can, 3,000 points) then starts its push a few
+    /// millimetres inside the object and overshoots by as much. `None`: as [`Skill::substitute`].
+    pub fn substitute_with_meshes(
+        &self,
+        substitution: &Substitution,
+        config: &TaskConfig,
+        params: &ApplyParams,
+        meshes: Option<ContactMeshes>,
+    ) -> Result<Vec<Candidate>, SubstituteError> {
         let sub = substitution.validated()?;
         let t_subman_srcman = sub.t_srcman_subman.inverse();
         let mut src_config = config.clone();
@@ -153,7 +169,25 @@ impl Skill {
             });
             skill.contact_areas = Some(a.clone());
         }
-        let candidates = skill.apply(&src_config, params)?;
+        // The substitutes' meshes in the source frames, where the source skill is applied.
+        let moved = match meshes {
+            Some(m) => Some((
+                m.tool.transformed(&sub.t_srctool_subtool).map_err(|_| SubstituteError::InvalidParameter {
+                    name: "meshes.tool",
+                    expected: "a mesh that can be moved",
+                })?,
+                m.manipulandum.transformed(&sub.t_srcman_subman).map_err(|_| SubstituteError::InvalidParameter {
+                    name: "meshes.manipulandum",
+                    expected: "a mesh that can be moved",
+                })?,
+            )),
+            None => None,
+        };
+        let candidates = skill.apply_with_meshes(
+            &src_config,
+            params,
+            moved.as_ref().map(|(tool, manipulandum)| ContactMeshes { tool, manipulandum }),
+        )?;
         candidates
             .into_iter()
             .map(|c| {

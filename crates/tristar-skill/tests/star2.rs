@@ -551,3 +551,45 @@ fn a_body_of_revolution_leaves_the_roll_to_the_contact_areas() {
         .unwrap();
     assert!(r.free_roll.is_none(), "{:?}", r.free_roll);
 }
+
+#[test]
+fn a_substitute_push_starts_where_the_substitutes_meshes_meet() {
+    // The pushing skill of the generator (a 1 cm plunger head on a 3 cm puck), applied with a substitute tool (a
+    // 2 × 2 cm flat head on the same contact, as a mesh) and a substitute manipulandum (an 8 cm box, its back face
+    // 4 cm behind its centre). On the meshes, the push must start with the head's face exactly on the box's back
+    // face, whatever the samples' spacing.
+    let demos = common::pushing(20, 3, 1.0);
+    let skill =
+        Skill::learn(&demos, Some(&common::pushing_geometry(common::PUCK_RADIUS)), &LearnParams::default()).unwrap();
+    let c = common::push_contact();
+    // The head in the goal-based frame: x from −R − 4 mm to −R (its face), y ±1 cm, z from −2 cm to 0.
+    let head = shapes::box_mesh(&Vector3::new(0.004, 0.02, 0.02)).unwrap();
+    let t_tool_head = c.inverse() * Translation3::new(-common::PUCK_RADIUS - 0.002, 0.0, -0.01);
+    let tool_mesh = head.transformed(&t_tool_head).unwrap();
+    let man_mesh = shapes::box_mesh(&Vector3::new(0.08, 0.08, 0.03)).unwrap();
+    let tool_points = sampling::sample_uniform(&tool_mesh, 600, 1).unwrap().points().to_vec();
+    let man_points = sampling::sample_uniform(&man_mesh, 1500, 2).unwrap().points().to_vec();
+    let face: Vec<usize> =
+        (0..tool_points.len()).filter(|&i| (t_tool_head.inverse() * tool_points[i]).x > 0.0019).collect();
+    let back: Vec<usize> = (0..man_points.len()).filter(|&i| man_points[i].x < -0.0399).collect();
+    let substitution = Substitution {
+        geometry: Some(ObjectGeometry { tool_points, manipulandum_points: man_points }),
+        contact_areas: Some(ContactAreas { tool: face, manipulandum: back, contact_distance: 0.003 }),
+        ..Substitution::identity()
+    };
+    let start = Pose::translation(0.5, 0.1, 0.015);
+    let config = TaskConfig::new(start, Translation3::new(0.15, 0.0, 0.0) * start);
+    let params = ApplyParams::default();
+    let meshes = tristar_skill::ContactMeshes { tool: &tool_mesh, manipulandum: &man_mesh };
+    let on_meshes = skill.substitute_with_meshes(&substitution, &config, &params, Some(meshes)).unwrap();
+    let on_samples = skill.substitute(&substitution, &config, &params).unwrap();
+    // The head's face in the box's frame at the functional start: its largest x, against the box's back at −4 cm.
+    let face_x = |cand: &tristar_skill::Candidate| {
+        let f = cand.trajectory.component(Component::Functional);
+        let t_man_tool = start.inverse() * f[0].t_world_tool;
+        tool_mesh.vertices().iter().map(|v| (t_man_tool * v).x).fold(f64::MIN, f64::max)
+    };
+    let (m, s) = (face_x(&on_meshes[0]), face_x(&on_samples[0]));
+    eprintln!("head face at x = {:.3} mm on the meshes, {:.3} mm on the samples", m * 1e3, s * 1e3);
+    assert!((m + 0.04).abs() < 1e-4, "the head's face at {m}, the box's back at -0.04");
+}

@@ -79,12 +79,11 @@ impl<'a> TaskRun<'a> {
         }
         // With `tool_models: scanned` the planner knows the substitute tool only by its scan; the trials still
         // execute and score with the true tool.
-        let tool_points = match scenario.tool_models {
-            ToolModels::True => sample(&tool, 21)?,
-            ToolModels::Scanned => {
-                sample(&crate::scanning::scanned_model(&tool, &scenario.scan.params(scenario.seed))?, 21)?
-            }
+        let known = match scenario.tool_models {
+            ToolModels::True => tool.clone(),
+            ToolModels::Scanned => crate::scanning::scanned_model(&tool, &scenario.scan.params(scenario.seed))?,
         };
+        let tool_points = sample(&known, 21)?;
         let man_points = sample(&manipulandum, 22)?;
         // The robot knows where it holds each tool (at its handle) and that the manipulanda rest upright on the
         // table: the alignment uses both (see ThreeStepAlignment::manipulandum_up, AlignmentObject::anchor).
@@ -162,6 +161,8 @@ fn candidates_of(
             )
             .map(keep)
             .map_err(|e| format!("the skill could not be applied: {e}")),
+        // On the substitutes' samples: `substitute_with_meshes` (the touch on the substitutes' meshes) brought pair
+        // 1's push to 0.18 cm but made pairs 2 and 3 overshoot by 1-2 cm (not diagnosed; docs/decisions.md).
         (Method::TriStar, Some(sub)) => skill
             .substitute(&sub.plan.substitution, &trial.config, &apply)
             .map(keep)

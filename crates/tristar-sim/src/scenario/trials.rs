@@ -121,7 +121,17 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
         .into_par_iter()
         .map(|(mut trial, seed)| {
             match perceive(man, &trial.t_world_man_start, params.perception_noise, params.sensors, seed) {
-                Ok(p) => trial.config.t_world_man_start = p,
+                Ok(p) => {
+                    // A push asks for a place, not an orientation (Infinite-Goal: every orientation there is a
+                    // goal, and the evaluator judges the position): the goal takes the orientation the object is
+                    // perceived in. Otherwise a body of revolution (a can, a puck), whose perceived yaw is
+                    // arbitrary, gets a goal turned from its start by that yaw, and the skill pushes along the
+                    // screw of that turn: a 12 cm push then overshot by 3.5 cm.
+                    if matches!(trial.target, Target::Push { .. }) {
+                        trial.config.t_world_man_goal.rotation = p.rotation;
+                    }
+                    trial.config.t_world_man_start = p;
+                }
                 Err(e) => trial.perception_failed = Some(e),
             }
             trial
