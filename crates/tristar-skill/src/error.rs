@@ -103,6 +103,16 @@ pub enum LearnError {
         /// The limit (m).
         limit: f64,
     },
+    /// The demonstrations' functional component has no motion left after segmentation (for a Pose-Based task: the
+    /// functional start the goal implies lies at the end of the last segment before the finishing, for example
+    /// because a finishing move along the functional motion's own line was merged into it).
+    #[error(
+        "the functional component of a {category:?} task came out without motion in the majority of the demonstrations: the skill would jump from its contact pose to its finishing; check that the finishing moves differently from the functional motion (a different direction or axis), so that the segmentation can tell them apart"
+    )]
+    NoFunctionalMotion {
+        /// The category inferred for the task.
+        category: TaskCategory,
+    },
     /// The tool never moves: every keyframe is the same pose.
     #[error("demonstration {index}: the tool does not move (all {keyframes} keyframes are the same pose)")]
     NoMotion {

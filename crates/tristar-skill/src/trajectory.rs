@@ -459,6 +459,12 @@ pub fn learn_template(
             })
             .collect::<Result<Vec<_>, _>>()?
     };
+    // A Finite-Goal or Non-Pose-Based skill moves the manipulandum (or acts on it) by its functional screw motions;
+    // with none the skill would be a jump from the contact pose to the finishing, and its file unreadable
+    // (`Skill::from_ron` refuses it). The demonstrations' functional component came out empty: say so.
+    if category != TaskCategory::InfiniteGoal && functional.is_empty() {
+        return Err(LearnError::NoFunctionalMotion { category });
+    }
     Ok((
         TrajectoryTemplate { t_funcstart_prepstart, t_funcstart_prepend, functional, t_funcend_finend },
         kept.iter().map(|(i, _)| *i).collect(),

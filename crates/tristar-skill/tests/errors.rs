@@ -115,6 +115,32 @@ fn keyframes_in_the_wrong_unit_or_frame() {
 }
 
 #[test]
+fn a_finishing_along_the_functional_line_leaves_no_functional_motion() {
+    // A scoop-like Finite-Goal task: slide in, turn the opening up, lift 10 cm, then finish by another 2 cm
+    // straight up. The lift and the finishing are one segment, so the functional start the goal implies lies at
+    // the end of the turn and nothing of the functional component is left: learning must say so rather than write
+    // a skill its own reader refuses (what the teacher's scooping did before its finishing moved back).
+    let mut r = rng(7);
+    let demos: Vec<Demonstration> = (0..6)
+        .map(|_| {
+            let man = on_table(&mut r);
+            let goal = Translation3::new(0.0, 0.0, 0.10) * man;
+            let engulf = man * trans(-0.02, 0.0, 0.04);
+            let before = engulf * trans(-0.08, 0.0, 0.0);
+            let upright = engulf * ry(-std::f64::consts::FRAC_PI_2);
+            let lifted = Translation3::new(0.0, 0.0, 0.10) * upright;
+            let finish = Translation3::new(0.0, 0.0, 0.02) * lifted;
+            let kf =
+                vec![Translation3::new(0.0, 0.05, 0.12) * before * rz(0.3), before, engulf, upright, lifted, finish];
+            Demonstration::new("scooping", "scoop", "duck", man, goal, kf)
+        })
+        .collect();
+    let err = learn(&demos).unwrap_err();
+    assert!(matches!(err, LearnError::NoFunctionalMotion { category: TaskCategory::FiniteGoal }), "{err:?}");
+    assert!(err.to_string().contains("the finishing moves differently"), "{err}");
+}
+
+#[test]
 fn too_few_keyframes_for_the_category() {
     // A knock with only a preparation (two keyframes): one segment, where preparation and finishing need two.
     let (mut demos, _) = knocking(4, 1, None, 1.0);
