@@ -5,12 +5,14 @@
 
 use std::path::Path;
 
-use tristar_sim::scenario::Scenario;
+use tristar_sim::scenario::{Scenario, Study};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let Ok(s) = Scenario::from_ron_str(text, Path::new("fuzz.ron")) else { return };
-    assert!(!s.tasks.is_empty() && s.trials > 0 && s.circles.is_finite() && s.range_step.is_finite());
+    // A scan study has no tasks (`tasks: []`, its trials are scans); every other study has at least one.
+    assert!(s.study == Study::Scan || !s.tasks.is_empty(), "a study without tasks was accepted");
+    assert!(s.trials > 0 && s.circles.is_finite() && s.range_step.is_finite());
     let written = ron::to_string(&s).expect("a scenario serialises");
     let again = Scenario::from_ron_str(&written, Path::new("fuzz.ron"))
         .unwrap_or_else(|e| panic!("a written scenario reads back: {e}\n{written}"));

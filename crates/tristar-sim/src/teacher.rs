@@ -301,8 +301,10 @@ impl Teacher<'_> {
         let upright = turn(FRAC_PI_2) * engulf;
         let lift_height = rng.random_range(0.08..0.12);
         let lifted = shifted(&upright, &(Vector3::z() * lift_height));
-        // Finishing: a further 2 cm straight up, the object still in.
-        let finish = shifted(&lifted, &(Vector3::z() * 0.02));
+        // Finishing: 3 cm back towards where the scoop came from and 1 cm up, the object still in. Not straight up:
+        // a finishing move along the lift's own line would be merged with the lift into one segment, and the
+        // functional component (the lift, from the contact pose the goal implies) would have no end of its own.
+        let finish = shifted(&lifted, &(-u * 0.03 + Vector3::z() * 0.01));
         let prep_start =
             wander(&shifted(&before, &(Vector3::z() * 0.1 - u * 0.05)), rng, 0.04, 0.06, 15f64.to_radians());
         let mut keyframes = vec![prep_start, before, engulf];
@@ -312,8 +314,8 @@ impl Teacher<'_> {
         keyframes.push(finish);
         // The goal is the object as perceived when the lift ends (the end of the functional component): resting at
         // the bottom of the cavity, upright, lifted straight up from where it stood, so the goal is one straight move
-        // in the object's frame whatever side it was scooped from (a Finite-Goal task). The finishing lift carries it
-        // 2 cm further; the learner relates the goal to the functional end, as the authors' code does.
+        // in the object's frame whatever side it was scooped from (a Finite-Goal task). The finishing move carries it
+        // on; the learner relates the goal to the functional end, as the authors' code does.
         let rest_z = (lifted * cavity.point).z - (inner - half_height);
         let goal = Pose::from_parts(Translation3::new(centre.x, centre.y, rest_z), t_world_man.rotation);
         Ok(Plan { keyframes, t_world_man_start: t_world_man, t_world_man_goal: goal })
