@@ -283,7 +283,6 @@ impl Teacher<'_> {
         let handle = self.feature(&self.tool.spec, "handle")?;
         let inner = cavity.size.unwrap_or(0.035);
         let (lo, hi) = self.man.mesh.bounds();
-        let half_height = 0.5 * (hi.z - lo.z);
         let half_length = 0.5 * (hi.x - lo.x).max(hi.y - lo.y);
         // Approach along the table from any heading with the opening facing the object and the handle rising
         // above the cup (its direction, handle towards cup, pointing down), slide it in, turn the opening up about
@@ -312,12 +311,14 @@ impl Teacher<'_> {
         keyframes.push(upright);
         keyframes.push(lifted);
         keyframes.push(finish);
-        // The goal is the object as perceived when the lift ends (the end of the functional component): resting at
-        // the bottom of the cavity, upright, lifted straight up from where it stood, so the goal is one straight move
-        // in the object's frame whatever side it was scooped from (a Finite-Goal task). The finishing move carries it
-        // on; the learner relates the goal to the functional end, as the authors' code does.
-        let rest_z = (lifted * cavity.point).z - (inner - half_height);
-        let goal = Pose::from_parts(Translation3::new(centre.x, centre.y, rest_z), t_world_man.rotation);
+        // The goal is the object as perceived when the lift ends (the end of the functional component): where the
+        // scoop picked it up, lifted with it. The simulation's scoop carries the object fixed in the tool's frame
+        // from the first pose that supports it (`evaluate::scooping`; it does not let it settle into the cup), here
+        // the upright pose, so the goal is the start lifted by the lift, a straight move in the object's frame
+        // whatever side it was scooped from (a Finite-Goal task), and the contact pose the goal implies is the
+        // upright pose demonstrated. The finishing move carries it on; the learner relates the goal to the
+        // functional end, as the authors' code does.
+        let goal = Translation3::from(Vector3::z() * lift_height) * t_world_man;
         Ok(Plan { keyframes, t_world_man_start: t_world_man, t_world_man_goal: goal })
     }
 

@@ -107,6 +107,31 @@ fn sampled(component: Component, from: &Pose, to: &Pose, step: &InterpolationSte
     interpolate(from, to, step).map_err(|source| ApplyError::Interpolation { component, source })
 }
 
+/// Whether a unit direction of motion lifts against `gravity` (within [`LIFT_CONE`] of straight up).
+fn is_lift(direction: &Vector3<f64>, gravity: &Vector3<f64>) -> bool {
+    gravity.try_normalize(1e-12).is_some_and(|g| -direction.dot(&g) > LIFT_CONE.cos())
+}
+
+/// A translation within this angle of straight up is a lift, and gets no touch adjustment (rad).
+pub const LIFT_CONE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The poses of screw motions followed one after the other from `start` (each in the body frame of the pose where
+/// it begins), `start` first.
+fn along_path(
+    component: Component,
+    start: &Pose,
+    motions: &[ScrewMotion],
+    step: &InterpolationStep,
+) -> Result<Vec<Pose>, ApplyError> {
+    let mut out = vec![*start];
+    for m in motions {
+        let from = *out.last().expect("a path holds its start pose");
+        let poses = m.sample_body(&from, step).map_err(|source| ApplyError::Interpolation { component, source })?;
+        out.extend_from_slice(&poses[1..]);
+    }
+    Ok(out)
+}
+
 /// The most tool poses one application may give over all its candidates, [`tristar_geom::interpolation::MAX_SAMPLES`]
 /// (about 0.6 GB of waypoints). Each candidate's poses are counted before they are sampled, so a skill or a
 /// configuration that would give more (a motion kilometres long at a 1 mm step, or many such candidates: found by
@@ -285,9 +310,12 @@ impl Skill {
                 // the tool-moving direction"). Only a translation has one: a rotation (a screw driven, a scoop
                 // turned) would slide along the contact area's tangential velocity, sideways out of a slot, and a
                 // blade already in a slot touches its walls before its tip reaches the bottom. Rotations keep the
-                // learned contact pose.
+                // learned contact pose. Nor does a lift (a translation within 45° of straight up, against the
+                // skill's gravity): the object rides on the tool and gravity keeps them in contact, so the tool
+                // has nothing to slide into; a cup lifted from under an object would slide back, down through
+                // the table, until its walls clear the object's sides.
                 let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
-                let found = velocity.try_normalize(1e-12).and_then(|d| {
+                let found = velocity.try_normalize(1e-12).filter(|d| !is_lift(d, &self.gravity)).and_then(|d| {
                     let s = match &mesh_touch {
                         Some((m, near)) => touch_offset_on_meshes(
                             m,
@@ -319,7 +347,7 @@ impl Skill {
             // before they are sampled.
             let motions = motions_from(&t_world_funcstart);
             let t_world_prepstart = t_world_funcstart * self.template.t_funcstart_prepstart;
-            let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend;
+            let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend_of();
             let mut poses = 0usize;
             for m in &motions {
                 poses = poses.saturating_add(
@@ -328,23 +356,27 @@ impl Skill {
                 );
                 within_budget(Component::Functional, total.saturating_add(poses))?;
             }
-            poses = poses
-                .saturating_add(poses_between(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?)
-                .saturating_add(poses_between(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?);
+            poses = poses.saturating_add(poses_between(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?);
+            if self.template.contact.is_empty() {
+                poses = poses.saturating_add(poses_between(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?);
+            }
+            for m in &self.template.contact {
+                poses = poses.saturating_add(
+                    step.intervals(m)
+                        .map_err(|source| ApplyError::Interpolation { component: Component::Contact, source })?,
+                );
+            }
             within_budget(Component::Contact, total.saturating_add(poses))?;
             // Functional component.
-            let mut func = vec![t_world_funcstart];
-            for m in motions {
-                let from = *func.last().expect("the functional component starts with its start pose");
-                let poses = m
-                    .sample_body(&from, step)
-                    .map_err(|source| ApplyError::Interpolation { component: Component::Functional, source })?;
-                func.extend_from_slice(&poses[1..]);
-            }
-            let t_world_funcend = *func.last().expect("the functional component starts with its start pose");
+            let func = along_path(Component::Functional, &t_world_funcstart, &motions, step)?;
+            let t_world_funcend = *func.last().expect("a path holds its start pose");
             // Peripheral components, re-anchored.
             let prep = sampled(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?;
-            let contact = sampled(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?;
+            let contact = if self.template.contact.is_empty() {
+                sampled(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?
+            } else {
+                along_path(Component::Contact, &t_world_prepend, &self.template.contact, step)?
+            };
             let contact = if contact.len() > 2 { contact[1..contact.len() - 1].to_vec() } else { Vec::new() };
             let t_world_finend = t_world_funcend * self.template.t_funcend_finend;
             poses = poses.saturating_add(poses_between(Component::Finishing, &t_world_funcend, &t_world_finend, step)?);
@@ -367,6 +399,17 @@ impl Skill {
 mod tests {
     use super::*;
     use tristar_geom::ScrewAxis;
+
+    #[test]
+    fn a_lift_is_a_translation_within_45_degrees_of_up() {
+        let g = -Vector3::z();
+        assert!(is_lift(&Vector3::z(), &g));
+        assert!(is_lift(&Vector3::new(0.9, 0.0, 1.0).normalize(), &g));
+        assert!(!is_lift(&Vector3::new(1.1, 0.0, 1.0).normalize(), &g));
+        assert!(!is_lift(&Vector3::x(), &g) && !is_lift(&-Vector3::z(), &g));
+        // gravity need not be unit; none at all lifts nothing
+        assert!(is_lift(&Vector3::z(), &(g * 9.81)) && !is_lift(&Vector3::z(), &Vector3::zeros()));
+    }
 
     #[test]
     fn finite_goal_angle_of_a_translation_is_its_projection() {

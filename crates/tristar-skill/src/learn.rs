@@ -240,6 +240,20 @@ impl Skill {
                 problem: "a NaN angle".into(),
             });
         }
+        if !tpl.contact.iter().all(|m| m.theta.is_finite()) {
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "template.contact",
+                problem: "a NaN angle".into(),
+            });
+        }
+        if !tpl.contact.is_empty() && skill.category == TaskCategory::NonPoseBased {
+            return Err(FormatError::Invalid {
+                what: "skill",
+                field: "template.contact",
+                problem: "a contact path in a Non-Pose-Based skill, whose contact component has no motion".into(),
+            });
+        }
         if !(skill.gravity.iter().all(finite) && skill.gravity.norm() > 1e-9) {
             return Err(FormatError::Invalid {
                 what: "skill",

@@ -278,6 +278,10 @@ pub struct DemoComponents {
     pub t_world_finend: Pose,
     /// The functional segments, each in the body frame of the pose where it begins.
     pub functional: Vec<ScrewMotion>,
+    /// Pose-Based tasks: the demonstrated path of the contact component, from the preparation's end to the
+    /// functional start, as segments each in the body frame of the pose where it begins (the whole segments after
+    /// the preparation and the share of the partial one up to the functional start). Empty for Non-Pose-Based tasks.
+    pub contact: Vec<ScrewMotion>,
 }
 
 /// The least number of segments a category's demonstration needs: preparation and finishing, and for Pose-Based
@@ -323,8 +327,11 @@ pub fn components(
     let t_world_prepend = kf[segs[0].last_keyframe];
     let t_world_funcend = kf[segs[m - 1].first_keyframe];
     let t_world_finend = kf[kf.len() - 1];
-    let (t_world_funcstart, functional) = if !category.is_pose_based() {
-        (t_world_prepend, segs[1..m - 1].iter().map(|s| s.motion).collect())
+    let negligible = |m: &ScrewMotion| {
+        m.rotation_angle() < params.negligible_angle && m.origin_path_length() < params.negligible_distance
+    };
+    let (t_world_funcstart, functional, contact) = if !category.is_pose_based() {
+        (t_world_prepend, segs[1..m - 1].iter().map(|s| s.motion).collect(), Vec::new())
     } else {
         let t_world_funcstart = demo.t_world_man_start * demo.t_world_man_goal.inverse() * t_world_funcend;
         // Where on the segments between preparation and finishing the functional start lies.
@@ -342,14 +349,20 @@ pub fn components(
             }
         }
         let (_, j, f) = best;
+        // The contact component: the segments before j and the share of j up to the functional start.
+        let mut contact: Vec<ScrewMotion> = segs[1..j].iter().map(|s| s.motion).collect();
+        let share = ScrewMotion::new(segs[j].motion.axis, segs[j].motion.theta * f);
+        if !negligible(&share) {
+            contact.push(share);
+        }
         let mut functional = Vec::new();
         // The rest of segment j after the functional start: its own axis, the remaining share of its angle.
         let rest = ScrewMotion::new(segs[j].motion.axis, segs[j].motion.theta * (1.0 - f));
-        if rest.rotation_angle() >= params.negligible_angle || rest.origin_path_length() >= params.negligible_distance {
+        if !negligible(&rest) {
             functional.push(rest);
         }
         functional.extend(segs[j + 1..m - 1].iter().map(|s| s.motion));
-        (t_world_funcstart, functional)
+        (t_world_funcstart, functional, contact)
     };
     Ok(DemoComponents {
         segments: segs,
@@ -359,6 +372,7 @@ pub fn components(
         t_world_funcend,
         t_world_finend,
         functional,
+        contact,
     })
 }
 
@@ -369,8 +383,17 @@ pub struct TrajectoryTemplate {
     /// Start of the preparation component in the functional-start frame.
     pub t_funcstart_prepstart: Pose,
     /// End of the preparation component in the functional-start frame (the identity for Non-Pose-Based tasks,
-    /// whose contact component has no motion).
+    /// whose contact component has no motion). With a learned [`TrajectoryTemplate::contact`] path it is that
+    /// path's start, `(Π exp(contact))⁻¹`, and [`TrajectoryTemplate::t_funcstart_prepend_of`] says which applies.
     pub t_funcstart_prepend: Pose,
+    /// Pose-Based tasks whose demonstrations reach the contact pose through two or more segments (a scoop slid in
+    /// under the object, then turned up): the contact component as those segments, each in the body frame of the
+    /// pose where it begins, ending at the functional start. Empty: the contact component is the one screw
+    /// interpolating the preparation's end and the functional start (paper 2.2.1.1). The paper interpolates
+    /// always; one screw from a scoop's approach to its upright pose swings the cup along an arc that dips about
+    /// a fifth of the approach's length below both ends, through the table.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contact: Vec<ScrewMotion>,
     /// The functional segments, each in the body frame of the pose where it begins. Empty for Infinite-Goal tasks,
     /// whose functional component is set by the goal.
     pub functional: Vec<ScrewMotion>,
@@ -381,8 +404,19 @@ pub struct TrajectoryTemplate {
 impl TrajectoryTemplate {
     /// The functional end relative to the functional start, composing the template's segments.
     pub fn t_funcstart_funcend(&self) -> Pose {
-        self.functional.iter().fold(Pose::identity(), |t, m| t * m.exp())
+        compose(&self.functional)
     }
+
+    /// The end of the preparation in the functional-start frame: the start of the learned contact path when there
+    /// is one (so that the path ends at the functional start exactly), else [`TrajectoryTemplate::t_funcstart_prepend`].
+    pub fn t_funcstart_prepend_of(&self) -> Pose {
+        if self.contact.is_empty() { self.t_funcstart_prepend } else { compose(&self.contact).inverse() }
+    }
+}
+
+/// The motion of screw motions applied one after the other, each in the body frame of the pose where it begins.
+fn compose(motions: &[ScrewMotion]) -> Pose {
+    motions.iter().fold(Pose::identity(), |t, m| t * m.exp())
 }
 
 /// A demonstration left out of the template, and why.
@@ -445,7 +479,7 @@ pub fn learn_template(
     };
     let t_funcstart_prepstart =
         average("start of the preparation", &|c| c.t_world_funcstart.inverse() * c.t_world_prepstart)?;
-    let t_funcstart_prepend =
+    let mut t_funcstart_prepend =
         average("end of the preparation", &|c| c.t_world_funcstart.inverse() * c.t_world_prepend)?;
     let t_funcend_finend = average("end of the finishing", &|c| c.t_world_funcend.inverse() * c.t_world_finend)?;
     let functional = if category == TaskCategory::InfiniteGoal {
@@ -465,10 +499,40 @@ pub fn learn_template(
     if category != TaskCategory::InfiniteGoal && functional.is_empty() {
         return Err(LearnError::NoFunctionalMotion { category });
     }
+    let contact = contact_path(&kept)?;
+    if !contact.is_empty() {
+        t_funcstart_prepend = compose(&contact).inverse();
+    }
     Ok((
-        TrajectoryTemplate { t_funcstart_prepstart, t_funcstart_prepend, functional, t_funcend_finend },
+        TrajectoryTemplate { t_funcstart_prepstart, t_funcstart_prepend, functional, t_funcend_finend, contact },
         kept.iter().map(|(i, _)| *i).collect(),
     ))
+}
+
+/// The learned contact path ([`TrajectoryTemplate::contact`]): each segment averaged over the kept demonstrations
+/// whose contact component has the most common number of segments (a tie goes to the smaller number), when that
+/// number is two or more; otherwise none, and the contact component is interpolated as in the paper. The
+/// demonstrations with another number still count for the rest of the template.
+fn contact_path(kept: &[&(usize, DemoComponents)]) -> Result<Vec<ScrewMotion>, LearnError> {
+    let mut counts: Vec<(usize, usize)> = Vec::new();
+    for (_, c) in kept {
+        match counts.iter_mut().find(|(n, _)| *n == c.contact.len()) {
+            Some(entry) => entry.1 += 1,
+            None => counts.push((c.contact.len(), 1)),
+        }
+    }
+    counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let n = counts.first().map_or(0, |c| c.0);
+    if n < 2 {
+        return Ok(Vec::new());
+    }
+    let with_n: Vec<&DemoComponents> = kept.iter().map(|(_, c)| c).filter(|c| c.contact.len() == n).collect();
+    (0..n)
+        .map(|k| {
+            let motions: Vec<ScrewMotion> = with_n.iter().map(|c| c.contact[k]).collect();
+            screw_motion_mean(&motions).map_err(|source| LearnError::Average { what: "contact segment", source })
+        })
+        .collect()
 }
 
 #[cfg(test)]

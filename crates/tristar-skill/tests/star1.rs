@@ -240,6 +240,42 @@ fn screw_driving_is_finite_goal_with_two_blade_angles() {
 }
 
 #[test]
+fn a_scoop_follows_its_demonstrated_contact_path_slide_then_turn() {
+    let demos = scooping(20, 21, 1.0);
+    let skill = Skill::learn(&demos, None, &LearnParams::default()).unwrap();
+    assert_eq!(skill.category, TaskCategory::FiniteGoal);
+    // The contact component as demonstrated: the slide in (8 cm along the opening) and the quarter turn.
+    let [slide, turn] = skill.template.contact.as_slice() else { panic!("{:?}", skill.template.contact) };
+    assert!(slide.axis.is_translation() && (slide.theta.abs() - SCOOP_SLIDE).abs() < 3.0 * MM, "{slide:?}");
+    assert!((turn.rotation_angle() - std::f64::consts::FRAC_PI_2).abs() < deg(2.0), "{turn:?}");
+    // The preparation's end is the path's start, so the path ends at the functional start.
+    let path = skill.template.contact.iter().fold(Pose::identity(), |t, m| t * m.exp());
+    assert_near(&(skill.template.t_funcstart_prepend * path), &Pose::identity(), 1e-9, 1e-9, "path end");
+
+    let man = trans(0.5, 0.1, 0.02) * rz(0.4);
+    let goal = trans(0.0, 0.0, 0.1) * man;
+    let lowest = |skill: &Skill| {
+        let candidates = skill.apply(&TaskConfig::new(man, goal), &ApplyParams::default()).unwrap();
+        let c = &candidates[0];
+        let (s, _) = functional_ends(c);
+        let contact = c.trajectory.component(Component::Contact);
+        assert!(contact.len() > 80, "{} contact poses", contact.len());
+        let low = contact.iter().map(|w| w.t_world_tool.translation.z).fold(f64::INFINITY, f64::min);
+        (low, s.translation.z)
+    };
+    // Followed, the cup's centre never goes below its height at the slide (1 cm above the object's centre).
+    let (low, start_z) = lowest(&skill);
+    assert!((start_z - (man.translation.z + SCOOP_HEIGHT)).abs() < 3.0 * MM, "functional start at {start_z}");
+    assert!(low > start_z - 3.0 * MM, "lowest {low} against {start_z}");
+    // Interpolated as one screw (the paper), the same component swings the cup along an arc that dips a fifth of the
+    // slide below both ends: through the table under a real object.
+    let mut interpolated = skill.clone();
+    interpolated.template.contact.clear();
+    let (low, _) = lowest(&interpolated);
+    assert!(low < start_z - 0.2 * SCOOP_SLIDE + 3.0 * MM, "lowest {low} against {start_z}");
+}
+
+#[test]
 fn a_screw_demonstration_with_another_goal_axis_is_excluded() {
     let (mut demos, _) = screw_driving(12, 8, 1.0);
     // Demonstration 3's screw was perceived tilted 30° at the goal: its goal screw is off the common axis.

@@ -270,6 +270,42 @@ pub fn screw_driving(n: usize, seed: u64, noise: f64) -> (Vec<Demonstration>, Ve
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+// Scooping (Finite-Goal): a cup (its frame: origin at the opening's centre, z out of the opening) slides in along the
+// table with its opening facing the object, turns the opening up about its own y axis through the origin, and lifts
+// the object 8-12 cm. The object's frame: its centre, 2 cm above the table; the heading frame `h` of a demonstration
+// is the object's position at the approach's heading.
+
+pub const SCOOP_SLIDE: f64 = 0.08;
+pub const SCOOP_HEIGHT: f64 = 0.01;
+
+/// The cup upright at the functional start, in the heading frame: 1 cm above the object's centre.
+pub fn scoop_upright() -> Pose {
+    trans(0.0, 0.0, SCOOP_HEIGHT)
+}
+
+pub fn scooping(n: usize, seed: u64, noise: f64) -> Vec<Demonstration> {
+    let mut r = rng(seed);
+    (0..n)
+        .map(|_| {
+            let man = on_table(&mut r) * trans(0.0, 0.0, 0.02);
+            let h = trans(man.translation.x, man.translation.y, man.translation.z) * rz(r.random_range(-PI..PI));
+            let lift = r.random_range(0.08..0.12);
+            let facing = |x: f64, z: f64| h * trans(x, 0.0, z) * ry(FRAC_PI_2);
+            let kf = vec![
+                facing(-0.15, 0.10),
+                facing(-SCOOP_SLIDE, SCOOP_HEIGHT),
+                facing(0.0, SCOOP_HEIGHT),
+                h * scoop_upright() * ry(FRAC_PI_2 / 2.0),
+                h * scoop_upright(),
+                h * trans(0.0, 0.0, SCOOP_HEIGHT + lift),
+                h * trans(-0.03, 0.0, SCOOP_HEIGHT + lift + 0.01),
+            ];
+            demo("scooping", man, trans(0.0, 0.0, lift) * man, kf, &mut r, noise)
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------------------------
 // Writing (Non-Pose-Based): a pen writes an "R" on a board (frame: z up, the letter in its xy plane), anywhere
 // within ±5 cm, always upright: stem up 4 cm, a clockwise half circle of radius 1 cm from the top, a straight leg to
 // (1.5 cm, 0). The pen rotates with the bowl. The one at `bad` wiggles its leg (an extra segment).
