@@ -356,9 +356,19 @@ impl Skill {
                 );
                 within_budget(Component::Functional, total.saturating_add(poses))?;
             }
-            poses = poses.saturating_add(poses_between(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?);
+            poses = poses.saturating_add(poses_between(
+                Component::Preparation,
+                &t_world_prepstart,
+                &t_world_prepend,
+                step,
+            )?);
             if self.template.contact.is_empty() {
-                poses = poses.saturating_add(poses_between(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?);
+                poses = poses.saturating_add(poses_between(
+                    Component::Contact,
+                    &t_world_prepend,
+                    &t_world_funcstart,
+                    step,
+                )?);
             }
             for m in &self.template.contact {
                 poses = poses.saturating_add(
