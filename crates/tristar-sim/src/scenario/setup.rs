@@ -142,7 +142,7 @@ pub fn training_grasp(tool: &SceneObject, demonstrations: &[Demonstration], t_sr
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraspScore {
     /// Demonstrated poses the arm reaches with this grasp (in full, or for an arm with fewer than 6 joints with
-    /// position and the kept tool axis).
+    /// position and the kept tool axis), clear of the table and of itself when the arm has a collision model.
     pub reached: usize,
     /// Mean orientation residual over the reached poses (rad): zero for an arm that reaches the full poses, the
     /// roll about the kept axis left for one with fewer than 6 joints.
@@ -182,13 +182,27 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept: &ToolLine)
     let t_tool_ee = t_ee_tool.inverse();
     let (mut reached, mut error) = (0usize, 0.0);
     let world_axis = kept.in_world.then(|| t_base_world.rotation * kept.direction);
+    // reached means reached clear of the table and of the arm itself: of the IK solutions, the first found when it
+    // is clear, else any clear one (a grasp that holds a low tool end-on puts the wrist into the table)
+    let clear = |q: &[f64]| arm.robot.collision.as_ref().is_none_or(|m| matches!(m.check(chain, q), Ok(None)));
     for p in poses {
         let t_base_ee = t_base_world * p * t_tool_ee;
-        let solved = match &world_axis {
-            Some(u) => solver.solve_with_axis(&t_base_ee, &arm.q_home, &t_base_ee.rotation.inverse_transform_vector(u)),
+        let axis = world_axis.as_ref().map(|u| t_base_ee.rotation.inverse_transform_vector(u));
+        let solved = match &axis {
+            Some(a) => solver.solve_with_axis(&t_base_ee, &arm.q_home, a),
             None => solver.solve(&t_base_ee, &arm.q_home),
         };
-        if let Ok(s) = solved {
+        let solved = match solved {
+            Ok(s) if clear(&s.q) => Some(s),
+            Ok(_) => match &axis {
+                Some(a) => solver.solve_all_with_axis(&t_base_ee, &arm.q_home, a),
+                None => solver.solve_all(&t_base_ee, &arm.q_home),
+            }
+            .ok()
+            .and_then(|all| all.into_iter().find(|s| clear(&s.q))),
+            Err(_) => None,
+        };
+        if let Some(s) = solved {
             reached += 1;
             error += s.orientation_error;
         }
