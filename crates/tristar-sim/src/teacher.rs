@@ -228,7 +228,12 @@ impl Teacher<'_> {
                     * Pose::from_parts(Translation3::from(-centre.coords), UnitQuaternion::identity());
             keyframes.push(turn * start);
         }
-        keyframes.push(shifted(&start, &(up * rng.random_range(0.14..0.2))));
+        // Lift the tool straight out from where the stir ended. (Before, it moved to above the start: after one and
+        // a half circles that crossed the container diametrically and turned the tool half a turn, and the learned
+        // finishing, the mean of the two kinds, swept the tip round the axis of a smaller container, Star 2's mug,
+        // by 0.4 of a circle either way, which the evaluator counted.)
+        let end = *keyframes.last().expect("the stir has keyframes");
+        keyframes.push(shifted(&end, &(up * rng.random_range(0.14..0.2))));
         Ok(Plan { keyframes, t_world_man_start: t_world_man, t_world_man_goal: t_world_man })
     }
 
