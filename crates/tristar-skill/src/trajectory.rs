@@ -444,15 +444,7 @@ pub fn learn_template(
     let kept: Vec<&(usize, DemoComponents)> = if category == TaskCategory::InfiniteGoal {
         demos.iter().collect()
     } else {
-        let mut counts: Vec<(usize, usize)> = Vec::new();
-        for (_, c) in demos {
-            match counts.iter_mut().find(|(n, _)| *n == c.functional.len()) {
-                Some(entry) => entry.1 += 1,
-                None => counts.push((c.functional.len(), 1)),
-            }
-        }
-        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        let majority = counts.first().map_or(0, |c| c.0);
+        let majority = most_common(demos.iter().map(|(_, c)| c.functional.len()));
         let mut kept = Vec::new();
         for d in demos {
             if d.1.functional.len() == majority {
@@ -509,20 +501,25 @@ pub fn learn_template(
     ))
 }
 
+/// The most common of the numbers, a tie to the smaller; 0 for none.
+fn most_common(numbers: impl Iterator<Item = usize>) -> usize {
+    let mut counts: Vec<(usize, usize)> = Vec::new();
+    for k in numbers {
+        match counts.iter_mut().find(|(n, _)| *n == k) {
+            Some(entry) => entry.1 += 1,
+            None => counts.push((k, 1)),
+        }
+    }
+    counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    counts.first().map_or(0, |c| c.0)
+}
+
 /// The learned contact path ([`TrajectoryTemplate::contact`]): each segment averaged over the kept demonstrations
 /// whose contact component has the most common number of segments (a tie goes to the smaller number), when that
 /// number is two or more; otherwise none, and the contact component is interpolated as in the paper. The
 /// demonstrations with another number still count for the rest of the template.
 fn contact_path(kept: &[&(usize, DemoComponents)]) -> Result<Vec<ScrewMotion>, LearnError> {
-    let mut counts: Vec<(usize, usize)> = Vec::new();
-    for (_, c) in kept {
-        match counts.iter_mut().find(|(n, _)| *n == c.contact.len()) {
-            Some(entry) => entry.1 += 1,
-            None => counts.push((c.contact.len(), 1)),
-        }
-    }
-    counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-    let n = counts.first().map_or(0, |c| c.0);
+    let n = most_common(kept.iter().map(|(_, c)| c.contact.len()));
     if n < 2 {
         return Ok(Vec::new());
     }
