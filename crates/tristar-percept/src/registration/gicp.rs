@@ -72,16 +72,7 @@ pub(crate) fn add_factor(acc: &mut Normal6, m: &Matrix3<f64>, p: &Vector3<f64>, 
     h[(4, 4)] += m[(1, 1)];
     h[(4, 5)] += m[(1, 2)];
     h[(5, 5)] += m[(2, 2)];
-    let me = m * e;
-    let pme = p.cross(&me);
-    acc.b[0] += pme.x;
-    acc.b[1] += pme.y;
-    acc.b[2] += pme.z;
-    acc.b[3] += me.x;
-    acc.b[4] += me.y;
-    acc.b[5] += me.z;
-    acc.n += 1;
-    acc.err += e.dot(&me);
+    acc.add_gradient(p, e, &(m * e));
 }
 
 #[cfg(test)]

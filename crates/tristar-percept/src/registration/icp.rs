@@ -191,16 +191,7 @@ fn add_diagonal_factor(acc: &mut Normal6, m: &Vector3<f64>, p: &Vector3<f64>, e:
     h[(3, 3)] += a;
     h[(4, 4)] += b;
     h[(5, 5)] += c;
-    let me = m.component_mul(e);
-    let pme = p.cross(&me);
-    acc.b[0] += pme.x;
-    acc.b[1] += pme.y;
-    acc.b[2] += pme.z;
-    acc.b[3] += me.x;
-    acc.b[4] += me.y;
-    acc.b[5] += me.z;
-    acc.n += 1;
-    acc.err += e.dot(&me);
+    acc.add_gradient(p, e, &m.component_mul(e));
 }
 
 #[cfg(test)]

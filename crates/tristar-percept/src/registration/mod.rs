@@ -224,6 +224,22 @@ impl Normal6 {
     pub fn zero() -> Self {
         Self { h: Matrix6::zeros(), b: Vector6::zeros(), n: 0, err: 0.0 }
     }
+
+    /// The gradient half of a point-to-point factor with information `M` (residual `e = T p − q`, Jacobian
+    /// `J = [−[p]×, I]`): adds `Jᵀ M e = [p × (M e), M e]` given `me = M e`, counts the factor and its error
+    /// `eᵀ M e`. The Hessian half is the caller's, shaped by what `M` is.
+    #[inline(always)]
+    pub fn add_gradient(&mut self, p: &Vector3<f64>, e: &Vector3<f64>, me: &Vector3<f64>) {
+        let pme = p.cross(me);
+        self.b[0] += pme.x;
+        self.b[1] += pme.y;
+        self.b[2] += pme.z;
+        self.b[3] += me.x;
+        self.b[4] += me.y;
+        self.b[5] += me.z;
+        self.n += 1;
+        self.err += e.dot(me);
+    }
     pub fn add(mut self, o: &Normal6) -> Self {
         self.h += o.h;
         self.b += o.b;
