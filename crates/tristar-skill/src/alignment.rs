@@ -110,6 +110,52 @@ pub enum ObjectRole {
     Manipulandum,
 }
 
+/// Where the rigid mapping puts the substitute (its translation; the rotation is the chosen candidate's).
+///
+/// The paper and the authors' code (`step_7_align_tools`) make the contact areas' centroids coincide. That is
+/// right where the skill's motion is about the contact itself (a strike, a stir). A skill whose motion reaches the
+/// surface the manipulandum rests on (a scoop slides its cup along the table under the object, a cut presses its
+/// edge down to the table) was demonstrated for the source's extent along gravity: a substitute whose contact area
+/// is bigger, deeper or placed otherwise on it (a bigger bowl, a lower blade) then reaches below where the source
+/// reached, into the table. Those placements keep the centroids across `down` and, along it, what the source kept.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Placement {
+    /// The contact areas' centroids coincide (the paper; the default).
+    ContactCentroid,
+    /// Across `down` (a direction in the source's frame) the contact areas' centroids coincide; along it, their
+    /// lowest points ([`lowest_along`]): a scoop's cup bottom at the source cup's, a blade's edge at the source
+    /// edge's height. For tools whose motion reaches the support.
+    ContactLowest {
+        /// The direction of gravity in the source's frame (need not be unit).
+        down: Vector3<f64>,
+    },
+    /// Across `down` the contact areas' centroids coincide; along it, the whole objects' lowest points (their
+    /// supports), and the rotation is reduced to its turn about `down` ([`twist_about`]): the source manipulandum
+    /// that the substitute stands for rests upright on the same table (a duck mapped onto a die with a 52° tilt
+    /// had its tail 9 mm under the table). For manipulanda of skills whose motion reaches the support.
+    SupportLowest {
+        /// The direction of gravity in the source's frame (need not be unit).
+        down: Vector3<f64>,
+    },
+}
+
+/// The share of a point set that [`lowest_along`] treats as its extreme: the lowest point is the level below which
+/// this share of the points lie, so that one stray sample (a scan's) does not set it. On a hemisphere of radius r
+/// sampled evenly, 1 % of the points lie within 0.01 r of its bottom (0.4 mm on a 4 cm cup).
+pub const LOWEST_SHARE: f64 = 0.01;
+
+/// How far `points` reach along `down` (unit): the level along it that [`LOWEST_SHARE`] of the points pass (m,
+/// as `p · down`). `None` for no points.
+pub fn lowest_along<'p>(points: impl Iterator<Item = &'p Point3<f64>>, down: &Vector3<f64>) -> Option<f64> {
+    let mut d: Vec<f64> = points.map(|p| p.coords.dot(down)).collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(|a, b| b.total_cmp(a));
+    let k = ((LOWEST_SHARE * d.len() as f64).floor() as usize).min(d.len() - 1);
+    Some(d[k])
+}
+
 /// Which step of the alignment gave the chosen mapping.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum AlignmentStep {
@@ -509,6 +555,15 @@ fn rolled(mapping: &ScaledMapping, axis: &Vector3<f64>, centre: &Point3<f64>, an
     ScaledMapping { t_src_frame: turn * mapping.t_src_frame, ..*mapping }
 }
 
+/// The part of `q` that turns about `axis` (the twist of its swing–twist decomposition): the rotation about `axis`
+/// nearest to `q`. A half turn about an axis perpendicular to `axis` has no twist; the identity then.
+pub fn twist_about(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let Some(a) = axis.try_normalize(1e-12) else { return *q };
+    let v = q.imag();
+    let t = nalgebra::Quaternion::from_parts(q.w, a * v.dot(&a));
+    if t.norm() < 1e-9 { UnitQuaternion::identity() } else { UnitQuaternion::from_quaternion(t) }
+}
+
 /// An angle wrapped into (−π, π].
 fn wrapped(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
@@ -600,13 +655,20 @@ impl ThreeStepAlignment {
         symmetric_mean_distance(source_contact, &sub).unwrap_or(f64::INFINITY)
     }
 
+    /// The rigid mapping of a scaled one: its rotation, translated as `placement` says (see [`Placement`]).
     fn rigid(
         mapping: &ScaledMapping,
+        source: &[Point3<f64>],
         source_contact: &[Point3<f64>],
         sub_points: &[Point3<f64>],
         contact: &[usize],
+        placement: &Placement,
     ) -> Pose {
-        let r = mapping.rotation();
+        let r = match placement {
+            // Both rest on the table: the mapping between them turns about the vertical only.
+            Placement::SupportLowest { down } => twist_about(&mapping.rotation(), down),
+            _ => mapping.rotation(),
+        };
         let c_src = centroid(source_contact.iter().copied());
         let c_sub = if contact.is_empty() {
             // No area: keep the mapping's own placement of the substitute's centroid.
@@ -615,7 +677,27 @@ impl ThreeStepAlignment {
         } else {
             centroid(contact.iter().map(|&i| sub_points[i]))
         };
-        Isometry3::from_parts(Translation3::from(c_src.coords - r * c_sub.coords), r)
+        let t = c_src.coords - r * c_sub.coords;
+        let (down, src, sub): (Vector3<f64>, Vec<Point3<f64>>, Vec<Point3<f64>>) = match placement {
+            Placement::ContactCentroid => return Isometry3::from_parts(Translation3::from(t), r),
+            Placement::ContactLowest { down } => (
+                *down,
+                source_contact.to_vec(),
+                contact.iter().map(|&i| Point3::from(r * sub_points[i].coords)).collect(),
+            ),
+            Placement::SupportLowest { down } => {
+                (*down, source.to_vec(), sub_points.iter().map(|p| Point3::from(r * p.coords)).collect())
+            }
+        };
+        let Some(d) = down.try_normalize(1e-12) else { return Isometry3::from_parts(Translation3::from(t), r) };
+        match (lowest_along(src.iter(), &d), lowest_along(sub.iter(), &d)) {
+            // Along `down`, the substitute (rotated, then moved by t) reaches as far as the source.
+            (Some(e_src), Some(e_sub)) => {
+                let t = t - d * t.dot(&d) + d * (e_src - e_sub);
+                Isometry3::from_parts(Translation3::from(t), r)
+            }
+            _ => Isometry3::from_parts(Translation3::from(t), r),
+        }
     }
 
     /// Whether a mapping keeps the priors: a manipulandum upright ([`Self::manipulandum_up`]), the anchors
@@ -858,13 +940,27 @@ impl ThreeStepAlignment {
         Ok((mapping, reg.inlier_rmse))
     }
 
-    /// Aligns `substitute` onto `source`, whose contact area is `source_contact` (indices into its points).
+    /// Aligns `substitute` onto `source`, whose contact area is `source_contact` (indices into its points), with
+    /// the contact areas' centroids made to coincide ([`Placement::ContactCentroid`]).
     pub fn align(
         &self,
         source: &AlignmentObject,
         source_contact: &[usize],
         substitute: &AlignmentObject,
         role: ObjectRole,
+    ) -> Result<AlignmentResult, AlignmentError> {
+        self.align_placed(source, source_contact, substitute, role, &Placement::ContactCentroid)
+    }
+
+    /// [`ThreeStepAlignment::align`] with the rigid mapping's translation chosen by `placement`. The steps, their
+    /// scores and the choice between them do not depend on it (they use the scaled mappings).
+    pub fn align_placed(
+        &self,
+        source: &AlignmentObject,
+        source_contact: &[usize],
+        substitute: &AlignmentObject,
+        role: ObjectRole,
+        placement: &Placement,
     ) -> Result<AlignmentResult, AlignmentError> {
         self.check()?;
         source.check("source")?;
@@ -890,7 +986,7 @@ impl ThreeStepAlignment {
         let global = AlignmentCandidate {
             step: AlignmentStep::Global,
             mapping: mapping1,
-            t_src_sub: Self::rigid(&mapping1, &src_contact, substitute.points, &contact1),
+            t_src_sub: Self::rigid(&mapping1, source.points, &src_contact, substitute.points, &contact1, placement),
             contact: contact1.clone(),
             alignment_score: score1,
             similarity: similarity1,
@@ -922,7 +1018,14 @@ impl ThreeStepAlignment {
                     Ok(AlignmentCandidate {
                         step: AlignmentStep::Local,
                         mapping: mapping2,
-                        t_src_sub: Self::rigid(&mapping2, &src_contact, substitute.points, &contact2),
+                        t_src_sub: Self::rigid(
+                            &mapping2,
+                            source.points,
+                            &src_contact,
+                            substitute.points,
+                            &contact2,
+                            placement,
+                        ),
                         contact: contact2,
                         alignment_score: score2,
                         similarity: similarity2,

@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 use tristar_geom::{Pose, ScrewMotion, pose};
 use tristar_percept::bbox::min_volume_obb;
 
-use crate::alignment::{AlignmentError, AlignmentObject, AlignmentResult, ObjectRole, ThreeStepAlignment};
+use crate::alignment::{
+    AlignmentError, AlignmentObject, AlignmentResult, ObjectRole, Placement, ThreeStepAlignment, lowest_along,
+};
 use crate::error::ApplyError;
 use crate::{ApplyParams, Candidate, ContactAreas, ContactMeshes, ObjectGeometry, Skill, TaskCategory, TaskConfig};
 
@@ -63,6 +65,12 @@ pub struct Substitution {
     pub geometry: Option<ObjectGeometry>,
     /// The substitutes' contact areas, indices into `geometry`.
     pub contact_areas: Option<ContactAreas>,
+    /// When the skill's motion reaches the surface the manipulandum rests on ([`SupportReach`]): the direction of
+    /// gravity in the source tool's frame at the functional start. The Non-Pose-Based rescale then scales the
+    /// functional translations across it only: the motion towards the support ends where the demonstrations ended
+    /// it (a cut at the table, which does not grow with the putty's footprint). `None`: scaled in full (the paper).
+    #[serde(default)]
+    pub support: Option<Vector3<f64>>,
 }
 
 impl Substitution {
@@ -74,6 +82,7 @@ impl Substitution {
             functional_scale: 1.0,
             geometry: None,
             contact_areas: None,
+            support: None,
         }
     }
 
@@ -93,6 +102,9 @@ impl Substitution {
                 name: "contact_areas",
                 expected: "indices into the substitutes' points",
             });
+        }
+        if self.support.is_some_and(|g| !(g.iter().all(|x| x.is_finite()) && g.norm() > 1e-9)) {
+            return Err(SubstituteError::InvalidParameter { name: "support", expected: "a finite non-zero direction" });
         }
         if self.geometry.is_some() != self.contact_areas.is_some() {
             return Err(SubstituteError::InvalidParameter {
@@ -148,16 +160,8 @@ impl Skill {
                     circle_shift = Some(shift);
                 }
                 _ => {
-                    skill.template.functional = self
-                        .template
-                        .functional
-                        .iter()
-                        .map(|m| m.rescaled(sub.functional_scale))
-                        .collect::<Result<_, _>>()
-                        .map_err(|_| SubstituteError::InvalidParameter {
-                            name: "functional_scale",
-                            expected: "a finite scale > 0",
-                        })?;
+                    skill.template.functional =
+                        rescaled_functional(&self.template.functional, sub.functional_scale, sub.support.as_ref())?;
                 }
             }
         }
@@ -270,6 +274,93 @@ fn rescaled_circle(
     Ok((moved, shift))
 }
 
+/// The functional segments (each in the body frame of the pose where it begins) rescaled by `scale`: θ of
+/// translations, v of rotations ([`ScrewMotion::rescaled`]). With `support` (gravity in the body frame of the
+/// functional start), a translation is scaled across it only, and its part along it kept: the footprint ratio of
+/// two manipulanda says nothing of how far a motion towards the table may go (a cut pressed down to 1 mm above the
+/// table, scaled by a putty 1.2 times as wide, went 12 mm into it).
+fn rescaled_functional(
+    motions: &[ScrewMotion],
+    scale: f64,
+    support: Option<&Vector3<f64>>,
+) -> Result<Vec<ScrewMotion>, SubstituteError> {
+    let bad = || SubstituteError::InvalidParameter { name: "functional_scale", expected: "a finite scale > 0" };
+    let g = support.and_then(|g| g.try_normalize(1e-12));
+    // The rotation of each segment's frame in the functional start's.
+    let mut r = UnitQuaternion::identity();
+    let mut out = Vec::with_capacity(motions.len());
+    for m in motions {
+        let scaled = match g {
+            Some(g) if m.axis.is_translation() => {
+                let g = r.inverse() * g;
+                let d = m.axis.direction() * m.theta;
+                let along = g * d.dot(&g);
+                let d = along + (d - along) * scale;
+                match d.try_normalize(1e-12) {
+                    Some(u) => ScrewMotion::new(tristar_geom::ScrewAxis::translation(&u).map_err(|_| bad())?, d.norm()),
+                    None => *m,
+                }
+            }
+            _ => m.rescaled(scale).map_err(|_| bad())?,
+        };
+        r *= m.exp().rotation;
+        out.push(scaled);
+    }
+    Ok(out)
+}
+
+/// How near (m) the source tool must come to the plane the source manipulandum rests on, at the functional start
+/// or end, for the skill's motion to count as reaching that support ([`SupportReach::reaches`]): 5 mm. The
+/// demonstrated cuts end with the edge 1 mm above the table and the scoops slide their cups 0.5 mm above it; a
+/// knock ends with the gavel 17 mm above it, a stir with the spatula's tip 20 mm above it.
+pub const SUPPORT_REACH: f64 = 5e-3;
+
+/// Where a skill's motion stands against the surface the source manipulandum rests on (the table), from the
+/// skill's own geometry: the source tool at the contact-pose class's origin (the functional start) and at the
+/// functional end, against the source manipulandum's lowest point along gravity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SupportReach {
+    /// Gravity in the source manipulandum's frame (unit).
+    pub down_man: Vector3<f64>,
+    /// Gravity in the source tool's frame at the functional start (unit).
+    pub down_tool: Vector3<f64>,
+    /// The source tool's least height above the support at the functional start and end (m; negative below it).
+    pub clearance: f64,
+}
+
+impl SupportReach {
+    /// Whether the motion reaches the support (within [`SUPPORT_REACH`]).
+    pub fn reaches(&self) -> bool {
+        self.clearance <= SUPPORT_REACH
+    }
+}
+
+/// The skill's [`SupportReach`], for a source manipulandum that rests with `manipulandum_up` (its own frame) up.
+/// `None` for Infinite-Goal tasks (whose contact poses are in the goal-based frame, and whose manipulandum is not
+/// aligned), without geometry, or for a zero `manipulandum_up`.
+pub fn support_reach(skill: &Skill, manipulandum_up: &Vector3<f64>) -> Option<SupportReach> {
+    if skill.category == TaskCategory::InfiniteGoal {
+        return None;
+    }
+    let g = skill.geometry.as_ref()?;
+    let down_man = -manipulandum_up.try_normalize(1e-12)?;
+    let t_tool_man = skill.contact.t_tool_man_origin;
+    let t_man_start = t_tool_man.inverse();
+    let t_man_end = t_man_start * skill.template.t_funcstart_funcend();
+    let bottom = lowest_along(g.manipulandum_points.iter(), &down_man)?;
+    let reach = [t_man_start, t_man_end]
+        .iter()
+        .filter_map(|t| {
+            let pts: Vec<Point3<f64>> = g.tool_points.iter().map(|p| t * p).collect();
+            lowest_along(pts.iter(), &down_man)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !reach.is_finite() {
+        return None;
+    }
+    Some(SupportReach { down_man, down_tool: t_tool_man.rotation * down_man, clearance: bottom - reach })
+}
+
 /// The substitutes to plan for: their sampled surfaces (each in its own frame), optionally segmented, and the
 /// segment labels of the skill's source tool points when known.
 #[derive(Debug, Clone, Copy)]
@@ -294,6 +385,11 @@ pub struct SubstitutionPlan {
     pub tool: AlignmentResult,
     /// The manipulandum's alignment (`None` for Infinite-Goal tasks: the mapping is the identity).
     pub manipulandum: Option<AlignmentResult>,
+    /// Where the skill's motion stands against the support ([`support_reach`]), when the alignment's
+    /// `manipulandum_up` says where that is. When it [`reaches`](SupportReach::reaches) it, the tool is placed by
+    /// [`Placement::ContactLowest`] and the manipulandum by [`Placement::SupportLowest`].
+    #[serde(default)]
+    pub support: Option<SupportReach>,
 }
 
 fn longest_side(points: &[Point3<f64>]) -> Result<f64, AlignmentError> {
@@ -331,8 +427,16 @@ pub fn plan_substitution(
         segments: objects.source_tool_segments,
         anchor: objects.source_tool_anchor,
     };
+    // A skill whose motion reaches the table (a scoop, a cut) keeps the source's reach along gravity: the substitute
+    // tool's contact area as low as the source's, the source manipulandum it stands for on the same table.
+    let support = params.manipulandum_up.and_then(|up| support_reach(skill, &up));
+    let reaching = support.filter(SupportReach::reaches);
+    let (tool_placement, man_placement) = match reaching {
+        Some(r) => (Placement::ContactLowest { down: r.down_tool }, Placement::SupportLowest { down: r.down_man }),
+        None => (Placement::ContactCentroid, Placement::ContactCentroid),
+    };
     let tool = params
-        .align(&source_tool, &a.tool, &objects.tool, ObjectRole::Tool)
+        .align_placed(&source_tool, &a.tool, &objects.tool, ObjectRole::Tool, &tool_placement)
         .map_err(|source| SubstituteError::Alignment { object: "tool", source })?;
     let manipulandum = if skill.category == TaskCategory::InfiniteGoal {
         None
@@ -340,7 +444,7 @@ pub fn plan_substitution(
         let src = AlignmentObject::new(&g.manipulandum_points);
         Some(
             params
-                .align(&src, &a.manipulandum, &objects.manipulandum, ObjectRole::Manipulandum)
+                .align_placed(&src, &a.manipulandum, &objects.manipulandum, ObjectRole::Manipulandum, &man_placement)
                 .map_err(|source| SubstituteError::Alignment { object: "manipulandum", source })?,
         )
     };
@@ -358,8 +462,9 @@ pub fn plan_substitution(
             manipulandum: manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default(),
             contact_distance: a.contact_distance,
         }),
+        support: reaching.map(|r| r.down_tool),
     };
-    Ok(SubstitutionPlan { substitution, tool, manipulandum })
+    Ok(SubstitutionPlan { substitution, tool, manipulandum, support })
 }
 
 /// A uniformly random rotation (a normalised 4-D Gaussian quaternion).
@@ -428,6 +533,7 @@ pub fn random_substitution(
             manipulandum_points: manipulandum_points.to_vec(),
         }),
         contact_areas: Some(ContactAreas { tool, manipulandum: man, contact_distance: a.contact_distance }),
+        support: None,
     })
 }
 

@@ -212,6 +212,8 @@ fn candidates_of(
             let seed = params.seed ^ 0xba5e_0002 ^ (index as u64) << 8 ^ demo_seed(run.task());
             let random = random_substitution(skill, &sub.tool_points, &sub.manipulandum_points, seed)
                 .map_err(|e| format!("no random substitution: {e}"))?;
+            // The functional rescale as TRI-STAR's: it is the skill's, not the mapping's.
+            let random = tristar_skill::Substitution { support: sub.plan.substitution.support, ..random };
             skill
                 .substitute(&random, &trial.config, &apply)
                 .map(keep)
