@@ -106,13 +106,25 @@ pub fn orientations(task: Task, pair: u8) {
         let m: Vec<Point3<f64>> = stride(subp, 500).iter().map(map).collect();
         let (ts, tm) = (KdTree::new(&s).unwrap(), KdTree::new(&m).unwrap());
         let score = 0.5 * (mean_nn(&m, &ts) + mean_nn(&s, &tm));
+        let refined = {
+            use tristar_percept::PointCloud;
+            use tristar_percept::registration::{IcpParams, icp_point_to_point};
+            let (sc, tc) = (PointCloud::new(m.clone()).unwrap(), PointCloud::new(s.clone()).unwrap());
+            let p = IcpParams { max_correspondence_distance: 0.02, max_iterations: 30, ..Default::default() };
+            let reg = icp_point_to_point(&sc, &tc, None, &Isometry3::identity(), &p).unwrap();
+            let m2: Vec<Point3<f64>> = m.iter().map(|q| reg.t_target_source * q).collect();
+            let tm2 = KdTree::new(&m2).unwrap();
+            (0.5 * (mean_nn(&m2, &ts) + mean_nn(&s, &tm2)), reg.t_target_source.rotation.angle().to_degrees())
+        };
         let anchor = match (ha, hb) {
             (Some(x), Some(y)) => (map(&y) - x).norm() / (2.0 * a.half_extents.norm()),
             _ => f64::NAN,
         };
         println!(
-            "  {i:2}: score {:.2} mm, x -> {:+.2?}, z -> {:+.2?}, scale {:.2?}, anchor {:.2} diag",
+            "  {i:2}: score {:.2} mm, refined {:.2} mm (turned {:.1} deg), x -> {:+.2?}, z -> {:+.2?}, scale {:.2?}, anchor {:.2} diag",
             score * 1e3,
+            refined.0 * 1e3,
+            refined.1,
             (rot * Vector3::x()).as_slice(),
             (rot * Vector3::z()).as_slice(),
             scale.as_slice(),

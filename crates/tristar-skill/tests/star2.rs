@@ -593,3 +593,129 @@ fn a_substitute_push_starts_where_the_substitutes_meshes_meet() {
     eprintln!("head face at x = {:.3} mm on the meshes, {:.3} mm on the samples", m * 1e3, s * 1e3);
     assert!((m + 0.04).abs() < 1e-4, "the head's face at {m}, the box's back at -0.04");
 }
+
+/// A scooper as sampled points: a handle along z (radius 8 mm, 15 cm) and a hemispherical cup of radius `r` above
+/// it, opening towards +x. Returns the points and the indices of the cup.
+fn scoop_points(r: f64, n: usize) -> (Vec<Point3<f64>>, Vec<usize>) {
+    let mut points = Vec::new();
+    let mut cup = Vec::new();
+    let centre = Vector3::new(0.0, 0.0, 0.15 + 0.85 * r);
+    let golden = PI * (3.0 - 5f64.sqrt());
+    // The cup: an even (Fibonacci) sampling of the hemisphere x ≤ 0 about its centre.
+    for k in 0..n {
+        let x = -(k as f64 + 0.5) / n as f64;
+        let rho = (1.0 - x * x).sqrt();
+        let a = golden * k as f64;
+        cup.push(points.len());
+        points.push(Point3::from(centre + r * Vector3::new(x, rho * a.cos(), rho * a.sin())));
+    }
+    for k in 0..n / 2 {
+        let z = 0.15 * (k as f64 + 0.5) / (n / 2) as f64;
+        let a = golden * k as f64;
+        points.push(Point3::new(0.008 * a.cos(), 0.008 * a.sin(), z));
+    }
+    (points, cup)
+}
+
+/// A scoop slides its cup along the table under the object (the cup's back, −x, down): a substitute with a bigger
+/// cup placed by the contact areas' centroids reaches lower than the source (by up to half the difference of the
+/// radii, 8 mm for 4 and 5.6 cm), into the table. Placed by [`Placement::ContactLowest`] its cup's back lies where the
+/// source's did, and the centroids still coincide across gravity.
+#[test]
+fn a_bigger_cup_keeps_the_source_cups_lowest_point() {
+    use tristar_skill::alignment::{Placement, lowest_along};
+    let (src, src_cup) = scoop_points(0.04, 1500);
+    let (sub, _) = scoop_points(0.056, 1500);
+    let params = ThreeStepAlignment::default();
+    let (s, o) = (AlignmentObject::new(&src), AlignmentObject::new(&sub));
+    let down = -Vector3::x();
+    let low_src = lowest_along(src_cup.iter().map(|&i| &src[i]), &down).unwrap();
+    let reach = |r: &tristar_skill::AlignmentResult| {
+        let mapped: Vec<Point3<f64>> = r.contact.iter().map(|&i| r.t_src_sub * sub[i]).collect();
+        lowest_along(mapped.iter(), &down).unwrap() - low_src
+    };
+    let by_centroid = params.align(&s, &src_cup, &o, ObjectRole::Tool).unwrap();
+    let kept = params.align_placed(&s, &src_cup, &o, ObjectRole::Tool, &Placement::ContactLowest { down }).unwrap();
+    eprintln!("below the source cup: {:.2} mm by centroids, {:.2} mm kept", reach(&by_centroid) * 1e3, reach(&kept) * 1e3);
+    assert!(by_centroid.t_src_sub.rotation.angle() < 5f64.to_radians(), "{:?}", by_centroid.t_src_sub);
+    assert!(reach(&by_centroid) > 4e-3, "the centroids put the bigger cup lower");
+    assert!(reach(&kept).abs() < 5e-4, "{}", reach(&kept));
+    // Across gravity the centroids still coincide; the rotation is the same.
+    let c = |r: &tristar_skill::AlignmentResult| {
+        let m: Vec<Point3<f64>> = r.contact.iter().map(|&i| r.t_src_sub * sub[i]).collect();
+        centroid(&m, &(0..m.len()).collect::<Vec<_>>())
+    };
+    let d = c(&kept) - centroid(&src, &src_cup);
+    assert!((d - down * d.dot(&down)).norm() < 1e-9, "{d}");
+    assert!(kept.t_src_sub.rotation.angle_to(&by_centroid.t_src_sub.rotation) < 1e-12);
+}
+
+/// A manipulandum of a skill that reaches the table: the source it stands for rests on the same table, upright. A
+/// lower block whose top (the contact area) is put on the source's top floats the source 1 cm under the table; a
+/// mapping tilted by the box's ambiguity lays it on its side. [`Placement::SupportLowest`] keeps the bottoms
+/// together and only the turn about the vertical.
+#[test]
+fn a_lower_manipulandum_stands_on_the_same_table() {
+    use tristar_skill::alignment::{Placement, lowest_along};
+    let block = |h: f64, n: usize, seed: u64| {
+        let m = shapes::box_mesh(&Vector3::new(0.06, 0.05, 2.0 * h)).unwrap();
+        let m = m.transformed(&Pose::translation(0.0, 0.0, h)).unwrap(); // standing on z = 0, 2h tall
+        sampling::sample_uniform(&m, n, seed).unwrap().points().to_vec()
+    };
+    let src = block(0.02, 2000, 1);
+    let sub = block(0.015, 2000, 2);
+    let top: Vec<usize> = (0..src.len()).filter(|&i| src[i].z > 0.0399).collect();
+    let params = ThreeStepAlignment { manipulandum_up: Some(Vector3::z()), ..ThreeStepAlignment::default() };
+    let (s, o) = (AlignmentObject::new(&src), AlignmentObject::new(&sub));
+    let down = -Vector3::z();
+    let bottom = |r: &tristar_skill::AlignmentResult| {
+        let m: Vec<Point3<f64>> = sub.iter().map(|p| r.t_src_sub * p).collect();
+        lowest_along(m.iter(), &down).unwrap() - lowest_along(src.iter(), &down).unwrap()
+    };
+    let by_centroid = params.align(&s, &top, &o, ObjectRole::Manipulandum).unwrap();
+    let kept =
+        params.align_placed(&s, &top, &o, ObjectRole::Manipulandum, &Placement::SupportLowest { down }).unwrap();
+    // by the tops: the substitute's bottom 1 cm above the source's (the source it stands for 1 cm under the table)
+    assert!(bottom(&by_centroid) < -8e-3, "{}", bottom(&by_centroid));
+    assert!(bottom(&kept).abs() < 5e-4, "{}", bottom(&kept));
+    let up = kept.t_src_sub.rotation * Vector3::z();
+    assert!(up.z > 1.0 - 1e-12, "upright: {up}");
+}
+
+#[test]
+fn twist_about_keeps_the_turn_about_the_axis() {
+    use tristar_skill::alignment::twist_about;
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.9);
+    let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.6);
+    for q in [turn * tilt, tilt * turn] {
+        let t = twist_about(&q, &Vector3::z());
+        assert!((t * Vector3::z() - Vector3::z()).norm() < 1e-12);
+        // the swing (t⁻¹ q) has no turn about z
+        let swing = t.inverse() * q;
+        assert!(swing.imag().z.abs() < 1e-12, "{swing:?}");
+    }
+    assert!(twist_about(&turn, &Vector3::z()).angle_to(&turn) < 1e-12);
+}
+
+/// A skill whose motion reaches the support (a cut pressed down to the table): the Non-Pose-Based rescale scales
+/// the functional translation across gravity only, so a manipulandum twice as wide keeps the 5 cm stroke down (the
+/// paper's full rescale doubles it: 5 cm further into the table).
+#[test]
+fn the_rescale_keeps_the_motion_towards_the_support() {
+    let skill = knocking_skill();
+    let at = TaskConfig::at(Pose::translation(0.6, 0.2, 0.0));
+    // The hover is turned a half turn about x: gravity (world −z) is +z in the tool's frame.
+    let sub = Substitution { functional_scale: 2.0, support: Some(Vector3::z()), ..Substitution::identity() };
+    let c = skill.substitute(&sub, &at, &ApplyParams::default()).unwrap();
+    let f = c[0].trajectory.component(Component::Functional);
+    let d = f[f.len() - 1].t_world_tool.translation.vector - f[0].t_world_tool.translation.vector;
+    assert!((d - Vector3::new(0.0, 0.0, -0.05)).norm() < 1e-9, "{d}");
+    // Gravity across the stroke (a support beside it): the stroke is scaled in full, as the paper's.
+    let across = Substitution { support: Some(Vector3::x()), ..sub.clone() };
+    let c = skill.substitute(&across, &at, &ApplyParams::default()).unwrap();
+    let f = c[0].trajectory.component(Component::Functional);
+    let d = f[f.len() - 1].t_world_tool.translation.vector - f[0].t_world_tool.translation.vector;
+    assert!((d.norm() - 0.10).abs() < 1e-9, "{d}");
+    let bad = Substitution { support: Some(Vector3::zeros()), ..sub };
+    assert!(skill.substitute(&bad, &at, &ApplyParams::default()).is_err());
+}
