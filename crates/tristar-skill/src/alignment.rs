@@ -30,7 +30,7 @@ use tristar_percept::bbox::{Obb, min_volume_obb, proper_axis_orderings};
 use tristar_percept::filter::voxel_down_sample;
 use tristar_percept::normals::{NormalOrientation, with_estimated_normals};
 use tristar_percept::registration::{
-    Fpfh, FpfhParams, IcpParams, RansacParams, compute_fpfh, icp_point_to_plane, icp_point_to_point, register_ransac,
+    Fpfh, FpfhParams, IcpParams, RansacParams, compute_fpfh, icp_point_to_plane, register_ransac,
 };
 use tristar_percept::{KdTree, PerceptError, PointCloud};
 
@@ -396,13 +396,6 @@ pub const ANCHOR_DIRECTION_TOLERANCE: f64 = std::f64::consts::FRAC_PI_4;
 /// clouds down-sampled at 1/22 of the part, 40 neighbours of a 5-voxel radius still span the part's local
 /// shape, and the features cost less than half.
 const FPFH_NEIGHBOURS: usize = 40;
-
-/// Step 1 refines each box orientation by rigid ICP; correspondences farther than this share of the source box's
-/// diagonal are not used (2.4 cm on the scooper: the box axes' disagreement moves the parts by about that).
-pub const REFINE_DISTANCE: f64 = 0.1;
-
-/// Step 1's ICP iterations per orientation on the `score_points` subsets (half as many on the coarse ones).
-pub const REFINE_ITERATIONS: usize = 20;
 
 /// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
 type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb, Option<FreeRoll>);
@@ -844,62 +837,37 @@ impl ThreeStepAlignment {
                 ScaledMapping { t_src_frame: obb_src.t_world_box, scale, t_frame_sub: t_sub_box.inverse() }
             })
             .collect();
-        // Each orientation is refined by rigid ICP (the per-axis scale kept) before it is scored: the boxes' axes
-        // are a box search's, and for a shape whose smallest box is not clearly so (a handle with a cup at its end:
-        // a box tilted by 10-20° is nearly as small) the two boxes' axes disagree by as much; the orientation that
-        // maps the parts right then scores worse unrefined than a wrong one whose error cancels the tilts (the
-        // ladle mapped back to front, 9.5 against 13.8 mm; refined, 8.5 against 4.8 mm). Coarse to fine: all 24
-        // refined and scored on subsets of a fifth of `score_points`, then the best `FINE_CANDIDATES` again on
-        // `score_points` (a wrong orientation is off by a centimetre or more, the subsets' spacing is a few
+        // Coarse to fine: all 24 on subsets of a fifth of `score_points`, then the best `FINE_CANDIDATES` again
+        // on `score_points` (a wrong orientation is off by a centimetre or more, the subsets' spacing is a few
         // millimetres; ties go to the earlier orientation).
-        let diagonal = 2.0 * h_src.norm();
-        let refine = |n: usize, iterations: usize, m: &ScaledMapping| -> Result<(f64, ScaledMapping), AlignmentError> {
-            let src = stride_subset(source.points, n);
-            let mapped: Vec<Point3<f64>> = stride_subset(substitute.points, n).iter().map(|p| m.apply(p)).collect();
-            let ts = KdTree::new(&src)?;
-            let icp = IcpParams {
-                max_correspondence_distance: REFINE_DISTANCE * diagonal,
-                max_iterations: iterations,
-                ..Default::default()
-            };
-            let reg = icp_point_to_point(
-                &PointCloud::new(mapped.clone())?,
-                &PointCloud::new(src.clone())?,
-                Some(&ts),
-                &Isometry3::identity(),
-                &icp,
-            )?;
-            let refined = ScaledMapping { t_src_frame: reg.t_target_source * m.t_src_frame, ..*m };
-            let moved: Vec<Point3<f64>> = mapped.iter().map(|p| reg.t_target_source * p).collect();
-            let tm = KdTree::new(&moved)?;
-            Ok((0.5 * (mean_nn(&moved, &ts) + mean_nn(&src, &tm)), refined))
-        };
-        // Admissible orientations (the priors of `admissible`) rank before the others at both stages.
-        const FINE_CANDIDATES: usize = 4;
-        let c_src = centroid(source_contact.iter().copied());
-        let coarse_n = (self.score_points / 5).max(10);
-        let refined: Vec<(f64, ScaledMapping)> =
-            mappings.iter().map(|m| refine(coarse_n, REFINE_ITERATIONS / 2, m)).collect::<Result<_, _>>()?;
-        let ok: Vec<bool> =
-            refined.iter().map(|(_, m)| self.admissible(m, source, substitute, role, diagonal, &c_src)).collect();
-        let mut coarse: Vec<(f64, usize)> = refined.iter().enumerate().map(|(i, (s, _))| (*s, i)).collect();
-        coarse.sort_by(|a, b| ok[b.1].cmp(&ok[a.1]).then(a.0.total_cmp(&b.0)).then(a.1.cmp(&b.1)));
-        let mut best: Option<(bool, f64, ScaledMapping)> = None;
-        let mut finalists: Vec<usize> = coarse.iter().take(FINE_CANDIDATES).map(|c| c.1).collect();
-        finalists.sort_unstable();
-        for i in finalists {
-            let (s, m) = refine(self.score_points, REFINE_ITERATIONS, &refined[i].1)?;
-            let m_ok = self.admissible(&m, source, substitute, role, diagonal, &c_src);
-            if best.as_ref().is_none_or(|(b_ok, b, _)| (m_ok && !b_ok) || (m_ok == *b_ok && s < *b)) {
-                best = Some((m_ok, s, m));
-            }
-        }
         let score = |n: usize, m: &ScaledMapping| -> Result<f64, AlignmentError> {
             let src = stride_subset(source.points, n);
             let mapped: Vec<Point3<f64>> = stride_subset(substitute.points, n).iter().map(|p| m.apply(p)).collect();
             let (ts, tm) = (KdTree::new(&src)?, KdTree::new(&mapped)?);
             Ok(0.5 * (mean_nn(&mapped, &ts) + mean_nn(&src, &tm)))
         };
+        // Admissible orientations (the priors of `admissible`) rank before the others at both stages.
+        const FINE_CANDIDATES: usize = 4;
+        let diagonal = 2.0 * h_src.norm();
+        let c_src = centroid(source_contact.iter().copied());
+        let ok: Vec<bool> =
+            mappings.iter().map(|m| self.admissible(m, source, substitute, role, diagonal, &c_src)).collect();
+        let coarse_n = (self.score_points / 5).max(10);
+        let mut coarse: Vec<(f64, usize)> = mappings
+            .iter()
+            .enumerate()
+            .map(|(i, m)| Ok((score(coarse_n, m)?, i)))
+            .collect::<Result<_, AlignmentError>>()?;
+        coarse.sort_by(|a, b| ok[b.1].cmp(&ok[a.1]).then(a.0.total_cmp(&b.0)).then(a.1.cmp(&b.1)));
+        let mut best: Option<(bool, f64, ScaledMapping)> = None;
+        let mut finalists: Vec<usize> = coarse.iter().take(FINE_CANDIDATES).map(|c| c.1).collect();
+        finalists.sort_unstable();
+        for i in finalists {
+            let s = score(self.score_points, &mappings[i])?;
+            if best.as_ref().is_none_or(|(b_ok, b, _)| (ok[i] && !b_ok) || (ok[i] == *b_ok && s < *b)) {
+                best = Some((ok[i], s, mappings[i]));
+            }
+        }
         let (best_ok, score0, mapping) = best.expect("24 orientations were scored");
         // A roll about the source's axis of revolution is free by shape; the contact areas decide it. Only from an
         // admissible mapping (always, without priors), and the roll must keep the priors too.
