@@ -15,7 +15,9 @@
 //!    better, a tie goes to step 1).
 //!
 //! The returned mapping is rigid: the candidate's rotation, translated so that the substitute's contact area
-//! centroid lands on the source's (the code's `step_7_align_tools`). Manipulanda ([`ObjectRole::Manipulandum`])
+//! centroid lands on the source's (the code's `step_7_align_tools`), or, for skills whose motion reaches the table,
+//! so that along gravity the substitute reaches as far as the source ([`Placement`],
+//! [`ThreeStepAlignment::align_placed`]). Manipulanda ([`ObjectRole::Manipulandum`])
 //! use the contact area as the action part (paper; the code used the whole object).
 //!
 //! Why symmetric: a one-sided score (source → substitute, the code's) is small for any substitute that covers
