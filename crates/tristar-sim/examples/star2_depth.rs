@@ -97,10 +97,12 @@ pub fn orientations(task: Task, pair: u8) {
         from.iter().map(|p| to.nearest(p).distance_squared.max(0.0).sqrt()).sum::<f64>() / from.len() as f64
     };
     for (i, r) in proper_axis_orderings().into_iter().enumerate() {
-        let t_sub_box = b.t_world_box * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_rotation_matrix(&r));
+        let t_sub_box =
+            b.t_world_box * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_rotation_matrix(&r));
         let h = (r.matrix().transpose() * b.half_extents).abs();
         let scale = a.half_extents.zip_map(&h, |x, y| if y > 1e-12 { x / y } else { 1.0 });
-        let map = |p: &Point3<f64>| a.t_world_box * Point3::from((t_sub_box.inverse() * p).coords.component_mul(&scale));
+        let map =
+            |p: &Point3<f64>| a.t_world_box * Point3::from((t_sub_box.inverse() * p).coords.component_mul(&scale));
         let rot = a.t_world_box.rotation * t_sub_box.inverse().rotation;
         let s = stride(src, 500);
         let m: Vec<Point3<f64>> = stride(subp, 500).iter().map(map).collect();

@@ -636,7 +636,11 @@ fn a_bigger_cup_keeps_the_source_cups_lowest_point() {
     };
     let by_centroid = params.align(&s, &src_cup, &o, ObjectRole::Tool).unwrap();
     let kept = params.align_placed(&s, &src_cup, &o, ObjectRole::Tool, &Placement::ContactLowest { down }).unwrap();
-    eprintln!("below the source cup: {:.2} mm by centroids, {:.2} mm kept", reach(&by_centroid) * 1e3, reach(&kept) * 1e3);
+    eprintln!(
+        "below the source cup: {:.2} mm by centroids, {:.2} mm kept",
+        reach(&by_centroid) * 1e3,
+        reach(&kept) * 1e3
+    );
     assert!(by_centroid.t_src_sub.rotation.angle() < 5f64.to_radians(), "{:?}", by_centroid.t_src_sub);
     assert!(reach(&by_centroid) > 4e-3, "the centroids put the bigger cup lower");
     assert!(reach(&kept).abs() < 5e-4, "{}", reach(&kept));
@@ -673,8 +677,7 @@ fn a_lower_manipulandum_stands_on_the_same_table() {
         lowest_along(m.iter(), &down).unwrap() - lowest_along(src.iter(), &down).unwrap()
     };
     let by_centroid = params.align(&s, &top, &o, ObjectRole::Manipulandum).unwrap();
-    let kept =
-        params.align_placed(&s, &top, &o, ObjectRole::Manipulandum, &Placement::SupportLowest { down }).unwrap();
+    let kept = params.align_placed(&s, &top, &o, ObjectRole::Manipulandum, &Placement::SupportLowest { down }).unwrap();
     // by the tops: the substitute's bottom 1 cm above the source's (the source it stands for 1 cm under the table)
     assert!(bottom(&by_centroid) < -8e-3, "{}", bottom(&by_centroid));
     assert!(bottom(&kept).abs() < 5e-4, "{}", bottom(&kept));
