@@ -2,7 +2,9 @@
 //! for one task and pair, trial 0 at perfect perception, the lowest point of the substitute tool's mesh along each
 //! candidate trajectory (per component) above the table, next to the source tool's at the source pose it stands for
 //! (`t_world_subtool · t_srctool_subtool⁻¹`) above the bottom of the source manipulandum it stands for.
-//! `cargo run --release -p tristar-sim --example star2_depth -- TASK PAIR`.
+//! `cargo run --release -p tristar-sim --example star2_depth -- TASK PAIR`; `-- orient TASK PAIR` lists step 1's 24
+//! box orientations of the substitute tool (score, score after a rigid ICP refinement, where the axes go, scale,
+//! anchor distance), the numbers behind decisions.md's "Tried and not kept".
 
 use tristar_geom::Pose;
 use tristar_sim::Task;
