@@ -72,10 +72,21 @@ fn stations_are_extra_base_poses_after_the_own_one() {
     assert_eq!(bases.len(), youbot.stations.len() + 1);
     assert!(youbot.stations.len() >= 2, "the youBot's mobile base has stations");
     assert_eq!(bases[0], youbot.t_table_base.to_pose());
-    // every station keeps the 0.075 m arm base clear of the +-0.08 m workspace square
+    // every station keeps the 0.075 m arm base clear of the +-0.08 m workspace square, and faces its centre
     for b in &bases {
-        assert!(b.translation.vector.x <= -0.08 - 0.075 - 1e-9, "{b:?}");
+        let v = b.translation.vector;
+        assert!(v.x.abs().max(v.y.abs()) >= 0.08 + 0.075 - 1e-9, "{b:?}");
+        let forward = b.rotation * Vector3::x();
+        let to_centre = -Vector3::new(v.x, v.y, 0.0).normalize();
+        assert!(forward.dot(&to_centre) > 1.0 - 1e-9, "{b:?} does not face the workspace centre");
     }
+    // the mobile base stands behind the table, beside it on either side and at its far side: from behind only, a
+    // 5-joint arm cannot push away from itself or sideways (the stroke's tool axis leaves its reach)
+    let sides = |pred: &dyn Fn(&Vector3<f64>) -> bool| bases.iter().filter(|b| pred(&b.translation.vector)).count();
+    assert!(sides(&|v| v.x < -0.15) >= 2);
+    assert!(sides(&|v| v.y < -0.15) >= 2);
+    assert!(sides(&|v| v.y > 0.15) >= 2);
+    assert!(sides(&|v| v.x > 0.15) >= 2);
     let bad = "(version: 1, table_frame: \"t\", robots: [(name: \"a\", urdf: \"a.urdf\", base_link: \"b\", \
                tip_link: \"t\", t_table_base: (xyz: (0.0, 0.0, 0.0), rpy: (0.0, 0.0, 0.0)), \
                stations: [(xyz: (inf, 0.0, 0.0), rpy: (0.0, 0.0, 0.0))], notes: \"\")])";

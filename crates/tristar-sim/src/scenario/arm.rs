@@ -193,11 +193,16 @@ impl HeldTool {
 
     /// Plans `candidates` with the execution rules ([`plan_execution`]) from the chosen base, holding the tool
     /// with `t_ee_tool` (the chosen grasp [`HeldTool::t_ee_tool`], or a trial's variation of it), from `q_start`
-    /// (the arm's home when `None`). When the arm must abort there (no candidate's functional component runs in
-    /// full) and it may move its base, the mobile base drives to the next station and the arm tries again, in the
-    /// stations' order, with that station's grasp varied the same way (`grasp · t_ee_tool_chosen⁻¹ · t_ee_tool`);
-    /// the first station that executes wins. An arm that aborts everywhere reports the reasons at its chosen
-    /// base.
+    /// (the arm's home when `None`).
+    ///
+    /// The station is chosen per trial, from the trial's own tool trajectories: when the plan at the chosen base
+    /// does not run in full (it aborts, or it cuts part of the preparation, contact or finishing) and the arm may
+    /// move its base, the mobile base tries its other stations in their order ([`HeldTool::alternatives`]), each
+    /// with its own grasp varied the same way (`grasp · t_ee_tool_chosen⁻¹ · t_ee_tool`), and stops at the first
+    /// that runs everything. Otherwise the plan that cuts the fewest waypoints wins (the execution rules'
+    /// first preference, [`plan_execution`], applied across stations), ties to the earlier station; a plan
+    /// always beats an abort. A trial that runs in full where the task placed the arm so never moves, and an arm
+    /// that aborts everywhere reports the reasons at its chosen base.
     pub fn plan(
         &self,
         tool: &SceneObject,
@@ -214,14 +219,31 @@ impl HeldTool {
             })
         };
         let first = attempt(&self.arm, *t_ee_tool, q_start.unwrap_or(&self.arm.q_home));
-        let Err(ExecutionError::NoViableCandidate { .. }) = &first else { return first };
+        match &first {
+            Ok(p) if p.waypoints_cut() == 0 => return first,
+            Err(ExecutionError::NoViableCandidate { .. }) | Ok(_) => {}
+            Err(_) => return first,
+        }
         let t_tool_held = self.t_ee_tool.inverse() * t_ee_tool;
+        let mut best = first.as_ref().ok().cloned();
         for (arm, grasp) in &self.alternatives {
-            if let Ok(p) = attempt(arm, grasp * t_tool_held, q_start.unwrap_or(&arm.q_home)) {
-                return Ok(p);
+            let Ok(p) = attempt(arm, grasp * t_tool_held, q_start.unwrap_or(&arm.q_home)) else { continue };
+            let cut = p.waypoints_cut();
+            if best.as_ref().is_none_or(|b| cut < b.waypoints_cut()) {
+                best = Some(p);
+            }
+            if cut == 0 {
+                break;
             }
         }
-        first
+        best.map_or(first, Ok)
+    }
+}
+
+impl HeldPlan {
+    /// How many waypoints of the preparation, contact and finishing the plan cuts (0: it runs in full).
+    pub fn waypoints_cut(&self) -> usize {
+        self.plan.cuts.iter().map(|c| c.waypoints_cut).sum()
     }
 }
 

@@ -168,6 +168,20 @@ impl GraspScore {
 /// The score of grasp `t_ee_tool` for `arm` over the demonstrated tool poses `poses` (world frame), keeping
 /// the line `kept` (tool frame, [`kept_tool_line`]) on an arm with fewer than 6 joints.
 pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept: &ToolLine) -> GraspScore {
+    grasp_score_reaching(arm, t_ee_tool, poses, kept, 0).expect("a grasp always reaches at least 0 poses")
+}
+
+/// [`grasp_score`], or `None` as soon as the grasp provably reaches fewer than `at_least` of the poses (the poses
+/// not tried yet could not make up for the ones missed). [`arm_grasp_over`] passes the best grasp's count so far:
+/// a grasp that reaches fewer poses can never be better ([`GraspScore::better_than`] counts poses first), so
+/// stopping early changes no choice, and an unreachable pose is the costly case of the IK (every restart runs).
+fn grasp_score_reaching(
+    arm: &Arm,
+    t_ee_tool: &Pose,
+    poses: &[Pose],
+    kept: &ToolLine,
+    at_least: usize,
+) -> Option<GraspScore> {
     let chain = arm.robot.solver.chain();
     // a few restarts suffice to tell reachable from not; the scoring must stay cheap (24 grasps x every keyframe)
     let mut opts = IkOptions { max_restarts: 40, ..arm.robot.solver.options().clone() };
@@ -182,7 +196,10 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept: &ToolLine)
     let t_tool_ee = t_ee_tool.inverse();
     let (mut reached, mut error) = (0usize, 0.0);
     let world_axis = kept.in_world.then(|| t_base_world.rotation * kept.direction);
-    for p in poses {
+    for (k, p) in poses.iter().enumerate() {
+        if reached + (poses.len() - k) < at_least {
+            return None;
+        }
         let t_base_ee = t_base_world * p * t_tool_ee;
         let solved = match &world_axis {
             Some(u) => solver.solve_with_axis(&t_base_ee, &arm.q_home, &t_base_ee.rotation.inverse_transform_vector(u)),
@@ -193,8 +210,11 @@ pub fn grasp_score(arm: &Arm, t_ee_tool: &Pose, poses: &[Pose], kept: &ToolLine)
             error += s.orientation_error;
         }
     }
+    if reached < at_least {
+        return None;
+    }
     let orientation_error = if reached == 0 { 0.0 } else { error / reached as f64 };
-    GraspScore { reached, orientation_error, flange_down: flange_down(t_ee_tool, poses) }
+    Some(GraspScore { reached, orientation_error, flange_down: flange_down(t_ee_tool, poses) })
 }
 
 /// The grasp `arm` holds `tool` with: the skills are tool poses, and each robot of the paper held the tool in its
@@ -216,7 +236,8 @@ pub fn arm_grasp_over(arm: &Arm, tool: &SceneObject, poses: &[Pose]) -> (GraspSc
     let kept = kept_tool_line(tool);
     let mut best: Option<(GraspScore, Pose)> = None;
     for t_ee_tool in candidate_grasps(tool, arm.grasp_depth) {
-        let score = grasp_score(arm, &t_ee_tool, poses, &kept);
+        let at_least = best.as_ref().map_or(0, |(s, _)| s.reached);
+        let Some(score) = grasp_score_reaching(arm, &t_ee_tool, poses, &kept, at_least) else { continue };
         if best.as_ref().is_none_or(|(s, _)| score.better_than(s)) {
             best = Some((score, t_ee_tool));
         }
