@@ -255,7 +255,8 @@ pub fn run_trial(
     result.candidates = candidates.len();
     let trajectories: Vec<ToolTrajectory> = candidates.iter().map(|(t, _)| t.clone()).collect();
     // The robot plans with the grasp it believes and holds the tool at the true one: at its own base and grasp, or
-    // (a mobile base that aborts there) at the first station that executes.
+    // (a mobile base whose plan does not run in full there) at the first station where it does, else the one that
+    // cuts least (HeldTool::plan).
     let believed = &trial.t_ee_tool_believed;
     let planned = match &run.held {
         Some(held) => held.plan(&run.tool, &trajectories, believed, None),
