@@ -1,4 +1,6 @@
-//! Probe: the youBot's station choice for one task, and where each trial executes.
+//! Diagnoses the youBot's stations for one task of `star3_youbot` (perfect perception): the per-task ranking
+//! (`hold_tool`, with its time), then for each trial the station `HeldTool::plan` runs it from and what it cuts.
+//! `cargo run --release -p tristar-sim --example youbot_probe -- [TASK]` (default pushing).
 use std::time::Instant;
 use tristar_sim::Task;
 use tristar_sim::scenario::{Arm, Scenario, ScenarioParams, TaskRun, TaskSetup, trials};
