@@ -231,10 +231,10 @@ pub fn hold(args: &RobotArgs, arm: &Arm, skill: &Skill, candidates: &[Candidate]
     Ok(Holding { arm: arm.clone(), t_ee_tool: held.t_ee_tool, options, held: Some((held, tool)) })
 }
 
-/// Plans the execution of `candidates` as [`hold`] holds the tool (the paper's rules; a mobile base that must
-/// abort where it stands tries its other stations, as in the scenarios); an abort is [`Failure::NotExecutable`]
-/// with every candidate's reason. Returns the arm as it stood (base pose, start configuration), the grasp and
-/// the plan.
+/// Plans the execution of `candidates` as [`hold`] holds the tool (the paper's rules; a mobile base whose plan does
+/// not run in full where it stands tries its other stations, as in the scenarios); an abort is
+/// [`Failure::NotExecutable`] with every candidate's reason. Returns the arm as it stood (base pose, start
+/// configuration), the grasp and the plan.
 pub fn execute(h: &Holding, candidates: &[ToolTrajectory]) -> Result<(Arm, Pose, ExecutionPlan), Failure> {
     let start = h.arm.start_given.then_some(h.arm.q_start.as_slice());
     let planned = match &h.held {
