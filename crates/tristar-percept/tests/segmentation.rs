@@ -2,7 +2,7 @@
 //! CGAL's SDF values on the gavel.
 
 use nalgebra::{Point3, Vector3};
-use tristar_percept::segmentation::voxel::{voxel_boxes_mesh, voxel_hammer};
+use tristar_percept::segmentation::voxel::{voxel_boxes_mesh, voxel_cube_and_rod, voxel_hammer};
 use tristar_percept::segmentation::{
     FaceGraph, SdfParams, SegmentParams, SweepParams, compare_sdf, read_sdf_values, sdf_values, segment, sweep,
     write_sdf_values,
@@ -10,14 +10,7 @@ use tristar_percept::segmentation::{
 use tristar_percept::{TriangleMesh, sampling};
 
 fn cube_and_rod() -> TriangleMesh {
-    voxel_boxes_mesh(
-        &[
-            (Point3::new(0.0, 0.0, 0.0), Vector3::repeat(0.06)),
-            (Point3::new(0.0, 0.0, 0.09), Vector3::new(0.01, 0.01, 0.12)),
-        ],
-        0.005,
-    )
-    .unwrap()
+    voxel_cube_and_rod().unwrap()
 }
 
 fn centroid(m: &TriangleMesh, f: usize) -> Point3<f64> {

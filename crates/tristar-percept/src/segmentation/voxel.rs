@@ -85,6 +85,18 @@ pub fn voxel_boxes_mesh(boxes: &[(Point3<f64>, Vector3<f64>)], voxel: f64) -> Re
     TriangleMesh::new(vertices, faces)
 }
 
+/// A 6 cm cube with a 1 cm × 1 cm × 12 cm rod standing on its top, voxelised at 5 mm: two parts of very different
+/// thickness, the smallest mesh a segmentation must split in two (the crates' tests use it).
+pub fn voxel_cube_and_rod() -> Result<TriangleMesh> {
+    voxel_boxes_mesh(
+        &[
+            (Point3::new(0.0, 0.0, 0.0), Vector3::repeat(0.06)),
+            (Point3::new(0.0, 0.0, 0.09), Vector3::new(0.01, 0.01, 0.12)),
+        ],
+        0.005,
+    )
+}
+
 /// The hammer of [`crate::shapes::hammer_mesh`] (handle 25 × 35 × 280 mm, head 120 × 35 × 40 mm, striking block),
 /// voxelised at `voxel` metres into one watertight surface.
 pub fn voxel_hammer(voxel: f64) -> Result<TriangleMesh> {

@@ -66,19 +66,11 @@ pub fn segment_labels(mesh: &TriangleMesh, points: &[Point3<f64>]) -> Result<Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
-    use tristar_percept::segmentation::voxel::voxel_boxes_mesh;
+    use tristar_percept::segmentation::voxel::voxel_cube_and_rod;
 
     /// A 6 cm cube with a 1 cm rod on top: two parts of very different thickness.
     fn cube_and_rod() -> TriangleMesh {
-        voxel_boxes_mesh(
-            &[
-                (Point3::new(0.0, 0.0, 0.0), Vector3::repeat(0.06)),
-                (Point3::new(0.0, 0.0, 0.09), Vector3::new(0.01, 0.01, 0.12)),
-            ],
-            0.005,
-        )
-        .unwrap()
+        voxel_cube_and_rod().unwrap()
     }
 
     #[test]
