@@ -21,10 +21,26 @@ use rayon::prelude::*;
 
 use crate::error::{PerceptError, Result};
 
-/// The kiddo layout: immutable tree, Eytzinger stems, flat leaves of 16 points (measured against 8, 12 and 32 on
-/// the peers' clouds: 12–16 best, within noise of each other).
-type Tree =
-    kiddo::KdTree<f32, u32, kiddo::stem_strategies::Eytzinger, kiddo::leaf_strategies::FlatVec<f32, u32, 3, 16>, 3, 16>;
+/// The kiddo layout: immutable tree, Eytzinger stems, flat leaves of [`LEAF`] points.
+type Tree = kiddo::KdTree<
+    f32,
+    u32,
+    kiddo::stem_strategies::Eytzinger,
+    kiddo::leaf_strategies::FlatVec<f32, u32, 3, LEAF>,
+    3,
+    LEAF,
+>;
+
+/// Points per leaf. With AVX-512 (kiddo's `simd` and `leaf_view_chunked` features, and a build for a CPU that has
+/// it, as the workspace's `.cargo/config.toml` asks with `target-cpu=native`) kiddo scans a leaf 16 points per
+/// instruction, and big leaves and a shallow tree win: measured 16 / 32 / 64 / 128 / 256 on the peers' clouds,
+/// 128 is fastest at 5k and 50k (element-wise ICP at 5k: 11.2 / 11.2 / 9.4 / 7.0 / 7.9 ms). Without AVX-512 the
+/// leaf scan is scalar and small leaves win (16; 128 is 15 % slower there).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+const LEAF: usize = 128;
+/// Points per leaf (see the AVX-512 case): scalar leaf scans, measured 8 / 12 / 16 / 32, 12–16 best.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+const LEAF: usize = 16;
 
 /// A spatially coherent visiting order of `points` (Morton / Z-order on a 1024-cell grid per axis over the
 /// bounding box; ties by index). Queries issued in this order hit the same tree nodes one after another, which
