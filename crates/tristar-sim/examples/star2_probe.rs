@@ -103,10 +103,10 @@ fn orientation_scores(
     for (s100, s500, s3000, i, n, sim, f, nd) in rows.iter().take(8) {
         println!(
             "    orientation {i:2}: 100 pts {:.3} mm, 500 pts {:.3} mm, all {:.3} mm; contact {n} pts, sim {sim:.2} mm, strike face {f:.1} mm off its centroid; normals disagree {:.1} %",
-            nd * 100.0,
             s100 * 1e3,
             s500 * 1e3,
-            s3000 * 1e3
+            s3000 * 1e3,
+            nd * 100.0
         );
     }
 }
@@ -252,10 +252,41 @@ fn main() {
                 for (name, p) in features(src_obj) {
                     println!("    src {name:>14}: {:.4?}", p.coords.as_slice());
                 }
-                for (name, p) in features(sub_obj) {
+                // Step 1's near ties, refined (ThreeStepAlignment::near_tie): scores and where each puts the
+                // substitute's features (scaled mapping).
+                for t in &plan.near_ties {
+                    let f: Vec<String> = sub_obj
+                        .spec
+                        .features
+                        .iter()
+                        .map(|f| {
+                            let d = f.direction.map_or(String::new(), |d| {
+                                format!(" dir {:.2?}", (t.refined.rotation() * d).as_slice())
+                            });
+                            format!("{} {:.4?}{d}", f.name, t.refined.apply(&f.point).coords.as_slice())
+                        })
+                        .collect();
                     println!(
-                        "    sub {name:>14}: {:.4?} (in the source frame)",
-                        (plan.t_src_sub * p).coords.as_slice()
+                        "    near tie {:2}: {:.2} mm, refined {:.2} mm (turned {:.1}°){}{}{}; {}",
+                        t.orientation,
+                        t.score * 1e3,
+                        t.refined_score * 1e3,
+                        t.turn.to_degrees(),
+                        if t.admissible { "" } else { ", not admissible" },
+                        t.contact_similarity.map_or(String::new(), |s| format!(", contact sim {:.2} mm", s * 1e3)),
+                        if t.chosen { ", chosen" } else { "" },
+                        f.join(", ")
+                    );
+                }
+                for f in &sub_obj.spec.features {
+                    println!(
+                        "    sub {:>14}: {:.4?} (in the source frame){}",
+                        f.name,
+                        (plan.t_src_sub * f.point).coords.as_slice(),
+                        f.direction.map_or(String::new(), |d| format!(
+                            ", direction {:.2?}",
+                            (plan.t_src_sub.rotation * d).as_slice()
+                        ))
                     );
                 }
             }

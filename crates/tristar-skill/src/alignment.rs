@@ -31,6 +31,7 @@ use tristar_geom::Pose;
 use tristar_percept::bbox::{Obb, min_volume_obb, proper_axis_orderings};
 use tristar_percept::filter::voxel_down_sample;
 use tristar_percept::normals::{NormalOrientation, with_estimated_normals};
+use tristar_percept::registration::icp::rigid_from_pairs;
 use tristar_percept::registration::{
     Fpfh, FpfhParams, IcpParams, RansacParams, compute_fpfh, icp_point_to_plane, register_ransac,
 };
@@ -210,6 +211,9 @@ pub struct ThreeStepAlignment {
     /// share of the source's box diagonal of the source's anchor. Default 0.25.
     #[serde(default = "default_anchor_share")]
     pub anchor_share: f64,
+    /// Step 1's near-tie refinement ([`NearTieRefinement`]); `None`: the best box orientation as it is.
+    #[serde(default = "default_near_tie")]
+    pub near_tie: Option<NearTieRefinement>,
 }
 
 fn default_anchor_share() -> f64 {
@@ -226,6 +230,7 @@ impl Default for ThreeStepAlignment {
             local: LocalRegistration::default(),
             manipulandum_up: None,
             anchor_share: default_anchor_share(),
+            near_tie: default_near_tie(),
         }
     }
 }
@@ -351,6 +356,31 @@ pub struct AlignmentResult {
     /// chose from the contact areas (see [`FreeRoll`]); `None` when the source's shape fixes every rotation.
     #[serde(default)]
     pub free_roll: Option<FreeRoll>,
+    /// Step 1's near ties, refined ([`NearTieRefinement`]): the winner first. Empty without the refinement.
+    #[serde(default)]
+    pub near_ties: Vec<NearTie>,
+}
+
+/// One of step 1's near ties, refined ([`NearTieRefinement`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NearTie {
+    /// The box orientation (index into [`proper_axis_orderings`]).
+    pub orientation: usize,
+    /// Its unrefined score on `score_points` (m).
+    pub score: f64,
+    /// The refined mapping.
+    pub refined: ScaledMapping,
+    /// Its score on `score_points` (m).
+    pub refined_score: f64,
+    /// How far the refinement turned it (rad).
+    pub turn: f64,
+    /// Whether the refined mapping keeps the priors as the unrefined winner does.
+    pub admissible: bool,
+    /// The contact-area similarity (m; [`AlignmentCandidate::similarity`]) under the winner's unrefined mapping (for
+    /// the winner) or the refined one, when a challenger passed the shape test and the two were compared.
+    pub contact_similarity: Option<f64>,
+    /// Whether this refined challenger replaced the winner.
+    pub chosen: bool,
 }
 
 /// A roll about the source's axis of revolution that shape cannot decide, decided by the contact areas.
@@ -399,8 +429,116 @@ pub const ANCHOR_DIRECTION_TOLERANCE: f64 = std::f64::consts::FRAC_PI_4;
 /// shape, and the features cost less than half.
 const FPFH_NEIGHBOURS: usize = 40;
 
+/// Step 1's near-tie rule: orientations whose box fit is nearly as good as the best one's are refined before the
+/// choice, since two tools of one kind (a handle with a cup at its end) have boxes tilted against each other by
+/// 10-20°, which makes the right orientation score worse than a wrong one whose error cancels the tilt.
+///
+/// Every orientation of the winner's admissibility whose coarse score is within `ratio` of the winner's is refined
+/// rigidly (point-to-point ICP, both directions' nearest neighbours within `distance_share` of the source box's
+/// diagonal, the turn applied to the substitute before it is scaled) with the per-axis scale re-fitted to the
+/// source's box after each turn, and scored again on `score_points`. The unrefined winner is kept, unchanged,
+/// unless the best refined challenger scores below `margin` times the refined winner (and the unrefined one):
+/// where the box fit was already right nothing moves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NearTieRefinement {
+    /// Coarse score over the winner's at most (≥ 1). Default 1.5.
+    pub ratio: f64,
+    /// A refined challenger replaces the winner when it scores below this share of it. Default 0.8.
+    pub margin: f64,
+    /// Correspondences within this share of the source box's diagonal. Default 0.1.
+    pub distance_share: f64,
+    /// ICP iterations. Default 15.
+    pub iterations: usize,
+}
+
+impl Default for NearTieRefinement {
+    fn default() -> Self {
+        Self { ratio: 1.5, margin: 0.8, distance_share: 0.1, iterations: 15 }
+    }
+}
+
+fn default_near_tie() -> Option<NearTieRefinement> {
+    Some(NearTieRefinement::default())
+}
+
+/// The orientations (indices) of the winner's admissibility whose coarse score is within `ratio` of the winner's,
+/// the winner first.
+fn near_ties(coarse: &[(f64, usize)], ok: &[bool], winner: usize, ratio: f64) -> Vec<usize> {
+    let c_w = coarse.iter().find(|c| c.1 == winner).map(|c| c.0).unwrap_or(f64::INFINITY);
+    let mut out = vec![winner];
+    out.extend(coarse.iter().filter(|c| c.1 != winner && ok[c.1] == ok[winner] && c.0 <= ratio * c_w).map(|c| c.1));
+    out
+}
+
+/// A step-1 mapping with the substitute turned by `r_frame_sub` into the source box's frame and scaled per axis so
+/// that its extents along the box's axes are the source's (centred on the box).
+fn refit_scale(
+    m: &ScaledMapping,
+    h_src: &Vector3<f64>,
+    sub: &[Point3<f64>],
+    r_frame_sub: UnitQuaternion<f64>,
+) -> ScaledMapping {
+    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    for p in sub {
+        let l = r_frame_sub * p.coords;
+        lo = lo.inf(&l);
+        hi = hi.sup(&l);
+    }
+    let (c, h) = ((hi + lo) / 2.0, (hi - lo) / 2.0);
+    let scale = h_src.zip_map(&h, |a, b| if b > 1e-12 { a / b } else { 1.0 });
+    ScaledMapping {
+        t_src_frame: m.t_src_frame,
+        scale,
+        t_frame_sub: Isometry3::from_parts(Translation3::from(-c), r_frame_sub),
+    }
+}
+
+/// `m` refined by rigid point-to-point ICP on even subsets of `score`-like size, the per-axis scale re-fitted
+/// after each turn ([`NearTieRefinement`]).
+fn refine_mapping(
+    source: &[Point3<f64>],
+    substitute: &[Point3<f64>],
+    m: &ScaledMapping,
+    h_src: &Vector3<f64>,
+    max_distance: f64,
+    iterations: usize,
+) -> Result<ScaledMapping, AlignmentError> {
+    const REFINE_POINTS: usize = 300;
+    let src = stride_subset(source, REFINE_POINTS);
+    let sub = stride_subset(substitute, REFINE_POINTS);
+    let src_tree = KdTree::new(&src)?;
+    let b = m.t_src_frame.rotation;
+    let mut r_fs = m.t_frame_sub.rotation;
+    let mut cur = *m;
+    for _ in 0..iterations {
+        let mapped: Vec<Point3<f64>> = sub.iter().map(|p| cur.apply(p)).collect();
+        let tree = KdTree::new(&mapped)?;
+        let (mut from, mut to) = (Vec::new(), Vec::new());
+        for q in &mapped {
+            if let Some(n) = src_tree.nearest_within(q, max_distance) {
+                from.push(*q);
+                to.push(src[n.index]);
+            }
+        }
+        for s in &src {
+            if let Some(n) = tree.nearest_within(s, max_distance) {
+                from.push(mapped[n.index]);
+                to.push(*s);
+            }
+        }
+        let Some(d) = rigid_from_pairs(&from, &to) else { break };
+        // The turn in the box's frame, applied to the substitute before it is scaled; the box centres stay put.
+        r_fs = b.inverse() * d.rotation * b * r_fs;
+        cur = refit_scale(m, h_src, substitute, r_fs);
+        if d.rotation.angle() < 1e-4 {
+            break;
+        }
+    }
+    Ok(cur)
+}
+
 /// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
-type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb, Option<FreeRoll>);
+type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb, Option<FreeRoll>, Vec<NearTie>);
 
 fn stride_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     if points.len() <= n {
@@ -871,6 +1009,64 @@ impl ThreeStepAlignment {
             }
         }
         let (best_ok, score0, mapping) = best.expect("24 orientations were scored");
+        let winner = mappings.iter().position(|m| *m == mapping).expect("the winner is one of the 24");
+        // Near ties: refined; the winner changes only for a refined challenger clearly better in shape and at least
+        // as good at the contact area.
+        let mut record = Vec::new();
+        let (mapping, score0) = match &self.near_tie {
+            Some(nt) => {
+                let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
+                let contact_similarity = |m: &ScaledMapping| -> Result<f64, AlignmentError> {
+                    let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| m.apply(p)).collect();
+                    let area = self.contact_area(source_contact, &mapped, &all_sub)?;
+                    Ok(self.similarity(source_contact, &mapped, &area))
+                };
+                for i in near_ties(&coarse, &ok, winner, nt.ratio) {
+                    let m = refine_mapping(
+                        source.points,
+                        substitute.points,
+                        &mappings[i],
+                        &h_src,
+                        nt.distance_share * diagonal,
+                        nt.iterations,
+                    )?;
+                    record.push(NearTie {
+                        orientation: i,
+                        score: score(self.score_points, &mappings[i])?,
+                        refined: m,
+                        refined_score: score(self.score_points, &m)?,
+                        turn: (m.rotation().inverse() * mappings[i].rotation()).angle(),
+                        admissible: self.admissible(&m, source, substitute, role, diagonal, &c_src) == ok[i],
+                        contact_similarity: None,
+                        chosen: false,
+                    });
+                }
+                let r_w = record[0].refined_score.min(score0);
+                let challenger = record
+                    .iter()
+                    .enumerate()
+                    .skip(1)
+                    .filter(|(_, t)| t.admissible && t.refined_score < nt.margin * r_w)
+                    .min_by(|a, b| a.1.refined_score.total_cmp(&b.1.refined_score).then(a.0.cmp(&b.0)))
+                    .map(|(k, _)| k);
+                match challenger {
+                    Some(k) => {
+                        let s_w = contact_similarity(&mapping)?;
+                        let s_c = contact_similarity(&record[k].refined)?;
+                        record[0].contact_similarity = Some(s_w);
+                        record[k].contact_similarity = Some(s_c);
+                        if s_c <= s_w {
+                            record[k].chosen = true;
+                            (record[k].refined, record[k].refined_score)
+                        } else {
+                            (mapping, score0)
+                        }
+                    }
+                    None => (mapping, score0),
+                }
+            }
+            None => (mapping, score0),
+        };
         // A roll about the source's axis of revolution is free by shape; the contact areas decide it. Only from an
         // admissible mapping (always, without priors), and the roll must keep the priors too.
         let fine = |m: &ScaledMapping| score(self.score_points, m);
@@ -881,7 +1077,7 @@ impl ThreeStepAlignment {
         };
         let score = if roll.is_some_and(|r| r.angle != 0.0) { fine(&mapping)? } else { score0 };
         let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| mapping.apply(p)).collect();
-        Ok((mapping, score, mapped, obb_src, obb_sub, roll))
+        Ok((mapping, score, mapped, obb_src, obb_sub, roll, record))
     }
 
     /// Step 2: the action parts, the substitute's scaled uniformly, registered globally then by ICP.
@@ -981,7 +1177,7 @@ impl ThreeStepAlignment {
         let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
 
         // Step 1.
-        let (mapping1, score1, mapped1, obb_src, obb_sub, free_roll) =
+        let (mapping1, score1, mapped1, obb_src, obb_sub, free_roll, near_ties) =
             self.global_step(source, &src_contact, substitute, role)?;
         let contact1 = self.contact_area(&src_contact, &mapped1, &all_sub)?;
         let similarity1 = self.similarity(&src_contact, &mapped1, &contact1);
@@ -1072,6 +1268,7 @@ impl ThreeStepAlignment {
             substitute_action_part,
             local_fallback,
             free_roll,
+            near_ties,
         })
     }
 }
