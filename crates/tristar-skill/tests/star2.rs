@@ -722,3 +722,62 @@ fn the_rescale_keeps_the_motion_towards_the_support() {
     let bad = Substitution { support: Some(Vector3::zeros()), ..sub };
     assert!(skill.substitute(&bad, &at, &ApplyParams::default()).is_err());
 }
+
+/// A project mesh (models/objects) sampled uniformly, as the scenarios sample the tools (3,000 points, seeded).
+fn project_uniform(name: &str, seed: u64) -> Vec<Point3<f64>> {
+    let path = format!("{}/../../models/objects/{name}.obj", env!("CARGO_MANIFEST_DIR"));
+    let mesh = tristar_percept::io::read_mesh(path).unwrap();
+    sampling::sample_uniform(&mesh, 3000, seed).unwrap().points().to_vec()
+}
+
+#[test]
+fn a_ladle_goes_in_opening_first_like_the_scooper() {
+    // The scooper and the ladle (models/objects) are both a handle with a cup at its end, opening towards +x. Their
+    // minimum-volume boxes are tilted against each other by 10-20°, and unrefined, the box orientation that turns
+    // the ladle back to front (opening -x) scores 9.5 mm against 13.8 mm for the right one. Step 1's near-tie
+    // refinement (ThreeStepAlignment::near_tie) must turn the ladle's opening onto the scooper's.
+    let src = project_uniform("scooper", 11);
+    // The scooper's cup, as the demonstrations touched it (the scenarios' learned area spans z = 36-111 mm).
+    let contact: Vec<usize> = (0..src.len()).filter(|&i| src[i].z > 0.0358).collect();
+    let own = project_uniform("ladle", 21);
+    let t = Isometry3::from_parts(Translation3::new(0.2, 0.1, -0.3), UnitQuaternion::from_euler_angles(-0.4, 1.1, 2.3));
+    let sub: Vec<Point3<f64>> = own.iter().map(|p| t * p).collect();
+    let source = AlignmentObject::new(&src).with_anchor(Point3::new(0.0155, 0.0, -0.052));
+    let substitute = AlignmentObject::new(&sub).with_anchor(t * Point3::new(0.01146, 0.0, -0.04776));
+    let opening = |params: &ThreeStepAlignment| {
+        let r = params.align(&source, &contact, &substitute, ObjectRole::Tool).unwrap();
+        ((r.t_src_sub * t).rotation * Vector3::x(), r)
+    };
+    let (unrefined, _) = opening(&ThreeStepAlignment { near_tie: None, ..ThreeStepAlignment::default() });
+    let (refined, r) = opening(&ThreeStepAlignment::default());
+    eprintln!(
+        "the ladle's opening in the scooper's frame: unrefined {:.2?}, refined {:.2?}; near ties {:?}",
+        unrefined.as_slice(),
+        refined.as_slice(),
+        r.near_ties.iter().map(|n| (n.orientation, n.score * 1e3, n.refined_score * 1e3, n.chosen)).collect::<Vec<_>>()
+    );
+    // What the refinement fixes: without it the ladle goes in back to front.
+    assert!(unrefined.x < -0.8, "unrefined: {unrefined}");
+    assert!(refined.x > 30f64.to_radians().cos(), "refined: {refined}");
+    assert!(r.near_ties.iter().any(|n| n.chosen), "{:?}", r.near_ties);
+}
+
+#[test]
+fn a_clear_box_fit_is_not_refined_away() {
+    // A hammer and a copy scaled per axis and turned (the peers' kind of pair) have one orientation far ahead of the
+    // others: the near-tie rule must leave step 1's mapping as it was without it.
+    let src = hammer_points(3000, 3);
+    let contact = striking_face(&src);
+    let t =
+        Isometry3::from_parts(Translation3::new(0.05, -0.02, 0.1), UnitQuaternion::from_euler_angles(0.2, -0.5, 1.2));
+    let sub: Vec<Point3<f64>> =
+        hammer_points(3000, 4).iter().map(|p| t * Point3::new(1.3 * p.x, 0.8 * p.y, 1.1 * p.z)).collect();
+    let run = |params: &ThreeStepAlignment| {
+        params.align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool).unwrap()
+    };
+    let plain = run(&ThreeStepAlignment { near_tie: None, ..ThreeStepAlignment::default() });
+    let r = run(&ThreeStepAlignment::default());
+    assert!(r.near_ties.iter().all(|n| !n.chosen), "{:?}", r.near_ties);
+    assert_eq!(r.global.mapping, plain.global.mapping);
+    assert_eq!(r.t_src_sub, plain.t_src_sub);
+}
