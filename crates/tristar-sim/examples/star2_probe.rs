@@ -19,6 +19,13 @@ fn mean_nn(from: &[Point3<f64>], to: &KdTree) -> f64 {
     from.iter().map(|p| to.nearest(p).distance_squared.max(0.0).sqrt()).sum::<f64>() / from.len() as f64
 }
 
+fn stride_v(v: &[nalgebra::Vector3<f64>], n: usize) -> Vec<nalgebra::Vector3<f64>> {
+    if v.len() <= n {
+        return v.to_vec();
+    }
+    (0..n).map(|i| v[i * v.len() / n]).collect()
+}
+
 fn stride(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     if points.len() <= n {
         return points.to_vec();
@@ -323,6 +330,55 @@ fn main() {
             };
             let (n_src, n_sub) = (nrm(&setup.tool, 11), nrm(&run.tool, 21));
             orientation_scores(&g.tool_points, &sub.tool_points, &src_contact, face, (&n_src, &n_sub));
+            // The near ties by surface normals too: the symmetric mean distance to the nearest point whose outward
+            // normal agrees (within 90°), the mapped normals as R_src S⁻¹ R_sub n.
+            let k = 500;
+            let (sa, sna) = (stride(&g.tool_points, k), stride_v(&n_src, k));
+            let (sb, snb) = (stride(&sub.tool_points, k), stride_v(&n_sub, k));
+            for t in &sub.plan.tool.near_ties {
+                let m = &t.refined;
+                let mb: Vec<Point3<f64>> = sb.iter().map(|p| m.apply(p)).collect();
+                let r_fs = m.t_frame_sub.rotation;
+                let mnb: Vec<nalgebra::Vector3<f64>> = snb
+                    .iter()
+                    .map(|n| (m.t_src_frame.rotation * (r_fs * n).component_div(&m.scale)).normalize())
+                    .collect();
+                let one = |a: &[Point3<f64>],
+                           na: &[nalgebra::Vector3<f64>],
+                           b: &[Point3<f64>],
+                           nb: &[nalgebra::Vector3<f64>]| {
+                    let mut sum = 0.0;
+                    let mut bad = 0usize;
+                    for (p, n) in a.iter().zip(na) {
+                        let (mut best, mut best_any, mut any_i) = (f64::INFINITY, f64::INFINITY, 0);
+                        for (j, (q, nq)) in b.iter().zip(nb).enumerate() {
+                            let d = (p - q).norm();
+                            if d < best_any {
+                                best_any = d;
+                                any_i = j;
+                            }
+                            if n.dot(nq) > 0.0 && d < best {
+                                best = d;
+                            }
+                        }
+                        sum += best;
+                        if n.dot(&nb[any_i]) < 0.0 {
+                            bad += 1;
+                        }
+                    }
+                    (sum / a.len() as f64, bad)
+                };
+                let (d1, b1) = one(&sa, &sna, &mb, &mnb);
+                let (d2, b2) = one(&mb, &mnb, &sa, &sna);
+                println!(
+                    "    near tie {:2} by normals: oriented chamfer {:.2} mm (plain refined {:.2}), nearest pairs disagreeing {:.1} %{}",
+                    t.orientation,
+                    0.5 * (d1 + d2) * 1e3,
+                    t.refined_score * 1e3,
+                    100.0 * (b1 + b2) as f64 / (sa.len() + mb.len()) as f64,
+                    if t.chosen { ", chosen" } else { "" }
+                );
+            }
         }
     }
 }

@@ -356,7 +356,8 @@ pub struct AlignmentResult {
     /// chose from the contact areas (see [`FreeRoll`]); `None` when the source's shape fixes every rotation.
     #[serde(default)]
     pub free_roll: Option<FreeRoll>,
-    /// Step 1's near ties, refined ([`NearTieRefinement`]): the winner first. Empty without the refinement.
+    /// Step 1's near ties, refined ([`NearTieRefinement`]): the winner first. Empty without the refinement or
+    /// when no other orientation came within its ratio of the winner.
     #[serde(default)]
     pub near_ties: Vec<NearTie>,
 }
@@ -493,7 +494,7 @@ fn refit_scale(
     }
 }
 
-/// `m` refined by rigid point-to-point ICP on even subsets of `score`-like size, the per-axis scale re-fitted
+/// `m` refined by rigid point-to-point ICP on even 300-point subsets, the per-axis scale re-fitted
 /// after each turn ([`NearTieRefinement`]).
 fn refine_mapping(
     source: &[Point3<f64>],
@@ -1021,7 +1022,10 @@ impl ThreeStepAlignment {
                     let area = self.contact_area(source_contact, &mapped, &all_sub)?;
                     Ok(self.similarity(source_contact, &mapped, &area))
                 };
-                for i in near_ties(&coarse, &ok, winner, nt.ratio) {
+                let ties = near_ties(&coarse, &ok, winner, nt.ratio);
+                // Nothing near the winner: nothing to refine (the record stays empty).
+                let ties = if ties.len() > 1 { ties } else { Vec::new() };
+                for i in ties {
                     let m = refine_mapping(
                         source.points,
                         substitute.points,
@@ -1041,7 +1045,7 @@ impl ThreeStepAlignment {
                         chosen: false,
                     });
                 }
-                let r_w = record[0].refined_score.min(score0);
+                let r_w = record.first().map_or(score0, |w| w.refined_score.min(score0));
                 let challenger = record
                     .iter()
                     .enumerate()
