@@ -59,8 +59,32 @@ fn main() {
             println!("{n} more runs: {:.2} ms wall each", t.elapsed().as_secs_f64() * 1e3 / n as f64);
         }
         println!(
-            "align: {c:.2} ms CPU, {w:.2} ms wall (best of 20); chosen {:?}, rotation error {err:.3}° (step 1 {err1:.3}°, step 2 {err2:.3}°)",
-            r.chosen
+            "align: {c:.2} ms CPU, {w:.2} ms wall (best of 20); chosen {:?}, rotation error {err:.3}° (step 1 {err1:.3}°, step 2 {err2:.3}°); {} near ties refined",
+            r.chosen,
+            r.near_ties.len()
+        );
+        if std::env::var("ITERS").is_ok() {
+            for it in [1usize, 5, 15] {
+                let p2 = ThreeStepAlignment {
+                    near_tie: params.near_tie.map(|n| tristar_skill::alignment::NearTieRefinement { iterations: it, ..n }),
+                    ..params
+                };
+                let (c, _, r2) = time(20, || {
+                    p2.align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool).expect("aligns")
+                });
+                println!("iterations {it}: {c:.2} ms CPU; turns {:?}", r2.near_ties.iter().map(|n| n.turn.to_degrees()).collect::<Vec<_>>());
+            }
+        }
+        // Without step 1's near-tie refinement, for its cost.
+        let plain = ThreeStepAlignment { near_tie: None, ..params };
+        let (c, w, r0) = time(20, || {
+            plain
+                .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
+                .expect("aligns")
+        });
+        println!(
+            "align without the near-tie refinement: {c:.2} ms CPU, {w:.2} ms wall (best of 20); same mapping: {}",
+            r0.t_src_sub == r.t_src_sub
         );
     });
 }

@@ -434,15 +434,17 @@ const FPFH_NEIGHBOURS: usize = 40;
 /// choice, since two tools of one kind (a handle with a cup at its end) have boxes tilted against each other by
 /// 10-20°, which makes the right orientation score worse than a wrong one whose error cancels the tilt.
 ///
-/// Every orientation of the winner's admissibility whose coarse score is within `ratio` of the winner's is refined
+/// Every finalist of the coarse stage (the best 4 on 100-point subsets, scored again on `score_points`) with the
+/// winner's admissibility whose score is within `ratio` of the winner's is refined
 /// rigidly (point-to-point ICP, both directions' nearest neighbours within `distance_share` of the source box's
 /// diagonal, the turn applied to the substitute before it is scaled) with the per-axis scale re-fitted to the
 /// source's box after each turn, and scored again on `score_points`. The unrefined winner is kept, unchanged,
-/// unless the best refined challenger scores below `margin` times the refined winner (and the unrefined one):
-/// where the box fit was already right nothing moves.
+/// unless the best refined challenger scores below `margin` times the refined winner (and the unrefined one) and
+/// its contact area is at least as similar to the source's as the winner's (step 3's measure): where the box fit
+/// was already right nothing moves, and a better fit of the whole must not be a worse fit of the part that acts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NearTieRefinement {
-    /// Coarse score over the winner's at most (≥ 1). Default 1.5.
+    /// A finalist's score over the winner's at most (≥ 1). Default 1.5.
     pub ratio: f64,
     /// A refined challenger replaces the winner when it scores below this share of it. Default 0.8.
     pub margin: f64,
@@ -462,13 +464,14 @@ fn default_near_tie() -> Option<NearTieRefinement> {
     Some(NearTieRefinement::default())
 }
 
-/// The orientations (indices) of the winner's admissibility whose coarse score is within `ratio` of the winner's,
-/// the winner first.
-fn near_ties(coarse: &[(f64, usize)], ok: &[bool], winner: usize, ratio: f64) -> Vec<usize> {
-    let c_w = coarse.iter().find(|c| c.1 == winner).map(|c| c.0).unwrap_or(f64::INFINITY);
-    let mut out = vec![winner];
-    out.extend(coarse.iter().filter(|c| c.1 != winner && ok[c.1] == ok[winner] && c.0 <= ratio * c_w).map(|c| c.1));
-    out
+/// The orientations (indices) among the finalists `fine` (score, index) of the winner's admissibility whose score
+/// is within `ratio` of the winner's: the winner first, then by score (ties: the lower index).
+fn near_ties(fine: &[(f64, usize)], ok: &[bool], winner: usize, ratio: f64) -> Vec<usize> {
+    let s_w = fine.iter().find(|c| c.1 == winner).map(|c| c.0).unwrap_or(f64::INFINITY);
+    let mut others: Vec<(f64, usize)> =
+        fine.iter().copied().filter(|c| c.1 != winner && ok[c.1] == ok[winner] && c.0 <= ratio * s_w).collect();
+    others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    std::iter::once(winner).chain(others.into_iter().map(|c| c.1)).collect()
 }
 
 /// A step-1 mapping with the substitute turned by `r_frame_sub` into the source box's frame and scaled per axis so
@@ -480,8 +483,9 @@ fn refit_scale(
     r_frame_sub: UnitQuaternion<f64>,
 ) -> ScaledMapping {
     let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    let r = r_frame_sub.to_rotation_matrix().into_inner();
     for p in sub {
-        let l = r_frame_sub * p.coords;
+        let l = r * p.coords;
         lo = lo.inf(&l);
         hi = hi.sup(&l);
     }
@@ -505,8 +509,11 @@ fn refine_mapping(
     iterations: usize,
 ) -> Result<ScaledMapping, AlignmentError> {
     const REFINE_POINTS: usize = 300;
+    const REFIT_POINTS: usize = 1000;
     let src = stride_subset(source, REFINE_POINTS);
     let sub = stride_subset(substitute, REFINE_POINTS);
+    // The extents while turning on an even subset (the scale moves by well under 1 %), on all points at the end.
+    let fit = stride_subset(substitute, REFIT_POINTS);
     let src_tree = KdTree::new(&src)?;
     let b = m.t_src_frame.rotation;
     let mut r_fs = m.t_frame_sub.rotation;
@@ -530,12 +537,13 @@ fn refine_mapping(
         let Some(d) = rigid_from_pairs(&from, &to) else { break };
         // The turn in the box's frame, applied to the substitute before it is scaled; the box centres stay put.
         r_fs = b.inverse() * d.rotation * b * r_fs;
-        cur = refit_scale(m, h_src, substitute, r_fs);
+        cur = refit_scale(m, h_src, &fit, r_fs);
         if d.rotation.angle() < 1e-4 {
             break;
         }
     }
-    Ok(cur)
+    // The extents on all the points once the turn is found.
+    Ok(refit_scale(m, h_src, substitute, r_fs))
 }
 
 /// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
@@ -1003,8 +1011,10 @@ impl ThreeStepAlignment {
         let mut best: Option<(bool, f64, ScaledMapping)> = None;
         let mut finalists: Vec<usize> = coarse.iter().take(FINE_CANDIDATES).map(|c| c.1).collect();
         finalists.sort_unstable();
+        let mut fine_scores: Vec<(f64, usize)> = Vec::with_capacity(FINE_CANDIDATES);
         for i in finalists {
             let s = score(self.score_points, &mappings[i])?;
+            fine_scores.push((s, i));
             if best.as_ref().is_none_or(|(b_ok, b, _)| (ok[i] && !b_ok) || (ok[i] == *b_ok && s < *b)) {
                 best = Some((ok[i], s, mappings[i]));
             }
@@ -1022,7 +1032,7 @@ impl ThreeStepAlignment {
                     let area = self.contact_area(source_contact, &mapped, &all_sub)?;
                     Ok(self.similarity(source_contact, &mapped, &area))
                 };
-                let ties = near_ties(&coarse, &ok, winner, nt.ratio);
+                let ties = near_ties(&fine_scores, &ok, winner, nt.ratio);
                 // Nothing near the winner: nothing to refine (the record stays empty).
                 let ties = if ties.len() > 1 { ties } else { Vec::new() };
                 for i in ties {
@@ -1036,7 +1046,7 @@ impl ThreeStepAlignment {
                     )?;
                     record.push(NearTie {
                         orientation: i,
-                        score: score(self.score_points, &mappings[i])?,
+                        score: fine_scores.iter().find(|f| f.1 == i).map_or(f64::NAN, |f| f.0),
                         refined: m,
                         refined_score: score(self.score_points, &m)?,
                         turn: (m.rotation().inverse() * mappings[i].rotation()).angle(),
