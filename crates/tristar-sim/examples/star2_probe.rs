@@ -370,8 +370,10 @@ fn main() {
                 };
                 let (d1, b1) = one(&sa, &sna, &mb, &mnb);
                 let (d2, b2) = one(&mb, &mnb, &sa, &sna);
+                let mapped_all: Vec<Point3<f64>> = sub.tool_points.iter().map(|p| m.apply(p)).collect();
+                let (n_c, sim_c, _) = contact_of(&src_contact, &mapped_all, &sub.tool_points);
                 println!(
-                    "    near tie {:2} by normals: oriented chamfer {:.2} mm (plain refined {:.2}), nearest pairs disagreeing {:.1} %{}",
+                    "    near tie {:2} by normals: oriented chamfer {:.2} mm (plain refined {:.2}), nearest pairs disagreeing {:.1} %; contact {n_c} pts, sim {sim_c:.2} mm{}",
                     t.orientation,
                     0.5 * (d1 + d2) * 1e3,
                     t.refined_score * 1e3,
