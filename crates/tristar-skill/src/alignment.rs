@@ -378,7 +378,8 @@ pub struct NearTie {
     /// Whether the refined mapping keeps the priors as the unrefined winner does.
     pub admissible: bool,
     /// The contact-area similarity (m; [`AlignmentCandidate::similarity`]) under the winner's unrefined mapping (for
-    /// the winner) or the refined one, when a challenger passed the shape test and the two were compared.
+    /// the winner) or the refined one, when it was compared (a challenger clearly better in shape, or one at least
+    /// as good).
     pub contact_similarity: Option<f64>,
     /// Whether this refined challenger replaced the winner.
     pub chosen: bool,
@@ -439,15 +440,23 @@ const FPFH_NEIGHBOURS: usize = 40;
 /// rigidly (point-to-point ICP, both directions' nearest neighbours within `distance_share` of the source box's
 /// diagonal, the turn applied to the substitute before it is scaled) with the per-axis scale re-fitted to the
 /// source's box after each turn, and scored again on `score_points`. The unrefined winner is kept, unchanged,
-/// unless the best refined challenger scores below `margin` times the refined winner (and the unrefined one) and
-/// its contact area is at least as similar to the source's as the winner's (step 3's measure): where the box fit
-/// was already right nothing moves, and a better fit of the whole must not be a worse fit of the part that acts.
+/// unless a refined challenger (keeping the priors) is clearly better by one of two measures and not worse by the
+/// other: the whole-object score against the refined winner's (or the unrefined one's, the lower), and the
+/// contact-area similarity to the source's (step 3's measure) against the unrefined winner's. First the best
+/// whole-object fit below `margin` times the winner's, taken when its contact area is not worse; else, among those
+/// that fit the whole at least as well, the most similar contact area below `contact_margin` times the winner's.
+/// Where the box fit was already right nothing moves; a better fit of the whole must not be a worse fit of the part
+/// that acts, and a much better fit of the part that acts decides between wholes that fit alike. The contact
+/// measure's margin is the stricter: it rests on a few dozen to a few hundred points, the whole's on 500 a side.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NearTieRefinement {
     /// A finalist's score over the winner's at most (≥ 1). Default 1.5.
     pub ratio: f64,
-    /// A refined challenger replaces the winner when it scores below this share of it. Default 0.8.
+    /// "Clearly better" for the whole-object score: below this share of the winner's. Default 0.8.
     pub margin: f64,
+    /// "Clearly better" for the contact-area similarity: below this share of the winner's. Default 0.7.
+    #[serde(default = "default_contact_margin")]
+    pub contact_margin: f64,
     /// Correspondences within this share of the source box's diagonal. Default 0.1.
     pub distance_share: f64,
     /// ICP iterations. Default 15.
@@ -456,8 +465,12 @@ pub struct NearTieRefinement {
 
 impl Default for NearTieRefinement {
     fn default() -> Self {
-        Self { ratio: 1.5, margin: 0.8, distance_share: 0.1, iterations: 15 }
+        Self { ratio: 1.5, margin: 0.8, contact_margin: default_contact_margin(), distance_share: 0.1, iterations: 15 }
     }
+}
+
+fn default_contact_margin() -> f64 {
+    0.7
 }
 
 fn default_near_tie() -> Option<NearTieRefinement> {
@@ -1021,8 +1034,8 @@ impl ThreeStepAlignment {
         }
         let (best_ok, score0, mapping) = best.expect("24 orientations were scored");
         let winner = mappings.iter().position(|m| *m == mapping).expect("the winner is one of the 24");
-        // Near ties: refined; the winner changes only for a refined challenger clearly better in shape and at least
-        // as good at the contact area.
+        // Near ties: refined; the winner changes only for a refined challenger clearly better in shape or at the
+        // contact area and not worse by the other (NearTieRefinement).
         let mut record = Vec::new();
         let (mapping, score0) = match &self.near_tie {
             Some(nt) => {
@@ -1056,6 +1069,8 @@ impl ThreeStepAlignment {
                     });
                 }
                 let r_w = record.first().map_or(score0, |w| w.refined_score.min(score0));
+                // Clearly better in shape (below `margin`) and not worse at the contact area; else, at least as good
+                // in shape and clearly better at the contact area (below `contact_margin`).
                 let challenger = record
                     .iter()
                     .enumerate()
@@ -1063,18 +1078,38 @@ impl ThreeStepAlignment {
                     .filter(|(_, t)| t.admissible && t.refined_score < nt.margin * r_w)
                     .min_by(|a, b| a.1.refined_score.total_cmp(&b.1.refined_score).then(a.0.cmp(&b.0)))
                     .map(|(k, _)| k);
-                match challenger {
-                    Some(k) => {
-                        let s_w = contact_similarity(&mapping)?;
+                let even: Vec<usize> =
+                    (1..record.len()).filter(|&k| record[k].admissible && record[k].refined_score <= r_w).collect();
+                let mut pick = None;
+                if challenger.is_some() || !even.is_empty() {
+                    let s_w = contact_similarity(&mapping)?;
+                    record[0].contact_similarity = Some(s_w);
+                    if let Some(k) = challenger {
                         let s_c = contact_similarity(&record[k].refined)?;
-                        record[0].contact_similarity = Some(s_w);
                         record[k].contact_similarity = Some(s_c);
                         if s_c <= s_w {
-                            record[k].chosen = true;
-                            (record[k].refined, record[k].refined_score)
-                        } else {
-                            (mapping, score0)
+                            pick = Some(k);
                         }
+                    }
+                    if pick.is_none() {
+                        let mut best: Option<(f64, usize)> = None;
+                        for k in even {
+                            let s_c = match record[k].contact_similarity {
+                                Some(s) => s,
+                                None => contact_similarity(&record[k].refined)?,
+                            };
+                            record[k].contact_similarity = Some(s_c);
+                            if s_c < nt.contact_margin * s_w && best.is_none_or(|(b, _)| s_c < b) {
+                                best = Some((s_c, k));
+                            }
+                        }
+                        pick = best.map(|(_, k)| k);
+                    }
+                }
+                match pick {
+                    Some(k) => {
+                        record[k].chosen = true;
+                        (record[k].refined, record[k].refined_score)
                     }
                     None => (mapping, score0),
                 }
