@@ -63,18 +63,6 @@ fn main() {
             r.chosen,
             r.near_ties.len()
         );
-        if std::env::var("ITERS").is_ok() {
-            for it in [1usize, 5, 15] {
-                let p2 = ThreeStepAlignment {
-                    near_tie: params.near_tie.map(|n| tristar_skill::alignment::NearTieRefinement { iterations: it, ..n }),
-                    ..params
-                };
-                let (c, _, r2) = time(20, || {
-                    p2.align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool).expect("aligns")
-                });
-                println!("iterations {it}: {c:.2} ms CPU; turns {:?}", r2.near_ties.iter().map(|n| n.turn.to_degrees()).collect::<Vec<_>>());
-            }
-        }
         // Without step 1's near-tie refinement, for its cost.
         let plain = ThreeStepAlignment { near_tie: None, ..params };
         let (c, w, r0) = time(20, || {
