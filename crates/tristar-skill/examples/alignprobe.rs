@@ -59,8 +59,20 @@ fn main() {
             println!("{n} more runs: {:.2} ms wall each", t.elapsed().as_secs_f64() * 1e3 / n as f64);
         }
         println!(
-            "align: {c:.2} ms CPU, {w:.2} ms wall (best of 20); chosen {:?}, rotation error {err:.3}° (step 1 {err1:.3}°, step 2 {err2:.3}°)",
-            r.chosen
+            "align: {c:.2} ms CPU, {w:.2} ms wall (best of 20); chosen {:?}, rotation error {err:.3}° (step 1 {err1:.3}°, step 2 {err2:.3}°); {} near ties refined",
+            r.chosen,
+            r.near_ties.len()
+        );
+        // Without step 1's near-tie refinement, for its cost.
+        let plain = ThreeStepAlignment { near_tie: None, ..params };
+        let (c, w, r0) = time(20, || {
+            plain
+                .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)
+                .expect("aligns")
+        });
+        println!(
+            "align without the near-tie refinement: {c:.2} ms CPU, {w:.2} ms wall (best of 20); same mapping: {}",
+            r0.t_src_sub == r.t_src_sub
         );
     });
 }
