@@ -99,7 +99,11 @@ fn main() {
         }
         let s = estimate_normals_covariances(&s, 20, 1e-3).expect("normals");
         let t = estimate_normals_covariances(&t, 20, 1e-3).expect("normals");
-        let p = IcpParams::default();
+        let mut p = IcpParams::default();
+        if let Some(f) = std::env::var("ICPPROBE_EPS_SCALE").ok().and_then(|v| v.parse::<f64>().ok()) {
+            p.convergence.rotation_eps *= f;
+            p.convergence.translation_eps *= f;
+        }
         let id = Isometry3::identity();
         if run("plane") {
             let (ms, r) = time(|| icp_point_to_plane(&s, &t, None, &id, &p).expect("plane"));

@@ -31,8 +31,8 @@ type Tree = kiddo::KdTree<
     LEAF,
 >;
 
-/// Points per leaf. With AVX-512 (kiddo's `simd` and `leaf_view_chunked` features, and a build for a CPU that has
-/// it, as the workspace's `.cargo/config.toml` asks with `target-cpu=native`) kiddo scans a leaf 16 points per
+/// Points per leaf. With AVX-512 (kiddo's `simd` and `leaf_view_chunked` features, which this crate turns on, and a
+/// build for a CPU that has it: `RUSTFLAGS="-C target-cpu=native"` on such a CPU) kiddo scans a leaf 16 points per
 /// instruction, and big leaves and a shallow tree win: measured 16 / 32 / 64 / 128 / 256 on the peers' clouds,
 /// 128 is fastest at 5k and 50k (element-wise ICP at 5k: 11.2 / 11.2 / 9.4 / 7.0 / 7.9 ms). Without AVX-512 the
 /// leaf scan is scalar and small leaves win (16; 128 is 15 % slower there).

@@ -7,7 +7,8 @@ search in one call), the ratio is tristar / small_gicp, and the accuracy columns
 ground truth.
 
 Run from the workspace root:  python3 crates/tristar-percept/benches/peers/side_by_side.py [5000 50000 200000]
-(needs /tmp/peersvenv with small_gicp, see shared/peers/README.md; builds the probe in release first).
+(needs /tmp/peersvenv with small_gicp, see shared/peers/README.md; builds the probe in release first, with
+RUSTFLAGS="-C target-cpu=native" into target/native).
 """
 import os, re, subprocess, sys, time
 
@@ -63,8 +64,11 @@ def parse_ours(out):
 
 probe = os.environ.get("ICPPROBE")  # a prebuilt probe binary; otherwise it is built here
 if not probe:
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "tristar-percept", "--example", "icpprobe"], cwd=ROOT, check=True)
-    probe = os.path.join(ROOT, "target", "release", "examples", "icpprobe")
+    # Built for this machine's CPU (kiddo's AVX-512 leaf scan where there is one, see src/kdtree.rs), in a target
+    # directory of its own so that the workspace's default build keeps its cache.
+    env = dict(os.environ, RUSTFLAGS="-C target-cpu=native", CARGO_TARGET_DIR=os.path.join(ROOT, "target", "native"))
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "tristar-percept", "--example", "icpprobe"], cwd=ROOT, check=True, env=env)
+    probe = os.path.join(ROOT, "target", "native", "release", "examples", "icpprobe")
 sg_cmd = [PY, os.path.join(HERE, "sgprobe.py"), *sizes]
 ours_cmd = [probe, *sizes]
 sg1 = parse_sg(run(sg_cmd))
