@@ -3,6 +3,7 @@
 //!
 //! `cargo run --release -p tristar-percept --example icpprobe -- [--only OP,OP] 5000 50000 200000`
 //! (OP: normals, nn, plane, eplane, gicp, p2p; eplane is the element-wise point-to-plane ICP).
+//! `ICPPROBE_EPS_SCALE=F` multiplies both convergence tolerances by F (where the registrations stop, README).
 //!
 //! Timing: CPU time of this thread, which is the rayon pool's only worker, so other processes' load hardly
 //! matters. The kernel updates `/proc/thread-self/schedstat` only at scheduler ticks and switches (a few ms), so a
