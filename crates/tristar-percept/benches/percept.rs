@@ -15,7 +15,9 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tristar_percept::normals::estimate_normals_covariances;
-use tristar_percept::registration::{IcpParams, gicp, icp_point_to_plane, icp_point_to_point, pose_error};
+use tristar_percept::registration::{
+    IcpParams, gicp, icp_point_to_plane, icp_point_to_plane_elementwise, icp_point_to_point, pose_error,
+};
 use tristar_percept::{KdTree, PointCloud, io, sampling, shapes};
 
 struct Input {
@@ -160,6 +162,11 @@ fn benches(c: &mut Criterion) {
                 let tree = KdTree::new(tgt.points()).expect("ok");
                 icp_point_to_plane(&src, &tgt, Some(&tree), &id, &p).expect("converges")
             };
+            // small_gicp's PLANE_ICP objective (the point-to-plane comparison)
+            let run_epl = || {
+                let tree = KdTree::new(tgt.points()).expect("ok");
+                icp_point_to_plane_elementwise(&src, &tgt, Some(&tree), &id, &p).expect("converges")
+            };
             let run_gicp = || {
                 let tree = KdTree::new(tgt.points()).expect("ok");
                 gicp(&src, &tgt, Some(&tree), &id, &p).expect("converges")
@@ -169,9 +176,13 @@ fn benches(c: &mut Criterion) {
                 icp_point_to_point(&src, &tgt, Some(&tree), &id, &p).expect("converges")
             };
             report(&inp, "point_to_plane", &run_pl());
+            report(&inp, "point_to_plane_elementwise", &run_epl());
             report(&inp, "gicp", &run_gicp());
             report(&inp, "point_to_point", &run_pt());
             g.bench_function(BenchmarkId::new("icp_point_to_plane", n), |b| b.iter(|| black_box(run_pl())));
+            g.bench_function(BenchmarkId::new("icp_point_to_plane_elementwise", n), |b| {
+                b.iter(|| black_box(run_epl()))
+            });
             g.bench_function(BenchmarkId::new("gicp", n), |b| b.iter(|| black_box(run_gicp())));
             g.bench_function(BenchmarkId::new("icp_point_to_point", n), |b| b.iter(|| black_box(run_pt())));
             g.finish();
