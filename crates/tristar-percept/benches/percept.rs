@@ -124,7 +124,7 @@ fn report(inp: &Input, name: &str, r: &tristar_percept::registration::Registrati
 fn benches(c: &mut Criterion) {
     let threads = std::env::var("PERCEPT_BENCH_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
     // The global pool (criterion's state cannot move into `ThreadPool::install`); ignore "already built".
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(threads).build_global();
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(threads).use_current_thread().build_global();
     {
         for n in sizes() {
             let inp = load(n);
