@@ -201,6 +201,12 @@ impl ExecutionPlan {
     pub fn joint_trajectory(&self) -> Vec<Vec<f64>> {
         self.waypoints.iter().map(|w| w.q.clone()).collect()
     }
+
+    /// How many waypoints of the preparation, contact and finishing the plan cuts, over all [`Self::cuts`] (0: it
+    /// runs in full).
+    pub fn waypoints_cut(&self) -> usize {
+        self.cuts.iter().map(|c| c.waypoints_cut).sum()
+    }
 }
 
 /// Why nothing can be executed.

@@ -249,6 +249,7 @@ fn unreachable_preparation_is_cut_and_reported() {
     let cut = &plan.cuts[0];
     assert_eq!(cut.component, Component::Preparation);
     assert_eq!((cut.waypoints_cut, cut.waypoints_total), (1, 2));
+    assert_eq!(plan.waypoints_cut(), 1);
     assert_eq!(cut.first_failing_waypoint, 0);
     assert!(matches!(cut.reason, FailureReason::Unreachable { .. }), "{:?}", cut.reason);
     // execution starts inside the preparation (interpolated poses), the functional part runs in full

@@ -8,7 +8,7 @@
 
 use tristar_geom::Pose;
 use tristar_sim::Task;
-use tristar_sim::scenario::{Scenario, ScenarioParams, TaskRun, TaskSetup, trials};
+use tristar_sim::scenario::{Scenario, ScenarioParams, Substitutes, TaskRun, TaskSetup, trials};
 use tristar_sim::world::SceneObject;
 use tristar_skill::{ApplyParams, Component};
 
@@ -16,22 +16,43 @@ fn lowest(o: &SceneObject, t: &Pose) -> f64 {
     o.mesh.vertices().iter().map(|p| (t * p).z).fold(f64::INFINITY, f64::min)
 }
 
+const USAGE: &str = "usage: star2_depth [orient] TASK PAIR   (TASK: knocking, stirring, ...; PAIR: 1, 2 or 3)";
+
+/// The Star 2 scenario of `pair` and the learned source skill of `task`.
+fn load(task: &str, pair: &str) -> Result<(Scenario, TaskSetup), String> {
+    let task = Task::ALL.into_iter().find(|t| t.name() == task).ok_or_else(|| format!("no task {task:?}"))?;
+    let pair: u8 = pair.parse().map_err(|e| format!("pair {pair:?}: {e}"))?;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
+    let scenarios = Scenario::all_in(&dir).map_err(|e| e.to_string())?;
+    let sc = scenarios
+        .into_iter()
+        .find(|s| s.name == format!("star2_pair{pair}"))
+        .ok_or_else(|| format!("no scenario star2_pair{pair}"))?;
+    let setup = TaskSetup::learn(task).map_err(|e| e.to_string())?;
+    Ok((sc, setup))
+}
+
+/// Exits with the usage line and `message`.
+fn refuse(message: &str) -> ! {
+    eprintln!("star2_depth: {message}\n{USAGE}");
+    std::process::exit(2)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args[0] == "orient" {
-        let task = Task::ALL.into_iter().find(|t| t.name() == args[1]).expect("task");
-        return orientations(task, args[2].parse().expect("pair"));
+    let (orient, rest) = match args.first().map(String::as_str) {
+        Some("orient") => (true, &args[1..]),
+        _ => (false, &args[..]),
+    };
+    let [task, pair] = rest else { refuse("expected TASK PAIR") };
+    let (sc, setup) = load(task, pair).unwrap_or_else(|e| refuse(&e));
+    let run = TaskRun::prepare(&sc, &setup).unwrap_or_else(|e| refuse(&e.to_string()));
+    let Some(sub) = run.substitution.as_ref() else { refuse(&format!("{} substitutes nothing for {task}", sc.name)) };
+    if orient {
+        return orientations(&setup, &run, sub);
     }
-    let task = Task::ALL.into_iter().find(|t| t.name() == args[0]).expect("task");
-    let pair: u8 = args[1].parse().expect("pair");
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
-    let scenarios = Scenario::all_in(&dir).expect("scenarios");
-    let sc = scenarios.iter().find(|s| s.name == format!("star2_pair{pair}")).expect("scenario");
-    let setup = TaskSetup::learn(task).expect("learns");
-    let run = TaskRun::prepare(sc, &setup).expect("prepares");
-    let sub = run.substitution.as_ref().expect("substitutes");
     let s = &sub.plan.substitution;
-    let params = ScenarioParams::of(sc, &sc.perception[0]);
+    let params = ScenarioParams::of(&sc, &sc.perception[0]);
     let trial = &trials(&run, &params)[0];
     let table = lowest(&run.manipulandum, &trial.t_world_man_start);
     let src_man = trial.t_world_man_start * s.t_srcman_subman.inverse();
@@ -76,18 +97,11 @@ fn main() {
 
 /// `orient TASK PAIR`: step 1's 24 orientations of the substitute tool: where each turns the substitute's x and z
 /// axes, its scale, score, and whether its anchor passes.
-#[allow(dead_code)]
-pub fn orientations(task: Task, pair: u8) {
+fn orientations(setup: &TaskSetup, run: &TaskRun, sub: &Substitutes) {
     use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
     use tristar_percept::KdTree;
     use tristar_percept::bbox::proper_axis_orderings;
     use tristar_skill::alignment::fast_obb;
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/scenarios");
-    let scenarios = Scenario::all_in(&dir).expect("scenarios");
-    let sc = scenarios.iter().find(|s| s.name == format!("star2_pair{pair}")).expect("scenario");
-    let setup = TaskSetup::learn(task).expect("learns");
-    let run = TaskRun::prepare(sc, &setup).expect("prepares");
-    let sub = run.substitution.as_ref().expect("substitutes");
     let g = setup.skill.geometry.as_ref().expect("geometry");
     let src = &g.tool_points;
     let subp = &sub.tool_points;

@@ -42,7 +42,7 @@ fn the_youbot_pushes_in_every_direction_from_a_station_of_its_own_trial() {
         let push = trial.config.t_world_man_goal.translation.vector - trial.config.t_world_man_start.translation.vector;
         away += usize::from(push.x > 0.03);
         let here = plan_execution(&held.arm.robot, &candidates, believed, &held.arm.q_home, &options);
-        let cut_here = here.as_ref().ok().map(|h| h.cuts.iter().map(|c| c.waypoints_cut).sum::<usize>());
+        let cut_here = here.as_ref().ok().map(|h| h.waypoints_cut());
         if p.arm.robot.t_world_base != held.arm.robot.t_world_base {
             moved += 1;
             // the base moves only when the chosen station does not run everything, and only to do better

@@ -241,9 +241,10 @@ impl HeldTool {
 }
 
 impl HeldPlan {
-    /// How many waypoints of the preparation, contact and finishing the plan cuts (0: it runs in full).
+    /// How many waypoints of the preparation, contact and finishing the plan cuts (0: it runs in full;
+    /// [`tristar_robot::ExecutionPlan::waypoints_cut`]).
     pub fn waypoints_cut(&self) -> usize {
-        self.plan.cuts.iter().map(|c| c.waypoints_cut).sum()
+        self.plan.waypoints_cut()
     }
 }
 
