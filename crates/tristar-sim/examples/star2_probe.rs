@@ -274,7 +274,7 @@ fn main() {
                         })
                         .collect();
                     println!(
-                        "    near tie {:2}: {:.2} mm, refined {:.2} mm (turned {:.1}°){}{}{}; {}",
+                        "    near tie {:2}: {:.2} mm, refined {:.2} mm (turned {:.1}°){}{}{}{}",
                         t.orientation,
                         t.score * 1e3,
                         t.refined_score * 1e3,
@@ -282,7 +282,13 @@ fn main() {
                         if t.admissible { "" } else { ", not admissible" },
                         t.contact_similarity.map_or(String::new(), |s| format!(", contact sim {:.2} mm", s * 1e3)),
                         if t.chosen { ", chosen" } else { "" },
-                        f.join(", ")
+                        format!(
+                            "{}{}{}",
+                            t.box_executed_fit.map_or(String::new(), |x| format!(", box fit {:.2} mm", x * 1e3)),
+                            t.executed_fit.map_or(String::new(), |x| format!(", refined fit {:.2} mm", x * 1e3)),
+                            if t.box_chosen { ", box chosen" } else { "" }
+                        ) + "; "
+                            + &f.join(", ")
                     );
                 }
                 for f in &sub_obj.spec.features {

@@ -381,8 +381,18 @@ pub struct NearTie {
     /// the winner) or the refined one, when it was compared (a challenger clearly better in shape, or one at least
     /// as good).
     pub contact_similarity: Option<f64>,
+    /// The contact area's fit as executed (m; see [`NearTieRefinement::executed_margin`]) under the refined
+    /// mapping; `None` when not admissible.
+    #[serde(default)]
+    pub executed_fit: Option<f64>,
+    /// The same under the unrefined box mapping.
+    #[serde(default)]
+    pub box_executed_fit: Option<f64>,
     /// Whether this refined challenger replaced the winner.
     pub chosen: bool,
+    /// Whether this orientation's unrefined box mapping replaced the winner (by the executed fit).
+    #[serde(default)]
+    pub box_chosen: bool,
 }
 
 /// A roll about the source's axis of revolution that shape cannot decide, decided by the contact areas.
@@ -426,6 +436,10 @@ pub const CONTACT_ELONGATION: f64 = 2.0;
 /// `ThreeStepAlignment::admissible`): 45°.
 pub const ANCHOR_DIRECTION_TOLERANCE: f64 = std::f64::consts::FRAC_PI_4;
 
+/// A tie is the tool's other face (see [`NearTieRefinement`]) when it is turned from the chosen mapping by a half
+/// turn within this angle (rad), about an axis within it of the grasp direction: 30°.
+pub const FACE_TOLERANCE: f64 = std::f64::consts::FRAC_PI_6;
+
 /// Neighbours per FPFH descriptor in step 2 (the nearest within the radius; `register_global` takes 100). On
 /// clouds down-sampled at 1/22 of the part, 40 neighbours of a 5-voxel radius still span the part's local
 /// shape, and the features cost less than half.
@@ -448,6 +462,15 @@ const FPFH_NEIGHBOURS: usize = 40;
 /// Where the box fit was already right nothing moves; a better fit of the whole must not be a worse fit of the part
 /// that acts, and a much better fit of the part that acts decides between wholes that fit alike. The contact
 /// measure's margin is the stricter: it rests on a few dozen to a few hundred points, the whole's on 500 a side.
+///
+/// Both measures are taken under the scaled mapping, which stretches a thin substitute to the source's box (a
+/// wooden spoon's 15 mm thickness ×7.5 to a gavel head's length): there the concave side of a bowl, its rim a ring
+/// round the gavel face's edge, fits better than the back, which the stretch turns into a 10 cm bulge. The robot
+/// executes the rigid mapping. So, last, every tie (its box mapping and, when admissible, its refined one) is
+/// measured by the contact area's fit as executed: the mean distance from the source's contact area to the
+/// substitute placed rigidly (its rotation, the contact areas placed as the alignment's [`Placement`] says).
+/// One below `executed_margin` times the chosen mapping's replaces it. Within the ties every shape fits alike, so
+/// the part that acts, as held, decides.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NearTieRefinement {
     /// A finalist's score over the winner's at most (≥ 1). Default 1.5.
@@ -457,6 +480,10 @@ pub struct NearTieRefinement {
     /// "Clearly better" for the contact-area similarity: below this share of the winner's. Default 0.7.
     #[serde(default = "default_contact_margin")]
     pub contact_margin: f64,
+    /// "Clearly better" for the contact area's fit as executed: below this share of the chosen mapping's. Default
+    /// 0.8, the whole's margin.
+    #[serde(default = "default_executed_margin")]
+    pub executed_margin: f64,
     /// Correspondences within this share of the source box's diagonal. Default 0.1.
     pub distance_share: f64,
     /// ICP iterations. Default 15.
@@ -465,12 +492,23 @@ pub struct NearTieRefinement {
 
 impl Default for NearTieRefinement {
     fn default() -> Self {
-        Self { ratio: 1.5, margin: 0.8, contact_margin: default_contact_margin(), distance_share: 0.1, iterations: 15 }
+        Self {
+            ratio: 1.5,
+            margin: 0.8,
+            contact_margin: default_contact_margin(),
+            executed_margin: default_executed_margin(),
+            distance_share: 0.1,
+            iterations: 15,
+        }
     }
 }
 
 fn default_contact_margin() -> f64 {
     0.7
+}
+
+fn default_executed_margin() -> f64 {
+    0.8
 }
 
 fn default_near_tie() -> Option<NearTieRefinement> {
@@ -561,6 +599,23 @@ fn refine_mapping(
 
 /// Step 1's outcome: the mapping, its score, the mapped substitute points, and the two boxes.
 type GlobalStep = (ScaledMapping, f64, Vec<Point3<f64>>, Obb, Obb, Option<FreeRoll>, Vec<NearTie>);
+
+/// What step 1's near-tie choice works on: the objects, the 24 box mappings with their admissibility, the finalists'
+/// scores (score, orientation) and the winner among them.
+struct Finalists<'a> {
+    source: &'a AlignmentObject<'a>,
+    source_contact: &'a [Point3<f64>],
+    substitute: &'a AlignmentObject<'a>,
+    role: ObjectRole,
+    placement: &'a Placement,
+    mappings: &'a [ScaledMapping],
+    ok: &'a [bool],
+    fine: &'a [(f64, usize)],
+    winner: usize,
+    h_src: Vector3<f64>,
+    diagonal: f64,
+    c_src: Point3<f64>,
+}
 
 fn stride_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
     if points.len() <= n {
@@ -976,6 +1031,154 @@ impl ThreeStepAlignment {
         Ok((current, Some(FreeRoll { axis, angle: total, symmetry_ratio })))
     }
 
+    /// The source's contact area against the substitute as the robot will hold it: the mean distance from each
+    /// source contact point to the nearest substitute point, the substitute placed by the rigid mapping of `m` (its
+    /// rotation, translated by `placement`; [`Self::rigid`]) (m).
+    ///
+    /// One-sided on purpose: the question is whether the substitute has surface where the source touched. The
+    /// other direction is the substitute's contact area, which is found near the source's by construction.
+    fn executed_fit(&self, m: &ScaledMapping, f: &Finalists) -> Result<f64, AlignmentError> {
+        let sub = f.substitute.points;
+        let mapped: Vec<Point3<f64>> = sub.iter().map(|p| m.apply(p)).collect();
+        let all: Vec<usize> = (0..sub.len()).collect();
+        let contact = self.contact_area(f.source_contact, &mapped, &all)?;
+        let t = Self::rigid(m, f.source.points, f.source_contact, sub, &contact, f.placement);
+        let placed: Vec<Point3<f64>> = sub.iter().map(|p| t * p).collect();
+        Ok(mean_nn(f.source_contact, &KdTree::new(&placed)?))
+    }
+
+    /// Step 1's near ties ([`NearTieRefinement`]): the mapping chosen among them, its score on `score_points`, and
+    /// the record of every tie (the winner first). `score0` is the winner's score.
+    fn near_tie_choice(
+        &self,
+        nt: &NearTieRefinement,
+        f: &Finalists,
+        score0: f64,
+        score: &dyn Fn(&ScaledMapping) -> Result<f64, AlignmentError>,
+    ) -> Result<(ScaledMapping, f64, Vec<NearTie>), AlignmentError> {
+        let winner = f.mappings[f.winner];
+        let ties = near_ties(f.fine, f.ok, f.winner, nt.ratio);
+        // Nothing near the winner: nothing to refine (the record stays empty).
+        if ties.len() < 2 {
+            return Ok((winner, score0, Vec::new()));
+        }
+        let all_sub: Vec<usize> = (0..f.substitute.points.len()).collect();
+        let contact_similarity = |m: &ScaledMapping| -> Result<f64, AlignmentError> {
+            let mapped: Vec<Point3<f64>> = f.substitute.points.iter().map(|p| m.apply(p)).collect();
+            let area = self.contact_area(f.source_contact, &mapped, &all_sub)?;
+            Ok(self.similarity(f.source_contact, &mapped, &area))
+        };
+        let mut record = Vec::with_capacity(ties.len());
+        for i in ties {
+            let m = refine_mapping(
+                f.source.points,
+                f.substitute.points,
+                &f.mappings[i],
+                &f.h_src,
+                nt.distance_share * f.diagonal,
+                nt.iterations,
+            )?;
+            record.push(NearTie {
+                orientation: i,
+                score: f.fine.iter().find(|c| c.1 == i).map_or(f64::NAN, |c| c.0),
+                refined: m,
+                refined_score: score(&m)?,
+                turn: (m.rotation().inverse() * f.mappings[i].rotation()).angle(),
+                admissible: self.admissible(&m, f.source, f.substitute, f.role, f.diagonal, &f.c_src) == f.ok[i],
+                contact_similarity: None,
+                executed_fit: None,
+                box_executed_fit: None,
+                chosen: false,
+                box_chosen: false,
+            });
+        }
+        let r_w = record[0].refined_score.min(score0);
+        // Clearly better in shape (below `margin`) and not worse at the contact area; else, at least as good in
+        // shape and clearly better at the contact area (below `contact_margin`).
+        let challenger = record
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, t)| t.admissible && t.refined_score < nt.margin * r_w)
+            .min_by(|a, b| a.1.refined_score.total_cmp(&b.1.refined_score).then(a.0.cmp(&b.0)))
+            .map(|(k, _)| k);
+        let even: Vec<usize> =
+            (1..record.len()).filter(|&k| record[k].admissible && record[k].refined_score <= r_w).collect();
+        let mut pick = None;
+        if challenger.is_some() || !even.is_empty() {
+            let s_w = contact_similarity(&winner)?;
+            record[0].contact_similarity = Some(s_w);
+            if let Some(k) = challenger {
+                let s_c = contact_similarity(&record[k].refined)?;
+                record[k].contact_similarity = Some(s_c);
+                if s_c <= s_w {
+                    pick = Some(k);
+                }
+            }
+            if pick.is_none() {
+                let mut best: Option<(f64, usize)> = None;
+                for k in even {
+                    let s_c = match record[k].contact_similarity {
+                        Some(s) => s,
+                        None => contact_similarity(&record[k].refined)?,
+                    };
+                    record[k].contact_similarity = Some(s_c);
+                    if s_c < nt.contact_margin * s_w && best.is_none_or(|(b, _)| s_c < b) {
+                        best = Some((s_c, k));
+                    }
+                }
+                pick = best.map(|(_, k)| k);
+            }
+        }
+        // The tool's other face: the ties a half turn about the grasp axis from the mapping chosen so far (box and
+        // refined), against it by the contact area's fit as executed; one below `executed_margin` times its fit
+        // replaces it (the best; ties to the earlier tie, box before refined).
+        let current = pick.map_or(winner, |k| record[k].refined);
+        let mut better: Option<(f64, usize, bool)> = None;
+        if let Some(grasp) = f.source.anchor.and_then(|a| (a - f.c_src).try_normalize(1e-9)) {
+            let half_turn = |m: &ScaledMapping| {
+                let q = m.rotation() * current.rotation().inverse();
+                q.angle() >= std::f64::consts::PI - FACE_TOLERANCE
+                    && q.axis().is_some_and(|a| a.dot(&grasp).abs() >= FACE_TOLERANCE.cos())
+            };
+            let f_cur = self.executed_fit(&current, f)?;
+            for (k, tie) in record.iter_mut().enumerate() {
+                let box_m = f.mappings[tie.orientation];
+                let b = if half_turn(&box_m) { Some(self.executed_fit(&box_m, f)?) } else { None };
+                let r = if tie.admissible && half_turn(&tie.refined) {
+                    Some(self.executed_fit(&tie.refined, f)?)
+                } else {
+                    None
+                };
+                (tie.box_executed_fit, tie.executed_fit) = (b, r);
+                for (fit, refined) in [(b, false), (r, true)] {
+                    if let Some(fit) = fit
+                        && fit < nt.executed_margin * f_cur
+                        && better.is_none_or(|(bf, _, _)| fit < bf)
+                    {
+                        better = Some((fit, k, refined));
+                    }
+                }
+            }
+        }
+        Ok(match (better, pick) {
+            (Some((_, k, true)), _) => {
+                record[k].chosen = true;
+                (record[k].refined, record[k].refined_score, record)
+            }
+            (Some((_, k, false)), _) => {
+                record[k].box_chosen = true;
+                let m = f.mappings[record[k].orientation];
+                (m, record[k].score, record)
+            }
+            (None, Some(k)) => {
+                record[k].chosen = true;
+                (record[k].refined, record[k].refined_score, record)
+            }
+            (None, None) => (winner, score0, record),
+        })
+    }
+
     /// Step 1: the 24 box orientations with per-axis scaling; the best admissible one, or the best of all when
     /// none is admissible.
     fn global_step(
@@ -984,6 +1187,7 @@ impl ThreeStepAlignment {
         source_contact: &[Point3<f64>],
         substitute: &AlignmentObject,
         role: ObjectRole,
+        placement: &Placement,
     ) -> Result<GlobalStep, AlignmentError> {
         let obb_src = fast_obb(source.points)?;
         let obb_sub = fast_obb(substitute.points)?;
@@ -1034,87 +1238,27 @@ impl ThreeStepAlignment {
         }
         let (best_ok, score0, mapping) = best.expect("24 orientations were scored");
         let winner = mappings.iter().position(|m| *m == mapping).expect("the winner is one of the 24");
-        // Near ties: refined; the winner changes only for a refined challenger clearly better in shape or at the
-        // contact area and not worse by the other (NearTieRefinement).
-        let mut record = Vec::new();
-        let (mapping, score0) = match &self.near_tie {
+        // Near ties: refined; the winner changes only for a challenger clearly better in shape or at the contact
+        // area and not worse by the other, or clearly better at the contact area as executed (NearTieRefinement).
+        let (mapping, score0, record) = match &self.near_tie {
             Some(nt) => {
-                let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
-                let contact_similarity = |m: &ScaledMapping| -> Result<f64, AlignmentError> {
-                    let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| m.apply(p)).collect();
-                    let area = self.contact_area(source_contact, &mapped, &all_sub)?;
-                    Ok(self.similarity(source_contact, &mapped, &area))
+                let finalists = Finalists {
+                    source,
+                    source_contact,
+                    substitute,
+                    role,
+                    placement,
+                    mappings: &mappings,
+                    ok: &ok,
+                    fine: &fine_scores,
+                    winner,
+                    h_src,
+                    diagonal,
+                    c_src,
                 };
-                let ties = near_ties(&fine_scores, &ok, winner, nt.ratio);
-                // Nothing near the winner: nothing to refine (the record stays empty).
-                let ties = if ties.len() > 1 { ties } else { Vec::new() };
-                for i in ties {
-                    let m = refine_mapping(
-                        source.points,
-                        substitute.points,
-                        &mappings[i],
-                        &h_src,
-                        nt.distance_share * diagonal,
-                        nt.iterations,
-                    )?;
-                    record.push(NearTie {
-                        orientation: i,
-                        score: fine_scores.iter().find(|f| f.1 == i).map_or(f64::NAN, |f| f.0),
-                        refined: m,
-                        refined_score: score(self.score_points, &m)?,
-                        turn: (m.rotation().inverse() * mappings[i].rotation()).angle(),
-                        admissible: self.admissible(&m, source, substitute, role, diagonal, &c_src) == ok[i],
-                        contact_similarity: None,
-                        chosen: false,
-                    });
-                }
-                let r_w = record.first().map_or(score0, |w| w.refined_score.min(score0));
-                // Clearly better in shape (below `margin`) and not worse at the contact area; else, at least as good
-                // in shape and clearly better at the contact area (below `contact_margin`).
-                let challenger = record
-                    .iter()
-                    .enumerate()
-                    .skip(1)
-                    .filter(|(_, t)| t.admissible && t.refined_score < nt.margin * r_w)
-                    .min_by(|a, b| a.1.refined_score.total_cmp(&b.1.refined_score).then(a.0.cmp(&b.0)))
-                    .map(|(k, _)| k);
-                let even: Vec<usize> =
-                    (1..record.len()).filter(|&k| record[k].admissible && record[k].refined_score <= r_w).collect();
-                let mut pick = None;
-                if challenger.is_some() || !even.is_empty() {
-                    let s_w = contact_similarity(&mapping)?;
-                    record[0].contact_similarity = Some(s_w);
-                    if let Some(k) = challenger {
-                        let s_c = contact_similarity(&record[k].refined)?;
-                        record[k].contact_similarity = Some(s_c);
-                        if s_c <= s_w {
-                            pick = Some(k);
-                        }
-                    }
-                    if pick.is_none() {
-                        let mut best: Option<(f64, usize)> = None;
-                        for k in even {
-                            let s_c = match record[k].contact_similarity {
-                                Some(s) => s,
-                                None => contact_similarity(&record[k].refined)?,
-                            };
-                            record[k].contact_similarity = Some(s_c);
-                            if s_c < nt.contact_margin * s_w && best.is_none_or(|(b, _)| s_c < b) {
-                                best = Some((s_c, k));
-                            }
-                        }
-                        pick = best.map(|(_, k)| k);
-                    }
-                }
-                match pick {
-                    Some(k) => {
-                        record[k].chosen = true;
-                        (record[k].refined, record[k].refined_score)
-                    }
-                    None => (mapping, score0),
-                }
+                self.near_tie_choice(nt, &finalists, score0, &|m| score(self.score_points, m))?
             }
-            None => (mapping, score0),
+            None => (mapping, score0, Vec::new()),
         };
         // A roll about the source's axis of revolution is free by shape; the contact areas decide it. Only from an
         // admissible mapping (always, without priors), and the roll must keep the priors too.
@@ -1227,7 +1371,7 @@ impl ThreeStepAlignment {
 
         // Step 1.
         let (mapping1, score1, mapped1, obb_src, obb_sub, free_roll, near_ties) =
-            self.global_step(source, &src_contact, substitute, role)?;
+            self.global_step(source, &src_contact, substitute, role, placement)?;
         let contact1 = self.contact_area(&src_contact, &mapped1, &all_sub)?;
         let similarity1 = self.similarity(&src_contact, &mapped1, &contact1);
         let global = AlignmentCandidate {

@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_percept::registration::pose_error;
 use tristar_percept::{sampling, shapes};
-use tristar_skill::alignment::{AlignmentObject, AlignmentStep, ObjectRole, ThreeStepAlignment};
+use tristar_skill::alignment::{AlignmentObject, AlignmentStep, NearTieRefinement, ObjectRole, ThreeStepAlignment};
 use tristar_skill::substitute::{SubstituteObjects, plan_substitution, random_substitution};
 use tristar_skill::{
     ApplyParams, Component, ContactAreas, Demonstration, LearnParams, ObjectGeometry, Skill, Substitution, TaskConfig,
@@ -780,4 +780,42 @@ fn a_clear_box_fit_is_not_refined_away() {
     assert!(r.near_ties.iter().all(|n| !n.chosen), "{:?}", r.near_ties);
     assert_eq!(r.global.mapping, plain.global.mapping);
     assert_eq!(r.t_src_sub, plain.t_src_sub);
+}
+
+#[test]
+fn a_wooden_spoon_knocks_with_the_back_of_its_bowl() {
+    // The gavel strikes with the end of its head (+x); the wooden spoon (models/objects) is a flat handle with a
+    // shallow bowl whose back faces -y. Step 1 stretches the spoon's 15 mm thickness 7.5 times along the gavel's
+    // head, where the concave side, its rim a ring round the face's edge, fits better than the back; as the robot
+    // holds it (rigidly), the back is where the gavel's face was. The other face's test (NearTieRefinement's
+    // executed fit) must turn the back onto the strike.
+    let src = project_uniform("gavel", 11);
+    // The head's end, as the demonstrations touched it (the scenarios' learned area: x from 36.7 mm).
+    let contact: Vec<usize> = (0..src.len()).filter(|&i| src[i].x > 0.0367).collect();
+    let own = project_uniform("wooden_spoon", 21);
+    let t = Isometry3::from_parts(Translation3::new(-0.1, 0.3, 0.2), UnitQuaternion::from_euler_angles(0.7, -0.3, 1.9));
+    let sub: Vec<Point3<f64>> = own.iter().map(|p| t * p).collect();
+    let source = AlignmentObject::new(&src).with_anchor(Point3::new(2.08e-5, 2.67e-5, -0.040921));
+    let substitute = AlignmentObject::new(&sub).with_anchor(t * Point3::new(-5.69e-5, 0.0014926, -0.0694785));
+    let back = |margin: f64| {
+        let nt = NearTieRefinement { executed_margin: margin, ..NearTieRefinement::default() };
+        let params = ThreeStepAlignment { near_tie: Some(nt), ..ThreeStepAlignment::default() };
+        let r = params.align(&source, &contact, &substitute, ObjectRole::Tool).unwrap();
+        ((r.t_src_sub * t).rotation * -Vector3::y(), r)
+    };
+    // A margin of 0: no other face is ever better (the rule without this test).
+    let (shape_only, _) = back(0.0);
+    let (with_face, r) = back(NearTieRefinement::default().executed_margin);
+    eprintln!(
+        "the spoon's back in the gavel's frame: by shape {:.2?}, with the face test {:.2?}; near ties {:?}",
+        shape_only.as_slice(),
+        with_face.as_slice(),
+        r.near_ties
+            .iter()
+            .map(|n| (n.orientation, n.box_executed_fit, n.executed_fit, n.box_chosen))
+            .collect::<Vec<_>>()
+    );
+    assert!(shape_only.x < -0.8, "by shape: {shape_only}");
+    assert!(with_face.x > 30f64.to_radians().cos(), "with the face test: {with_face}");
+    assert!(r.near_ties.iter().any(|n| n.box_chosen || n.chosen), "{:?}", r.near_ties);
 }
