@@ -1,5 +1,6 @@
 //! What `apply` and `substitute` print is right, not only well formed: the executed tool poses are the chosen
-//! candidate's, and a turned copy of the source tool maps back onto it.
+//! candidate's, a turned copy of the source tool maps back onto it, and a wooden spoon held by its handle knocks
+//! with the back of its bowl.
 
 mod common;
 
@@ -135,5 +136,57 @@ fn a_turned_copy_of_the_source_tool_maps_back() {
     assert!(d < 0.005, "the substitute's contact area is {:.1} mm from the turned source's", d * 1e3);
     // Same manipulandum: its mapping is (close to) the identity up to the block's symmetry, and no rescale.
     assert!((v["functional_scale"].as_f64().unwrap() - 1.0).abs() < 0.02);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_wooden_spoon_held_by_its_handle_knocks_with_its_back() {
+    let dir = scratch("results-substitute-spoon");
+    learn_knocking(&dir);
+    // Where the back of the spoon's bowl (its -y, models/objects/wooden_spoon.ron) faces in the gavel's frame; the
+    // gavel strikes along +x.
+    let back = |handles: &[&str]| {
+        let mut args = vec![
+            "substitute",
+            "--skill",
+            "knocking.ron",
+            "--tool",
+            "models/objects/wooden_spoon.obj",
+            "--manipulandum",
+            "models/objects/tin_can.obj",
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(handles);
+        let (c, out, e) = run_in(&dir, &args);
+        assert_eq!(c, 0, "{e}");
+        let v: Value = serde_json::from_str(&out).expect("JSON");
+        pose(&v["t_srctool_subtool"]).rotation * -Vector3::y()
+    };
+    // The handles (the `handle` features) let the alignment decide the two faces as the robot holds the spoon.
+    let held =
+        back(&["--tool-handle", "-5.69e-5,0.0014926,-0.0694785", "--source-handle", "2.08e-5,2.67e-5,-0.040921"]);
+    assert!(held.x > 30f64.to_radians().cos(), "held by its handle, the back faces {held}");
+    // Without them the shape alone lays the bowl's concave side onto the gavel's face.
+    let unheld = back(&[]);
+    assert!(unheld.x < -0.8, "by shape alone, the back faces {unheld}");
+    let (c, _, e) = run_in(
+        &dir,
+        &[
+            "substitute",
+            "--skill",
+            "knocking.ron",
+            "--tool",
+            "models/objects/wooden_spoon.obj",
+            "--manipulandum",
+            "models/objects/tin_can.obj",
+            "--tool-handle",
+            "1,2",
+            "--source-handle",
+            "0,0,0",
+        ],
+    );
+    assert_eq!(c, 2, "{e}");
+    assert!(e.contains("--tool-handle"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -27,8 +27,11 @@ use super::{Failure, Outcome, bad, finish, pose_values};
       --segment 3,0.3 --source-tool models/objects/gavel.obj --save mallet.substitution.ron
   tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj \\
       --sweep --source-tool models/objects/gavel.obj
+  tristar substitute --skill knocking.ron --tool models/objects/wooden_spoon.obj --manipulandum models/objects/tin_can.obj \\
+      --tool-handle 0,0.0015,-0.0695 --source-handle 0,0,-0.0409
 
-The skill must have been learned with --tool and --manipulandum meshes (it needs their contact areas). Poses are
+The skill must have been learned with --tool and --manipulandum meshes (it needs their contact areas). The handles
+are the objects' `handle` features (models/objects/*.ron) where the robot holds them. Poses are
 x,y,z,qx,qy,qz,qw (metres, quaternion x y z w); t_srctool_subtool is the substitute tool's frame in the source
 tool's.")]
 pub struct Args {
@@ -66,6 +69,22 @@ pub struct Args {
     /// Write the substitution (RON) for `tristar apply --substitution` (atomically).
     #[arg(long, value_name = "FILE.ron")]
     pub save: Option<PathBuf>,
+    /// Where the robot holds the substitute tool, a point x,y,z in its frame (m; on its handle). With
+    /// --source-handle, the alignment keeps the two held points together and the tool held the same way round (the
+    /// scenarios' priors), and decides between a flat tool's two faces by how its contact area fits as held.
+    #[arg(long, value_name = "X,Y,Z", requires = "source_handle", allow_hyphen_values = true)]
+    pub tool_handle: Option<String>,
+    /// Where the source tool was held, a point x,y,z in the source tool's frame (m); with --tool-handle.
+    #[arg(long, value_name = "X,Y,Z", requires = "tool_handle", allow_hyphen_values = true)]
+    pub source_handle: Option<String>,
+}
+
+fn point(text: &Option<String>, flag: &str) -> Result<Option<Point3<f64>>, Failure> {
+    let Some(t) = text else { return Ok(None) };
+    match super::parse_list(t, flag).map_err(bad)?.as_slice() {
+        [x, y, z] => Ok(Some(Point3::new(*x, *y, *z))),
+        v => Err(bad(format!("{flag}: expected x,y,z (three numbers, m), got {}", v.len()))),
+    }
 }
 
 fn sample(
@@ -217,10 +236,14 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
         }
     };
     let objects = SubstituteObjects {
-        tool: AlignmentObject { points: &tool_points, segments: tool_labels.as_deref(), anchor: None },
+        tool: AlignmentObject {
+            points: &tool_points,
+            segments: tool_labels.as_deref(),
+            anchor: point(&args.tool_handle, "--tool-handle")?,
+        },
         manipulandum: AlignmentObject::new(&man_points),
         source_tool_segments: source_labels.as_deref(),
-        source_tool_anchor: None,
+        source_tool_anchor: point(&args.source_handle, "--source-handle")?,
     };
     // The manipulanda rest upright on the table (the world's z is up), as in the scenarios: a mapping that turns
     // the substitute manipulandum over would put the tool's trajectory under the table top, where the arm's
@@ -272,6 +295,11 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
                 "tool": alignment_json(&plan.tool, &tool_points),
                 "manipulandum": plan.manipulandum.as_ref().map(|m| alignment_json(m, &man_points)),
                 "source_contact_points": { "tool": source_areas.tool.len(), "manipulandum": source_areas.manipulandum.len() },
+                "support": plan.support.map(|r| json!({
+                    "clearance": r.clearance,
+                    "reaches": r.reaches(),
+                    "down_tool": [r.down_tool.x, r.down_tool.y, r.down_tool.z],
+                })),
             });
             println!("{v}");
         }
@@ -307,6 +335,20 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
                 }
             }
             let _ = writeln!(s, "functional scale {:.3}", sub.functional_scale);
+            match plan.support {
+                Some(r) if r.reaches() => {
+                    let _ = writeln!(
+                        s,
+                        "the motion reaches the table (the source tool {:.1} mm from it): the substitute tool is placed \
+                         as low as the source's contact area, the manipulandum on the same table",
+                        r.clearance * 1e3
+                    );
+                }
+                Some(r) => {
+                    let _ = writeln!(s, "the motion stays {:.1} mm above the table", r.clearance * 1e3);
+                }
+                None => {}
+            }
             for (p, what) in [(&args.picture, "picture"), (&args.save, "substitution")] {
                 if let Some(p) = p {
                     let _ = writeln!(s, "wrote the {what} {}", p.display());
