@@ -217,6 +217,34 @@ impl TriangleMesh {
         if inside { -cp.distance } else { cp.distance }
     }
 
+    /// How far `other`, placed at `t_self_other` (the pose of its frame in this mesh's), can move along
+    /// `direction` (unit, this mesh's frame) before its surface touches this one's: the time of impact of the
+    /// translation, exact for every pair of features (vertex, edge, face), so a flat face against a cylinder's side
+    /// or an edge across an edge is met where it touches, which vertices alone miss. `None` when they do not meet
+    /// within `max_distance`; `Some(0.0)` when they already touch or cross (m). The surfaces are cast, not the
+    /// solids: a mesh wholly inside the other meets its surface from within ([`Self::contains`] tells).
+    pub fn translation_to_touch(
+        &self,
+        t_self_other: &Isometry3<f64>,
+        other: &TriangleMesh,
+        direction: &Vector3<f64>,
+        max_distance: f64,
+    ) -> Option<f64> {
+        use parry3d_f64::math::{Pose, Rot3};
+        let t = t_self_other.translation.vector;
+        let q = t_self_other.rotation;
+        let pose = Pose::from_parts(PVec::new(t.x, t.y, t.z), Rot3::from_xyzw(q.i, q.j, q.k, q.w));
+        let options = parry3d_f64::query::ShapeCastOptions {
+            stop_at_penetration: true,
+            ..parry3d_f64::query::ShapeCastOptions::with_max_time_of_impact(max_distance)
+        };
+        let v = PVec::new(direction.x, direction.y, direction.z);
+        parry3d_f64::query::cast_shapes(&Pose::identity(), PVec::ZERO, &self.shape, &pose, v, &other.shape, options)
+            .ok()
+            .flatten()
+            .map(|hit| hit.time_of_impact)
+    }
+
     /// The first hit of the ray `origin + t * direction` (direction need not be unit; `distance` is in metres
     /// along the unit direction) with `t <= max_distance`, front or back faces. `None` on a miss or a zero
     /// direction.
@@ -313,6 +341,28 @@ mod tests {
         assert_relative_eq!(h.distance, 1.5, epsilon = 1e-12);
         assert_relative_eq!(h.normal, Vector3::new(-1.0, 0.0, 0.0), epsilon = 1e-12);
         assert!(m.cast_ray(&Point3::new(-2.0, 0.1, 0.1), &Vector3::new(-1.0, 0.0, 0.0), 10.0).is_none());
+    }
+
+    #[test]
+    fn a_translation_touches_where_an_edge_meets_a_face() {
+        // A 2 cm cube turned 45° about z (its edge 14.1 mm from its axis) moving along +x towards a 10 cm cube whose
+        // face is at x = 50 mm, from 100 mm: the edge arrives after 100 - 50 - 14.14 mm, between the face's vertices.
+        let wall = box_mesh(&Vector3::new(0.1, 0.1, 0.1)).unwrap();
+        let cube = box_mesh(&Vector3::new(0.02, 0.02, 0.02)).unwrap();
+        let t = Isometry3::from_parts(
+            nalgebra::Translation3::new(-0.1, 0.0, 0.0),
+            nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_4),
+        );
+        let s = wall.translation_to_touch(&t, &cube, &Vector3::x(), 0.2).unwrap();
+        assert!((s - (0.05 - 0.01 * std::f64::consts::SQRT_2)).abs() < 1e-6, "{s}");
+        // Away from it, or not far enough: no touch; across the face: 0. Surfaces, not solids: the cube wholly inside
+        // the wall meets its face from within.
+        assert!(wall.translation_to_touch(&t, &cube, &-Vector3::x(), 0.2).is_none());
+        assert!(wall.translation_to_touch(&t, &cube, &Vector3::x(), 0.03).is_none());
+        let across = Isometry3::translation(0.05, 0.0, 0.0);
+        assert_eq!(wall.translation_to_touch(&across, &cube, &Vector3::x(), 0.2), Some(0.0));
+        let within = wall.translation_to_touch(&Isometry3::identity(), &cube, &Vector3::x(), 0.2).unwrap();
+        assert!((within - 0.04).abs() < 1e-9, "{within}");
     }
 
     #[test]

@@ -255,15 +255,6 @@ impl Skill {
             }
             _ => None,
         };
-        // With meshes: the tool's vertices within 1 cm of its contact area (the part that can touch first).
-        let mesh_touch = match (&meshes, &touch) {
-            (Some(m), Some((pts, _, _, _))) => Cloud::new(pts).map(|area| {
-                let near: Vec<Point3<f64>> =
-                    m.tool.vertices().iter().filter(|v| area.nearest(v).0 <= 0.01).copied().collect();
-                (*m, near)
-            }),
-            _ => None,
-        };
         let angles = self
             .contact
             .candidate_angles(params.range_step)
@@ -316,10 +307,9 @@ impl Skill {
                 // the table, until its walls clear the object's sides.
                 let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
                 let found = velocity.try_normalize(1e-12).filter(|d| !is_lift(d, &self.gravity)).and_then(|d| {
-                    let s = match &mesh_touch {
-                        Some((m, near)) => touch_offset_on_meshes(
+                    let s = match &meshes {
+                        Some(m) => touch_offset_on_meshes(
                             m,
-                            near,
                             &config.t_world_man_start,
                             &t_world_funcstart,
                             &d,

@@ -175,44 +175,33 @@ pub struct ContactMeshes<'a> {
 /// The touch adjustment on the object models: how far to slide the tool along the unit world direction `direction`
 /// (m, negative = back) so that the two meshes just touch, approaching from `search` behind.
 ///
-/// The gap is the least signed distance of `tool_vertices` (tool frame; the tool's vertices near its contact area)
-/// to the manipulandum's mesh and of every manipulandum vertex to the tool's mesh: exact wherever a vertex meets a
-/// face (a flat face on a rim: the least distance of a plane to a polytope is at a vertex), which the 3 mm spacing
-/// of point samples is not — two 3,000-point samples of a puck and a plunger measured the same gap 0.3-0.5 mm
-/// differently depending on the puck's yaw. Sphere tracing as [`touch_offset`] (signed distances change by at most
-/// the slide); it stops within 0.01 mm of the touch. `None` when the meshes already touch at `search` behind, or
-/// never within `search` ahead.
+/// The time of impact of the tool's mesh translated towards the manipulandum's
+/// ([`tristar_percept::TriangleMesh::translation_to_touch`]): exact for every pair of features, where the 3 mm
+/// spacing of point samples is not (two 3,000-point samples of a puck and a plunger measured the same gap 0.3-0.5 mm
+/// differently depending on the puck's yaw), and where the vertices alone are not either: a rake's bar pressed
+/// flat on a can's side touches it between the bar's corners and the can's rims, and a gap measured from vertices
+/// let the bar 1 cm into the can. `None` when the meshes already touch at `search` behind, or never within `search`
+/// ahead.
 pub fn touch_offset_on_meshes(
     meshes: &ContactMeshes,
-    tool_vertices: &[Point3<f64>],
     t_world_man: &Pose,
     t_world_tool: &Pose,
     direction: &Vector3<f64>,
     search: f64,
 ) -> Option<f64> {
-    let gap = |s: f64| {
-        let moved = Translation3::from(direction * s) * t_world_tool;
-        let t_man_tool = t_world_man.inverse() * moved;
-        let t_tool_man = t_man_tool.inverse();
-        let a = tool_vertices.iter().map(|v| meshes.manipulandum.signed_distance(&(t_man_tool * v)));
-        let b = meshes.manipulandum.vertices().iter().map(|v| meshes.tool.signed_distance(&(t_tool_man * v)));
-        a.chain(b).fold(f64::INFINITY, f64::min)
-    };
-    let mut s = -search;
-    if gap(s) <= 0.0 {
+    let back = Translation3::from(-direction * search) * t_world_tool;
+    let t_man_tool = t_world_man.inverse() * back;
+    // The surfaces are cast: one inside the other (surfaces apart) already touches too.
+    let inside = meshes.tool.vertices().first().is_some_and(|v| meshes.manipulandum.contains(&(t_man_tool * v)))
+        || meshes.manipulandum.vertices().first().is_some_and(|v| meshes.tool.contains(&(t_man_tool.inverse() * v)));
+    if inside {
         return None;
     }
-    for _ in 0..10_000 {
-        let g = gap(s);
-        if g <= 1e-5 {
-            return Some(s);
-        }
-        s += g.max(1e-5);
-        if s > search {
-            return None;
-        }
+    let d_man = t_world_man.rotation.inverse() * direction;
+    match meshes.manipulandum.translation_to_touch(&t_man_tool, meshes.tool, &d_man, 2.0 * search)? {
+        0.0 => None,
+        t => Some(t - search),
     }
-    None
 }
 
 #[cfg(test)]
@@ -282,13 +271,29 @@ mod tests {
         let meshes = ContactMeshes { tool: &tool, manipulandum: &man };
         let t_world_man = Pose::translation(0.3, 0.2, 0.0);
         let t_world_tool = Pose::translation(0.3, 0.2, 0.05 + 0.01 + 0.0073);
-        let v = tool.vertices().to_vec();
-        let s = touch_offset_on_meshes(&meshes, &v, &t_world_man, &t_world_tool, &-Vector3::z(), 0.05).unwrap();
+        let s = touch_offset_on_meshes(&meshes, &t_world_man, &t_world_tool, &-Vector3::z(), 0.05).unwrap();
         assert!((s - 0.0073).abs() < 2e-5, "{s}");
         // Moving sideways it never touches; pulled back 5 cm from inside it is already touching: no offset.
-        assert!(touch_offset_on_meshes(&meshes, &v, &t_world_man, &t_world_tool, &Vector3::x(), 0.05).is_none());
+        assert!(touch_offset_on_meshes(&meshes, &t_world_man, &t_world_tool, &Vector3::x(), 0.05).is_none());
         let inside = Pose::translation(0.3, 0.2, 0.0);
-        assert!(touch_offset_on_meshes(&meshes, &v, &t_world_man, &inside, &Vector3::x(), 0.05).is_none());
+        assert!(touch_offset_on_meshes(&meshes, &t_world_man, &inside, &Vector3::x(), 0.05).is_none());
+    }
+
+    #[test]
+    fn touch_on_meshes_meets_an_edge_between_vertices() {
+        // A 10 cm tall box turned 45° about z offers a vertical edge at 2√2 cm from its axis; a plate 1 cm tall and
+        // 10 cm wide slides along -x onto it, starting 7 mm away. No vertex meets a face (the edge's ends are 5 cm
+        // above and below the plate, the plate's corners pass beside the box): only the edge on the plate's face
+        // says where they touch, as a rake's bar meets a can's side.
+        let man = tristar_percept::shapes::box_mesh(&Vector3::new(0.04, 0.04, 0.10)).unwrap();
+        let tool = tristar_percept::shapes::box_mesh(&Vector3::new(0.004, 0.10, 0.01)).unwrap();
+        let meshes = ContactMeshes { tool: &tool, manipulandum: &man };
+        let turn = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_4);
+        let t_world_man = Pose::from_parts(Translation3::new(0.3, 0.2, 0.0), turn);
+        let edge = 0.02 * std::f64::consts::SQRT_2;
+        let t_world_tool = Pose::translation(0.3 + edge + 0.002 + 0.007, 0.2, 0.0);
+        let s = touch_offset_on_meshes(&meshes, &t_world_man, &t_world_tool, &-Vector3::x(), 0.05).unwrap();
+        assert!((s - 0.007).abs() < 2e-5, "{s}");
     }
 
     #[test]

@@ -199,10 +199,14 @@ fn candidates_of(
             )
             .map(keep)
             .map_err(|e| format!("the skill could not be applied: {e}")),
-        // On the substitutes' samples: `substitute_with_meshes` (the touch on the substitutes' meshes) brought pair
-        // 1's push to 0.18 cm but made pairs 2 and 3 overshoot by 1-2 cm (not diagnosed; docs/decisions.md).
+        // As for the source objects, the touch on the substitutes' meshes.
         (Method::TriStar, Some(sub)) => skill
-            .substitute(&sub.plan.substitution, &trial.config, &apply)
+            .substitute_with_meshes(
+                &sub.plan.substitution,
+                &trial.config,
+                &apply,
+                Some(tristar_skill::ContactMeshes { tool: &run.tool.mesh, manipulandum: &run.manipulandum.mesh }),
+            )
             .map(keep)
             .map_err(|e| format!("the skill could not be applied to the substitutes: {e}")),
         (Method::Baseline, None) => baseline(run, trial, index)
