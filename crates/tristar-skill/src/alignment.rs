@@ -388,7 +388,8 @@ pub struct NearTie {
     /// The same under the unrefined box mapping.
     #[serde(default)]
     pub box_executed_fit: Option<f64>,
-    /// Whether this refined challenger replaced the winner.
+    /// Whether this tie's refined mapping replaced the winner (by the shape or contact rule, or as the tool's
+    /// other face).
     pub chosen: bool,
     /// Whether this orientation's unrefined box mapping replaced the winner (by the executed fit).
     #[serde(default)]
@@ -1343,8 +1344,9 @@ impl ThreeStepAlignment {
         self.align_placed(source, source_contact, substitute, role, &Placement::ContactCentroid)
     }
 
-    /// [`ThreeStepAlignment::align`] with the rigid mapping's translation chosen by `placement`. The steps, their
-    /// scores and the choice between them do not depend on it (they use the scaled mappings).
+    /// [`ThreeStepAlignment::align`] with the rigid mapping's translation chosen by `placement`. The steps' scores
+    /// use the scaled mappings and do not depend on it; step 1's test of a tool's other face measures the contact
+    /// area as executed, placed by it ([`NearTieRefinement`]).
     pub fn align_placed(
         &self,
         source: &AlignmentObject,
