@@ -145,7 +145,7 @@ fn a_wooden_spoon_held_by_its_handle_knocks_with_its_back() {
     learn_knocking(&dir);
     // Where the back of the spoon's bowl (its -y, models/objects/wooden_spoon.ron) faces in the gavel's frame; the
     // gavel strikes along +x.
-    let back = |handles: &[&str]| {
+    let spoon = |extra: &[&str]| {
         let mut args = vec![
             "substitute",
             "--skill",
@@ -154,11 +154,12 @@ fn a_wooden_spoon_held_by_its_handle_knocks_with_its_back() {
             "models/objects/wooden_spoon.obj",
             "--manipulandum",
             "models/objects/tin_can.obj",
-            "--format",
-            "json",
         ];
-        args.extend_from_slice(handles);
-        let (c, out, e) = run_in(&dir, &args);
+        args.extend_from_slice(extra);
+        run_in(&dir, &args)
+    };
+    let back = |handles: &[&str]| {
+        let (c, out, e) = spoon(&[handles, &["--format", "json"]].concat());
         assert_eq!(c, 0, "{e}");
         let v: Value = serde_json::from_str(&out).expect("JSON");
         pose(&v["t_srctool_subtool"]).rotation * -Vector3::y()
@@ -170,22 +171,7 @@ fn a_wooden_spoon_held_by_its_handle_knocks_with_its_back() {
     // Without them the shape alone lays the bowl's concave side onto the gavel's face.
     let unheld = back(&[]);
     assert!(unheld.x < -0.8, "by shape alone, the back faces {unheld}");
-    let (c, _, e) = run_in(
-        &dir,
-        &[
-            "substitute",
-            "--skill",
-            "knocking.ron",
-            "--tool",
-            "models/objects/wooden_spoon.obj",
-            "--manipulandum",
-            "models/objects/tin_can.obj",
-            "--tool-handle",
-            "1,2",
-            "--source-handle",
-            "0,0,0",
-        ],
-    );
+    let (c, _, e) = spoon(&["--tool-handle", "1,2", "--source-handle", "0,0,0"]);
     assert_eq!(c, 2, "{e}");
     assert!(e.contains("--tool-handle"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
