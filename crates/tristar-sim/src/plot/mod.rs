@@ -197,6 +197,7 @@ pub(crate) mod testing {
                 joint_names: vec!["j1".into()],
             },
             t_ee_tool: id,
+            t_ee_tool_believed: None,
             objects: vec![ObjectRecord {
                 id: "puck".into(),
                 role: "manipulandum".into(),

@@ -137,6 +137,10 @@ pub struct TrialRecord {
     pub robot: RobotRecord,
     /// The grasp: the tool's pose in the tip link's frame.
     pub t_ee_tool: PoseJson,
+    /// The grasp the robot believed and planned with (differs from `t_ee_tool` by the trial's grasp error); absent
+    /// in records written before it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_ee_tool_believed: Option<PoseJson>,
     /// The tool and the manipulandum.
     pub objects: Vec<ObjectRecord>,
     /// Writing: the letter asked for; absent for the other tasks.
@@ -269,6 +273,7 @@ mod tests {
                 joint_names: vec!["j1".into()],
             },
             t_ee_tool: origin,
+            t_ee_tool_believed: Some(origin),
             objects: Vec::new(),
             letter: None,
             perceived_start: origin,

@@ -269,9 +269,9 @@ pub fn run_trial(
         None => plan_execution(&arm.robot, &trajectories, believed, &arm.q_home, &arm.execution_options(&run.tool))
             .map(|plan| HeldPlan { arm: arm.clone(), t_ee_tool: *believed, plan }),
     };
-    let (arm, t_ee_tool, plan) = match planned.map(|HeldPlan { arm, t_ee_tool, plan }| {
+    let (arm, t_ee_tool_believed, t_ee_tool, plan) = match planned.map(|HeldPlan { arm, t_ee_tool, plan }| {
         // the true grasp at the station planned for: the same error the belief has at the trial's grasp
-        (arm, t_ee_tool * believed.inverse() * trial.t_ee_tool, plan)
+        (arm, t_ee_tool, t_ee_tool * believed.inverse() * trial.t_ee_tool, plan)
     }) {
         Ok(p) => p,
         Err(e) => {
@@ -282,6 +282,7 @@ pub fn run_trial(
     let arm = &arm;
     record.robot.t_world_base = PoseJson::from(&arm.robot.t_world_base);
     record.t_ee_tool = PoseJson::from(&t_ee_tool);
+    record.t_ee_tool_believed = Some(PoseJson::from(&t_ee_tool_believed));
     result.cut = plan
         .cuts
         .iter()
@@ -345,6 +346,7 @@ fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, meth
             joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
         },
         t_ee_tool: PoseJson::from(&trial.t_ee_tool),
+        t_ee_tool_believed: Some(PoseJson::from(&trial.t_ee_tool_believed)),
         objects: vec![
             ObjectRecord {
                 id: run.tool.spec.name.clone(),
