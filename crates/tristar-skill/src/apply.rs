@@ -161,6 +161,14 @@ fn within_budget(component: Component, total: usize) -> Result<(), ApplyError> {
     Ok(())
 }
 
+/// How the touch adjustment measures the gap between tool and manipulandum: on their meshes when the caller has
+/// them, else on the skill's point samples (the tool's contact area against the manipulandum's points, "touching"
+/// being the demonstrations' median least distance).
+enum Touch<'m> {
+    Meshes(ContactMeshes<'m>),
+    Samples { tool_contact: Vec<Point3<f64>>, manipulandum: Cloud, target: f64 },
+}
+
 impl Skill {
     /// Generates one candidate tool trajectory per contact pose for a new configuration (paper 2.2.2).
     ///
@@ -248,10 +256,17 @@ impl Skill {
         // The goal as a motion of the manipulandum, in the world: t_world_man_goal · t_world_man_start⁻¹.
         let t_goal_motion = config.t_world_man_goal * config.t_world_man_start.inverse();
         let touch = match (&self.geometry, &self.contact_areas) {
-            (Some(g), Some(a)) if params.adjust_touch && !npb && !a.tool.is_empty() => {
-                let pts: Vec<Point3<f64>> = a.tool.iter().filter_map(|&i| g.tool_points.get(i).copied()).collect();
-                let centre = pts.iter().map(|p| p.coords).sum::<Vector3<f64>>() / pts.len().max(1) as f64;
-                Cloud::new(&g.manipulandum_points).map(|cloud| (pts, Point3::from(centre), cloud, a.contact_distance))
+            (Some(g), Some(a))
+                if params.adjust_touch && !npb && !a.tool.is_empty() && !g.manipulandum_points.is_empty() =>
+            {
+                match meshes {
+                    Some(m) => Some(Touch::Meshes(m)),
+                    None => Cloud::new(&g.manipulandum_points).map(|manipulandum| Touch::Samples {
+                        tool_contact: a.tool.iter().filter_map(|&i| g.tool_points.get(i).copied()).collect(),
+                        manipulandum,
+                        target: a.contact_distance,
+                    }),
+                }
             }
             _ => None,
         };
@@ -292,7 +307,7 @@ impl Skill {
                 }
             };
             let mut touch_offset_found = None;
-            if let Some((pts, _centre, cloud, target)) = &touch
+            if let Some(touch) = &touch
                 && let Some(first) = motions_from(&t_world_funcstart).first()
             {
                 let xi = first.twist();
@@ -307,17 +322,17 @@ impl Skill {
                 // the table, until its walls clear the object's sides.
                 let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
                 let found = velocity.try_normalize(1e-12).filter(|d| !is_lift(d, &self.gravity)).and_then(|d| {
-                    let s = match &meshes {
-                        Some(m) => touch_offset_on_meshes(
+                    let s = match touch {
+                        Touch::Meshes(m) => touch_offset_on_meshes(
                             m,
                             &config.t_world_man_start,
                             &t_world_funcstart,
                             &d,
                             params.touch_search,
                         ),
-                        None => touch_offset(
-                            pts,
-                            cloud,
+                        Touch::Samples { tool_contact, manipulandum, target } => touch_offset(
+                            tool_contact,
+                            manipulandum,
                             &config.t_world_man_start,
                             &t_world_funcstart,
                             &d,
