@@ -841,6 +841,20 @@ impl ThreeStepAlignment {
         }
     }
 
+    /// `substitute` mapped by `m`, and its contact area against the source's ([`Self::contact_area`], every point a
+    /// candidate).
+    fn mapped_contact(
+        &self,
+        source_contact: &[Point3<f64>],
+        substitute: &[Point3<f64>],
+        m: &ScaledMapping,
+    ) -> Result<(Vec<Point3<f64>>, Vec<usize>), AlignmentError> {
+        let mapped: Vec<Point3<f64>> = substitute.iter().map(|p| m.apply(p)).collect();
+        let all: Vec<usize> = (0..substitute.len()).collect();
+        let contact = self.contact_area(source_contact, &mapped, &all)?;
+        Ok((mapped, contact))
+    }
+
     /// The action part: the segment holding most of `contact` if it holds `action_part_share` of it, else the
     /// contact area itself.
     fn action_part(&self, object: &AlignmentObject, contact: &[usize], role: ObjectRole) -> Vec<usize> {
@@ -982,15 +996,13 @@ impl ThreeStepAlignment {
         };
         let diagonal = 2.0 * obb_src.half_extents.norm();
         let c_src = centroid(source_contact.iter().copied());
-        let all_sub: Vec<usize> = (0..substitute.points.len()).collect();
         let mut current = best;
         let mut total = 0.0;
         let Some(e_src) = widest_across(source_contact, &axis) else {
             return Ok((best, Some(FreeRoll { axis, angle: 0.0, symmetry_ratio })));
         };
         for _ in 0..4 {
-            let mapped: Vec<Point3<f64>> = substitute.points.iter().map(|p| current.apply(p)).collect();
-            let contact = self.contact_area(source_contact, &mapped, &all_sub)?;
+            let (_, contact) = self.mapped_contact(source_contact, substitute.points, &current)?;
             // The substitute's cross-section at its contact area (its points within the area's span along the
             // axis, and `contact_distance` more): a contact area found by proximity is a patch of the face
             // whose outline follows the source's, while the face itself says how the substitute spreads.
@@ -1040,9 +1052,7 @@ impl ThreeStepAlignment {
     /// other direction is the substitute's contact area, which is found near the source's by construction.
     fn executed_fit(&self, m: &ScaledMapping, f: &Finalists) -> Result<f64, AlignmentError> {
         let sub = f.substitute.points;
-        let mapped: Vec<Point3<f64>> = sub.iter().map(|p| m.apply(p)).collect();
-        let all: Vec<usize> = (0..sub.len()).collect();
-        let contact = self.contact_area(f.source_contact, &mapped, &all)?;
+        let (_, contact) = self.mapped_contact(f.source_contact, sub, m)?;
         let t = Self::rigid(m, f.source.points, f.source_contact, sub, &contact, f.placement);
         let placed: Vec<Point3<f64>> = sub.iter().map(|p| t * p).collect();
         Ok(mean_nn(f.source_contact, &KdTree::new(&placed)?))
@@ -1063,10 +1073,8 @@ impl ThreeStepAlignment {
         if ties.len() < 2 {
             return Ok((winner, score0, Vec::new()));
         }
-        let all_sub: Vec<usize> = (0..f.substitute.points.len()).collect();
         let contact_similarity = |m: &ScaledMapping| -> Result<f64, AlignmentError> {
-            let mapped: Vec<Point3<f64>> = f.substitute.points.iter().map(|p| m.apply(p)).collect();
-            let area = self.contact_area(f.source_contact, &mapped, &all_sub)?;
+            let (mapped, area) = self.mapped_contact(f.source_contact, f.substitute.points, m)?;
             Ok(self.similarity(f.source_contact, &mapped, &area))
         };
         let mut record = Vec::with_capacity(ties.len());
