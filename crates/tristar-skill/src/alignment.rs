@@ -1170,21 +1170,17 @@ impl ThreeStepAlignment {
                 }
             }
         }
-        Ok(match (better, pick) {
-            (Some((_, k, true)), _) => {
+        // (tie, refined): the other face when one was clearly better, else the shape or contact rule's pick.
+        Ok(match better.map(|(_, k, refined)| (k, refined)).or(pick.map(|k| (k, true))) {
+            Some((k, true)) => {
                 record[k].chosen = true;
                 (record[k].refined, record[k].refined_score, record)
             }
-            (Some((_, k, false)), _) => {
+            Some((k, false)) => {
                 record[k].box_chosen = true;
-                let m = f.mappings[record[k].orientation];
-                (m, record[k].score, record)
+                (f.mappings[record[k].orientation], record[k].score, record)
             }
-            (None, Some(k)) => {
-                record[k].chosen = true;
-                (record[k].refined, record[k].refined_score, record)
-            }
-            (None, None) => (winner, score0, record),
+            None => (winner, score0, record),
         })
     }
 
