@@ -58,6 +58,7 @@ pub mod pose;
 pub mod screw;
 pub mod se3;
 pub mod so3;
+pub mod tool_trajectory;
 
 pub use angle::AngleArc;
 pub use average::{
@@ -67,3 +68,4 @@ pub use error::GeomError;
 pub use interpolation::{InterpolationStep, interpolate};
 pub use pose::Pose;
 pub use screw::{AxisTolerance, ScrewAxis, ScrewMotion};
+pub use tool_trajectory::{Component, ToolLine, ToolTrajectory, ToolTrajectoryError, ToolWaypoint};

@@ -5,7 +5,7 @@
 //! SO(3) through unit quaternions, which stay accurate at every angle: the log of a rotation by 1e-9 rad and by π
 //! are both exact to rounding (a trace-and-`acos` log is not).
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// Below this angle (rad) the closed forms are replaced by their Taylor series.
 pub(crate) const SMALL_ANGLE: f64 = 1e-2;
@@ -106,6 +106,25 @@ pub fn twist_angle(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> f64 {
 /// The angle (rad, in \[0, π\]) of the rotation that takes `a` to `b`.
 pub fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
     log(&(a.inverse() * b)).norm()
+}
+
+/// The 24 rotations that map the coordinate axes onto themselves (signed permutation matrices with determinant
+/// +1), the identity first: every way to re-label a box's axes without mirroring it.
+pub fn proper_axis_orderings() -> Vec<Rotation3<f64>> {
+    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let mut out = Vec::with_capacity(24);
+    for p in perms {
+        for s in 0..8 {
+            let mut m = Matrix3::zeros();
+            for (col, &row) in p.iter().enumerate() {
+                m[(row, col)] = if s >> col & 1 == 1 { -1.0 } else { 1.0 };
+            }
+            if m.determinant() > 0.0 {
+                out.push(Rotation3::from_matrix_unchecked(m));
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]

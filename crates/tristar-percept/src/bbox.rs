@@ -98,24 +98,7 @@ impl Obb {
     }
 }
 
-/// The 24 rotations that map the coordinate axes onto themselves (signed permutation matrices with determinant
-/// +1), the identity first: every way to re-label a box's axes without mirroring it.
-pub fn proper_axis_orderings() -> Vec<Rotation3<f64>> {
-    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
-    let mut out = Vec::with_capacity(24);
-    for p in perms {
-        for s in 0..8 {
-            let mut m = Matrix3::zeros();
-            for (col, &row) in p.iter().enumerate() {
-                m[(row, col)] = if s >> col & 1 == 1 { -1.0 } else { 1.0 };
-            }
-            if m.determinant() > 0.0 {
-                out.push(Rotation3::from_matrix_unchecked(m));
-            }
-        }
-    }
-    out
-}
+pub use tristar_geom::so3::proper_axis_orderings;
 
 /// Convex hull of 2-D points (Andrew's monotone chain), counter-clockwise, no collinear points.
 pub fn convex_hull_2d(points: &[Point2<f64>]) -> Vec<Point2<f64>> {

@@ -34,7 +34,7 @@
 
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
-use tristar_skill::{Component, ToolTrajectory};
+use tristar_geom::{Component, ToolTrajectory};
 
 use crate::collision::CollisionModel;
 use crate::ik::{IkSolver, distance};

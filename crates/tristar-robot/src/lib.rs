@@ -32,8 +32,9 @@
 //!   ([`NumericIk`]), position + tool axis for arms with fewer than 6 joints; [`IkSolver`] picks.
 //! * [`collision`], [`path`]: capsule checks against a table and between links; Cartesian paths to joint paths on
 //!   one branch, with the first failing waypoint and its reason.
-//! * [`execution`]: the paper's rules over candidate [`ToolTrajectory`](tristar_skill::ToolTrajectory)s (the only
-//!   module that uses a skill type).
+//! * [`execution`]: the paper's rules over candidate [`ToolTrajectory`](tristar_geom::ToolTrajectory)s.
+//! * [`arm`], [`grasp`], [`station`]: an arm at the table with its home configuration; the grasp it holds a tool
+//!   with, chosen from its own reach; the station a mobile base stands at for a task.
 //! * [`placement`]: the shipped robots' base poses around a shared table.
 //!
 //! Conventions: `t_a_b` is the pose of frame b in frame a; SI units; Jacobian rows are (angular; linear).
@@ -52,16 +53,20 @@
 // Unsafe code is denied except where a local allow cites its benchmark: see "Unsafe code" above.
 #![deny(unsafe_code)]
 
+pub mod arm;
 pub mod chain;
 pub mod collision;
 pub mod error;
 pub mod execution;
 pub mod fk;
+pub mod grasp;
 pub mod ik;
 pub mod jacobian;
 pub mod path;
 pub mod placement;
+pub mod station;
 
+pub use arm::{Arm, ArmError, home_configuration, home_seed};
 pub use chain::{Capsule, Chain, Joint, JointKind, Link};
 pub use collision::{AT_TABLE_LINK_ALLOWANCE, CollisionModel, CollisionOptions, Contact};
 pub use error::{KinematicsError, ModelError};
@@ -69,7 +74,9 @@ pub use execution::{
     CandidateReport, Cut, ExecutedWaypoint, ExecutionError, ExecutionOptions, ExecutionPlan, Robot,
     default_held_tool_allowance, plan_execution,
 };
+pub use grasp::{GraspScore, TRAINING_GRASP_DEPTH, ToolModel, best_grasp, grasp_score, training_grasp, varied_grasp};
 pub use ik::{IkError, IkGoal, IkOptions, IkSolution, IkSolver, NumericIk, UrKinematics, distance};
 pub use jacobian::JacobianFrame;
 pub use path::{FailureReason, JointPath, PathFailure, PathOptions, interpolate, plan_path};
 pub use placement::{Placements, PoseRecord, RobotPlacement, default_grasp_depth, shipped_models_dir};
+pub use station::{HeldPlan, HeldTool, hold_tool};

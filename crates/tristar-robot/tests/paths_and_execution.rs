@@ -2,8 +2,8 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
+use tristar_geom::{Component, ToolTrajectory};
 use tristar_robot::*;
-use tristar_skill::{Component, ToolTrajectory};
 
 fn ur5e() -> Chain {
     Chain::from_urdf_file(shipped_models_dir().join("ur5e.urdf"), "base_link", "tool0").unwrap()

@@ -5,10 +5,9 @@ use std::sync::Arc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use tristar_sim::perception::{PerceptionConfig, PerceptionMode, estimate_pose_with};
 use tristar_sim::sensor::{DepthNoise, Scene, SensorRig, resting_pose};
-use tristar_sim::world::SceneObject;
 
 fn scene(name: &str) -> Scene {
-    let obj = Arc::new(SceneObject::shipped(name).expect("shipped object"));
+    let obj = Arc::new(tristar_sim::world::shipped_object(name).expect("shipped object"));
     let mut scene = Scene::with_table();
     let t = resting_pose(&obj.mesh, 0.02, -0.03, 0.7);
     scene.add(obj, t);

@@ -124,8 +124,8 @@ fn replay(path: &str) {
     use tristar_sim::physics::{Body, PushedObject};
     let rec: tristar_sim::scenario::TrialRecord =
         serde_json::from_str(&std::fs::read_to_string(path).expect("record")).expect("json");
-    let tool = SceneObject::shipped(&rec.objects[0].id).expect("tool");
-    let man = SceneObject::shipped(&rec.objects[1].id).expect("man");
+    let tool = tristar_sim::world::shipped_object(&rec.objects[0].id).expect("tool");
+    let man = tristar_sim::world::shipped_object(&rec.objects[1].id).expect("man");
     let start = rec.objects[1].t_world_start.as_ref().expect("start").to_pose();
     let goal = rec.objects[1].t_world_goal.as_ref().map(|g| g.to_pose()).unwrap_or(start);
     let body = Body::new(&tool.mesh, 0.002, 21).expect("body");

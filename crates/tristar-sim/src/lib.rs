@@ -17,8 +17,7 @@ pub mod report;
 pub mod scanning;
 pub mod scenario;
 pub mod sensor;
-pub mod task;
 pub mod teacher;
 pub mod world;
 
-pub use task::Task;
+pub use tristar_skill::object::Task;

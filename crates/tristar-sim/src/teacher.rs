@@ -23,8 +23,8 @@ use tristar_skill::Demonstration;
 
 use crate::Task;
 use crate::letter;
-use crate::objects::{Feature, ObjectSpec};
-use crate::world::{SceneObject, WorldError};
+use crate::world::{ObjectError, SceneObject};
+use tristar_skill::object::{Feature, ObjectSpec};
 
 /// How the teacher demonstrates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -62,7 +62,7 @@ impl Default for TeacherParams {
 pub enum TeacherError {
     /// A source object could not be loaded.
     #[error(transparent)]
-    World(#[from] WorldError),
+    World(#[from] ObjectError),
     /// A source object lacks a feature the task's demonstration needs.
     #[error("object `{object}` has no feature `{feature}`, which demonstrating {task} needs")]
     MissingFeature {
@@ -96,7 +96,7 @@ pub fn demo_seed(task: Task) -> u64 {
 /// Demonstrations of `task` with its source objects from `models/objects/`, drawn from `seed`.
 pub fn demonstrate(task: Task, params: &TeacherParams, seed: u64) -> Result<Vec<Demonstration>, TeacherError> {
     let (tool, man) = source_objects(task);
-    let (tool, man) = (SceneObject::shipped(tool)?, SceneObject::shipped(man)?);
+    let (tool, man) = (crate::world::shipped_object(tool)?, crate::world::shipped_object(man)?);
     demonstrate_with(task, &tool, &man, params, seed)
 }
 

@@ -16,8 +16,9 @@ use std::sync::OnceLock;
 use nalgebra::Matrix6xX;
 use tristar_geom::Pose;
 use tristar_percept::{io, sampling, segmentation};
+use tristar_robot::Arm;
 use tristar_robot::{Chain, ExecutionOptions, JacobianFrame, Placements, plan_execution};
-use tristar_sim::scenario::{Arm, Scenario};
+use tristar_sim::scenario::{Scenario, arm_from_spec, shipped_arm, tool_model};
 use tristar_sim::world::{SceneObject, shipped_objects_dir};
 use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
 
@@ -70,15 +71,15 @@ fn read_config(path: &Path) -> Result<TaskConfig, (String, String)> {
 }
 
 /// The UR5e at its place at the table as the scenarios and the CLI stand it there
-/// ([`Arm::shipped`]: link capsules, self-collision and the table top), with the execution options for the
+/// ([`shipped_arm`]: link capsules, self-collision and the table top), with the execution options for the
 /// control set's tool, the gavel ([`Arm::execution_options`]: the gavel's mesh checked against the table too).
 fn ur5e() -> &'static (Arm, ExecutionOptions) {
     static ROBOT: OnceLock<(Arm, ExecutionOptions)> = OnceLock::new();
     ROBOT.get_or_init(|| {
-        let arm = Arm::shipped("ur5e").expect("the shipped UR5e");
+        let arm = shipped_arm("ur5e").expect("the shipped UR5e");
         assert!(arm.robot.collision.is_some(), "the scenario arm has its collision model");
         let gavel = SceneObject::load(shipped_objects_dir(), &control_skill().tool).expect("the control set's tool");
-        let options = arm.execution_options(&gavel);
+        let options = arm.execution_options(&tool_model(&gavel));
         (arm, options)
     })
 }
@@ -145,7 +146,7 @@ fn run_entry(e: &Entry) -> Outcome {
             // what `tristar simulate` does before it runs a trial: read the file, load the arm and every task's
             // objects (running the trials is the CLI test's part, on the control scenario)
             let s = Scenario::from_file(&path).map_err(typed("SpecError"))?;
-            Arm::from_spec(&s.robot).map_err(typed("ScenarioError"))?;
+            arm_from_spec(&s.robot).map_err(typed("ScenarioError"))?;
             for &task in &s.tasks {
                 s.objects_for(task).map_err(typed("SpecError"))?;
             }

@@ -10,7 +10,7 @@ use tristar_sim::evaluate::{EvalError, Outcome, Target, Trial, evaluate};
 use tristar_sim::world::SceneObject;
 
 fn object(name: &str) -> SceneObject {
-    SceneObject::shipped(name).expect("shipped object loads")
+    tristar_sim::world::shipped_object(name).expect("shipped object loads")
 }
 
 fn rot(axis: Vector3<f64>, angle: f64) -> UnitQuaternion<f64> {

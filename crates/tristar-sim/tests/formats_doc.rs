@@ -4,10 +4,10 @@
 use std::path::Path;
 
 use tristar_robot::Placements;
-use tristar_sim::objects::ObjectSpec;
 use tristar_sim::report::{GOLDEN_VERSION, Golden};
 use tristar_sim::scanning::study::{SCAN_GOLDEN_VERSION, ScanGolden};
 use tristar_sim::scenario::{Objects, RobotSpec, Scenario, Study, TrialRecord};
+use tristar_skill::object::ObjectSpec;
 use tristar_skill::{Demonstration, TaskConfig};
 
 /// (kind, text) of every tagged block.

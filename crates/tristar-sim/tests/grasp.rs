@@ -1,10 +1,11 @@
-//! The per-arm grasp rule (scenario::arm_grasp): computed from the arm's model alone, it reduces to the
+//! The per-arm grasp rule (tristar_robot::best_grasp) on the shipped tasks: computed from the arm's model alone, it reduces to the
 //! demonstrations' grasp on the UR5e, and on the 5-joint youBot it picks a grasp that reaches more of the
 //! demonstrated tool poses than that one.
 
 use tristar_geom::Pose;
+use tristar_robot::{best_grasp, grasp_score, hold_tool};
 use tristar_sim::Task;
-use tristar_sim::scenario::{Arm, TaskSetup, arm_grasp, arm_grasp_over, grasp_score, hold_tool, kept_tool_line};
+use tristar_sim::scenario::{TaskSetup, demonstrated_poses, shipped_arm, tool_model};
 
 fn poses(setup: &TaskSetup) -> Vec<Pose> {
     setup.demonstrations.iter().flat_map(|d| d.keyframes.iter().copied()).collect()
@@ -12,28 +13,29 @@ fn poses(setup: &TaskSetup) -> Vec<Pose> {
 
 #[test]
 fn the_ur5e_holds_the_tool_as_the_demonstrations_did() {
-    let arm = Arm::shipped("ur5e").unwrap();
+    let arm = shipped_arm("ur5e").unwrap();
     for task in [Task::Pushing, Task::Writing] {
         let setup = TaskSetup::learn(task).unwrap();
-        let g = arm_grasp(&arm, &setup.tool, &setup.demonstrations, &Pose::identity());
+        let g =
+            best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
         assert!(
             g.translation.vector.relative_eq(&setup.training_grasp.translation.vector, 1e-12, 1e-12)
                 && g.rotation.angle_to(&setup.training_grasp.rotation) < 1e-12,
             "{task:?}: {g:?} vs {:?}",
             setup.training_grasp
         );
-        let s = grasp_score(&arm, &g, &poses(&setup), &kept_tool_line(&setup.tool));
+        let s = grasp_score(&arm, &g, &poses(&setup), &tool_model(&setup.tool).kept);
         assert_eq!(s.reached, poses(&setup).len(), "{task:?}: the UR5e reaches every demonstrated pose");
     }
 }
 
 #[test]
 fn the_youbot_chooses_a_grasp_it_can_use() {
-    let arm = Arm::shipped("youbot_arm").unwrap();
+    let arm = shipped_arm("youbot_arm").unwrap();
     let setup = TaskSetup::learn(Task::Writing).unwrap();
     let p = poses(&setup);
-    let line = kept_tool_line(&setup.tool);
-    let g = arm_grasp(&arm, &setup.tool, &setup.demonstrations, &Pose::identity());
+    let line = tool_model(&setup.tool).kept;
+    let g = best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
     let chosen = grasp_score(&arm, &g, &p, &line);
     // the demonstrations' grasp, moved to the youBot's own grasp depth (the tcp is already the grasp point)
     let mut training = setup.training_grasp;
@@ -44,30 +46,30 @@ fn the_youbot_chooses_a_grasp_it_can_use() {
 }
 
 #[test]
-fn a_fixed_arm_stands_where_it_is_and_holds_the_tool_as_arm_grasp_does() {
-    let arm = Arm::shipped("ur5e").unwrap();
+fn a_fixed_arm_stands_where_it_is_and_holds_the_tool_as_best_grasp_does() {
+    let arm = shipped_arm("ur5e").unwrap();
     assert!(arm.stations.is_empty());
     let setup = TaskSetup::learn(Task::Pushing).unwrap();
-    let held = hold_tool(&arm, &setup.tool, &poses(&setup));
+    let held = hold_tool(&arm, &tool_model(&setup.tool), &poses(&setup));
     assert_eq!(held.arm.robot.t_world_base, arm.robot.t_world_base);
     assert_eq!(held.arm.q_home, arm.q_home);
     assert!(held.alternatives.is_empty());
-    let g = arm_grasp(&arm, &setup.tool, &setup.demonstrations, &Pose::identity());
+    let g = best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
     assert!(held.t_ee_tool.translation.vector == g.translation.vector && held.t_ee_tool.rotation == g.rotation);
 }
 
 #[test]
 fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
-    let arm = Arm::shipped("youbot_arm").unwrap();
+    let arm = shipped_arm("youbot_arm").unwrap();
     assert!(!arm.stations.is_empty(), "the youBot's placement lists stations");
     let setup = TaskSetup::learn(Task::Stirring).unwrap();
     // every 4th demonstrated keyframe keeps the test quick; the scenarios use them all
     let p: Vec<Pose> = poses(&setup).into_iter().step_by(4).collect();
-    let held = hold_tool(&arm, &setup.tool, &p);
+    let held = hold_tool(&arm, &tool_model(&setup.tool), &p);
     // the arm leaves its shared base only for a station that reaches strictly more of the poses (the stirrer
     // now keeps only the vertical through its tip, so its shaft may lean toward the arm: the shared base reaches
     // some of them too), and the chosen one reaches most of them
-    let (at_home, _) = arm_grasp_over(&arm, &setup.tool, &p);
+    let (at_home, _) = best_grasp(&arm, &tool_model(&setup.tool), &p);
     assert!(held.score.reached >= at_home.reached, "{:?} vs {at_home:?}", held.score);
     if held.arm.robot.t_world_base != arm.robot.t_world_base {
         assert!(held.score.reached > at_home.reached, "{:?} vs {at_home:?}", held.score);
@@ -83,10 +85,9 @@ fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
 
 #[test]
 fn each_tool_keeps_the_line_its_task_does_not_depend_on() {
-    use tristar_sim::world::SceneObject;
     let line = |name: &str| {
-        let tool = SceneObject::shipped(name).unwrap();
-        (kept_tool_line(&tool), tool)
+        let tool = tristar_sim::world::shipped_object(name).unwrap();
+        (tool.spec.kept_tool_line(), tool)
     };
     // the gavel: the strike face's normal through the face
     let (l, gavel) = line("gavel");

@@ -5,7 +5,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use tristar_percept::TriangleMesh;
-use tristar_sim::objects::{ObjectSpec, Role, catalogue, catalogue::spec_to_ron, object};
+use tristar_sim::objects::{catalogue, catalogue::spec_to_ron, object};
+use tristar_skill::object::{ObjectSpec, Role};
 
 fn objects_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/objects")
@@ -63,7 +64,7 @@ fn every_catalogue_object_is_committed_closed_and_described() {
 #[test]
 fn every_task_has_its_source_pair_and_five_have_three_substitutes() {
     use tristar_sim::Task;
-    use tristar_sim::objects::Kind;
+    use tristar_skill::object::Kind;
     let models = catalogue();
     for task in Task::ALL {
         let of = |role, kind: fn(&Kind) -> bool| {

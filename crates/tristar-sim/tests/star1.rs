@@ -3,10 +3,10 @@
 //! The full matrix is `cargo xtask scenarios`.
 
 use tristar_sim::Task;
-use tristar_sim::scenario::{Arm, Method, ScenarioParams, TaskRun, TaskSetup, run_trial, trials};
+use tristar_sim::scenario::{Method, ScenarioParams, TaskRun, TaskSetup, run_trial, shipped_arm, trials};
 
 fn one(task: Task, method: Method) -> tristar_sim::scenario::TrialResult {
-    let arm = Arm::shipped("ur5e").expect("the shipped UR5e loads and reaches its home pose");
+    let arm = shipped_arm("ur5e").expect("the shipped UR5e loads and reaches its home pose");
     let setup = TaskSetup::learn(task).expect("the task learns from the committed demonstrations");
     let params = ScenarioParams { trials: 1, ..ScenarioParams::default() };
     let run = TaskRun::source(&setup);

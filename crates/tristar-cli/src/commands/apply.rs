@@ -22,7 +22,9 @@ use tristar_robot::ExecutionPlan;
 use tristar_skill::{ApplyParams, Candidate, Component, Skill, Substitution, TaskConfig};
 
 use super::files::{emit, read_config, read_skill};
-use super::robot::{Arm, RobotArgs, execute, hold, load_arm};
+use tristar_robot::Arm;
+
+use super::robot::{RobotArgs, execute, hold, load_arm};
 use super::{Failure, Outcome, bad, finish, pose_values};
 
 /// Output format of `apply` and `transfer`.
@@ -111,15 +113,6 @@ pub fn read_substitution(path: &Path) -> Result<Substitution, Failure> {
     ron::from_str(&text).map_err(|e| bad(format!("{}: not a valid substitution: {e}", path.display())))
 }
 
-fn component_name(c: Component) -> &'static str {
-    match c {
-        Component::Preparation => "preparation",
-        Component::Contact => "contact",
-        Component::Functional => "functional",
-        Component::Finishing => "finishing",
-    }
-}
-
 fn pose7(t: &Pose) -> [f64; 7] {
     let (p, q) = pose_values(t);
     [p[0], p[1], p[2], q[0], q[1], q[2], q[3]]
@@ -153,7 +146,7 @@ impl Executed<'_> {
         for (k, w) in self.plan.waypoints.iter().enumerate() {
             let tool = self.arm.tool_pose(&w.q, &self.t_ee_tool).map(|t| row(&pose7(&t))).unwrap_or_default();
             let wp = w.waypoint.map(|i| i.to_string()).unwrap_or_default();
-            let _ = writeln!(s, "{k},{},{wp},{},{tool}", component_name(w.component), row(&w.q));
+            let _ = writeln!(s, "{k},{},{wp},{},{tool}", w.component.name(), row(&w.q));
         }
         s
     }
@@ -166,12 +159,12 @@ impl Executed<'_> {
             "joint_names": self.arm.joint_names(),
             "grasp": pose7(&self.t_ee_tool),
             "base_pose": pose7(&self.arm.robot.t_world_base),
-            "start_joints": self.arm.q_start,
+            "start_joints": self.arm.q_home,
             "status": self.status(),
             "candidate": p.candidate,
             "joint_motion": p.joint_motion,
             "cuts": p.cuts.iter().map(|c| json!({
-                "component": component_name(c.component),
+                "component": c.component.name(),
                 "waypoints_cut": c.waypoints_cut,
                 "waypoints_total": c.waypoints_total,
                 "first_failing_waypoint": c.first_failing_waypoint,
@@ -184,7 +177,7 @@ impl Executed<'_> {
                 "failure": r.failure.as_ref().map(|(w, why)| json!({"waypoint": w, "reason": why.to_string()})),
             })).collect::<Vec<_>>(),
             "trajectory": p.waypoints.iter().map(|w| json!({
-                "component": component_name(w.component),
+                "component": w.component.name(),
                 "waypoint": w.waypoint,
                 "joints": w.q,
                 "tool_pose": self.arm.tool_pose(&w.q, &self.t_ee_tool).map(|t| pose7(&t).to_vec()),
@@ -200,7 +193,7 @@ impl Executed<'_> {
             .map(|c| {
                 format!(
                     "{}: {} of {} waypoints cut from waypoint {}: {}",
-                    component_name(c.component),
+                    c.component.name(),
                     c.waypoints_cut,
                     c.waypoints_total,
                     c.first_failing_waypoint,
@@ -221,7 +214,7 @@ fn candidates_json(skill: &Skill, candidates: &[Candidate]) -> Value {
             "t_tool_man": pose7(&c.t_tool_man),
             "touch_offset": c.touch_offset,
             "waypoints": c.trajectory.waypoints().iter().map(|w| json!({
-                "component": component_name(w.component),
+                "component": w.component.name(),
                 "pose": pose7(&w.t_world_tool),
             })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
@@ -232,7 +225,7 @@ fn candidates_csv(candidates: &[Candidate]) -> String {
     let mut s = String::from("candidate,waypoint,component,x,y,z,qx,qy,qz,qw\n");
     for (i, c) in candidates.iter().enumerate() {
         for (k, w) in c.trajectory.waypoints().iter().enumerate() {
-            let _ = writeln!(s, "{i},{k},{},{}", component_name(w.component), row(&pose7(&w.t_world_tool)));
+            let _ = writeln!(s, "{i},{k},{},{}", w.component.name(), row(&pose7(&w.t_world_tool)));
         }
     }
     s

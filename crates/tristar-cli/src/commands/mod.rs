@@ -191,3 +191,26 @@ impl From<String> for Failure {
         Failure::Bad(m)
     }
 }
+
+/// The environment variable that names the models folder (`robots/`, `objects/`) of an installed `tristar`.
+pub const MODELS_ENV: &str = "TRISTAR_MODELS";
+
+/// The models folder (`robots/placements.ron` and its URDFs, `objects/<name>.obj` with sidecars), found in one
+/// documented order: the `--models` flag, then `$TRISTAR_MODELS`, then the `models/` folder of the source tree this
+/// binary was built from, when it still exists. An installed binary with neither flag nor variable, away from its
+/// source tree, gets an error that says so.
+pub fn models_dir(flag: Option<&std::path::Path>) -> Result<PathBuf, Failure> {
+    if let Some(dir) = flag {
+        return Ok(dir.to_path_buf());
+    }
+    if let Some(dir) = std::env::var_os(MODELS_ENV).filter(|v| !v.is_empty()) {
+        return Ok(PathBuf::from(dir));
+    }
+    let built = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    if built.join("robots").is_dir() {
+        return Ok(built);
+    }
+    Err(bad(format!(
+        "no models folder: give --models DIR or set {MODELS_ENV} (the folder that holds robots/ and objects/)"
+    )))
+}

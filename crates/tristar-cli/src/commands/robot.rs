@@ -7,15 +7,15 @@
 
 use std::path::PathBuf;
 
-use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
 use tristar_robot::{
-    CandidateReport, Chain, CollisionModel, ExecutionError, ExecutionOptions, ExecutionPlan, IkSolver, Placements,
-    Robot, plan_execution, shipped_models_dir,
+    Arm, CandidateReport, Chain, CollisionModel, ExecutionError, ExecutionOptions, ExecutionPlan, HeldTool, IkSolver,
+    Placements, Robot, ToolModel, hold_tool, home_configuration, home_seed, plan_execution,
 };
+use tristar_skill::object::SceneObject;
 use tristar_skill::{Candidate, Skill, ToolTrajectory};
 
-use super::{Failure, bad, parse_list, parse_pose};
+use super::{Failure, bad, models_dir, parse_list, parse_pose};
 
 /// The options that name any serial arm by its URDF alone (Star 3's "fourth arm"), shared by `apply`, `transfer`
 /// (in [`RobotArgs`]) and `simulate`: `--robot URDF --base LINK --tip LINK [--base-pose POSE]`.
@@ -45,7 +45,7 @@ pub struct RobotArgs {
     /// A shipped arm by its name in the placements file (ur5e, baxter_left_arm, youbot_arm), at its base pose there.
     #[arg(long, value_name = "NAME", conflicts_with = "robot")]
     pub robot_name: Option<String>,
-    /// The placements file for --robot-name. Default: the shipped models/robots/placements.ron.
+    /// The placements file for --robot-name. Default: robots/placements.ron in the models folder (--models).
     #[arg(long, value_name = "FILE", requires = "robot_name")]
     pub placements: Option<PathBuf>,
     /// The grasp t_ee_tool: the tool's pose in the tip link's frame, x,y,z,qx,qy,qz,qw. Default: the scenarios'
@@ -57,10 +57,14 @@ pub struct RobotArgs {
     /// pointing down (as the scenarios start), or zero clamped into the limits if that is out of reach.
     #[arg(long, value_name = "JOINTS", allow_hyphen_values = true)]
     pub start_joints: Option<String>,
-    /// The folder of object meshes and sidecars (<tool>.obj, <tool>.ron) for the default grasp. Default: the shipped
-    /// models/objects.
+    /// The folder of object meshes and sidecars (<tool>.obj, <tool>.ron) for the default grasp. Default: objects/
+    /// in the models folder (--models).
     #[arg(long, value_name = "DIR")]
     pub objects: Option<PathBuf>,
+    /// The models folder (robots/ and objects/). Default: $TRISTAR_MODELS, else the models/ folder of the source
+    /// tree this binary was built from.
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
 }
 
 impl RobotArgs {
@@ -70,61 +74,19 @@ impl RobotArgs {
     }
 }
 
-/// An arm ready to execute.
+/// An arm ready to execute, as the options gave it: its home ([`Arm::q_home`]) is where it starts, the given
+/// --start-joints or the shipped home ([`tristar_robot::home_configuration`], or zero clamped into the limits
+/// when that is out of reach).
 #[derive(Debug, Clone)]
-pub struct Arm {
-    /// The robot of tristar-robot.
-    pub robot: Robot,
-    /// Where it starts.
-    pub q_start: Vec<f64>,
-    /// Whether `q_start` came from --start-joints (kept when the arm moves to a station).
+pub struct LoadedArm {
+    /// The arm; `q_home` is its start configuration.
+    pub arm: Arm,
+    /// Whether the start came from --start-joints (kept when the arm moves to a station).
     pub start_given: bool,
-    /// The URDF it came from.
-    pub urdf: PathBuf,
-    /// How far out along the tip's z axis the gripper closes on a handle (the placement's, or the default).
-    pub grasp_depth: f64,
-    /// Other base poses the arm may stand at (the placement's stations; none for --robot).
-    pub stations: Vec<Pose>,
-}
-
-impl Arm {
-    /// The chain.
-    pub fn chain(&self) -> &Chain {
-        self.robot.solver.chain()
-    }
-
-    /// The joint names, base to tip (from the URDF).
-    pub fn joint_names(&self) -> Vec<String> {
-        self.chain().joints().iter().map(|j| j.name.clone()).collect()
-    }
-
-    /// The tool poses `t_world_tool` at joint values `q` holding the tool with `t_ee_tool`.
-    pub fn tool_pose(&self, q: &[f64], t_ee_tool: &Pose) -> Option<Pose> {
-        self.chain().fk(q).ok().map(|t_base_ee| self.robot.t_world_base * t_base_ee * t_ee_tool)
-    }
-}
-
-/// The flange 0.3 m above the world origin, pointing down (where the scenarios' arms start): of the IK solutions
-/// (nearest zero first) the first clear of the table and of the arm itself, else the nearest.
-fn home(solver: &IkSolver, collision: &CollisionModel, t_world_base: &Pose) -> Vec<f64> {
-    let chain = solver.chain();
-    let zero: Vec<f64> = chain.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
-    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-    let t_world_home = Pose::from_parts(Translation3::new(0.0, 0.0, 0.3), down);
-    let target = t_world_base.inverse() * t_world_home;
-    let Ok(first) = solver.solve(&target, &zero) else { return zero };
-    if matches!(collision.check(chain, &first.q), Ok(None)) {
-        return first.q;
-    }
-    let clear = solver
-        .solve_all(&target, &zero)
-        .ok()
-        .and_then(|all| all.into_iter().find(|s| s.reaches_pose() && matches!(collision.check(chain, &s.q), Ok(None))));
-    clear.map_or(first.q, |s| s.q)
 }
 
 /// Loads the arm the options name; `None` when none was asked for.
-pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
+pub fn load_arm(args: &RobotArgs) -> Result<Option<LoadedArm>, Failure> {
     let (chain, t_world_base, name, urdf, grasp_depth, stations) = if let Some(urdf) = &args.urdf.robot {
         let (Some(base), Some(tip)) = (&args.urdf.base, &args.urdf.tip) else {
             return Err(bad("--robot needs --base LINK and --tip LINK"));
@@ -137,20 +99,22 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
         let name = chain.robot_name().to_string();
         (chain, t_world_base, name, urdf.clone(), tristar_robot::default_grasp_depth(), Vec::new())
     } else if let Some(name) = &args.robot_name {
-        let file = args.placements.clone().unwrap_or_else(|| shipped_models_dir().join("placements.ron"));
+        let file = match &args.placements {
+            Some(f) => f.clone(),
+            None => models_dir(args.models.as_deref())?.join("robots/placements.ron"),
+        };
         let placements = Placements::from_file(&file).map_err(|e| bad(format!("--placements: {e}")))?;
         let known: Vec<&str> = placements.robots.iter().map(|r| r.name.as_str()).collect();
-        if placements.robot(name).is_err() {
+        let Ok(placement) = placements.robot(name) else {
             return Err(bad(format!(
                 "--robot-name: no robot `{name}` in {}; known: {}",
                 file.display(),
                 known.join(", ")
             )));
-        }
+        };
         let dir = file.parent().map(PathBuf::from).unwrap_or_default();
         let (chain, t_world_base) =
             placements.load_chain(name, &dir).map_err(|e| bad(format!("--robot-name {name}: {e}")))?;
-        let placement = placements.robot(name).map_err(|e| bad(format!("--robot-name {name}: {e}")))?;
         let stations = placement.bases().into_iter().skip(1).collect();
         (chain, t_world_base, name.clone(), dir.join(&placement.urdf), placement.grasp_depth, stations)
     } else {
@@ -169,15 +133,14 @@ pub fn load_arm(args: &RobotArgs) -> Result<Option<Arm>, Failure> {
             }
             q
         }
-        None => home(&solver, &collision, &t_world_base),
+        None => {
+            home_configuration(&solver, Some(&collision), &t_world_base).unwrap_or_else(|_| home_seed(solver.chain()))
+        }
     };
-    Ok(Some(Arm {
-        robot: Robot { name, solver, collision: Some(collision), t_world_base },
-        q_start,
+    let robot = Robot { name, solver, collision: Some(collision), t_world_base };
+    Ok(Some(LoadedArm {
+        arm: Arm { robot, q_home: q_start, urdf, grasp_depth, stations },
         start_given: args.start_joints.is_some(),
-        urdf,
-        grasp_depth,
-        stations,
     }))
 }
 
@@ -187,34 +150,40 @@ const HOLD_POSES: usize = 120;
 /// How an arm holds the skill's tool ([`hold`]), ready for [`execute`].
 pub struct Holding {
     /// The arm as loaded.
-    pub arm: Arm,
+    pub arm: LoadedArm,
     /// The grasp `t_ee_tool` (at the chosen base).
     pub t_ee_tool: Pose,
     /// The execution options (used when no tool model chose the base: `--grasp` without a sidecar).
     pub options: ExecutionOptions,
-    /// The scenarios' choice of base and grasp, with the tool model it was made for.
-    pub held: Option<(tristar_sim::scenario::HeldTool, tristar_sim::world::SceneObject)>,
+    /// The choice of base and grasp ([`hold_tool`]), with the tool model it was made for.
+    pub held: Option<(HeldTool, ToolModel)>,
 }
 
-/// How `arm` takes up the skill's tool: the scenarios' own path ([`tristar_sim::scenario::hold_tool`]): the base
-/// pose among the arm's own and its placement's stations, and the grasp, from which the arm reaches the most of
-/// the candidates' tool poses, and the execution options for the tool (for an arm with fewer than 6 joints, the
-/// tool axis it keeps). `--grasp` fixes the grasp and the base; the tool's sidecar in --objects then only gives
-/// the kept axis, and without one the options are the defaults.
-pub fn hold(args: &RobotArgs, arm: &Arm, skill: &Skill, candidates: &[Candidate]) -> Result<Holding, Failure> {
-    let dir = args.objects.clone().unwrap_or_else(tristar_sim::world::shipped_objects_dir);
-    let tool = tristar_sim::world::SceneObject::load(&dir, &skill.tool);
-    let sim_arm = tristar_sim::scenario::Arm::from_parts(
-        arm.robot.clone(),
-        arm.q_start.clone(),
-        arm.urdf.clone(),
-        arm.grasp_depth,
-        arm.stations.clone(),
-    );
+/// What the grasp choice and the execution rules know of the tool `object`: its mesh's vertices, its sidecar's
+/// handle and the line a 5-joint arm keeps.
+fn tool_model(object: &SceneObject) -> ToolModel {
+    ToolModel {
+        points: object.mesh.vertices().to_vec(),
+        handle: object.spec.handle_line(),
+        kept: object.spec.kept_tool_line(),
+    }
+}
+
+/// How `arm` takes up the skill's tool, as the scenarios do ([`hold_tool`]): the base pose among the arm's own
+/// and its placement's stations, and the grasp, from which the arm reaches the most of the candidates' tool poses,
+/// and the execution options for the tool (for an arm with fewer than 6 joints, the tool line it keeps). `--grasp`
+/// fixes the grasp and the base; the tool's sidecar in --objects then only gives the kept line, and without one
+/// the options are the defaults.
+pub fn hold(args: &RobotArgs, arm: &LoadedArm, skill: &Skill, candidates: &[Candidate]) -> Result<Holding, Failure> {
+    let dir = match &args.objects {
+        Some(d) => d.clone(),
+        None => models_dir(args.models.as_deref())?.join("objects"),
+    };
+    let tool = SceneObject::load(&dir, &skill.tool).map(|o| tool_model(&o));
     if let Some(t) = &args.grasp {
         let t_ee_tool = parse_pose(t, "--grasp").map_err(Failure::Bad)?;
         let options = match &tool {
-            Ok(tool) => sim_arm.execution_options(tool),
+            Ok(tool) => arm.arm.execution_options(tool),
             Err(_) => ExecutionOptions::default(),
         };
         return Ok(Holding { arm: arm.clone(), t_ee_tool, options, held: None });
@@ -226,8 +195,8 @@ pub fn hold(args: &RobotArgs, arm: &Arm, skill: &Skill, candidates: &[Candidate]
     let all: Vec<Pose> =
         candidates.iter().flat_map(|c| c.trajectory.waypoints().iter().map(|w| w.t_world_tool)).collect();
     let poses: Vec<Pose> = all.iter().step_by(all.len().div_ceil(HOLD_POSES).max(1)).copied().collect();
-    let held = tristar_sim::scenario::hold_tool(&sim_arm, &tool, &poses);
-    let options = held.execution_options(&tool);
+    let held = hold_tool(&arm.arm, &tool, &poses);
+    let options = held.arm.execution_options(&tool);
     Ok(Holding { arm: arm.clone(), t_ee_tool: held.t_ee_tool, options, held: Some((held, tool)) })
 }
 
@@ -236,15 +205,16 @@ pub fn hold(args: &RobotArgs, arm: &Arm, skill: &Skill, candidates: &[Candidate]
 /// [`Failure::NotExecutable`] with every candidate's reason. Returns the arm as it stood (base pose, start
 /// configuration), the grasp and the plan.
 pub fn execute(h: &Holding, candidates: &[ToolTrajectory]) -> Result<(Arm, Pose, ExecutionPlan), Failure> {
-    let start = h.arm.start_given.then_some(h.arm.q_start.as_slice());
+    let arm = &h.arm.arm;
+    let start = h.arm.start_given.then_some(arm.q_home.as_slice());
     let planned = match &h.held {
         // --start-joints hold wherever the arm stands; otherwise each base's own home
         Some((held, tool)) => held.plan(tool, candidates, &h.t_ee_tool, start).map(|p| {
-            let q_start = start.map_or_else(|| p.arm.q_home.clone(), <[f64]>::to_vec);
-            (Arm { robot: p.arm.robot, q_start, stations: Vec::new(), ..h.arm.clone() }, p.t_ee_tool, p.plan)
+            let q_home = start.map_or_else(|| p.arm.q_home.clone(), <[f64]>::to_vec);
+            (Arm { robot: p.arm.robot, q_home, stations: Vec::new(), ..arm.clone() }, p.t_ee_tool, p.plan)
         }),
-        None => plan_execution(&h.arm.robot, candidates, &h.t_ee_tool, &h.arm.q_start, &h.options)
-            .map(|plan| (h.arm.clone(), h.t_ee_tool, plan)),
+        None => plan_execution(&arm.robot, candidates, &h.t_ee_tool, &arm.q_home, &h.options)
+            .map(|plan| (arm.clone(), h.t_ee_tool, plan)),
     };
     planned.map_err(|e| match e {
         ExecutionError::BadInput(m) => bad(m),
@@ -252,7 +222,7 @@ pub fn execute(h: &Holding, candidates: &[ToolTrajectory]) -> Result<(Arm, Pose,
             Failure::NotExecutable("the skill gave no candidate trajectory for this configuration".into())
         }
         ExecutionError::NoViableCandidate { reports } => {
-            Failure::NotExecutable(abort_message(&h.arm.robot.name, &reports))
+            Failure::NotExecutable(abort_message(&arm.robot.name, &reports))
         }
     })
 }

@@ -15,11 +15,11 @@ use serde_json::json;
 use tristar_percept::TriangleMesh;
 use tristar_percept::io::{PlyEncoding, write_obj, write_ply_mesh, write_stl};
 use tristar_sim::Task;
-use tristar_sim::objects::catalogue::SPEC_VERSION;
-use tristar_sim::objects::{Kind, ObjectSpec, Role};
 use tristar_sim::scanning::{ScanError, ScanParams, ScanReport, scan_object_with_progress, scan_steps};
 use tristar_sim::sensor::DepthNoise;
 use tristar_sim::world::SceneObject;
+use tristar_skill::object::SPEC_VERSION;
+use tristar_skill::object::{Kind, ObjectSpec, Role};
 
 use super::files::{read_mesh, write_atomic_with};
 use super::segment::SummaryFormat;

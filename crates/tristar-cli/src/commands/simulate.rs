@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use tristar_robot::{Chain, Placements, PoseRecord, shipped_models_dir};
 use tristar_sim::report::{summarise_scenario, table};
-use tristar_sim::scenario::{Arm, RobotSpec, Scenario, TrialResult, run_scenarios};
+use tristar_sim::scenario::{RobotSpec, Scenario, TrialResult, arm_from_spec, run_scenarios};
 
 use super::robot::UrdfArmArgs;
 use super::{Failure, Outcome, bad, finish, parse_pose};
@@ -96,7 +96,7 @@ fn scenario(args: &Args) -> Result<Scenario, Failure> {
         s.objects_for(task).map_err(|e| bad(format!("{}: {e}", args.scenario.display())))?;
     }
     // The arm loads; one that cannot reach its start configuration is a valid request that cannot be met.
-    Arm::from_spec(&s.robot).map_err(|e| Failure::NotExecutable(e.to_string()))?;
+    arm_from_spec(&s.robot).map_err(|e| Failure::NotExecutable(e.to_string()))?;
     Ok(s)
 }
 

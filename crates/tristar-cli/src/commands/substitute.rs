@@ -131,7 +131,7 @@ fn labels_by(
 ) -> Result<Vec<usize>, Failure> {
     match how {
         Segmenting::Once(k, l) => labels(mesh, points, k, l, flag, path),
-        Segmenting::Sweep => tristar_sim::scenario::segments::segment_labels(mesh, points)
+        Segmenting::Sweep => tristar_percept::segmentation::segment_labels(mesh, points)
             .map_err(|e| bad(format!("{flag} {}: segmenting: {e}", path.display()))),
     }
 }

@@ -68,7 +68,7 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
             .expect("a valid template")
             .progress_chars("=> "),
     );
-    bar.set_message(arm.robot.name.clone());
+    bar.set_message(arm.arm.robot.name.clone());
     // The skill is applied to every configuration and the grasps are found before anything is planned or
     // written, so that bad input (a parameter the task does not take, a missing tool sidecar) leaves no files.
     let mut prepared = Vec::with_capacity(configs.len());
@@ -135,13 +135,13 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
     match args.format {
         DataFormat::Json => println!(
             "{}",
-            json!({ "skill": args.skill.display().to_string(), "robot": arm.robot.name,
-                    "joint_names": arm.joint_names(), "configs": rows })
+            json!({ "skill": args.skill.display().to_string(), "robot": arm.arm.robot.name,
+                    "joint_names": arm.arm.joint_names(), "configs": rows })
         ),
         _ => print!("{text}"),
     }
     if worst != Outcome::Success {
-        eprintln!("tristar: not executable: {} aborts at least one configuration", arm.robot.name);
+        eprintln!("tristar: not executable: {} aborts at least one configuration", arm.arm.robot.name);
     }
     Ok(worst)
 }

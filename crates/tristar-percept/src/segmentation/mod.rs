@@ -29,6 +29,7 @@
 //! angle φ between the face normals (convex edges count φ × 0.08, so cuts run along concave creases).
 
 pub mod bk;
+mod cached;
 pub mod gmm;
 pub mod graph;
 pub mod graphcut;
@@ -41,6 +42,7 @@ use nalgebra::Point3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub use cached::{segment_labels, tool_segmentation};
 pub use gmm::{Gmm, GmmParams, fit_gmm};
 pub use graph::{FaceEdge, FaceGraph};
 pub use sdf::{

@@ -18,8 +18,8 @@ use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
 
 use crate::Task;
-use crate::objects::Feature;
 use crate::world::SceneObject;
+use tristar_skill::object::Feature;
 
 pub mod cutting;
 pub mod knocking;

@@ -8,83 +8,13 @@
 //! generator (`cargo xtask gen-objects`) writes each as `models/objects/<name>.obj` with a RON sidecar.
 
 use nalgebra::{Point2, Point3, Unit, UnitQuaternion, Vector3};
-use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
 use tristar_percept::TriangleMesh;
 
 use super::polygonize::polygonize;
 use super::simplify::{SimplifyLimits, simplify};
 use super::solid::Solid;
-use crate::task::Task;
-
-/// The version of the sidecar format written by this build.
-pub const SPEC_VERSION: u32 = 1;
-
-/// Whether an object is the tool or the object acted on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Role {
-    /// Held by the robot.
-    Tool,
-    /// Acted on (the paper's "manipulandum").
-    Manipulandum,
-}
-
-/// Whether an object is the one the skill was taught with, or a substitute for it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Kind {
-    /// Used in the demonstrations.
-    Source,
-    /// A substitute of Star 2 (pair 1, 2 or 3).
-    Substitute {
-        /// Which of the task's substitute pairs (1-based).
-        pair: u8,
-    },
-}
-
-/// A named point of an object, with an optional direction and a second direction, in the object's frame (m).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Feature {
-    /// What it is: `"strike_face"`, `"edge_start"`, `"slot"`, ...
-    pub name: String,
-    /// Where it is.
-    pub point: Point3<f64>,
-    /// Its main direction (a face's outward normal, a tool's axis), unit.
-    pub direction: Option<Vector3<f64>>,
-    /// A second direction (a slot's or blade's width direction), unit.
-    pub secondary: Option<Vector3<f64>>,
-    /// A size that goes with it (a radius, a length), m.
-    pub size: Option<f64>,
-}
-
-/// The sidecar of a generated object: what it is and the features the evaluators use. Written as RON.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ObjectSpec {
-    /// Format version ([`SPEC_VERSION`]).
-    pub version: u32,
-    /// The object's name, also its file stem.
-    pub name: String,
-    /// Tool or manipulandum.
-    pub role: Role,
-    /// The task it is for.
-    pub task: Task,
-    /// Source or substitute.
-    pub kind: Kind,
-    /// Length unit of the mesh and the features: always `"m"`.
-    pub units: String,
-    /// One line for people.
-    pub description: String,
-    /// Features in the mesh's frame (centred on its bounding box).
-    pub features: Vec<Feature>,
-}
-
-impl ObjectSpec {
-    /// The feature of that name.
-    pub fn feature(&self, name: &str) -> Option<&Feature> {
-        self.features.iter().find(|f| f.name == name)
-    }
-}
+use tristar_skill::object::{Feature, Kind, ObjectSpec, Role, SPEC_VERSION, Task};
 
 /// An object's recipe: its solid, its features in the solid's frame, and the mesh resolution.
 #[derive(Debug, Clone)]

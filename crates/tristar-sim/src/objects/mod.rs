@@ -6,7 +6,7 @@ pub mod polygonize;
 pub mod simplify;
 pub mod solid;
 
-pub use catalogue::{BuiltObject, Feature, Kind, ObjectModel, ObjectSpec, Role, catalogue, object};
+pub use catalogue::{BuiltObject, ObjectModel, catalogue, object};
 pub use polygonize::{RawMesh, polygonize};
 pub use simplify::{SimplifyLimits, simplify};
 pub use solid::Solid;

@@ -13,7 +13,7 @@ use crate::world::shipped_objects_dir;
 /// sidecar cannot be read or has no tip.
 pub fn tool_tip(tool_id: &str) -> Option<Point3<f64>> {
     let text = std::fs::read_to_string(shipped_objects_dir().join(format!("{tool_id}.ron"))).ok()?;
-    let spec: crate::objects::ObjectSpec = ron::from_str(&text).ok()?;
+    let spec: tristar_skill::object::ObjectSpec = ron::from_str(&text).ok()?;
     spec.feature("tip").map(|f| f.point)
 }
 

@@ -53,16 +53,16 @@ use tristar_percept::scanning::{
 use tristar_percept::{PerceptError, PointCloud, TriangleMesh};
 
 use crate::Task;
-use crate::objects::{Kind, ObjectSpec, Role, catalogue::SPEC_VERSION};
 use crate::sensor::{CameraIntrinsics, DepthCamera, DepthNoise, Scene, SensorError, Table, frame_seed};
-use crate::world::{SceneObject, WorldError, shipped_objects_dir};
+use crate::world::{ObjectError, SceneObject, shipped_objects_dir};
+use tristar_skill::object::{Kind, ObjectSpec, Role, SPEC_VERSION};
 
 /// Why a scan failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ScanError {
     /// The tool could not be loaded.
     #[error(transparent)]
-    World(#[from] WorldError),
+    World(#[from] ObjectError),
     /// The sensor could not render.
     #[error(transparent)]
     Sensor(#[from] SensorError),
@@ -513,7 +513,7 @@ pub fn scan_object_with_progress(
 
 /// Scans the shipped tool `name` (`models/objects/<name>.obj`).
 pub fn scan_tool(name: &str, params: &ScanParams) -> Result<ScanReport, ScanError> {
-    scan_object(&SceneObject::shipped(name)?, params)
+    scan_object(&crate::world::shipped_object(name)?, params)
 }
 
 /// The names of the shipped objects whose sidecar says `role: tool`, sorted.
@@ -551,7 +551,7 @@ mod tests {
 
     #[test]
     fn grasps_put_the_tool_beyond_the_palm_along_the_wrist_axis() {
-        let tool = SceneObject::shipped("gavel").unwrap();
+        let tool = crate::world::shipped_object("gavel").unwrap();
         for flipped in [false, true] {
             let g = scan_grasp(&tool.mesh, flipped);
             let lowest = tool.mesh.vertices().iter().map(|p| (g * p).z).fold(f64::MAX, f64::min);

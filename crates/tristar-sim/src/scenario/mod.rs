@@ -27,22 +27,21 @@ mod arm;
 mod baseline;
 mod record;
 mod run;
-pub mod segments;
 mod setup;
 pub mod spec;
 mod trials;
 
-pub use arm::{Arm, HeldPlan, HeldTool, ToolLine, hold_tool, kept_tool_line};
+pub use arm::{arm_from_spec, demonstrated_poses, shipped_arm, tool_model};
 pub use baseline::baseline;
 pub use record::{
     JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RecordWriteError,
     RobotRecord, TimedPose, TrialRecord, write_records,
 };
 pub use run::{
-    CUT_PLACEMENT, ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, component_name, run_condition,
-    run_scenarios, run_task, run_trial,
+    CUT_PLACEMENT, ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, run_condition, run_scenarios,
+    run_task, run_trial,
 };
-pub use setup::{GraspScore, TaskSetup, arm_grasp, arm_grasp_over, grasp_score, training_grasp, varied_grasp};
+pub use setup::TaskSetup;
 pub use spec::{GraspError, Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study, ToolModels};
 pub use trials::{TrialSetup, trials};
 
@@ -50,7 +49,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Task;
 use crate::evaluate::Outcome;
-use crate::world::WorldError;
+use crate::world::ObjectError;
 
 /// The methods the paper compares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -123,7 +122,7 @@ impl ScenarioParams {
 pub enum ScenarioError {
     /// Objects or demonstrations could not be loaded or made.
     #[error(transparent)]
-    World(#[from] WorldError),
+    World(#[from] ObjectError),
     /// The scenario file is unusable.
     #[error(transparent)]
     Spec(#[from] SpecError),

@@ -5,21 +5,22 @@ use std::collections::BTreeMap;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use tristar_geom::Pose;
-use tristar_robot::plan_execution;
+use tristar_percept::segmentation::segment_labels;
+use tristar_robot::{Arm, HeldPlan, HeldTool, hold_tool, plan_execution, training_grasp};
 use tristar_skill::alignment::{AlignmentObject, ThreeStepAlignment};
 use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substitution, random_substitution};
-use tristar_skill::{ApplyParams, Candidate, Component, ToolTrajectory};
+use tristar_skill::{ApplyParams, Candidate, ToolTrajectory};
 
+use super::arm::{demonstrated_poses, tool_model};
 use super::record::{
     JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
     nominal_times, project_relative,
 };
-use super::segments::segment_labels;
 use super::setup::sample;
 use super::trials::extent_xy;
 use super::{
-    Arm, HeldPlan, HeldTool, Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, ToolModels,
-    TrialResult, TrialSetup, baseline, hold_tool, training_grasp, trials,
+    Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, ToolModels, TrialResult, TrialSetup,
+    arm_from_spec, baseline, trials,
 };
 use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
@@ -52,7 +53,7 @@ pub struct Substitutes {
     pub tool_points: Vec<nalgebra::Point3<f64>>,
     /// The substitute manipulandum's sampled surface, in its frame.
     pub manipulandum_points: Vec<nalgebra::Point3<f64>>,
-    /// The segment of each of `tool_points` ([`super::segments`]); `None` when the tools were not segmented.
+    /// The segment of each of `tool_points` ([`tristar_percept::segmentation::segment_labels`]); `None` when the tools were not segmented.
     pub tool_segments: Option<Vec<usize>>,
     /// The segment of each of the skill's source tool points (`skill.geometry.tool_points`).
     pub source_tool_segments: Option<Vec<usize>>,
@@ -74,7 +75,7 @@ impl<'a> TaskRun<'a> {
     /// The task with the objects `scenario` names; substitutes are aligned with the source objects here (once per
     /// scenario and task: the alignment works on the object models, not on a trial's sensor data).
     ///
-    /// The tools are segmented by the paper's sweep ([`super::segments`]), so that each tool's action part is the
+    /// The tools are segmented by the paper's sweep ([`tristar_percept::segmentation::segment_labels`]), so that each tool's action part is the
     /// segment holding its contact area (paper 2.3.1).
     pub fn prepare(scenario: &Scenario, setup: &'a TaskSetup) -> Result<Self, ScenarioError> {
         Self::prepare_with(scenario, setup, true)
@@ -131,7 +132,8 @@ impl<'a> TaskRun<'a> {
         let params = ThreeStepAlignment { manipulandum_up: Some(Vector3::z()), ..ThreeStepAlignment::default() };
         let plan = plan_substitution(&setup.skill, &objects, &params)
             .map_err(|source| ScenarioError::Substitute { task, source })?;
-        let training_grasp = training_grasp(&tool, &setup.demonstrations, &plan.substitution.t_srctool_subtool);
+        let poses = demonstrated_poses(&setup.demonstrations, &plan.substitution.t_srctool_subtool);
+        let training_grasp = training_grasp(&super::arm::tool_model(&tool), &poses);
         Ok(Self {
             setup,
             tool,
@@ -149,14 +151,13 @@ impl<'a> TaskRun<'a> {
     }
 
     /// The run with the base pose and the grasp `arm` chooses for the held tool over the demonstrated tool poses
-    /// ([`hold_tool`]; the grasp is [`super::arm_grasp`]'s): the skills are tool poses, and each arm holds the
+    /// ([`hold_tool`]; the grasp is [`tristar_robot::best_grasp`]'s): the skills are tool poses, and each arm holds the
     /// tool in its own gripper, standing where it reaches the task.
     pub fn held_by(mut self, arm: &Arm) -> Self {
         let t_srctool_tool =
             self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
-        let poses: Vec<Pose> =
-            self.setup.demonstrations.iter().flat_map(|d| d.keyframes.iter()).map(|k| k * t_srctool_tool).collect();
-        let held = hold_tool(arm, &self.tool, &poses);
+        let poses = demonstrated_poses(&self.setup.demonstrations, &t_srctool_tool);
+        let held = hold_tool(arm, &tool_model(&self.tool), &poses);
         self.training_grasp = held.t_ee_tool;
         self.held = Some(held);
         self
@@ -264,9 +265,10 @@ pub fn run_trial(
     // (a mobile base whose plan does not run in full there) at the first station where it does, else the one that
     // cuts least (HeldTool::plan).
     let believed = &trial.t_ee_tool_believed;
+    let tool = tool_model(&run.tool);
     let planned = match &run.held {
-        Some(held) => held.plan(&run.tool, &trajectories, believed, None),
-        None => plan_execution(&arm.robot, &trajectories, believed, &arm.q_home, &arm.execution_options(&run.tool))
+        Some(held) => held.plan(&tool, &trajectories, believed, None),
+        None => plan_execution(&arm.robot, &trajectories, believed, &arm.q_home, &arm.execution_options(&tool))
             .map(|plan| HeldPlan { arm: arm.clone(), t_ee_tool: *believed, plan }),
     };
     let (arm, t_ee_tool_believed, t_ee_tool, plan) = match planned.map(|HeldPlan { arm, t_ee_tool, plan }| {
@@ -293,7 +295,7 @@ pub fn run_trial(
     let times = nominal_times(&joints, &tools);
     record.chosen_candidate = Some(plan.candidate);
     record.chosen_contact = candidates[plan.candidate].1.as_ref().map(PoseJson::from);
-    let components = std::iter::once("approach").chain(plan.waypoints.iter().map(|w| component_name(w.component)));
+    let components = std::iter::once("approach").chain(plan.waypoints.iter().map(|w| w.component.name()));
     record.joint_trajectory = joints
         .iter()
         .zip(&times)
@@ -483,7 +485,7 @@ pub fn run_scenarios(
         .collect::<Result<Vec<_>, _>>()?
         .into_iter()
         .collect();
-    let arms: Vec<Arm> = scenarios.iter().map(|s| Arm::from_spec(&s.robot)).collect::<Result<_, _>>()?;
+    let arms: Vec<Arm> = scenarios.iter().map(|s| arm_from_spec(&s.robot)).collect::<Result<_, _>>()?;
     let runs: Vec<Vec<TaskRun>> = scenarios
         .iter()
         .zip(&arms)
@@ -524,14 +526,4 @@ pub fn run_scenarios(
             contact_maps: runs.iter().filter_map(|r| crate::plot::ContactMap::of(r, &sc.objects_label())).collect(),
         })
         .collect())
-}
-
-/// Component labels of a trajectory, for reports.
-pub fn component_name(c: Component) -> &'static str {
-    match c {
-        Component::Preparation => "preparation",
-        Component::Contact => "contact",
-        Component::Functional => "functional",
-        Component::Finishing => "finishing",
-    }
 }

@@ -42,10 +42,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::Task;
-use crate::objects::{Kind, Role};
 use crate::scanning::study::ScanSettings;
 use crate::scenario::Method;
-use crate::world::{SceneObject, WorldError, shipped_objects_dir};
+use crate::world::{ObjectError, SceneObject, shipped_objects_dir};
+use tristar_skill::object::{Kind, Role};
 
 /// The format version of scenario files this build reads.
 pub const SCENARIO_VERSION: u32 = 1;
@@ -343,7 +343,7 @@ pub enum SpecError {
     },
     /// An object the scenario names could not be found or loaded.
     #[error(transparent)]
-    World(#[from] WorldError),
+    World(#[from] ObjectError),
 }
 
 impl Scenario {
@@ -461,10 +461,10 @@ impl Scenario {
         match &self.objects {
             Objects::Source => {
                 let (tool, man) = crate::teacher::source_objects(task);
-                Ok((SceneObject::shipped(tool)?, SceneObject::shipped(man)?))
+                Ok((crate::world::shipped_object(tool)?, crate::world::shipped_object(man)?))
             }
             Objects::Named { tool, manipulandum } => {
-                Ok((SceneObject::shipped(tool)?, SceneObject::shipped(manipulandum)?))
+                Ok((crate::world::shipped_object(tool)?, crate::world::shipped_object(manipulandum)?))
             }
             Objects::Substitute { pair } => {
                 let find = |role: Role| -> Result<SceneObject, SpecError> {
@@ -473,7 +473,7 @@ impl Scenario {
                         field: "objects",
                         message: format!("{task} has no substitute pair {pair} {role:?} in models/objects"),
                     })?;
-                    Ok(SceneObject::shipped(&name)?)
+                    Ok(crate::world::shipped_object(&name)?)
                 };
                 Ok((find(Role::Tool)?, find(Role::Manipulandum)?))
             }
@@ -492,7 +492,7 @@ pub fn substitute_name(task: Task, role: Role, pair: u8) -> Result<Option<String
             continue;
         }
         let text = std::fs::read_to_string(&path).map_err(|source| SpecError::Io { path: path.clone(), source })?;
-        let Ok(spec) = ron::from_str::<crate::objects::ObjectSpec>(&text) else { continue };
+        let Ok(spec) = ron::from_str::<tristar_skill::object::ObjectSpec>(&text) else { continue };
         if spec.task == task && spec.role == role && spec.kind == (Kind::Substitute { pair }) {
             names.push(spec.name);
         }

@@ -7,7 +7,10 @@ use rayon::prelude::*;
 use tristar_geom::Pose;
 use tristar_skill::TaskConfig;
 
-use super::{ScenarioParams, TaskRun, varied_grasp};
+use tristar_robot::varied_grasp;
+
+use super::arm::tool_model;
+use super::{ScenarioParams, TaskRun};
 use crate::Task;
 use crate::evaluate::Target;
 use crate::teacher::{SCREW_LEAD, demo_seed, letter_frame, resting_pose, screw_drive, screw_pose};
@@ -48,7 +51,7 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
                 (rng.random_range(-0.07..0.07), rng.random_range(-0.07..0.07), rng.random_range(-3.1..3.1));
             let roll = rng.random_range(10f64..30.0).to_radians() * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
             let slide = rng.random_range(-0.015..0.015);
-            let t_ee_tool = varied_grasp(&run.training_grasp, &run.tool, roll, slide);
+            let t_ee_tool = varied_grasp(&run.training_grasp, &tool_model(&run.tool), roll, slide);
             let start =
                 if task == Task::ScrewDriving { screw_pose(man, x, y, yaw) } else { resting_pose(man, x, y, yaw) };
             let (goal, target) = match task {

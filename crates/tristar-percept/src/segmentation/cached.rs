@@ -1,19 +1,19 @@
 //! The tools' segmentations for the three-step alignment (paper 2.3.1): the paper's sweep
-//! ([`tristar_percept::segmentation::sweep`], k = 2..8 × λ = 0.1..0.7, the segment count by the paper's rule), so
-//! that a tool's action part is the segment that holds its contact area rather than the whole tool.
+//! ([`super::sweep`], k = 2..8 × λ = 0.1..0.7, the segment count by the paper's rule), so that a tool's action
+//! part is the segment that holds its contact area rather than the whole tool.
 //!
 //! A sweep takes up to a second or two per mesh and is deterministic for the mesh, so its result is kept in
 //! memory for the rest of the process, keyed by the mesh itself (vertices and faces compared exactly; nothing is
-//! written to disk, so nothing can go stale between builds). Scenarios that share a tool (every Star 2 scenario
+//! written to disk, so nothing can go stale between builds). Callers that share a tool (every Star 2 scenario
 //! aligns onto the same source tools) segment it once.
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex, OnceLock};
 
+use super::{Segmentation, SweepParams, label_points, sweep};
+use crate::{PerceptError, TriangleMesh};
 use nalgebra::Point3;
-use tristar_percept::segmentation::{Segmentation, SweepParams, label_points, sweep};
-use tristar_percept::{PerceptError, TriangleMesh};
 
 /// Kept sweeps: per hash of the mesh, the meshes with that hash and their chosen segmentations.
 type Kept = HashMap<u64, Vec<(TriangleMesh, Arc<Segmentation>)>>;
@@ -66,7 +66,7 @@ pub fn segment_labels(mesh: &TriangleMesh, points: &[Point3<f64>]) -> Result<Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tristar_percept::segmentation::voxel::voxel_cube_and_rod;
+    use crate::segmentation::voxel::voxel_cube_and_rod;
 
     /// A 6 cm cube with a 1 cm rod on top: two parts of very different thickness.
     fn cube_and_rod() -> TriangleMesh {

@@ -6,8 +6,12 @@
 //! the task (paper 2.4). It holds tool poses only, never joint angles or gripper poses: that is what lets the same
 //! skill run on any arm.
 
+use std::fmt;
+
+use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use tristar_geom::Pose;
+
+use crate::Pose;
 
 /// The four components of a tool use (paper 2.1.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -26,6 +30,16 @@ impl Component {
     /// All components in execution order.
     pub const ALL: [Component; 4] =
         [Component::Preparation, Component::Contact, Component::Functional, Component::Finishing];
+
+    /// The component's name as written in files and reports (`"preparation"`, `"contact"`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Component::Preparation => "preparation",
+            Component::Contact => "contact",
+            Component::Functional => "functional",
+            Component::Finishing => "finishing",
+        }
+    }
 }
 
 /// One labelled pose of a tool trajectory.
@@ -38,13 +52,9 @@ pub struct ToolWaypoint {
 }
 
 /// Why a [`ToolTrajectory`] could not be built.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum ToolTrajectoryError {
     /// Components must appear in the order preparation, contact, functional, finishing.
-    #[error(
-        "waypoint {index} is labelled {found:?} after a {previous:?} waypoint: components must appear in the order \
-         preparation, contact, functional, finishing"
-    )]
     OutOfOrder {
         /// Index of the offending waypoint.
         index: usize,
@@ -54,14 +64,48 @@ pub enum ToolTrajectoryError {
         previous: Component,
     },
     /// A trajectory without a functional component cannot do a task.
-    #[error("the trajectory has no functional waypoint")]
     NoFunctionalComponent,
     /// A pose holds a NaN or infinite number.
-    #[error("waypoint {index} holds a non-finite number")]
     NonFinite {
         /// Index of the offending waypoint.
         index: usize,
     },
+}
+
+impl fmt::Display for ToolTrajectoryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::OutOfOrder { index, found, previous } => write!(
+                f,
+                "waypoint {index} is labelled {found:?} after a {previous:?} waypoint: components must appear in the \
+                 order preparation, contact, functional, finishing"
+            ),
+            Self::NoFunctionalComponent => write!(f, "the trajectory has no functional waypoint"),
+            Self::NonFinite { index } => write!(f, "waypoint {index} holds a non-finite number"),
+        }
+    }
+}
+
+impl std::error::Error for ToolTrajectoryError {}
+
+/// A line of a tool: the line about which a turn of the tool leaves its task's outcome unchanged. An arm with
+/// fewer than 6 joints that cannot reach a tool pose in full keeps this line and lets the tool turn about it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ToolLine {
+    /// A point of the line (tool frame).
+    pub point: Point3<f64>,
+    /// Its direction (unit length): in the tool frame, or in the world when `in_world`.
+    pub direction: Vector3<f64>,
+    /// Whether the direction is fixed in the world (the line then moves with the point, not with the tool's
+    /// orientation).
+    pub in_world: bool,
+}
+
+impl ToolLine {
+    /// The line through `point` along `direction`, both in the tool frame.
+    pub fn in_tool(point: Point3<f64>, direction: Vector3<f64>) -> Self {
+        Self { point, direction, in_world: false }
+    }
 }
 
 /// A candidate tool trajectory: tool poses in the world frame, labelled by component, in execution order.
@@ -142,7 +186,6 @@ impl ToolTrajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
     fn at(x: f64) -> Pose {
         Pose::translation(x, 0.0, 0.0)

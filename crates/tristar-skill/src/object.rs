@@ -1,0 +1,238 @@
+//! Objects as tristar knows them: a closed mesh in the object's own frame and its sidecar (`<name>.ron`: what the
+//! object is, the task it serves and its named features in metres: a handle's axis, a striking face, a blade's
+//! edge). The seven tasks of the paper's experiments (section 3) are named here, since a sidecar names its task.
+//!
+//! A planner reads the sidecar's handle (where a gripper closes) and the line a tool may turn about
+//! ([`ObjectSpec::kept_tool_line`]); the simulation's evaluators read the other features.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use tristar_geom::ToolLine;
+use tristar_percept::TriangleMesh;
+
+/// A task of the paper's experiments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Task {
+    /// Strike a target with a gavel (Non-Pose-Based).
+    Knocking,
+    /// Stir inside a bowl for a number of circles (Non-Pose-Based).
+    Stirring,
+    /// Push an object to a goal on the table (Infinite-Goal).
+    Pushing,
+    /// Scoop a small object into the tool's cavity (Finite-Goal).
+    Scooping,
+    /// Cut through a block of putty with a blade (Non-Pose-Based).
+    Cutting,
+    /// Write the letter "R" on a board (Non-Pose-Based).
+    Writing,
+    /// Drive a slotted screw with a flat screwdriver (Finite-Goal).
+    ScrewDriving,
+}
+
+impl Task {
+    /// All seven, in the paper's order.
+    pub const ALL: [Task; 7] = [
+        Task::Knocking,
+        Task::Stirring,
+        Task::Pushing,
+        Task::Scooping,
+        Task::Cutting,
+        Task::Writing,
+        Task::ScrewDriving,
+    ];
+
+    /// The task's name as written in files and reports (`"screw_driving"`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Task::Knocking => "knocking",
+            Task::Stirring => "stirring",
+            Task::Pushing => "pushing",
+            Task::Scooping => "scooping",
+            Task::Cutting => "cutting",
+            Task::Writing => "writing",
+            Task::ScrewDriving => "screw_driving",
+        }
+    }
+}
+
+impl std::fmt::Display for Task {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The version of the sidecar format written by this build.
+pub const SPEC_VERSION: u32 = 1;
+
+/// Whether an object is the tool or the object acted on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Held by the robot.
+    Tool,
+    /// Acted on (the paper's "manipulandum").
+    Manipulandum,
+}
+
+/// Whether an object is the one the skill was taught with, or a substitute for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Used in the demonstrations.
+    Source,
+    /// A substitute of Star 2 (pair 1, 2 or 3).
+    Substitute {
+        /// Which of the task's substitute pairs (1-based).
+        pair: u8,
+    },
+}
+
+/// A named point of an object, with an optional direction and a second direction, in the object's frame (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Feature {
+    /// What it is: `"strike_face"`, `"edge_start"`, `"slot"`, ...
+    pub name: String,
+    /// Where it is.
+    pub point: Point3<f64>,
+    /// Its main direction (a face's outward normal, a tool's axis), unit.
+    pub direction: Option<Vector3<f64>>,
+    /// A second direction (a slot's or blade's width direction), unit.
+    pub secondary: Option<Vector3<f64>>,
+    /// A size that goes with it (a radius, a length), m.
+    pub size: Option<f64>,
+}
+
+/// The sidecar of a generated object: what it is and the features the evaluators use. Written as RON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectSpec {
+    /// Format version ([`SPEC_VERSION`]).
+    pub version: u32,
+    /// The object's name, also its file stem.
+    pub name: String,
+    /// Tool or manipulandum.
+    pub role: Role,
+    /// The task it is for.
+    pub task: Task,
+    /// Source or substitute.
+    pub kind: Kind,
+    /// Length unit of the mesh and the features: always `"m"`.
+    pub units: String,
+    /// One line for people.
+    pub description: String,
+    /// Features in the mesh's frame (centred on its bounding box).
+    pub features: Vec<Feature>,
+}
+
+impl ObjectSpec {
+    /// The feature of that name.
+    pub fn feature(&self, name: &str) -> Option<&Feature> {
+        self.features.iter().find(|f| f.name == name)
+    }
+
+    /// The `handle` feature's line: where a gripper closes on the tool and along which a grasp slides (its point
+    /// and its direction as written; the origin and the frame's z axis when the sidecar names no handle).
+    pub fn handle_line(&self) -> ToolLine {
+        let handle = self.feature("handle");
+        ToolLine::in_tool(
+            handle.map(|f| f.point).unwrap_or_else(Point3::origin),
+            handle.and_then(|f| f.direction).unwrap_or_else(Vector3::z),
+        )
+    }
+
+    /// The line an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the tool may turn
+    /// about it, and the arm's own geometry chooses that turn (the executed waypoints report the residual). It is
+    /// the line about which a turn leaves what the tool does to the manipulandum unchanged, read off the tool's
+    /// features, the same for every arm:
+    ///
+    /// - a striking tool (a `strike_face` feature: knocking): the face's normal through the face, so the knock
+    ///   lands on the same spot from the same direction;
+    /// - a blade (`edge_start` and `edge_end`: cutting): the edge's line; only the blade's flat tilts about it;
+    /// - a stirrer (a tool whose sidecar names stirring as its task, with a `tip`): the vertical through its tip, a
+    ///   line fixed in the world: the tip stirs the same circle at the same depth whichever way the shaft leans;
+    /// - any other tool: the handle's line ([`ObjectSpec::handle_line`], its direction made unit); those tools work
+    ///   along their long axis.
+    pub fn kept_tool_line(&self) -> ToolLine {
+        if let Some(face) = self.feature("strike_face")
+            && let Some(direction) = unit(face.direction)
+        {
+            return ToolLine::in_tool(face.point, direction);
+        }
+        if let (Some(a), Some(b)) = (self.feature("edge_start"), self.feature("edge_end"))
+            && let Some(direction) = unit(Some(b.point - a.point))
+        {
+            return ToolLine::in_tool(a.point, direction);
+        }
+        if self.task == Task::Stirring
+            && let Some(tip) = self.feature("tip")
+        {
+            return ToolLine { point: tip.point, direction: Vector3::z(), in_world: true };
+        }
+        let handle = self.handle_line();
+        let direction = unit(self.feature("handle").and_then(|f| f.direction)).unwrap_or_else(Vector3::z);
+        ToolLine { direction, ..handle }
+    }
+}
+
+/// A finite direction of unit length, if `d` is one that can be normalised.
+fn unit(d: Option<Vector3<f64>>) -> Option<Vector3<f64>> {
+    d.and_then(|d| d.try_normalize(1e-12)).filter(|d| d.iter().all(|v| v.is_finite()))
+}
+
+/// Why an object could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ObjectError {
+    /// The mesh file could not be read.
+    #[error("object `{name}`: {source}")]
+    Mesh {
+        /// The object.
+        name: String,
+        /// Why.
+        #[source]
+        source: tristar_percept::PerceptError,
+    },
+    /// The sidecar could not be read or parsed.
+    #[error("object `{name}`: {path}: {message}")]
+    Sidecar {
+        /// The object.
+        name: String,
+        /// The sidecar file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// An object: its mesh and sidecar, in the object's own frame.
+#[derive(Debug, Clone)]
+pub struct SceneObject {
+    /// The closed mesh, in the object's frame (centred on its bounding box).
+    pub mesh: TriangleMesh,
+    /// Name, role, task, kind and the features the evaluators measure.
+    pub spec: ObjectSpec,
+}
+
+impl SceneObject {
+    /// Loads `<dir>/<name>.obj` and its sidecar `<dir>/<name>.ron`.
+    pub fn load(dir: impl AsRef<Path>, name: &str) -> Result<Self, ObjectError> {
+        let dir = dir.as_ref();
+        let mesh = tristar_percept::io::read_mesh(dir.join(format!("{name}.obj")))
+            .map_err(|source| ObjectError::Mesh { name: name.to_string(), source })?;
+        let path = dir.join(format!("{name}.ron"));
+        let sidecar = |message: String| ObjectError::Sidecar { name: name.to_string(), path: path.clone(), message };
+        let text = std::fs::read_to_string(&path).map_err(|e| sidecar(e.to_string()))?;
+        let spec: ObjectSpec = ron::from_str(&text).map_err(|e| sidecar(e.to_string()))?;
+        if spec.version != SPEC_VERSION {
+            return Err(sidecar(format!(
+                "format version {} is not supported (this build reads {SPEC_VERSION})",
+                spec.version
+            )));
+        }
+        if spec.name != name {
+            return Err(sidecar(format!("names the object `{}`", spec.name)));
+        }
+        Ok(Self { mesh, spec })
+    }
+}
