@@ -11,6 +11,19 @@ pub fn wrap(angle: f64) -> f64 {
     if a > PI { a - TAU } else { a }
 }
 
+/// The angle wrapped into (−π, π\] without rounding: the remainder by 2π is exact, and so is the one step of 2π
+/// that follows, so an angle already in the range comes back unchanged. [`wrap`] rounds a negative angle through
+/// \[0, 2π) and may move it by an ulp of 2π.
+pub fn wrap_exact(angle: f64) -> f64 {
+    let mut r = angle % TAU;
+    if r > PI {
+        r -= TAU;
+    } else if r <= -PI {
+        r += TAU;
+    }
+    r
+}
+
 /// The shortest angular distance between two angles, in \[0, π\].
 pub fn distance(a: f64, b: f64) -> f64 {
     wrap(a - b).abs()
@@ -116,6 +129,17 @@ mod tests {
         assert_relative_eq!(wrap(-PI), PI, epsilon = 1e-15);
         assert_relative_eq!(wrap(3.0 * PI / 2.0), -PI / 2.0, epsilon = 1e-15);
         assert_relative_eq!(distance(PI - 0.1, -PI + 0.1), 0.2, epsilon = 1e-14);
+    }
+
+    #[test]
+    fn exact_wrapping_keeps_angles_in_range() {
+        for a in [0.1, -0.1, 1e-20, -1e-20, PI, -PI + 1e-15, 3.0, -3.0] {
+            assert_eq!(wrap_exact(a).to_bits(), a.to_bits(), "{a}");
+        }
+        assert_eq!(wrap_exact(-PI), PI);
+        assert_eq!(wrap_exact(3.0 * PI), PI);
+        assert_relative_eq!(wrap_exact(3.0 * PI / 2.0), -PI / 2.0, epsilon = 1e-15);
+        assert_relative_eq!(wrap_exact(-7.0), -7.0 + TAU, epsilon = 1e-15);
     }
 
     #[test]

@@ -103,6 +103,16 @@ pub fn twist_angle(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> f64 {
     if a > std::f64::consts::PI { a - 2.0 * std::f64::consts::PI } else { a }
 }
 
+/// The part of `q` that turns about `axis` (the twist of its swing–twist decomposition): the rotation about `axis`
+/// nearest to `q`. A half turn about an axis perpendicular to `axis` has no twist; the identity then. `q` itself
+/// for a zero `axis`.
+pub fn twist_about(q: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let Some(a) = axis.try_normalize(1e-12) else { return *q };
+    let v = q.imag();
+    let t = nalgebra::Quaternion::from_parts(q.w, a * v.dot(&a));
+    if t.norm() < 1e-9 { UnitQuaternion::identity() } else { UnitQuaternion::from_quaternion(t) }
+}
+
 /// The angle (rad, in \[0, π\]) of the rotation that takes `a` to `b`.
 pub fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
     log(&(a.inverse() * b)).norm()

@@ -10,6 +10,7 @@
 use nalgebra::{Isometry3, Matrix3, Point2, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::error::{PerceptError, Result};
+use crate::sampling::stride_subset;
 
 /// An axis-aligned box.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -277,6 +278,37 @@ pub fn min_volume_obb(points: &[Point3<f64>]) -> Result<Obb> {
     let (a, va) = refine(points, pca_axes(points));
     let (b, vb) = refine(points, Matrix3::identity());
     Ok(if vb < va * (1.0 - 1e-9) { b } else { a })
+}
+
+/// [`min_volume_obb`] of many points, fast: the box's axes from an even subset of at most `n` of them
+/// ([`stride_subset`]; the box search is the costly part), its centre and extents then measured on all the points
+/// along those axes, longest first. The same as [`min_volume_obb`] for at most `n` points.
+pub fn min_volume_obb_of_subset(points: &[Point3<f64>], n: usize) -> Result<Obb> {
+    let sub = stride_subset(points, n);
+    let obb = min_volume_obb(&sub)?;
+    if sub.len() == points.len() {
+        return Ok(obb);
+    }
+    let r = obb.t_world_box.rotation;
+    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    for p in points {
+        let l = r.inverse() * p.coords;
+        lo = lo.inf(&l);
+        hi = hi.sup(&l);
+    }
+    let half = (hi - lo) / 2.0;
+    let centre = r * ((hi + lo) / 2.0);
+    // The subset's order of the axes holds unless the full extents swap two of them; re-sort then.
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| half[b].total_cmp(&half[a]).then(a.cmp(&b)));
+    let m = r.to_rotation_matrix().into_inner();
+    let (a0, a1) = (m.column(idx[0]).into_owned(), m.column(idx[1]).into_owned());
+    let rm = Matrix3::from_columns(&[a0, a1, a0.cross(&a1)]);
+    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rm));
+    Ok(Obb {
+        t_world_box: Isometry3::from_parts(Translation3::from(centre), rot),
+        half_extents: Vector3::new(half[idx[0]], half[idx[1]], half[idx[2]]),
+    })
 }
 
 #[cfg(test)]

@@ -5,6 +5,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{PerceptError, Result};
 
+/// The centroid (the mean) of `points`, or `None` for none.
+pub fn centroid(points: impl IntoIterator<Item = Point3<f64>>) -> Option<Point3<f64>> {
+    let (s, n) = points.into_iter().fold((Vector3::zeros(), 0usize), |(s, n), p| (s + p.coords, n + 1));
+    (n > 0).then(|| Point3::from(s / n as f64))
+}
+
 /// A point cloud in metres, with optional unit normals and 3x3 covariances (one per point).
 ///
 /// Every constructor checks that coordinates are finite and that attribute arrays have one entry per point, so
@@ -124,11 +130,7 @@ impl PointCloud {
 
     /// The centroid, or `None` for an empty cloud.
     pub fn centroid(&self) -> Option<Point3<f64>> {
-        if self.points.is_empty() {
-            return None;
-        }
-        let s = self.points.iter().fold(Vector3::zeros(), |a, p| a + p.coords);
-        Some(Point3::from(s / self.points.len() as f64))
+        centroid(self.points.iter().copied())
     }
 
     /// The cloud with every point (and normal, and covariance) moved by `t_b_a`: a cloud given in frame a comes

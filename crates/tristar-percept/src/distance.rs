@@ -1,4 +1,5 @@
-//! Distances between surfaces: Chamfer and Hausdorff, the figures a scanned model is judged by.
+//! Distances between surfaces: Chamfer and Hausdorff, the figures a scanned model is judged by; and the Chamfer
+//! distance of two point sets, point to point ([`symmetric_mean_distance`]).
 //!
 //! Both are measured from points spread over each surface (every vertex plus an area-uniform, seeded sample) to
 //! the *other surface* (exact closest points on its triangles, through parry), not to the other's sample points,
@@ -11,7 +12,10 @@
 
 use rayon::prelude::*;
 
+use nalgebra::Point3;
+
 use crate::error::{PerceptError, Result};
+use crate::kdtree::KdTree;
 use crate::mesh::TriangleMesh;
 use crate::sampling::sample_uniform;
 
@@ -61,11 +65,35 @@ pub fn surface_distance(a: &TriangleMesh, b: &TriangleMesh, samples: usize, seed
     })
 }
 
+/// The mean distance from each of `from` to its nearest point in `to` (m; 0 for no points).
+pub fn mean_nearest_distance(from: &[Point3<f64>], to: &KdTree) -> f64 {
+    from.iter().map(|p| to.nearest(p).distance_squared.max(0.0).sqrt()).sum::<f64>() / from.len().max(1) as f64
+}
+
+/// The symmetric mean nearest-neighbour distance of two non-empty point sets (m): the mean of the two directions'
+/// [`mean_nearest_distance`], the Chamfer distance measured point to point. Fails on an empty or non-finite set.
+pub fn symmetric_mean_distance(a: &[Point3<f64>], b: &[Point3<f64>]) -> Result<f64> {
+    let ta = KdTree::new(a)?;
+    let tb = KdTree::new(b)?;
+    Ok(0.5 * (mean_nearest_distance(a, &tb) + mean_nearest_distance(b, &ta)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::reconstruction::sphere_mesh;
-    use nalgebra::{Isometry3, Point3, Translation3, Vector3};
+    use nalgebra::{Isometry3, Translation3, Vector3};
+
+    #[test]
+    fn symmetric_distance_sees_both_directions() {
+        let a: Vec<Point3<f64>> = (0..11).map(|i| Point3::new(i as f64 * 0.1, 0.0, 0.0)).collect();
+        // b covers only a's first half: a → b is large for the far half, b → a is zero.
+        let b: Vec<Point3<f64>> = a[..6].to_vec();
+        let d = symmetric_mean_distance(&a, &b).unwrap();
+        // a → b: distances 0 ×6, 0.1, 0.2, 0.3, 0.4, 0.5 → 1.5 / 11; b → a: 0.
+        assert!((d - 0.5 * 1.5 / 11.0).abs() < 1e-12, "{d}");
+        assert!(symmetric_mean_distance(&a, &[]).is_err());
+    }
 
     #[test]
     fn a_mesh_is_at_zero_distance_from_itself() {

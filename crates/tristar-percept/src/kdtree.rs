@@ -165,6 +165,9 @@ pub struct KdTree {
     slot_of: Vec<u32>,
     /// The centre the f32 copy is relative to.
     origin: [f64; 3],
+    /// The largest coordinate of a point relative to `origin`, in absolute value (m): what bounds the f32 copy's
+    /// rounding ([`Self::nearest_exact`]).
+    reach: f64,
 }
 
 impl std::fmt::Debug for KdTree {
@@ -243,7 +246,8 @@ impl KdTree {
             .collect();
         let tree = Tree::new_from_slice(&narrow)
             .map_err(|e| PerceptError::InvalidParameter { name: "points", message: format!("k-d tree: {e:?}") })?;
-        Ok(Self { tree, points, index_of, slot_of, origin })
+        let reach = points.iter().flat_map(|r| (0..3).map(move |a| (r[a] - origin[a]).abs())).fold(0.0, f64::max);
+        Ok(Self { tree, points, index_of, slot_of, origin, reach })
     }
 
     /// Number of points in the tree.
@@ -324,6 +328,30 @@ impl KdTree {
     #[inline]
     pub fn nearest(&self, q: &Point3<f64>) -> Neighbor {
         self.neighbor(self.nearest_slot(&arr(q)))
+    }
+
+    /// The nearest point by exact f64 distance, ties to the lower index: what a search of the f64 points returns,
+    /// for callers that compare distances with thresholds and must not depend on the f32 copy. [`Self::nearest`]'s
+    /// answer is checked against every point that the f32 rounding could have put behind it: the points within its
+    /// distance plus a bound on that rounding, searched again (a few, at a surface's point spacing).
+    pub fn nearest_exact(&self, q: &Point3<f64>) -> Neighbor {
+        let qa = arr(q);
+        let first = self.neighbor(self.nearest_slot(&qa));
+        // Each f32 coordinate, the point's and the query's, is off by at most 2⁻²⁴ of its size (one more 2⁻²⁴ for
+        // the f64 subtraction before it): a distance by at most √3 · 2⁻²³ · (reach + the query's reach); doubled.
+        let q_reach = (0..3).map(|a| (qa[a] - self.origin[a]).abs()).fold(0.0, f64::max);
+        let slack = 2.0 * 3f64.sqrt() * f64::from(f32::EPSILON) * (self.reach + q_reach);
+        let r = first.distance_squared.sqrt() + slack;
+        let mut best = first;
+        self.tree.query(&self.narrow(&qa)).within::<SquaredEuclidean<f32>>(widen_sq(r * r)).unsorted().visit(|x| {
+            let n = self.neighbor((x.item, self.dist_sq(&qa, x.item)));
+            if n.distance_squared < best.distance_squared
+                || (n.distance_squared == best.distance_squared && n.index < best.index)
+            {
+                best = n;
+            }
+        });
+        best
     }
 
     /// The nearest point within `radius` metres, or `None`. The bound prunes the search itself, so far queries
@@ -503,6 +531,31 @@ mod tests {
             let n = tree.nearest(&q);
             assert_eq!(n.index, i);
             assert!((n.distance_squared - d).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn exact_nearest_is_the_f64_nearest() {
+        // A grid (many equal distances) far from the origin, queried at grid points, between them and at random:
+        // the distance is the brute-force f64 minimum, bit for bit, the index the lowest at that distance.
+        let off = nalgebra::Vector3::new(0.3, -0.2, 0.7);
+        let pts: Vec<Point3<f64>> = (0..1000)
+            .map(|i| Point3::new((i % 10) as f64 * 3e-3, (i / 10 % 10) as f64 * 3e-3, (i / 100) as f64 * 3e-3) + off)
+            .collect();
+        let tree = KdTree::new(&pts).unwrap();
+        let mut queries: Vec<Point3<f64>> = pts.iter().step_by(7).copied().collect();
+        queries.extend(pts.iter().step_by(13).map(|p| p + nalgebra::Vector3::repeat(1.5e-3)));
+        queries.extend(random_points(300, 10).into_iter().map(|p| Point3::from(p.coords * 0.03) + off));
+        for q in queries {
+            let best = pts.iter().map(|p| {
+                let (dx, dy, dz) = (p.x - q.x, p.y - q.y, p.z - q.z);
+                dx * dx + dy * dy + dz * dz
+            });
+            let d = best.clone().fold(f64::INFINITY, f64::min);
+            let i = best.clone().position(|x| x == d).unwrap();
+            let n = tree.nearest_exact(&q);
+            assert_eq!(n.distance_squared.to_bits(), d.to_bits(), "{q:?}");
+            assert_eq!(n.index, i, "{q:?}");
         }
     }
 

@@ -11,6 +11,23 @@ use crate::error::{PerceptError, Result};
 use crate::kdtree::KdTree;
 use crate::mesh::TriangleMesh;
 
+/// At most `n` of `points` at an even stride (the `i`-th of `n` is point `i · len / n`); all of them when there are
+/// no more than `n`.
+pub fn stride_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
+    if points.len() <= n {
+        return points.to_vec();
+    }
+    (0..n).map(|i| points[i * points.len() / n]).collect()
+}
+
+/// The second of two disjoint even subsets of `n` points (the first is [`stride_subset`]'s, for `n` at most half
+/// the points): the points half a stride further on. At most half the points, at least one; `points` must not be
+/// empty.
+pub fn offset_subset(points: &[Point3<f64>], n: usize) -> Vec<Point3<f64>> {
+    let n = n.min(points.len() / 2).max(1);
+    (0..n).map(|i| points[((2 * i + 1) * points.len() / (2 * n)).min(points.len() - 1)]).collect()
+}
+
 /// `n` points uniformly distributed over the surface (each face chosen with probability proportional to its area,
 /// then a uniform point in it), with the face normals. Same `seed`, same points.
 pub fn sample_uniform(mesh: &TriangleMesh, n: usize, seed: u64) -> Result<PointCloud> {
