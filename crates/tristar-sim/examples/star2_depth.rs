@@ -100,12 +100,14 @@ fn main() {
 fn orientations(setup: &TaskSetup, run: &TaskRun, sub: &Substitutes) {
     use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
     use tristar_percept::KdTree;
+    use tristar_percept::bbox::min_volume_obb_of_subset;
     use tristar_percept::bbox::proper_axis_orderings;
-    use tristar_skill::alignment::fast_obb;
+    use tristar_skill::alignment::BOX_POINTS;
     let g = setup.skill.geometry.as_ref().expect("geometry");
     let src = &g.tool_points;
     let subp = &sub.tool_points;
-    let (a, b) = (fast_obb(src).expect("box"), fast_obb(subp).expect("box"));
+    let box_of = |p: &[Point3<f64>]| min_volume_obb_of_subset(p, BOX_POINTS).expect("box");
+    let (a, b) = (box_of(src), box_of(subp));
     let handle = |o: &SceneObject| o.spec.feature("handle").map(|f| f.point);
     let (ha, hb) = (handle(&setup.tool), handle(&run.tool));
     let stride = |p: &[Point3<f64>], n: usize| -> Vec<Point3<f64>> { (0..n).map(|i| p[i * p.len() / n]).collect() };

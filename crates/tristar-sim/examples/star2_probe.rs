@@ -5,11 +5,12 @@
 
 use nalgebra::Point3;
 use tristar_percept::KdTree;
+use tristar_percept::bbox::min_volume_obb_of_subset;
 use tristar_percept::bbox::proper_axis_orderings;
 use tristar_sim::Task;
 use tristar_sim::scenario::{Scenario, TaskRun, TaskSetup};
 use tristar_sim::world::SceneObject;
-use tristar_skill::alignment::fast_obb;
+use tristar_skill::alignment::BOX_POINTS;
 
 fn features(o: &SceneObject) -> Vec<(String, Point3<f64>)> {
     o.spec.features.iter().map(|f| (f.name.clone(), f.point)).collect()
@@ -77,7 +78,8 @@ fn orientation_scores(
     face: Option<Point3<f64>>,
     normals: (&[nalgebra::Vector3<f64>], &[nalgebra::Vector3<f64>]),
 ) {
-    let (a, b) = (fast_obb(src).expect("box"), fast_obb(sub).expect("box"));
+    let box_of = |p: &[Point3<f64>]| min_volume_obb_of_subset(p, BOX_POINTS).expect("box");
+    let (a, b) = (box_of(src), box_of(sub));
     println!("    src box half {:.4?}, sub box half {:.4?}", a.half_extents.as_slice(), b.half_extents.as_slice());
     let mut rows = Vec::new();
     for (i, r) in proper_axis_orderings().into_iter().enumerate() {

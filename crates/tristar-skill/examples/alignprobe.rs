@@ -3,8 +3,9 @@
 //! `cargo run --release -p tristar-skill --example alignprobe`.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+use tristar_percept::bbox::min_volume_obb_of_subset;
 use tristar_percept::{sampling, shapes};
-use tristar_skill::alignment::{AlignmentObject, ObjectRole, ThreeStepAlignment, fast_obb};
+use tristar_skill::alignment::{AlignmentObject, BOX_POINTS, ObjectRole, ThreeStepAlignment};
 
 fn cpu_ns() -> f64 {
     std::fs::read_to_string("/proc/thread-self/schedstat")
@@ -39,8 +40,8 @@ fn main() {
             .collect();
         let contact: Vec<usize> = (0..src.len()).filter(|&i| src[i].x > 0.099).collect();
         let params = ThreeStepAlignment::default();
-        let (c, w, _) = time(20, || fast_obb(&src).expect("box"));
-        println!("fast_obb: {c:.2} ms CPU, {w:.2} ms wall");
+        let (c, w, _) = time(20, || min_volume_obb_of_subset(&src, BOX_POINTS).expect("box"));
+        println!("box: {c:.2} ms CPU, {w:.2} ms wall");
         let (c, w, r) = time(20, || {
             params
                 .align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)

@@ -687,7 +687,7 @@ fn a_lower_manipulandum_stands_on_the_same_table() {
 
 #[test]
 fn twist_about_keeps_the_turn_about_the_axis() {
-    use tristar_skill::alignment::twist_about;
+    use tristar_geom::so3::twist_about;
     let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.9);
     let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.6);
     for q in [turn * tilt, tilt * turn] {
