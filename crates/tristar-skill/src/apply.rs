@@ -5,10 +5,11 @@ use std::f64::consts::TAU;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_geom::{InterpolationStep, Pose, ScrewMotion, interpolate};
+use tristar_percept::KdTree;
 
 use crate::contact::{goal_based_frame, twist_angle};
 use crate::error::ApplyError;
-use crate::proximity::{Cloud, ContactMeshes, touch_offset, touch_offset_on_meshes};
+use crate::proximity::{ContactMeshes, touch_offset, touch_offset_on_meshes};
 use crate::{Component, Skill, TaskCategory, TaskConfig, ToolTrajectory};
 
 /// How a skill is applied.
@@ -166,7 +167,7 @@ fn within_budget(component: Component, total: usize) -> Result<(), ApplyError> {
 /// being the demonstrations' median least distance).
 enum Touch<'m> {
     Meshes(ContactMeshes<'m>),
-    Samples { tool_contact: Vec<Point3<f64>>, manipulandum: Cloud, target: f64 },
+    Samples { tool_contact: Vec<Point3<f64>>, manipulandum: Box<KdTree>, target: f64 },
 }
 
 impl Skill {
@@ -261,9 +262,9 @@ impl Skill {
             {
                 match meshes {
                     Some(m) => Some(Touch::Meshes(m)),
-                    None => Cloud::new(&g.manipulandum_points).map(|manipulandum| Touch::Samples {
+                    None => KdTree::new(&g.manipulandum_points).ok().map(|manipulandum| Touch::Samples {
                         tool_contact: a.tool.iter().filter_map(|&i| g.tool_points.get(i).copied()).collect(),
-                        manipulandum,
+                        manipulandum: Box::new(manipulandum),
                         target: a.contact_distance,
                     }),
                 }

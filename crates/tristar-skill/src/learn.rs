@@ -3,11 +3,12 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
+use tristar_percept::KdTree;
 
 use crate::contact::{ContactParams, ContactPoseClass, goal_based_frame, learn_contact_class};
 use crate::error::{IdField, LearnError};
 use crate::format::{self, FORMAT_VERSION};
-use crate::proximity::{Cloud, ContactAreas, ProximityParams, contact_area};
+use crate::proximity::{ContactAreas, ProximityParams, contact_area};
 use crate::taxonomy::{Categorization, TaskCategory, TaxonomyParams, categorize};
 use crate::trajectory::{DemoComponents, Exclusion, SegmentParams, TrajectoryTemplate, components, learn_template};
 use crate::{Demonstration, FormatError, ObjectGeometry};
@@ -171,7 +172,7 @@ impl Skill {
         let contact_areas = match geometry {
             None => None,
             Some(g) => {
-                let cloud = Cloud::new(&g.manipulandum_points).ok_or(LearnError::InvalidGeometry {
+                let cloud = KdTree::new(&g.manipulandum_points).map_err(|_| LearnError::InvalidGeometry {
                     object: "manipulandum",
                     problem: "no k-d tree could be built",
                 })?;

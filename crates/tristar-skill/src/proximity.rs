@@ -1,13 +1,11 @@
 //! Contact areas by proximity (paper 2.2.1.2) and the Pose-Based touch adjustment (2.2.2.2), on sampled surface
-//! points with a k-d tree (kiddo).
-//!
-//! This is the one module that touches point sets; it is meant to move onto tristar-percept's k-d tree and
-//! sampling once that crate is available.
+//! points with tristar-percept's k-d tree. Distances are the exact nearest ones
+//! ([`KdTree::nearest_exact`]): they are compared with thresholds.
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Point3, Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
+use tristar_percept::KdTree;
 
 /// Thresholds of contact areas by proximity, those of the authors' code (`pointcloud_util.contact_surface`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -44,22 +42,9 @@ pub struct ContactAreas {
     pub contact_distance: f64,
 }
 
-/// A point set with its k-d tree.
-pub(crate) struct Cloud {
-    tree: ImmutableKdTree<f64, 3>,
-}
-
-impl Cloud {
-    pub(crate) fn new(points: &[Point3<f64>]) -> Option<Self> {
-        let entries: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        ImmutableKdTree::new_from_slice(&entries).ok().map(|tree| Self { tree })
-    }
-
-    /// The distance to, and the index of, the nearest point.
-    pub(crate) fn nearest(&self, q: &Point3<f64>) -> (f64, usize) {
-        let r = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f64>>().execute();
-        (r.distance.max(0.0).sqrt(), r.item as usize)
-    }
+/// The distance from `q` to the nearest point of `cloud` (m).
+fn nearest_distance(cloud: &KdTree, q: &Point3<f64>) -> f64 {
+    cloud.nearest_exact(q).distance_squared.max(0.0).sqrt()
 }
 
 fn aabb(points: impl Iterator<Item = Point3<f64>>) -> (Vector3<f64>, Vector3<f64>) {
@@ -77,13 +62,13 @@ fn volume(lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
 pub(crate) fn contact_area(
     tool_points: &[Point3<f64>],
     man_points: &[Point3<f64>],
-    man_cloud: &Cloud,
+    man_cloud: &KdTree,
     t_tool_man: &Pose,
     params: &ProximityParams,
 ) -> (Vec<usize>, Vec<usize>, f64) {
     let t_man_tool = t_tool_man.inverse();
     let tool_in_man: Vec<Point3<f64>> = tool_points.iter().map(|p| t_man_tool * p).collect();
-    let dist: Vec<f64> = tool_in_man.iter().map(|p| man_cloud.nearest(p).0).collect();
+    let dist: Vec<f64> = tool_in_man.iter().map(|p| nearest_distance(man_cloud, p)).collect();
     let d_min = dist.iter().copied().fold(f64::INFINITY, f64::min);
     let (tlo, thi) = aabb(tool_in_man.iter().copied());
     let (mlo, mhi) = aabb(man_points.iter().copied());
@@ -101,8 +86,8 @@ pub(crate) fn contact_area(
         (0..tool_points.len()).filter(|&i| dist[i] < r).collect()
     };
     let contact_points: Vec<Point3<f64>> = tool.iter().map(|&i| tool_in_man[i]).collect();
-    let man: Vec<usize> = match Cloud::new(&contact_points) {
-        Some(contact) if !tool.is_empty() => {
+    let man: Vec<usize> = match KdTree::new(&contact_points) {
+        Ok(contact) if !tool.is_empty() => {
             let r = (params.factor * d_min).max(params.manipulandum_min_distance);
             // Only points in the contact set's box, grown by r, can be within r of it.
             let (lo, hi) = aabb(contact_points.iter().copied());
@@ -110,7 +95,7 @@ pub(crate) fn contact_area(
             (0..man_points.len())
                 .filter(|&i| {
                     let p = man_points[i].coords;
-                    (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]) && contact.nearest(&man_points[i]).0 < r
+                    (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]) && nearest_distance(&contact, &man_points[i]) < r
                 })
                 .collect()
         }
@@ -120,8 +105,8 @@ pub(crate) fn contact_area(
 }
 
 /// The least distance from the given tool points (tool frame) to the manipulandum, with the tool at `t_man_tool`.
-pub(crate) fn least_distance(tool_points: &[Point3<f64>], man_cloud: &Cloud, t_man_tool: &Pose) -> f64 {
-    tool_points.iter().map(|p| man_cloud.nearest(&(t_man_tool * p)).0).fold(f64::INFINITY, f64::min)
+pub(crate) fn least_distance(tool_points: &[Point3<f64>], man_cloud: &KdTree, t_man_tool: &Pose) -> f64 {
+    tool_points.iter().map(|p| nearest_distance(man_cloud, &(t_man_tool * p))).fold(f64::INFINITY, f64::min)
 }
 
 /// The touch adjustment of a Pose-Based contact pose (paper 2.2.2.2): how far to slide the tool along the unit
@@ -133,7 +118,7 @@ pub(crate) fn least_distance(tool_points: &[Point3<f64>], man_cloud: &Cloud, t_m
 /// or never comes that close within `search` ahead.
 pub(crate) fn touch_offset(
     tool_contact: &[Point3<f64>],
-    man_cloud: &Cloud,
+    man_cloud: &KdTree,
     t_world_man: &Pose,
     t_world_tool: &Pose,
     direction: &Vector3<f64>,
@@ -224,7 +209,7 @@ mod tests {
         // Tool: a 2 cm plate 1.5 mm above a 10 cm plate (the manipulandum, at z = 0), both sampled every 2 mm.
         let tool = grid(0.0, 0.01, 10);
         let man = grid(0.0, 0.05, 50);
-        let cloud = Cloud::new(&man).unwrap();
+        let cloud = KdTree::new(&man).unwrap();
         let t_tool_man = Pose::translation(0.0, 0.0, -0.0015);
         let (t, m, d) = contact_area(&tool, &man, &cloud, &t_tool_man, &ProximityParams::default());
         assert!((d - 0.0015).abs() < 1e-9);
@@ -243,7 +228,7 @@ mod tests {
             bowl.push(Point3::new(p.z - 0.05, p.x, p.y));
             bowl.push(Point3::new(p.z + 0.05, p.x, p.y));
         }
-        let cloud = Cloud::new(&bowl).unwrap();
+        let cloud = KdTree::new(&bowl).unwrap();
         // The tool: a 1 cm square rod along its z axis, 10 cm long, its tip 3 cm below the box's centre: 80% of it is
         // inside the box.
         let mut tool = Vec::new();
@@ -300,7 +285,7 @@ mod tests {
     fn touch_slides_the_tool_onto_the_manipulandum() {
         let tool = grid(0.0, 0.01, 10);
         let man = grid(0.0, 0.05, 50);
-        let cloud = Cloud::new(&man).unwrap();
+        let cloud = KdTree::new(&man).unwrap();
         // The tool hovers 20 mm above and moves down: it touches (1 mm) after sliding 19 mm.
         let t_world_tool = Pose::translation(0.3, 0.2, 0.02);
         let t_world_man = Pose::translation(0.3, 0.2, 0.0);
