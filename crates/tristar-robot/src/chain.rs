@@ -1,15 +1,16 @@
 //! Serial kinematic chains read from URDF: the movable joints between a base link and a tip link, with the fixed
 //! joints folded into the joint origins.
 
-use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use nalgebra::{Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Point3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
 
 use crate::error::ModelError;
 use crate::fk::{X4, Xf};
+
+mod urdf;
 
 /// The kind of a movable joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -100,19 +101,6 @@ pub struct Chain {
     pub(crate) fast_links: Vec<Xf>,
 }
 
-fn pose_from_urdf(p: &urdf_rs::Pose) -> Pose {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, ya] = p.rpy.0;
-    Pose::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, pi, ya))
-}
-
-/// The largest joint offset accepted from a URDF (m).
-const MAX_OFFSET: f64 = 1e3;
-
-fn finite3(v: &[f64; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-
 /// A rotation whose z axis is `axis` (unit); exact for the coordinate axes.
 pub(crate) fn rotation_z_to(axis: &Vector3<f64>) -> Rotation3<f64> {
     let z = Vector3::z();
@@ -123,31 +111,6 @@ pub(crate) fn rotation_z_to(axis: &Vector3<f64>) -> Rotation3<f64> {
         Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
     } else {
         Rotation3::rotation_between(&z, axis).expect("axis is neither parallel nor antiparallel to z here")
-    }
-}
-
-fn capsule_from_collision(c: &urdf_rs::Collision) -> Option<Capsule> {
-    let t = pose_from_urdf(&c.origin);
-    let seg = |half: f64, axis: Vector3<f64>, radius: f64| {
-        let a = t * Point3::from(axis * half);
-        let b = t * Point3::from(-axis * half);
-        Capsule { a, b, radius }
-    };
-    match &c.geometry {
-        urdf_rs::Geometry::Cylinder { radius, length } | urdf_rs::Geometry::Capsule { radius, length } => {
-            Some(seg(length / 2.0, Vector3::z(), *radius))
-        }
-        urdf_rs::Geometry::Sphere { radius } => Some(seg(0.0, Vector3::z(), *radius)),
-        urdf_rs::Geometry::Box { size } => {
-            let s = size.0;
-            let (i, _) = s.iter().enumerate().fold((0, f64::MIN), |m, (i, &v)| if v > m.1 { (i, v) } else { m });
-            let mut axis = Vector3::zeros();
-            axis[i] = 1.0;
-            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
-            let radius = ((s[j] / 2.0).powi(2) + (s[k] / 2.0).powi(2)).sqrt();
-            Some(seg((s[i] / 2.0 - radius).max(0.0), axis, radius))
-        }
-        urdf_rs::Geometry::Mesh { .. } => None,
     }
 }
 
@@ -177,313 +140,7 @@ impl Chain {
         base: &str,
         tip: &str,
     ) -> Result<Chain, ModelError> {
-        let src = || source_name.to_string();
-        let mut link_index: HashMap<&str, usize> = HashMap::new();
-        for (i, l) in robot.links.iter().enumerate() {
-            if link_index.insert(l.name.as_str(), i).is_some() {
-                return Err(ModelError::Duplicate { source_name: src(), what: "link", name: l.name.clone() });
-            }
-        }
-        let available = || {
-            let mut names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-            names.truncate(40);
-            names.join(", ")
-        };
-        let missing =
-            |link: &str| ModelError::MissingLink { source_name: src(), link: link.to_string(), available: available() };
-        let mut joint_names = HashSet::new();
-        // parent joint of each link
-        let mut parent_of: HashMap<&str, usize> = HashMap::new();
-        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
-        for (j, joint) in robot.joints.iter().enumerate() {
-            if !joint_names.insert(joint.name.as_str()) {
-                return Err(ModelError::Duplicate { source_name: src(), what: "joint", name: joint.name.clone() });
-            }
-            for l in [&joint.parent.link, &joint.child.link] {
-                if !link_index.contains_key(l.as_str()) {
-                    return Err(missing(l));
-                }
-            }
-            if joint.parent.link == joint.child.link {
-                return Err(ModelError::Loop {
-                    source_name: src(),
-                    link: joint.child.link.clone(),
-                    why: format!("joint `{}` connects the link to itself", joint.name),
-                });
-            }
-            if let Some(&other) = parent_of.get(joint.child.link.as_str()) {
-                return Err(ModelError::Loop {
-                    source_name: src(),
-                    link: joint.child.link.clone(),
-                    why: format!(
-                        "it is the child of both `{}` and `{}` (a URDF must be a tree)",
-                        robot.joints[other].name, joint.name
-                    ),
-                });
-            }
-            parent_of.insert(joint.child.link.as_str(), j);
-            children.entry(joint.parent.link.as_str()).or_default().push(j);
-        }
-        for name in [base, tip] {
-            if !link_index.contains_key(name) {
-                return Err(missing(name));
-            }
-        }
-        // climb from a link to the root: list of joints (child-to-root order) and visited links
-        let climb = |start: &str| -> Result<Vec<usize>, ModelError> {
-            let mut out = Vec::new();
-            let mut link = start;
-            while let Some(&j) = parent_of.get(link) {
-                out.push(j);
-                if out.len() > robot.joints.len() {
-                    return Err(ModelError::Loop {
-                        source_name: src(),
-                        link: link.to_string(),
-                        why: "following parent joints from it never reaches a root link".to_string(),
-                    });
-                }
-                link = robot.joints[j].parent.link.as_str();
-            }
-            Ok(out)
-        };
-        let tip_up = climb(tip)?;
-        let base_up = climb(base)?;
-        // links that are ancestors of (or equal to) the tip, with their depth index in tip_up
-        let mut tip_ancestors: HashMap<&str, usize> = HashMap::new();
-        tip_ancestors.insert(tip, 0);
-        for (k, &j) in tip_up.iter().enumerate() {
-            tip_ancestors.insert(robot.joints[j].parent.link.as_str(), k + 1);
-        }
-        // find the common ancestor by climbing from the base
-        let mut up_joints = Vec::new(); // joints climbed from base to the common ancestor
-        let mut common = base;
-        let mut found = tip_ancestors.contains_key(base);
-        if !found {
-            for &j in &base_up {
-                up_joints.push(j);
-                common = robot.joints[j].parent.link.as_str();
-                if tip_ancestors.contains_key(common) {
-                    found = true;
-                    break;
-                }
-            }
-        }
-        if !found {
-            return Err(ModelError::NoPath {
-                source_name: src(),
-                base: base.to_string(),
-                tip: tip.to_string(),
-                why: "they are in different trees".to_string(),
-            });
-        }
-        if tip == common && base != tip {
-            return Err(ModelError::NoPath {
-                source_name: src(),
-                base: base.to_string(),
-                tip: tip.to_string(),
-                why: "the tip is an ancestor of the base; swap base and tip".to_string(),
-            });
-        }
-        let down_count = tip_ancestors[common];
-        let down: Vec<usize> = tip_up[..down_count].iter().rev().copied().collect();
-
-        // validate every joint on the path
-        let check_joint = |j: &urdf_rs::Joint| -> Result<(), ModelError> {
-            let bad = |field: &'static str, value: String, expected: &'static str| ModelError::BadNumber {
-                source_name: src(),
-                item: "joint",
-                name: j.name.clone(),
-                field,
-                value,
-                expected,
-            };
-            // a joint offset past a kilometre is a unit error or a corrupt file, and products of such numbers
-            // overflow to infinity in FK
-            if !finite3(&j.origin.xyz.0) || j.origin.xyz.0.iter().any(|v| v.abs() > MAX_OFFSET) {
-                return Err(bad("origin xyz", format!("{:?}", j.origin.xyz.0), "finite numbers of at most 1000 m"));
-            }
-            if !finite3(&j.origin.rpy.0) {
-                return Err(bad("origin rpy", format!("{:?}", j.origin.rpy.0), "finite numbers (radians)"));
-            }
-            if let Some(m) = &j.mimic {
-                return Err(ModelError::Mimic { source_name: src(), joint: j.name.clone(), mimicked: m.joint.clone() });
-            }
-            match j.joint_type {
-                urdf_rs::JointType::Fixed => Ok(()),
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic => {
-                    let a = j.axis.xyz.0;
-                    let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-                    if !finite3(&a) || n < 1e-9 {
-                        return Err(bad("axis xyz", format!("{a:?}"), "a finite, non-zero direction"));
-                    }
-                    if j.joint_type != urdf_rs::JointType::Continuous {
-                        let (lo, hi) = (j.limit.lower, j.limit.upper);
-                        let both_inf = lo == f64::NEG_INFINITY && hi == f64::INFINITY;
-                        if lo.is_nan() || hi.is_nan() || !(both_inf || (lo.is_finite() && hi.is_finite())) {
-                            return Err(bad(
-                                "limit lower/upper",
-                                format!("{lo} / {hi}"),
-                                "finite limits (or none at all for URDF 1.2)",
-                            ));
-                        }
-                        if lo >= hi {
-                            return Err(bad(
-                                "limit lower/upper",
-                                format!("{lo} / {hi}"),
-                                "lower < upper (a <limit> tag is required for revolute and prismatic joints)",
-                            ));
-                        }
-                    }
-                    Ok(())
-                }
-                ref other => Err(ModelError::UnsupportedJoint {
-                    source_name: src(),
-                    joint: j.name.clone(),
-                    kind: format!("{other:?}").to_lowercase(),
-                }),
-            }
-        };
-        let is_fixed = |j: &urdf_rs::Joint| j.joint_type == urdf_rs::JointType::Fixed;
-
-        let mut links: Vec<Link> = Vec::new();
-        let mut included: HashSet<&str> = HashSet::new();
-        let collision_of = |name: &str| -> Vec<Capsule> {
-            let l = &robot.links[link_index[name]];
-            l.collision.iter().filter_map(capsule_from_collision).collect()
-        };
-        let check_link_shapes = |name: &str| -> Result<(), ModelError> {
-            for c in &robot.links[link_index[name]].collision {
-                let ok = finite3(&c.origin.xyz.0)
-                    && finite3(&c.origin.rpy.0)
-                    && match &c.geometry {
-                        urdf_rs::Geometry::Box { size } => size.0.iter().all(|v| v.is_finite() && *v >= 0.0),
-                        urdf_rs::Geometry::Cylinder { radius, length }
-                        | urdf_rs::Geometry::Capsule { radius, length } => {
-                            radius.is_finite() && length.is_finite() && *radius >= 0.0 && *length >= 0.0
-                        }
-                        urdf_rs::Geometry::Sphere { radius } => radius.is_finite() && *radius >= 0.0,
-                        urdf_rs::Geometry::Mesh { .. } => true,
-                    };
-                if !ok {
-                    return Err(ModelError::BadNumber {
-                        source_name: src(),
-                        item: "link",
-                        name: name.to_string(),
-                        field: "collision",
-                        value: format!("{:?}", c.geometry),
-                        expected: "finite, non-negative sizes and a finite origin",
-                    });
-                }
-            }
-            Ok(())
-        };
-
-        // base link and the links climbed to the common ancestor (fixed joints only)
-        let mut t_base_link = Pose::identity();
-        check_link_shapes(base)?;
-        links.push(Link {
-            name: base.to_string(),
-            after_joint: None,
-            t_joint_link: t_base_link,
-            collision: collision_of(base),
-        });
-        included.insert(base);
-        for &j in &up_joints {
-            let joint = &robot.joints[j];
-            check_joint(joint)?;
-            if !is_fixed(joint) {
-                return Err(ModelError::ReversedJoint {
-                    source_name: src(),
-                    base: base.to_string(),
-                    tip: tip.to_string(),
-                    joint: joint.name.clone(),
-                });
-            }
-            t_base_link *= pose_from_urdf(&joint.origin).inverse();
-            let name = joint.parent.link.as_str();
-            check_link_shapes(name)?;
-            links.push(Link {
-                name: name.to_string(),
-                after_joint: None,
-                t_joint_link: t_base_link,
-                collision: collision_of(name),
-            });
-            included.insert(name);
-        }
-
-        // down the path to the tip
-        let mut joints: Vec<Joint> = Vec::new();
-        let mut pending = t_base_link; // pose of the current link in the frame of the last movable joint's child
-        let mut current: Option<usize> = None;
-        for &j in &down {
-            let joint = &robot.joints[j];
-            check_joint(joint)?;
-            let origin = pose_from_urdf(&joint.origin);
-            let child = joint.child.link.as_str();
-            check_link_shapes(child)?;
-            if is_fixed(joint) {
-                pending *= origin;
-            } else {
-                let a = Vector3::from(joint.axis.xyz.0).normalize();
-                let kind = match joint.joint_type {
-                    urdf_rs::JointType::Revolute if joint.limit.lower.is_finite() => JointKind::Revolute,
-                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Continuous,
-                    _ => JointKind::Prismatic,
-                };
-                let (lower, upper) = match kind {
-                    JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                    _ => (joint.limit.lower, joint.limit.upper),
-                };
-                joints.push(Joint {
-                    name: joint.name.clone(),
-                    kind,
-                    axis: a,
-                    t_prev_joint: pending * origin,
-                    lower,
-                    upper,
-                    velocity: if joint.limit.velocity.is_finite() { joint.limit.velocity } else { 0.0 },
-                    child_link: child.to_string(),
-                });
-                pending = Pose::identity();
-                current = Some(joints.len() - 1);
-            }
-            links.push(Link {
-                name: child.to_string(),
-                after_joint: current,
-                t_joint_link: pending,
-                collision: collision_of(child),
-            });
-            included.insert(child);
-        }
-        let t_last_tip = pending;
-
-        // rigid side branches: fixed children of included links
-        let mut k = 0;
-        while k < links.len() {
-            let (parent_name, after, t_parent) = (links[k].name.clone(), links[k].after_joint, links[k].t_joint_link);
-            if let Some(js) = children.get(parent_name.as_str()) {
-                for &j in js {
-                    let joint = &robot.joints[j];
-                    let child = joint.child.link.as_str();
-                    if !is_fixed(joint) || included.contains(child) {
-                        continue;
-                    }
-                    check_joint(joint)?;
-                    check_link_shapes(child)?;
-                    let t = t_parent * pose_from_urdf(&joint.origin);
-                    links.push(Link {
-                        name: child.to_string(),
-                        after_joint: after,
-                        t_joint_link: t,
-                        collision: collision_of(child),
-                    });
-                    included.insert(child);
-                }
-            }
-            k += 1;
-        }
-
-        Ok(Chain::assemble(robot.name.clone(), base.to_string(), tip.to_string(), joints, links, t_last_tip))
+        urdf::chain_from_urdf(robot, source_name, base, tip)
     }
 
     /// Builds a chain directly from joints (base to tip), links and the tip pose in the last joint's child frame,
