@@ -15,6 +15,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Vector3};
 use tristar_geom::Pose;
+use tristar_geom::angle::wrap_exact as wrap;
 
 use crate::chain::{Chain, JointKind};
 use crate::fk::Xf;
@@ -52,17 +53,6 @@ fn rx(t: f64) -> Matrix3<f64> {
 fn inv(x: &Xf) -> Xf {
     let rt = x.r.transpose();
     Xf { r: rt, p: -(rt * x.p) }
-}
-
-/// Wraps an angle into (-π, π].
-pub(crate) fn wrap(a: f64) -> f64 {
-    let mut r = a % (2.0 * PI);
-    if r > PI {
-        r -= 2.0 * PI;
-    } else if r <= -PI {
-        r += 2.0 * PI;
-    }
-    r
 }
 
 fn angle_about(u: &Vector3<f64>, v: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
