@@ -1,6 +1,7 @@
-// Diagnostic companion of ../shared/peers/cgal_sdf.cpp: per face the centroid, CGAL's raw SDF (postprocess off)
-// and the post-processed value; then the 49 segment counts. Build: g++ -O2 -DNDEBUG -std=c++17 cgal_sdf_raw.cpp
-// -o cgal_sdf_raw -lgmp. Run: cgal_sdf_raw MESH OUT.txt [K LAMBDA LABELS.txt]. Read by examples/sdfprobe.rs.
+// Diagnostic companion of cgal_sdf.cpp: per face the centroid, CGAL's raw SDF (postprocess off) and the
+// post-processed value; then the 49 segment counts. Build: g++ -O2 -DNDEBUG -std=c++17 cgal_sdf_raw.cpp
+// -o cgal_sdf_raw -lgmp. Run: cgal_sdf_raw MESH OUT.txt [K LAMBDA LABELS.txt]. OUT.txt is read by
+// `cargo xtask sdf-probe MESH OUT.txt` (faces matched by centroid).
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/mesh_segmentation.h>

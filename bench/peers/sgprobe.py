@@ -1,16 +1,19 @@
-# CPU-time probe of small_gicp, the peer side of examples/icpprobe.rs (same calls as shared/peers/bench_icp.py).
-# Run: /tmp/peersvenv/bin/python benches/peers/sgprobe.py 5000 50000 200000
+# CPU-time probe of small_gicp, the peer side of `cargo xtask icp-probe` (same calls as bench_icp.py).
+# Run: python bench/peers/sgprobe.py 5000 50000 200000   (inputs in $PEERS_DATA, default target/peers, from make_clouds.py)
 # Timing: time.process_time() (this process, single-threaded: OMP_NUM_THREADS=1 and num_threads=1). Each figure is
 # the mean over as many calls as fill at least BATCH_S of CPU time, best of BATCHES batches, after one warm-up
-# call: the same rule as icpprobe.rs.
+# call: the same rule as the icp-probe.
 import os, sys, time
 os.environ.setdefault("OMP_NUM_THREADS", "1"); os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np, small_gicp
-sys.path.insert(0, "/work/shared/peers")
+sys.dont_write_bytecode = True
+HERE = os.path.dirname(os.path.abspath(__file__))
+DATA = os.environ.get("PEERS_DATA", os.path.join(HERE, "..", "..", "target", "peers"))
+sys.path.insert(0, HERE)
 from make_clouds import read_ply_points
 I4 = np.eye(4)
 import json
-_gt = np.array(json.load(open("/tmp/peersdata/ground_truth.json"))["T_target_source"])
+_gt = np.array(json.load(open(os.path.join(DATA, "ground_truth.json")))["T_target_source"])
 def pose_err(T):
     d = np.linalg.inv(T) @ _gt
     c = np.clip((np.trace(d[:3, :3]) - 1) / 2, -1, 1)
@@ -25,7 +28,7 @@ def t(fn):
         best = min(best, (time.process_time() - t0) / reps)
     return best * 1e3, out
 for n in [int(x) for x in sys.argv[1:]]:
-    sp, _ = read_ply_points(f"/tmp/peersdata/source_{n}.ply"); tp, _ = read_ply_points(f"/tmp/peersdata/target_{n}.ply")
+    sp, _ = read_ply_points(os.path.join(DATA, f"source_{n}.ply")); tp, _ = read_ply_points(os.path.join(DATA, f"target_{n}.ply"))
     tn, _ = t(lambda: small_gicp.estimate_normals_covariances(small_gicp.PointCloud(tp), num_neighbors=20, num_threads=1))
     tb, tree = t(lambda: small_gicp.KdTree(sp, num_threads=1))
     tq, _ = t(lambda: tree.batch_nearest_neighbor_search(tp, num_threads=1))
