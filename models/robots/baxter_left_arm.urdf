@@ -2,7 +2,7 @@
 <!--
   Rethink Robotics Baxter, left arm from the base to the gripper, kinematic model for tristar (issue 4).
 
-  Sources (see shared/reference/robots.md):
+  Sources:
     * RethinkRobotics/baxter_common, branch master, commit 6c4b0f375fe4e356a3b12df26ef7c0d5e58df86e (2015-12-30):
       baxter_description/urdf/baxter.urdf.xacro -> baxter_base/baxter_base.urdf.xacro,
       left_end_effector.urdf.xacro, rethink_ee_description/urdf/electric_gripper/*; BSD-3-Clause,

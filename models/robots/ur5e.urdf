@@ -2,7 +2,7 @@
 <!--
   Universal Robots UR5e, kinematic model for tristar (issue 4).
 
-  Sources (see shared/reference/robots.md):
+  Sources:
     * UniversalRobots/Universal_Robots_ROS2_Description, branch rolling (package 2.4.5), commit
       2221ec0f720fb1af99339eb891639b499b62f1da: urdf/ur_macro.xacro, config/ur5e/default_kinematics.yaml
       (calibration hash calib_12788084448423163542), config/ur5e/joint_limits.yaml; BSD-3-Clause.

@@ -2,7 +2,7 @@
 <!--
   KUKA youBot arm (5 DoF) with its gripper, arm-only, kinematic model for tristar (issue 4).
 
-  Sources (see shared/reference/robots.md):
+  Sources:
     * youbot/youbot_description, branch kinetic-devel, commit 198a33f6a73a3cfa4714456bab5d8c0a0c5fde9d
       (2017-01-13): robots/youbot_arm_only.urdf.xacro, urdf/youbot_arm/{arm,limits}.urdf.xacro,
       urdf/youbot_gripper/{gripper,limits}.urdf.xacro; GPLv3 (package.xml). hydro-devel (dbc8bc9c) has identical

@@ -1,46 +1,136 @@
-//! `cargo xtask`: the project's chores as a Rust program, so nothing needs a shell script.
-//!
-//! - `cargo xtask scenarios`: the end-to-end regression scenarios against `fixtures/golden/`.
-//! - `cargo xtask gen-demos`: regenerate the teacher's demonstrations in `fixtures/demos/`.
-//! - `cargo xtask gen-objects`: regenerate the object meshes and sidecars of `models/objects/`.
+//! `cargo xtask`: the project's chores as a Rust program, so nothing needs a shell script. Each task is a module
+//! with a usage line; `cargo xtask` lists them, `cargo xtask TASK --help` prints a task's usage.
 
 #![forbid(unsafe_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod align_probe;
+mod args;
+mod gen_base_skill;
 mod gen_demos;
 mod gen_objects;
+mod icp_probe;
+mod results;
 mod scenarios;
+mod sdf_probe;
+mod seg_probe;
+mod timing;
+
+/// One task: its name, what it does, its usage, and how to run it from the workspace root with its arguments.
+struct Task {
+    name: &'static str,
+    summary: &'static str,
+    usage: &'static str,
+    run: fn(&Path, &[String]) -> anyhow::Result<()>,
+}
+
+/// The usage of a task that takes no argument.
+const NO_ARGUMENTS: &str = "(no arguments)";
+
+const TASKS: &[Task] = &[
+    Task {
+        name: "scenarios",
+        summary: "the scenario matrix (Star 1-3, tool scanning) against fixtures/golden/",
+        usage: scenarios::USAGE,
+        run: |root, args| scenarios::run(root, &scenarios::Options::parse(args)?),
+    },
+    Task {
+        name: "results",
+        summary: "write docs/results.md from fixtures/golden/, bench/peers/results/ and criterion's output",
+        usage: results::USAGE,
+        run: results::run,
+    },
+    Task {
+        name: "gen-demos",
+        summary: "regenerate fixtures/demos/ (20 teacher demonstrations per task)",
+        usage: NO_ARGUMENTS,
+        run: |root, args| no_arguments(args).and_then(|()| gen_demos::run(&root.join("fixtures/demos"))),
+    },
+    Task {
+        name: "gen-objects",
+        summary: "regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim",
+        usage: NO_ARGUMENTS,
+        run: |root, args| no_arguments(args).and_then(|()| gen_objects::run(&root.join("models/objects"))),
+    },
+    Task {
+        name: "gen-base-skill",
+        summary: "regenerate fixtures/bad/skills/base.ron (the skill of fixtures/bad/demos/control)",
+        usage: NO_ARGUMENTS,
+        run: |root, args| no_arguments(args).and_then(|()| gen_base_skill::run(&root.join("fixtures/bad"))),
+    },
+    Task {
+        name: "icp-probe",
+        summary: "registration timed as bench/peers/sgprobe.py times small_gicp (the side by side's probe)",
+        usage: icp_probe::USAGE,
+        run: icp_probe::run,
+    },
+    Task {
+        name: "sdf-probe",
+        summary: "a mesh's shape diameter function timed and compared face by face with CGAL's",
+        usage: sdf_probe::USAGE,
+        run: |_, args| sdf_probe::run(args),
+    },
+    Task {
+        name: "seg-probe",
+        summary: "the segmentation sweep timed, with its segment counts (the CGAL side by side's probe)",
+        usage: seg_probe::USAGE,
+        run: |_, args| seg_probe::run(args),
+    },
+    Task {
+        name: "align-probe",
+        summary: "the three-step alignment of the Star 2 bench's pair timed in CPU time, with its errors",
+        usage: align_probe::USAGE,
+        run: |_, args| align_probe::run(args),
+    },
+];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("scenarios") => {
-            report(scenarios::Options::parse(&args[1..]).and_then(|o| scenarios::run(&project_root(), &o)))
-        }
-        Some("gen-demos") => report(gen_demos::run(&project_root().join("fixtures/demos"))),
-        Some("gen-objects") => report(gen_objects::run(&project_root().join("models/objects"))),
-        Some("help") | Some("--help") | Some("-h") | None => {
-            print_help();
-            ExitCode::SUCCESS
-        }
-        Some(other) => {
-            eprintln!("xtask: unknown task `{other}`\n");
-            print_help();
+    let Some(name) = args.first().map(String::as_str) else {
+        print_help();
+        return ExitCode::SUCCESS;
+    };
+    if matches!(name, "help" | "--help" | "-h") {
+        print_help();
+        return ExitCode::SUCCESS;
+    }
+    let Some(task) = TASKS.iter().find(|t| t.name == name) else {
+        eprintln!("xtask: unknown task `{name}`\n");
+        print_help();
+        return ExitCode::from(2);
+    };
+    let rest = &args[1..];
+    if rest.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{}: {}\n\n{}", task.name, task.summary, task.usage);
+        return ExitCode::SUCCESS;
+    }
+    match (task.run)(&project_root(), rest) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<args::UsageError>() => {
+            eprintln!("xtask {}: {e:#}\n\nusage: {}", task.name, task.usage);
             ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("xtask {}: {e:#}", task.name);
+            ExitCode::FAILURE
         }
     }
 }
 
 fn print_help() {
-    println!(
-        "cargo xtask <task>\n\n\
-         tasks:\n  \
-         scenarios    the scenario matrix (Star 1-3, tool scanning) against fixtures/golden/ [--update-golden] [--trials N] [--task NAME]\n  \
-         gen-demos    regenerate fixtures/demos/ (20 teacher demonstrations per task)\n  \
-         gen-objects  regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim"
-    );
+    println!("cargo xtask <task> [--help]\n\ntasks:");
+    for t in TASKS {
+        println!("  {:<15}{}", t.name, t.summary);
+    }
+}
+
+fn no_arguments(args: &[String]) -> anyhow::Result<()> {
+    match args.first() {
+        Some(a) => args::usage!("takes no arguments, got `{a}`"),
+        None => Ok(()),
+    }
 }
 
 /// The workspace root: the parent of this crate's directory.
@@ -49,14 +139,4 @@ fn project_root() -> PathBuf {
         .parent()
         .expect("xtask lives one level below the workspace root")
         .to_path_buf()
-}
-
-fn report(result: anyhow::Result<()>) -> ExitCode {
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("xtask: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
 }

@@ -25,6 +25,8 @@ use tristar_sim::scanning::study::{
 };
 use tristar_sim::scenario::{Scenario, ScenarioResult, Study, TrialResult, run_scenarios};
 
+use crate::args::{Args, usage};
+
 pub struct Options {
     pub update_golden: bool,
     pub trials: Option<usize>,
@@ -33,35 +35,27 @@ pub struct Options {
     pub records: bool,
 }
 
-const USAGE: &str = "expected --only NAME[,NAME...], --task NAME, --trials N, --update-golden, --no-records";
+pub const USAGE: &str = "cargo xtask scenarios [--only NAME[,NAME...]] [--task NAME] [--trials N] [--update-golden] \
+                         [--no-records]";
 
 impl Options {
     pub fn parse(args: &[String]) -> anyhow::Result<Self> {
-        let mut o = Options { update_golden: false, trials: None, tasks: Vec::new(), only: Vec::new(), records: true };
-        let mut it = args.iter();
-        while let Some(a) = it.next() {
-            match a.as_str() {
-                "--update-golden" => o.update_golden = true,
-                "--no-records" => o.records = false,
-                "--trials" => {
-                    let n = it.next().context("--trials needs a number")?;
-                    o.trials = Some(n.parse().with_context(|| format!("--trials needs a number, got `{n}`"))?);
-                }
-                "--only" => {
-                    let names = it.next().context("--only needs scenario names")?;
-                    o.only.extend(names.split(',').filter(|s| !s.is_empty()).map(str::to_string));
-                }
-                "--task" => {
-                    let name = it.next().context("--task needs a task name")?;
-                    let task = Task::ALL.into_iter().find(|t| t.name() == name).with_context(|| {
-                        format!("unknown task `{name}` (expected one of {:?})", Task::ALL.map(|t| t.name()))
-                    })?;
-                    o.tasks.push(task);
-                }
-                other => bail!("unknown option `{other}` ({USAGE})"),
-            }
+        let mut a = Args::new(args);
+        let update_golden = a.flag("--update-golden");
+        let records = !a.flag("--no-records");
+        let trials = a.value::<usize>("--trials", "a number")?;
+        let only = a.list("--only", "scenario names")?;
+        let mut tasks = Vec::new();
+        for name in a.values::<String>("--task", "a task name")? {
+            let Some(task) = Task::ALL.into_iter().find(|t| t.name() == name) else {
+                usage!("unknown task `{name}` (expected one of {:?})", Task::ALL.map(|t| t.name()));
+            };
+            tasks.push(task);
         }
-        Ok(o)
+        if let Some(extra) = a.finish()?.first() {
+            usage!("unexpected argument `{extra}`");
+        }
+        Ok(Options { update_golden, trials, tasks, only, records })
     }
 
     /// Whether the run is a scenario file as written (so its golden values apply).

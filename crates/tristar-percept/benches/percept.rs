@@ -1,7 +1,7 @@
-//! Benchmarks against the peers (small_gicp, Open3D) on the inputs of `shared/peers/make_clouds.py`.
+//! Benchmarks against the peers (small_gicp, Open3D) on the inputs of `bench/peers/make_clouds.py`.
 //!
-//! Reads `source_N.ply`, `target_N.ply` and `ground_truth.json` from `$PEERS_DATA` (default `/tmp/peersdata`)
-//! when present; otherwise generates an equivalent seeded hammer input (so `cargo bench` always runs). Everything
+//! Reads `source_N.ply`, `target_N.ply` and `ground_truth.json` from `$PEERS_DATA` (default `target/peers`, where
+//! `bench/peers/make_clouds.py` writes them) when present; otherwise generates an equivalent seeded hammer input (so `cargo bench` always runs). Everything
 //! runs in a 1-thread rayon pool (`$PERCEPT_BENCH_THREADS` to change), as the peers' single-thread columns. Sizes: `$PERCEPT_BENCH_SIZES`
 //! (default `5000,50000,200000`). Same settings as the peers: 5 cm correspondence bound, 30 iterations, small_gicp's
 //! convergence test, identity start, target k-d tree built inside the timed region, k = 20 normals outside it.
@@ -29,7 +29,9 @@ struct Input {
 }
 
 fn peers_dir() -> PathBuf {
-    PathBuf::from(std::env::var("PEERS_DATA").unwrap_or_else(|_| "/tmp/peersdata".into()))
+    std::env::var_os("PEERS_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/peers")))
 }
 
 fn read_truth(dir: &std::path::Path) -> Option<Isometry3<f64>> {

@@ -107,7 +107,8 @@ fn the_sweep_separates_the_rod_and_does_not_depend_on_threads() {
 #[test]
 fn the_hammer_splits_into_handle_and_head() {
     // The project's hammer (handle 25 × 35 mm, head 35 × 40 mm across) is nearly as thick in the handle as in the
-    // head, and its SDF does not split it (CGAL's neither, ../shared/peers): one segment wins the sweep.
+    // head, and its SDF does not split it (nor does CGAL's on the peers' hammers of bench/peers, one segment at every
+    // λ ≥ 0.3): one segment wins the sweep.
     let flat = voxel_hammer(0.005).unwrap();
     let rf = sweep(&flat, &SweepParams::default(), None).unwrap();
     eprintln!("project hammer: {} faces, histogram {:?}", flat.faces().len(), rf.histogram);
@@ -175,7 +176,7 @@ fn the_gavel_is_one_segment_as_in_cgal() {
 }
 
 /// CGAL 5.5.1's `sdf_values` on the gavel (defaults: 2π/3, 25 rays, post-processing), written by
-/// `../shared/peers/cgal_sdf models/objects/gavel.obj 1 --sdf-out tests/data/cgal_sdf_gavel.txt`.
+/// `cgal_sdf models/objects/gavel.obj 1 --sdf-out tests/data/cgal_sdf_gavel.txt` (`bench/peers/cgal_sdf.cpp`).
 #[test]
 fn the_sdf_equals_cgals_on_the_gavel() {
     let m = gavel();
@@ -197,13 +198,13 @@ fn the_sdf_equals_cgals_on_the_gavel() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Side by side with CGAL on any mesh (../shared/peers/cgal_sdf.cpp with `--sdf-out`): run with
-/// `TRISTAR_SDF_MESH=mesh.obj TRISTAR_SDF_CGAL=values.txt cargo test --test segmentation -- --ignored cgal`.
+/// Side by side with CGAL on any mesh, when asked for: `TRISTAR_SDF_MESH=mesh.obj TRISTAR_SDF_CGAL=values.txt
+/// cargo test -p tristar-percept --test segmentation cgal`, the values from `cgal_sdf MESH 1 --sdf-out values.txt`
+/// (`bench/peers/cgal_sdf.cpp`; `cargo xtask sdf-probe` prints the same comparison in more detail).
 #[test]
-#[ignore = "needs CGAL's values from ../shared/peers"]
 fn cgal_comparison() {
     let (Ok(mesh), Ok(values)) = (std::env::var("TRISTAR_SDF_MESH"), std::env::var("TRISTAR_SDF_CGAL")) else {
-        eprintln!("set TRISTAR_SDF_MESH and TRISTAR_SDF_CGAL");
+        eprintln!("cgal_comparison skipped: set TRISTAR_SDF_MESH and TRISTAR_SDF_CGAL to compare with CGAL");
         return;
     };
     let m = tristar_percept::io::read_mesh(&mesh).unwrap();

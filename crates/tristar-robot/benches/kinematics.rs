@@ -1,7 +1,7 @@
-//! Kinematics benchmarks, side by side with pinocchio (see the crate README).
+//! Kinematics benchmarks, side by side with pinocchio (bench/peers/README.md).
 //!
-//! Inputs: if `$PEERS_DATA` (default `/tmp/peersdata`) holds `kin_q_fk.csv` and `kin_ik.csv` from
-//! `shared/peers/bench_kin.py`, the exact same configurations and 1000 IK problems are used; otherwise equivalent
+//! Inputs: if `$PEERS_DATA` (default `target/peers`) holds `kin_q_fk.csv` and `kin_ik.csv` from
+//! `bench/peers/bench_kin.py`, the exact same configurations and 1000 IK problems are used; otherwise equivalent
 //! seeded inputs are generated here (q ~ U(-π, π), targets = FK of random configurations, random starts).
 //! Success rates are printed once before timing (they are not timings).
 
@@ -21,7 +21,9 @@ struct IkProblem {
 }
 
 fn peers_dir() -> PathBuf {
-    std::env::var_os("PEERS_DATA").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("/tmp/peersdata"))
+    std::env::var_os("PEERS_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/peers")))
 }
 
 fn read_csv(path: &std::path::Path) -> Option<Vec<Vec<f64>>> {

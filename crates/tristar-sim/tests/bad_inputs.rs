@@ -227,13 +227,3 @@ fn the_manifest_covers_every_file() {
     }
     assert!(formats.keys().copied().eq(BTreeSet::from(Format::NAMES)), "every format has entries: {formats:?}");
 }
-
-/// Writes `fixtures/bad/skills/base.ron`, the skill learned from `demos/control`, which generate.py edits into
-/// the bad skills. Run it after changing the control set or the skill format, then run generate.py.
-#[test]
-#[ignore]
-fn write_base_skill() {
-    let skill = control_skill();
-    std::fs::create_dir_all(bad_dir().join("skills")).unwrap();
-    std::fs::write(bad_dir().join("skills/base.ron"), skill.to_ron().unwrap()).unwrap();
-}

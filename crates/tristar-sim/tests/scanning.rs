@@ -1,6 +1,7 @@
 //! The simulated scan of one tool, end to end: two grasps, a wrist axis with a calibration error, the mesh measured
-//! against the true one. The default settings except a lighter measurement (5,000 samples); the full table (every tool, the default
-//! settings) is `cargo run -p tristar-sim --release --example scan_tools`.
+//! against the true one. The default settings except a lighter measurement (5,000 samples); every tool with the
+//! default settings is the `scan_tools` scenario (`cargo xtask scenarios --only scan_tools`, table in
+//! docs/results.md).
 
 use tristar_sim::scanning::{ScanParams, scan_tool, shipped_tool_names};
 

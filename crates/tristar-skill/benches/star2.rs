@@ -21,7 +21,7 @@ fn bench(c: &mut Criterion) {
     // The source contact area: the striking face of the head (x > 9 cm).
     let contact: Vec<usize> = (0..src.len()).filter(|&i| src[i].x > 0.099).collect();
     let params = ThreeStepAlignment::default();
-    // One thread, the measuring one (as `examples/alignprobe.rs`): a pool of its own thread would hand every call to
+    // One thread, the measuring one (as `cargo xtask align-probe`): a pool of its own thread would hand every call to
     // it and wait, which the alignment does not do.
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(1).use_current_thread().build().expect("a pool of one thread");

@@ -61,7 +61,7 @@ fn a_rotated_copy_is_recovered() {
 
 #[test]
 fn the_peers_pair_scaled_per_axis_and_turned() {
-    // The substitute of ../shared/peers/bench_alignment.py: the hammer scaled per axis by (1.3, 0.8, 1.1), turned
+    // The substitute of bench/peers/bench_alignment.py: the hammer scaled per axis by (1.3, 0.8, 1.1), turned
     // 70° about (0.6, −0.3, 0.74), 5,000 points each. The hammer has no symmetry, so the rotation is determined;
     // the peers' Open3D pipeline came out 6° off in step 1 and 91° off in step 2 on it.
     let src = hammer_points(5000, 1);

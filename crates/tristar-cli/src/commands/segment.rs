@@ -4,7 +4,7 @@
 //!
 //! `-o OUT.ply` writes the mesh as ASCII PLY with a `uint label` property on each face (after `vertex_indices`).
 //! `--sdf-out FILE` writes the normalised SDF value of each face, one a line in face order (the format of
-//! CGAL's `sdf_values` as `../shared/peers/cgal_sdf.cpp --sdf-out` prints it).
+//! CGAL's `sdf_values` as `bench/peers/cgal_sdf.cpp --sdf-out` prints it).
 
 use std::fmt::Write as _;
 use std::io::Write as _;

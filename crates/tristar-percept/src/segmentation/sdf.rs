@@ -283,9 +283,9 @@ pub fn log_normalize(values: &[f64]) -> Vec<f64> {
     values.iter().map(|&x| (1.0 + ALPHA * x.clamp(0.0, 1.0)).ln() / (1.0 + ALPHA).ln()).collect()
 }
 
-/// Writes one value per face, one per line, with 17 significant digits: the format of
-/// `../shared/peers/cgal_sdf --sdf-out`, so the two can be compared line by line (what `tristar segment
-/// --sdf-out` writes).
+/// Writes one value per face, one per line, with 17 significant digits: the format of `cgal_sdf --sdf-out`
+/// (`bench/peers/cgal_sdf.cpp`), so the two can be compared line by line (what `tristar segment --sdf-out`
+/// writes).
 pub fn write_sdf_values(path: impl AsRef<Path>, values: &[f64]) -> Result<()> {
     let path = path.as_ref();
     let io = |source| PerceptError::Io { path: path.to_path_buf(), source };
