@@ -23,14 +23,22 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     let src = sampling::sample_poisson_disk(&mesh, 5000, 1)?.points().to_vec();
     let q = UnitQuaternion::from_euler_angles(0.7, -0.4, 1.9);
     let t_sub_src = Isometry3::from_parts(Translation3::new(0.1, -0.2, 0.05), q);
-    let sub: Vec<Point3<f64>> =
-        sampling::sample_poisson_disk(&mesh, 5000, 2)?.points().iter().map(|p| t_sub_src * Point3::from(p.coords * 1.2)).collect();
+    let sub: Vec<Point3<f64>> = sampling::sample_poisson_disk(&mesh, 5000, 2)?
+        .points()
+        .iter()
+        .map(|p| t_sub_src * Point3::from(p.coords * 1.2))
+        .collect();
     let contact: Vec<usize> = (0..src.len()).filter(|&i| src[i].x > 0.099).collect();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).use_current_thread().build()?;
     let align = |params: &ThreeStepAlignment| -> anyhow::Result<Timed<AlignmentResult>> {
         pool.install(|| {
             best_of(reps, thread_cpu_ms, || {
-                Ok(params.align(&AlignmentObject::new(&src), &contact, &AlignmentObject::new(&sub), ObjectRole::Tool)?)
+                Ok(params.align(
+                    &AlignmentObject::new(&src),
+                    &contact,
+                    &AlignmentObject::new(&sub),
+                    ObjectRole::Tool,
+                )?)
             })
         })
     };

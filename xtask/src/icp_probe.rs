@@ -62,7 +62,8 @@ pub fn run(root: &Path, args: &[String]) -> anyhow::Result<()> {
         for n in sizes {
             let read = |side: &str| {
                 let path = data.join(format!("{side}_{n}.ply"));
-                io::read_cloud(&path).with_context(|| format!("{} (bench/peers/make_clouds.py writes it)", path.display()))
+                io::read_cloud(&path)
+                    .with_context(|| format!("{} (bench/peers/make_clouds.py writes it)", path.display()))
             };
             let (s, t) = (read("source")?, read("target")?);
             println!("n={n}");
@@ -99,8 +100,12 @@ fn probe(
         &Isometry3<f64>,
         &IcpParams,
     ) -> Result<RegistrationResult, tristar_percept::PerceptError>;
-    let registrations: [(&str, Registration); 4] =
-        [("plane", icp_point_to_plane), ("eplane", icp_point_to_plane_elementwise), ("gicp", gicp), ("p2p", icp_point_to_point)];
+    let registrations: [(&str, Registration); 4] = [
+        ("plane", icp_point_to_plane),
+        ("eplane", icp_point_to_plane_elementwise),
+        ("gicp", gicp),
+        ("p2p", icp_point_to_point),
+    ];
     for (name, register) in registrations {
         if wanted(name) {
             let (ms, r) = best_batch(|| register(&s, &t, None, &id, params))?;

@@ -36,7 +36,8 @@ const BENCHMARKS: &str = "## Benchmarks (criterion)";
 pub fn run(root: &Path, args: &[String]) -> anyhow::Result<()> {
     let mut a = Args::new(args);
     let check = a.flag("--check");
-    let criterion_dir = a.value::<PathBuf>("--criterion", "a directory")?.unwrap_or_else(|| root.join("target/criterion"));
+    let criterion_dir =
+        a.value::<PathBuf>("--criterion", "a directory")?.unwrap_or_else(|| root.join("target/criterion"));
     if let Some(extra) = a.finish()?.first() {
         usage!("unexpected argument `{extra}`");
     }
@@ -135,7 +136,8 @@ fn scenarios_section(root: &Path) -> anyhow::Result<String> {
     );
     let mut scenarios = Scenario::all_in(root.join("fixtures/scenarios"))?;
     // The paper's order, then ours: Star 1, 2, 3, the noise sweep, tool scanning.
-    let rank = |s: Study| [Study::Star1, Study::Star2, Study::Star3, Study::Noise, Study::Scan].iter().position(|x| *x == s);
+    let rank =
+        |s: Study| [Study::Star1, Study::Star2, Study::Star3, Study::Noise, Study::Scan].iter().position(|x| *x == s);
     scenarios.sort_by_key(|s| (rank(s.study), s.name.clone()));
     for scenario in scenarios {
         let path = root.join("fixtures/golden").join(format!("{}.ron", scenario.name));
@@ -149,9 +151,7 @@ fn scenarios_section(root: &Path) -> anyhow::Result<String> {
             let figures: Vec<&PaperFigure> = paper
                 .figures
                 .iter()
-                .filter(|f| {
-                    f.study == scenario.study && f.arm.as_ref().is_none_or(|a| *a == scenario.robot.label())
-                })
+                .filter(|f| f.study == scenario.study && f.arm.as_ref().is_none_or(|a| *a == scenario.robot.label()))
                 .collect();
             out.push_str(&scenario_table(&scenario, &golden, &figures)?);
         }
@@ -203,14 +203,16 @@ fn paper_cell(f: &PaperFigure) -> String {
 }
 
 fn scenario_table(scenario: &Scenario, golden: &Golden, paper: &[&PaperFigure]) -> anyhow::Result<String> {
-    let mut rows: BTreeMap<(Task, usize), (String, Option<&Cell>, Option<&Cell>)> = BTreeMap::new();
+    // Per task and condition (in the golden file's order of conditions): TRI-STAR's cell and the baseline's.
+    type Row<'a> = (&'a str, Option<&'a Cell>, Option<&'a Cell>);
+    let mut rows: BTreeMap<(Task, usize), Row> = BTreeMap::new();
     let mut conditions: Vec<&str> = Vec::new();
     for c in &golden.cells {
         let k = conditions.iter().position(|x| *x == c.condition).unwrap_or_else(|| {
             conditions.push(&c.condition);
             conditions.len() - 1
         });
-        let row = rows.entry((c.task, k)).or_insert_with(|| (c.condition.clone(), None, None));
+        let row = rows.entry((c.task, k)).or_insert_with(|| (&c.condition, None, None));
         match c.method {
             Method::TriStar => row.1 = Some(c),
             Method::Baseline => row.2 = Some(c),
@@ -219,7 +221,13 @@ fn scenario_table(scenario: &Scenario, golden: &Golden, paper: &[&PaperFigure]) 
     for f in paper {
         let known = golden.cells.iter().any(|c| c.task == f.task && c.metrics.contains_key(&f.metric));
         if f.metric != "success_rate" && !known {
-            bail!("fixtures/paper.ron: {} {} names `{}`, a figure {} does not have", f.study_name(), f.task, f.metric, scenario.name);
+            bail!(
+                "fixtures/paper.ron: {} {} names `{}`, a figure {} does not have",
+                f.study_name(),
+                f.task,
+                f.metric,
+                scenario.name
+            );
         }
     }
     // A study without a baseline (or without the paper's figures) has no column for it.
@@ -265,7 +273,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     match v.len() {
         0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
+        n if !n.is_multiple_of(2) => v[n / 2],
         n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
     }
 }

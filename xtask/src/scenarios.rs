@@ -207,7 +207,7 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
 /// Writes a golden file (pretty RON) and says so.
 fn write_golden(path: &Path, golden: &impl serde::Serialize) -> anyhow::Result<()> {
     std::fs::write(path, ron::ser::to_string_pretty(golden, ron::ser::PrettyConfig::new())? + "\n")?;
-    println!("golden values rewritten: {} (review the diff)\n", path.display());
+    println!("golden values rewritten: {} (review the diff; then `cargo xtask results`)\n", path.display());
     Ok(())
 }
 

@@ -69,7 +69,9 @@ fn read_cgal(mesh: &TriangleMesh, path: &Path) -> anyhow::Result<Vec<Vec<f64>>> 
         .enumerate()
         .map(|(i, l)| {
             l.split_whitespace()
-                .map(|t| t.parse::<f64>().with_context(|| format!("{}:{}: `{t}` is not a number", path.display(), i + 1)))
+                .map(|t| {
+                    t.parse::<f64>().with_context(|| format!("{}:{}: `{t}` is not a number", path.display(), i + 1))
+                })
                 .collect::<anyhow::Result<Vec<f64>>>()
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
@@ -84,7 +86,10 @@ fn read_cgal(mesh: &TriangleMesh, path: &Path) -> anyhow::Result<Vec<Vec<f64>>> 
                 .map(|f| {
                     let [a, b, c] = mesh.triangle(f);
                     let m = (a.coords + b.coords + c.coords) / 3.0;
-                    by_centroid.get(&key(m.x, m.y, m.z)).cloned().with_context(|| format!("face {f} is not in {}", path.display()))
+                    by_centroid
+                        .get(&key(m.x, m.y, m.z))
+                        .cloned()
+                        .with_context(|| format!("face {f} is not in {}", path.display()))
                 })
                 .collect()
         }

@@ -1,9 +1,4 @@
-//! The deterministic kinematic world of TRI-STAR: objects, simulated depth sensors, the demonstration teacher, the
-//! seven task evaluators, the paper's baselines and the scenario runner.
-//!
-//! This crate is being built (issue 6). Today it holds the object modeller and catalogue ([`objects`]), the world's
-//! objects ([`world`]), the object physics ([`physics`]: contacts, quasi-static pushing, carried objects) and the
-//! seven task evaluators ([`evaluate`]).
+#![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 

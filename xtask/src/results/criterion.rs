@@ -107,7 +107,11 @@ pub fn section(dir: &Path, shown: &str) -> anyhow::Result<String> {
     rows.sort_by(|a, b| a.0.cmp(&b.0));
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown".into());
     let mut out = format!(
         "Criterion's estimates in `{shown}` (wall time per iteration; the newest written {}), rendered on a machine \
@@ -154,7 +158,10 @@ mod tests {
         let text = section(&dir, "here").unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         assert!(text.contains("| ur5e/fk_tool0_pose | 92.9 ns | 90.0 ns – 95.0 ns | 92.9 ns |"), "{text}");
-        assert_eq!(section(&dir, "here").unwrap().lines().next().unwrap(), "No criterion output in `here`: run \
-            `cargo bench` (or `cargo bench -p CRATE`), then `cargo xtask results`; the benches are in `crates/*/benches`.");
+        assert_eq!(
+            section(&dir, "here").unwrap().lines().next().unwrap(),
+            "No criterion output in `here`: run \
+            `cargo bench` (or `cargo bench -p CRATE`), then `cargo xtask results`; the benches are in `crates/*/benches`."
+        );
     }
 }

@@ -12,7 +12,9 @@ use serde::de::DeserializeOwned;
 fn read<T: DeserializeOwned>(dir: &Path, name: &str) -> anyhow::Result<Option<T>> {
     let path = dir.join(name);
     match std::fs::read_to_string(&path) {
-        Ok(text) => Ok(Some(serde_json::from_str(&text).with_context(|| format!("{}: not the expected JSON", path.display()))?)),
+        Ok(text) => {
+            Ok(Some(serde_json::from_str(&text).with_context(|| format!("{}: not the expected JSON", path.display()))?))
+        }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(e).with_context(|| path.display().to_string()),
     }
@@ -32,7 +34,7 @@ fn thousands(n: u64) -> String {
     let digits = n.to_string();
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);
@@ -115,12 +117,7 @@ struct IcpFigure {
 
 impl IcpFigure {
     fn accuracy(&self) -> Option<String> {
-        Some(format!(
-            "{:.3} / {:.2} / {}",
-            self.rotation_error_deg?,
-            self.translation_error_mm?,
-            self.iterations?
-        ))
+        Some(format!("{:.3} / {:.2} / {}", self.rotation_error_deg?, self.translation_error_mm?, self.iterations?))
     }
 }
 
@@ -296,7 +293,9 @@ fn bench_icp(r: &BenchIcp) -> String {
         for name in first.preprocess.keys().chain(first.nn.keys()) {
             let cells: Vec<String> = columns
                 .iter()
-                .map(|(_, s)| s.preprocess.get(name).or_else(|| s.nn.get(name)).map_or("–".into(), |v| ms(v.median_ms)))
+                .map(|(_, s)| {
+                    s.preprocess.get(name).or_else(|| s.nn.get(name)).map_or("–".into(), |v| ms(v.median_ms))
+                })
                 .collect();
             writeln!(out, "| {name} | {} |", cells.join(" | ")).expect("writing to a String");
         }
