@@ -16,16 +16,15 @@ import subprocess
 import sys
 import time
 
+sys.dont_write_bytecode = True
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from side_by_side import load, machine, write_result, xtask  # noqa: E402
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 DATA = os.environ.get("PEERS_DATA", os.path.join(ROOT, "target", "peers"))
 OUT = os.path.join(HERE, "results", "cgal_side_by_side.json")
 REPETITIONS = 2
 THREADS = (1, 2)
-
-
-def load():
-    return float(open("/proc/loadavg").read().split()[0])
 
 
 def cgal(mesh):
@@ -44,10 +43,7 @@ def tristar(probe, mesh, threads):
 
 def main():
     meshes = sys.argv[1:] or ["hammer_5k", "hammer_20k"]
-    probe = os.environ.get("SEGPROBE")
-    if not probe:
-        subprocess.run(["cargo", "build", "--release", "-q", "-p", "xtask"], cwd=ROOT, check=True)
-        probe = os.path.join(ROOT, "target", "release", "xtask")
+    probe = os.environ.get("SEGPROBE") or xtask(native=False)
     runs = []
     for name in meshes:
         for rep in range(1, REPETITIONS + 1):
@@ -60,14 +56,8 @@ def main():
                   + ", ".join(f"{o['threads']} thread(s) {o['sdf_ms']:.0f} / {o['sweep_ms']:.0f} ms" for o in ours),
                   file=sys.stderr, flush=True)
     result = {"what": "wall time of the SDF (face graph included) and of the sweep of 49 segmentations (SDF excluded)",
-              "machine": {"cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
-                                       if l.startswith("model name")), "?"), "cores": os.cpu_count()},
-              "runs": runs}
-    os.makedirs(os.path.dirname(OUT), exist_ok=True)
-    with open(OUT, "w") as f:
-        json.dump(result, f, indent=1)
-        f.write("\n")
-    print(f"wrote {OUT}; `cargo xtask results` renders it into docs/results.md", file=sys.stderr)
+              "machine": machine(), "runs": runs}
+    write_result(OUT, result)
 
 
 if __name__ == "__main__":

@@ -34,6 +34,31 @@ def load():
     return float(open("/proc/loadavg").read().split()[0])
 
 
+def machine():
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version()}
+
+
+def xtask(native):
+    """Builds xtask in release (for this machine's CPU into target/native when `native`) and returns the binary."""
+    env, target = dict(os.environ), os.path.join(ROOT, "target")
+    if native:
+        # kiddo's AVX-512 leaf scan where there is one (see kdtree.rs), in a target directory of its own so that the
+        # workspace's default build keeps its cache.
+        target = os.path.join(target, "native")
+        env.update(RUSTFLAGS="-C target-cpu=native", CARGO_TARGET_DIR=target)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "xtask"], cwd=ROOT, check=True, env=env)
+    return os.path.join(target, "release", "xtask")
+
+
+def write_result(path, result):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(result, f, indent=1)
+        f.write("\n")
+    print(f"wrote {path}; `cargo xtask results` renders it into docs/results.md", file=sys.stderr)
+
+
 def run(cmd):
     start, l0 = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), load()
     out = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True).stdout
@@ -96,13 +121,7 @@ def rows(ours, sg_runs):
 
 def main():
     sizes = sys.argv[1:] or ["5000", "50000", "200000"]
-    probe = os.environ.get("ICPPROBE")
-    if not probe:
-        # Built for this machine's CPU (kiddo's AVX-512 leaf scan where there is one, see kdtree.rs), in a target
-        # directory of its own so that the workspace's default build keeps its cache.
-        env = dict(os.environ, RUSTFLAGS="-C target-cpu=native", CARGO_TARGET_DIR=os.path.join(ROOT, "target", "native"))
-        subprocess.run(["cargo", "build", "--release", "-q", "-p", "xtask"], cwd=ROOT, check=True, env=env)
-        probe = os.path.join(ROOT, "target", "native", "release", "xtask")
+    probe = os.environ.get("ICPPROBE") or xtask(native=True)
     python = os.environ.get("PEERS_PYTHON", sys.executable)
     sg_cmd = [python, os.path.join(HERE, "sgprobe.py"), *sizes]
     version = subprocess.run([python, "-c", "from importlib.metadata import version; print(version('small_gicp'))"],
@@ -110,19 +129,13 @@ def main():
     runs = [run(sg_cmd), run([probe, "icp-probe", *sizes]), run(sg_cmd)]
     result = {
         "what": "CPU time of the computing thread, tristar (cargo xtask icp-probe) against small_gicp (sgprobe.py)",
-        "machine": {"cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
-                                 if l.startswith("model name")), "?"),
-                    "cores": os.cpu_count(), "python": platform.python_version()},
+        "machine": machine(),
         "small_gicp": version,
         "tristar_build": "release, RUSTFLAGS=-C target-cpu=native" if not os.environ.get("ICPPROBE") else probe,
         "runs": runs,
         "rows": rows(parse_ours(runs[1]["output"]), [runs[0]["output"], runs[2]["output"]]),
     }
-    os.makedirs(os.path.dirname(OUT), exist_ok=True)
-    with open(OUT, "w") as f:
-        json.dump(result, f, indent=1)
-        f.write("\n")
-    print(f"wrote {OUT}; `cargo xtask results` renders it into docs/results.md", file=sys.stderr)
+    write_result(OUT, result)
 
 
 if __name__ == "__main__":
