@@ -26,9 +26,6 @@ struct Task {
     run: fn(&Path, &[String]) -> anyhow::Result<()>,
 }
 
-/// The usage of a task that takes no argument.
-const NO_ARGUMENTS: &str = "(no arguments)";
-
 const TASKS: &[Task] = &[
     Task {
         name: "scenarios",
@@ -45,19 +42,19 @@ const TASKS: &[Task] = &[
     Task {
         name: "gen-demos",
         summary: "regenerate fixtures/demos/ (20 teacher demonstrations per task)",
-        usage: NO_ARGUMENTS,
+        usage: "cargo xtask gen-demos (no arguments)",
         run: |root, args| no_arguments(args).and_then(|()| gen_demos::run(&root.join("fixtures/demos"))),
     },
     Task {
         name: "gen-objects",
         summary: "regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim",
-        usage: NO_ARGUMENTS,
+        usage: "cargo xtask gen-objects (no arguments)",
         run: |root, args| no_arguments(args).and_then(|()| gen_objects::run(&root.join("models/objects"))),
     },
     Task {
         name: "gen-base-skill",
         summary: "regenerate fixtures/bad/skills/base.ron (the skill of fixtures/bad/demos/control)",
-        usage: NO_ARGUMENTS,
+        usage: "cargo xtask gen-base-skill (no arguments)",
         run: |root, args| no_arguments(args).and_then(|()| gen_base_skill::run(&root.join("fixtures/bad"))),
     },
     Task {
