@@ -40,3 +40,48 @@ fn an_arm_standing_out_of_reach_exits_1() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("not executable") && err.contains("home"), "{err}");
 }
+
+/// A Star 2 scenario whose substitute meshes live outside the repository, named by their files (the scenario's
+/// `objects: files(...)`, relative to the scenario file), each with its sidecar beside it: one pushing trial runs
+/// and writes its record.
+#[test]
+fn a_scenario_names_its_own_meshes_by_file() {
+    let dir = scratch("simulate-files");
+    let own = dir.join("my_objects");
+    std::fs::create_dir_all(&own).unwrap();
+    let models = common::repo().join("models/objects");
+    for (shipped, mine) in [("butcher_knife_pusher", "my_pusher"), ("octopus", "my_toy")] {
+        std::fs::copy(models.join(format!("{shipped}.obj")), own.join(format!("{mine}.obj"))).unwrap();
+        let sidecar = std::fs::read_to_string(models.join(format!("{shipped}.ron"))).unwrap();
+        let renamed = sidecar.replace(&format!("name: \"{shipped}\""), &format!("name: \"{mine}\""));
+        assert_ne!(renamed, sidecar, "the sidecar names its object");
+        std::fs::write(own.join(format!("{mine}.ron")), renamed).unwrap();
+    }
+    let scenario = r#"(
+        version: 1,
+        name: "my_pusher",
+        study: star2,
+        tasks: [pushing],
+        objects: files(tool: "my_objects/my_pusher.obj", manipulandum: "my_objects/my_toy.obj"),
+        perception: [perfect],
+        methods: [tri_star],
+        trials: 1,
+        seed: 7,
+    )"#;
+    std::fs::write(dir.join("mine.ron"), scenario).unwrap();
+    let (code, out, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim"]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("| pushing | TriStar | perfect | 100% |"), "{out}");
+    assert!(
+        dir.join("sim/my_pusher").read_dir().unwrap().any(|e| e
+            .unwrap()
+            .path()
+            .extension()
+            .is_some_and(|x| x == "json"))
+    );
+    // a mesh that is not there is bad input, named
+    std::fs::write(dir.join("missing.ron"), scenario.replace("my_toy.obj", "nothing.obj")).unwrap();
+    let (code, _, err) = run_in(&dir, &["simulate", "missing.ron", "--out", "sim2"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("nothing"), "{err}");
+}

@@ -217,11 +217,18 @@ pub struct SceneObject {
 impl SceneObject {
     /// Loads `<dir>/<name>.obj` and its sidecar `<dir>/<name>.ron`.
     pub fn load(dir: impl AsRef<Path>, name: &str) -> Result<Self, ObjectError> {
-        let dir = dir.as_ref();
-        let mesh = tristar_percept::io::read_mesh(dir.join(format!("{name}.obj")))
-            .map_err(|source| ObjectError::Mesh { name: name.to_string(), source })?;
-        let path = dir.join(format!("{name}.ron"));
-        let sidecar = |message: String| ObjectError::Sidecar { name: name.to_string(), path: path.clone(), message };
+        Self::load_file(dir.as_ref().join(format!("{name}.obj")))
+    }
+
+    /// Loads a mesh file (OBJ, PLY or STL, in metres) and its sidecar beside it, `<stem>.ron`, which must name the
+    /// object by the file's stem.
+    pub fn load_file(mesh: impl AsRef<Path>) -> Result<Self, ObjectError> {
+        let mesh_path = mesh.as_ref();
+        let name = mesh_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let mesh = tristar_percept::io::read_mesh(mesh_path)
+            .map_err(|source| ObjectError::Mesh { name: name.clone(), source })?;
+        let path = mesh_path.with_extension("ron");
+        let sidecar = |message: String| ObjectError::Sidecar { name: name.clone(), path: path.clone(), message };
         let text = std::fs::read_to_string(&path).map_err(|e| sidecar(e.to_string()))?;
         let spec: ObjectSpec = ron::from_str(&text).map_err(|e| sidecar(e.to_string()))?;
         if spec.version != SPEC_VERSION {

@@ -100,6 +100,14 @@ pub enum Objects {
         /// The manipulandum's name in `models/objects/`.
         manipulandum: String,
     },
+    /// Objects by their mesh files, anywhere (relative paths are relative to the scenario file's directory), each
+    /// with its sidecar beside it (`<stem>.ron`: role, task and features; docs/formats.md).
+    Files {
+        /// The tool's mesh (OBJ, PLY or STL, in metres).
+        tool: PathBuf,
+        /// The manipulandum's mesh.
+        manipulandum: PathBuf,
+    },
 }
 
 impl Objects {
@@ -109,6 +117,10 @@ impl Objects {
             Objects::Source => "source".to_string(),
             Objects::Substitute { pair } => format!("pair {pair}"),
             Objects::Named { tool, manipulandum } => format!("{tool} / {manipulandum}"),
+            Objects::Files { tool, manipulandum } => {
+                let stem = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                format!("{} / {}", stem(tool), stem(manipulandum))
+            }
         }
     }
 }
@@ -347,16 +359,23 @@ pub enum SpecError {
 }
 
 impl Scenario {
-    /// Reads and checks a scenario file; a relative URDF path is made relative to the file's directory.
+    /// Reads and checks a scenario file; relative URDF and mesh paths are made relative to the file's directory.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, SpecError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io { path: path.into(), source })?;
         let mut s = Self::from_ron_str(&text, path)?;
-        if let RobotSpec::Urdf { path: urdf, .. } = &mut s.robot
-            && urdf.is_relative()
-            && let Some(dir) = path.parent()
-        {
-            *urdf = dir.join(&*urdf);
+        let Some(dir) = path.parent() else { return Ok(s) };
+        let from_dir = |p: &mut PathBuf| {
+            if p.is_relative() {
+                *p = dir.join(&*p);
+            }
+        };
+        if let RobotSpec::Urdf { path: urdf, .. } = &mut s.robot {
+            from_dir(urdf);
+        }
+        if let Objects::Files { tool, manipulandum } = &mut s.objects {
+            from_dir(tool);
+            from_dir(manipulandum);
         }
         Ok(s)
     }
@@ -456,7 +475,8 @@ impl Scenario {
         paths.iter().map(Self::from_file).collect()
     }
 
-    /// The tool and manipulandum of `task` in this scenario, loaded from `models/objects/`.
+    /// The tool and manipulandum of `task` in this scenario, loaded from `models/objects/` or from the files the
+    /// scenario names.
     pub fn objects_for(&self, task: Task) -> Result<(SceneObject, SceneObject), SpecError> {
         match &self.objects {
             Objects::Source => {
@@ -465,6 +485,9 @@ impl Scenario {
             }
             Objects::Named { tool, manipulandum } => {
                 Ok((crate::world::shipped_object(tool)?, crate::world::shipped_object(manipulandum)?))
+            }
+            Objects::Files { tool, manipulandum } => {
+                Ok((SceneObject::load_file(tool)?, SceneObject::load_file(manipulandum)?))
             }
             Objects::Substitute { pair } => {
                 let find = |role: Role| -> Result<SceneObject, SpecError> {
