@@ -4,9 +4,8 @@
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use tristar_sim::perception::{
-    Fusion, PerceptionConfig, PerceptionError, PerceptionMode, Symmetry, estimate_pose, estimate_pose_with,
-};
+use tristar_percept::scene::{Fusion, PoseEstimationConfig, Symmetry};
+use tristar_sim::perception::{PerceptionConfig, PerceptionError, PerceptionMode, estimate_pose, estimate_pose_with};
 use tristar_sim::sensor::{CameraIntrinsics, DepthCamera, DepthNoise, Scene, SensorRig, resting_pose};
 use tristar_sim::world::SceneObject;
 
@@ -137,7 +136,7 @@ fn perfect_perception_is_exact_and_bad_indices_are_errors() {
     let (scene, t) = box_scene(0.3);
     let e = estimate_pose(&scene, 0, PerceptionMode::Perfect, 0).unwrap();
     assert_eq!(e.t_world_object, t);
-    assert_eq!(e.fusion, Fusion::Perfect);
+    assert_eq!(e.fusion, None);
     assert_eq!(e.error.unwrap().translation, 0.0);
     assert!(matches!(
         estimate_pose(&scene, 3, PerceptionMode::Perfect, 0),
@@ -215,12 +214,12 @@ fn poses_of_shipped_objects_through_two_noisy_sensors() {
             e.fitness,
             e.inlier_rmse * 1e3,
             e.fusion,
-            e.sensors.iter().map(|s| s.object_points).collect::<Vec<_>>()
+            e.sensors.iter().map(|s| s.view.object_points).collect::<Vec<_>>()
         ));
         println!("{}", report.last().unwrap());
         assert!(dt < 0.005 && dr < c.max_deg.to_radians(), "{}", report.last().unwrap());
         assert!(e.fitness > 0.9, "{}", report.last().unwrap());
-        assert!(e.sensors.len() == 2 && e.sensors.iter().all(|s| s.t_world_object.is_some()));
+        assert!(e.sensors.len() == 2 && e.sensors.iter().all(|s| s.view.estimate.is_some()));
     }
 }
 
@@ -248,10 +247,10 @@ fn a_sensor_that_misses_the_object_leaves_the_other_alone() {
     config.rig.cameras[1] =
         DepthCamera::look_at("away", Point3::new(0.3, -0.5, 0.4), Point3::new(0.4, -0.6, 0.0), k).unwrap();
     let e = estimate_pose_with(&scene, 0, PerceptionMode::sensors(0.002), &config, 5).unwrap();
-    assert_eq!(e.fusion, Fusion::Single(0));
+    assert_eq!(e.fusion, Some(Fusion::Single(0)));
     assert!(!e.refined);
-    assert_eq!(e.sensors[1].object_points, 0);
-    assert!(e.sensors[1].t_world_object.is_none());
+    assert_eq!(e.sensors[1].view.object_points, 0);
+    assert!(e.sensors[1].view.estimate.is_none());
     let dr = Symmetry::Cyclic(4).rotation_error(&e.t_world_object.rotation, &truth.rotation);
     assert!(e.error.unwrap().translation < 0.005 && dr < 5f64.to_radians(), "{e:?}");
 }
@@ -286,11 +285,15 @@ fn global_registration_finds_objects_without_the_upright_prior() {
         let lowest = mesh.vertices().iter().map(|v| (r * v).z).fold(f64::INFINITY, f64::min);
         Isometry3::from_parts(nalgebra::Translation3::new(0.02, 0.01, -lowest), r)
     };
-    let global_only = PerceptionConfig { upright_starts: 0, ..PerceptionConfig::default() };
+    let default = PerceptionConfig::default();
+    let global_only = PerceptionConfig {
+        estimation: PoseEstimationConfig { upright_starts: 0, ..default.estimation.clone() },
+        ..default.clone()
+    };
     for (name, side, symmetry, config) in [
         ("duck", false, Symmetry::None, &global_only),
         ("large_bowl", false, Symmetry::Revolution, &global_only),
-        ("duck", true, Symmetry::None, &PerceptionConfig::default()),
+        ("duck", true, Symmetry::None, &default),
     ] {
         let obj = shipped(name);
         let truth = if side { on_side(&obj.mesh) } else { resting_pose(&obj.mesh, -0.02, 0.03, 1.1) };
@@ -326,7 +329,7 @@ fn other_objects_are_background_and_dropout_is_tolerated() {
     let dr = Symmetry::Revolution.rotation_error(&e.t_world_object.rotation, &truth.rotation);
     assert!(dt < 0.005 && dr < 5f64.to_radians(), "{:.2} mm {:.2} deg", dt * 1e3, dr.to_degrees());
     // only puck points were segmented: a puck is 76 mm across, the other objects are not in the cloud
-    assert!(e.sensors.iter().all(|s| s.object_points > 50 && s.object_points < 400), "{:?}", e.sensors);
+    assert!(e.sensors.iter().all(|s| s.view.object_points > 50 && s.view.object_points < 400), "{:?}", e.sensors);
     assert!(e.fitness > 0.9);
 }
 
@@ -357,14 +360,14 @@ fn the_screws_slot_is_found_at_2_mm_of_noise() {
         let msg = format!("{:?} mm, slot {:.1}°, {:?}", d * 1e3, slot.to_degrees(), e.sensors);
         assert!(d.xy().norm() < 0.001 && d.z.abs() < 0.0005, "{msg}");
         assert!(slot < 8f64.to_radians(), "{msg}");
-        assert!(e.refined && e.sensors.iter().all(|s| s.object_points >= 40), "{msg}");
+        assert!(e.refined && e.sensors.iter().all(|s| s.view.object_points >= 40), "{msg}");
     }
 }
 
 /// The range model's cost is least at the true pose among nearby upright poses when the depths are exact.
 #[test]
 fn the_ray_cost_is_least_at_the_truth_on_exact_depths() {
-    use tristar_sim::perception::{RayModel, SensorRay, ray_cost};
+    use tristar_percept::scene::{RayModel, SensorRay, ray_cost};
     let screw = shipped("slotted_screw");
     let truth = Isometry3::from_parts(
         Vector3::new(0.01, 0.02, 0.0).into(),

@@ -1,5 +1,7 @@
 //! Scene processing for object pose estimation (paper 2.1.3): workspace crop, RANSAC table-plane removal,
-//! background subtraction, outlier removal, then mesh-to-cloud registration; and the two-sensor rule.
+//! background subtraction, outlier removal, then mesh-to-cloud registration; and the two-sensor rule. The
+//! multi-start estimate from one or more sensors' segmented clouds is in [`estimate`]
+//! ([`estimate_pose_multi_start`]), the sensors' ray model and the upright refinement on it in [`rays`].
 //!
 //! **Two sensors.** Each sensor's segmented cloud is registered to the model on its own, giving a pose and a
 //! fitness (the share of that sensor's object points that have a model point within `fitness_distance`, i.e.
@@ -25,6 +27,15 @@ use crate::normals::{NormalOrientation, smallest_eigenvector, with_estimated_nor
 use crate::registration::global::{GlobalParams, register_global};
 use crate::registration::{IcpParams, RegistrationResult, evaluate_registration, icp_point_to_plane};
 use crate::sampling::sample_uniform;
+
+pub mod estimate;
+pub mod rays;
+
+pub use estimate::{
+    Fusion, MultiViewEstimate, ObjectView, PoseEstimationConfig, PoseEstimationError, Symmetry, ViewEstimate,
+    estimate_pose_multi_start,
+};
+pub use rays::{RayModel, SensorRay, ray_cost, refine_upright};
 
 /// A plane `normal · p + offset = 0` (unit normal).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
