@@ -26,8 +26,8 @@ pub enum ArmError {
     Model {
         /// The URDF file.
         path: PathBuf,
-        /// Why.
-        source: ModelError,
+        /// Why (boxed: the variant would make every `Result<_, ArmError>` large).
+        source: Box<ModelError>,
     },
     /// The arm cannot reach its home pose from where it stands.
     #[error("{name} cannot reach its home pose: {source}")]
@@ -81,7 +81,7 @@ impl Arm {
     ) -> Result<Self, ArmError> {
         let path = path.as_ref();
         let chain = Chain::from_urdf_file(path, base_link, tip_link)
-            .map_err(|source| ArmError::Model { path: path.to_path_buf(), source })?;
+            .map_err(|source| ArmError::Model { path: path.to_path_buf(), source: Box::new(source) })?;
         Self::new(name, chain, t_world_base, path.to_path_buf())
     }
 
