@@ -91,10 +91,13 @@ fn bad_inputs_are_errors_not_panics() {
     // a mesh with no faces, and out-of-range parameters
     let empty = TriangleMesh::new(vec![Point3::origin()], Vec::new());
     if let Ok(empty) = empty {
-        assert!(estimate_pose_multi_start(&[few.clone()], &empty, &config()).is_err());
+        assert!(estimate_pose_multi_start(std::slice::from_ref(&few), &empty, &config()).is_err());
     }
     let bad = PoseEstimationConfig { voxel_sizes: vec![f64::NAN], ..config() };
-    assert!(matches!(estimate_pose_multi_start(&[few.clone()], &mesh, &bad), Err(PoseEstimationError::Percept(_))));
+    assert!(matches!(
+        estimate_pose_multi_start(std::slice::from_ref(&few), &mesh, &bad),
+        Err(PoseEstimationError::Percept(_))
+    ));
     let none = PoseEstimationConfig { voxel_sizes: Vec::new(), upright_starts: 0, ..config() };
     assert!(estimate_pose_multi_start(&[few], &mesh, &none).is_err());
     // a degenerate cloud (every point the same) with enough points: an error or a pose, never a panic

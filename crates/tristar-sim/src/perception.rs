@@ -228,7 +228,6 @@ pub struct PerceivedPose {
     pub error: Option<PoseError>,
 }
 
-
 /// Estimates the pose of object `object` (an index into `scene.objects`) with the default [`PerceptionConfig`].
 pub fn estimate_pose(
     scene: &Scene,

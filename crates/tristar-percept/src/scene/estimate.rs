@@ -392,7 +392,11 @@ fn register(
     let pool: Vec<&PoseEstimate> =
         if ties.iter().any(|c| upright(c)) { ties.into_iter().filter(|c| upright(c)).collect() } else { ties };
     pool.into_iter()
-        .reduce(|b, e| if e.fitness > b.fitness || (e.fitness == b.fitness && e.inlier_rmse < b.inlier_rmse) { e } else { b })
+        .reduce(
+            |b, e| {
+                if e.fitness > b.fitness || (e.fitness == b.fitness && e.inlier_rmse < b.inlier_rmse) { e } else { b }
+            },
+        )
         .copied()
         .ok_or_else(|| PerceptError::NoSolution("no registration candidate with a finite fitness".into()))
 }

@@ -48,12 +48,7 @@ pub struct RayModel {
 /// segmentation, the log of the share kept (2σ² ln Φ(e_max / σ), with e_max the range error that would take the
 /// point to the cutoff): without it, a screw head 12 mm high, 4 mm over the 8 mm cutoff, is fitted 0.3 mm too
 /// high at 2 mm of noise. The sensors' noise is along their rays, so this compares ranges, not point sets.
-pub fn ray_cost(
-    mesh: &TriangleMesh,
-    rays: &[SensorRay],
-    t_world_object: &Isometry3<f64>,
-    model: &RayModel,
-) -> f64 {
+pub fn ray_cost(mesh: &TriangleMesh, rays: &[SensorRay], t_world_object: &Isometry3<f64>, model: &RayModel) -> f64 {
     let t_object_world = t_world_object.inverse();
     let cap = model.truncation * model.truncation;
     let sigma = model.sigma;
