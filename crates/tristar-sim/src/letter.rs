@@ -7,7 +7,7 @@
 use nalgebra::{Point2, Vector2};
 
 /// Height of the letter at scale 1 (m).
-pub const HEIGHT: f64 = 0.06;
+pub(crate) const HEIGHT: f64 = 0.06;
 
 /// A piece of the pen path, in the letter frame (m).
 #[derive(Debug, Clone, Copy, PartialEq)]

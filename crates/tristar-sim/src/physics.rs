@@ -41,13 +41,13 @@ use tristar_geom::Pose;
 use tristar_percept::TriangleMesh;
 
 /// Resolution stops when no contact needs to move the object further than this (m).
-pub const RESOLVE_TOLERANCE: f64 = 2e-5;
+pub(crate) const RESOLVE_TOLERANCE: f64 = 2e-5;
 
 /// At most this many resolution passes per executed pose.
-pub const MAX_RESOLVE_ITERATIONS: usize = 12;
+pub(crate) const MAX_RESOLVE_ITERATIONS: usize = 12;
 
 /// Contacts whose push direction has a horizontal part below this are carried by the table, not pushed.
-pub const MIN_HORIZONTAL_NORMAL: f64 = 0.3;
+pub(crate) const MIN_HORIZONTAL_NORMAL: f64 = 0.3;
 
 /// Edge of the cells of a body's lazy distance grid (m).
 const GRID_CELL: f64 = 0.006;
@@ -116,12 +116,12 @@ impl<'a> Body<'a> {
     }
 
     /// The centre and radius of a sphere that holds the mesh.
-    pub fn bounding_sphere(&self) -> (Point3<f64>, f64) {
+    pub(crate) fn bounding_sphere(&self) -> (Point3<f64>, f64) {
         (self.centre, self.radius)
     }
 
     /// Whether `p` (body frame) is inside the bounding box grown by `margin`.
-    pub fn near_box(&self, p: &Point3<f64>, margin: f64) -> bool {
+    pub(crate) fn near_box(&self, p: &Point3<f64>, margin: f64) -> bool {
         (0..3).all(|i| p[i] >= self.lo[i] - margin && p[i] <= self.hi[i] + margin)
     }
 }
@@ -184,7 +184,7 @@ pub fn clearance(a: &Body, b: &Body, t_b_a: &Pose, horizon: f64) -> Option<f64> 
 
 /// An object that slides on the table, pushed quasi-statically by the tool's mesh.
 #[derive(Debug, Clone)]
-pub struct PushedObject<'a> {
+pub(crate) struct PushedObject<'a> {
     body: Body<'a>,
     t_world_man: Pose,
     c: f64,
@@ -192,7 +192,7 @@ pub struct PushedObject<'a> {
 
 /// What one resolution did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PushReport {
+pub(crate) struct PushReport {
     /// Planar distance the object's centre moved, m.
     pub moved: f64,
     /// Yaw it turned, rad.
@@ -227,18 +227,13 @@ impl<'a> PushedObject<'a> {
     }
 
     /// Puts the object at a pose (after it fell, or was carried).
-    pub fn set_pose(&mut self, t_world_man: Pose) {
+    pub(crate) fn set_pose(&mut self, t_world_man: Pose) {
         self.t_world_man = t_world_man;
     }
 
     /// The object's body (mesh and samples, in its frame).
     pub fn body(&self) -> &Body<'a> {
         &self.body
-    }
-
-    /// The limit-surface radius `c` (m).
-    pub fn limit_surface_radius(&self) -> f64 {
-        self.c
     }
 
     /// Resolves the penetration of `tool` at `t_world_tool` into the object by sliding the object on the table.
@@ -307,7 +302,7 @@ impl<'a> PushedObject<'a> {
 }
 
 /// `t_world_man` translated by `shift` on the table and turned by `yaw` about its own (vertical) centre line.
-pub fn planar_motion(t_world_man: &Pose, shift: &Vector2<f64>, yaw: f64) -> Pose {
+pub(crate) fn planar_motion(t_world_man: &Pose, shift: &Vector2<f64>, yaw: f64) -> Pose {
     let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
     let t = t_world_man.translation.vector + Vector3::new(shift.x, shift.y, 0.0);
     Pose::from_parts(Translation3::from(t), rot * t_world_man.rotation)
@@ -315,7 +310,7 @@ pub fn planar_motion(t_world_man: &Pose, shift: &Vector2<f64>, yaw: f64) -> Pose
 
 /// The heading (rad) of a pose about the world's vertical: the yaw of its rotation relative to `reference`,
 /// measured as the turn of the reference's most horizontal axis.
-pub fn yaw_relative(t_world_a: &Pose, reference: &Pose) -> f64 {
+pub(crate) fn yaw_relative(t_world_a: &Pose, reference: &Pose) -> f64 {
     let rel = t_world_a.rotation * reference.rotation.inverse();
     // The horizontal axis (x or y of the world) that stays most horizontal.
     let candidates = [Vector3::x(), Vector3::y()];
@@ -334,7 +329,7 @@ pub fn yaw_relative(t_world_a: &Pose, reference: &Pose) -> f64 {
 
 /// Where an object that lost its support comes to rest: straight below its current centre, back in its resting
 /// height and tilt (`t_world_rest`), keeping its heading relative to that rest pose.
-pub fn fall_to_table(t_world_man: &Pose, t_world_rest: &Pose) -> Pose {
+pub(crate) fn fall_to_table(t_world_man: &Pose, t_world_rest: &Pose) -> Pose {
     let yaw = yaw_relative(t_world_man, t_world_rest);
     let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * t_world_rest.rotation;
     let p = t_world_man.translation.vector;

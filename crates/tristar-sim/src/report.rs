@@ -46,7 +46,7 @@ pub fn summarise_scenario(result: &crate::scenario::ScenarioResult) -> Vec<Cell>
 }
 
 /// Summarises trial results into cells, one per (task, method) for the given condition.
-pub fn summarise(results: &[TrialResult], condition: &str) -> Vec<Cell> {
+pub(crate) fn summarise(results: &[TrialResult], condition: &str) -> Vec<Cell> {
     let mut groups: BTreeMap<(Task, Method), Vec<&TrialResult>> = BTreeMap::new();
     for r in results {
         groups.entry((r.task, r.method)).or_default().push(r);
@@ -316,7 +316,7 @@ fn tally<'a>(items: impl Iterator<Item = &'a str>, max_len: usize) -> String {
 
 /// The Star 3 table of how trials were executed: per arm, task and method, the trials executed fully, partly
 /// (some component cut short) or aborted ([`TrialResult::execution`]), with the reasons.
-pub fn execution_table(results: &[&ScenarioResult]) -> String {
+pub(crate) fn execution_table(results: &[&ScenarioResult]) -> String {
     let mut out = String::from(
         "| arm | task | method | full | partial | aborted | why (partial: components cut; aborted: reason) |\n\
          |---|---|---|---:|---:|---:|---|\n",
@@ -382,7 +382,7 @@ fn tip_of(record: &crate::scenario::TrialRecord) -> nalgebra::Point3<f64> {
 }
 
 /// Up to this many trials appear in a letters or push-paths figure.
-pub const MAX_PATH_PANELS: usize = 10;
+pub(crate) const MAX_PATH_PANELS: usize = 10;
 
 /// Writes `dir/report.md` with a section per study (Star 1, Star 2, Star 3: its figures, the table of each of its
 /// scenarios, and for Star 3 the execution counts), and the figures beside it as PNG and SVG:

@@ -416,7 +416,7 @@ fn standard_normal(rng: &mut impl Rng) -> f64 {
 
 /// A seed for frame `frame` of sensor `sensor` derived from a run seed (SplitMix64 mixing), so that every frame
 /// has its own independent noise.
-pub fn frame_seed(seed: u64, sensor: usize, frame: u64) -> u64 {
+pub(crate) fn frame_seed(seed: u64, sensor: usize, frame: u64) -> u64 {
     let mut z = seed ^ (sensor as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ frame.wrapping_mul(0xD1B5_4A32_D192_ED03);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -468,7 +468,7 @@ pub struct SensorRig {
 impl SensorRig {
     /// Two cameras on the two sides of the workspace: eyes at (0.10, ±0.45, 0.40) m looking at (0, 0, 0.02) m,
     /// about 0.61 m away (beyond the Azure Kinect's 0.5 m minimum range), 40° down.
-    pub fn two_sided(intrinsics: CameraIntrinsics) -> Result<Self, SensorError> {
+    pub(crate) fn two_sided(intrinsics: CameraIntrinsics) -> Result<Self, SensorError> {
         let target = Point3::new(0.0, 0.0, 0.02);
         Ok(Self {
             cameras: vec![

@@ -76,7 +76,7 @@ pub enum TeacherError {
 }
 
 /// The source tool and manipulandum of each task, by name in `models/objects/`.
-pub fn source_objects(task: Task) -> (&'static str, &'static str) {
+pub(crate) fn source_objects(task: Task) -> (&'static str, &'static str) {
     match task {
         Task::Knocking => ("gavel", "gavel_target"),
         Task::Stirring => ("spatula", "large_bowl"),
@@ -101,7 +101,7 @@ pub fn demonstrate(task: Task, params: &TeacherParams, seed: u64) -> Result<Vec<
 }
 
 /// Demonstrations of `task` with the given objects (which need the task's features: see [`crate::objects`]).
-pub fn demonstrate_with(
+pub(crate) fn demonstrate_with(
     task: Task,
     tool: &SceneObject,
     man: &SceneObject,
@@ -440,24 +440,24 @@ pub fn resting_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
 }
 
 /// A screw standing upright in the table (a pre-drilled board) with 12 mm of it above the top.
-pub fn screw_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
+pub(crate) fn screw_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose {
     let (_, hi) = object.mesh.bounds();
     Pose::from_parts(Translation3::new(x, y, 0.012 - hi.z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
 }
 
 /// How far the slotted screw advances per turn (m).
-pub const SCREW_LEAD: f64 = 1.5e-3;
+pub(crate) const SCREW_LEAD: f64 = 1.5e-3;
 
 /// Driving the screw by `angle` (rad, clockwise seen from where `axis` points): the world-frame motion that turns it
 /// about the line through `slot` along `axis` and advances it against `axis` by [`SCREW_LEAD`] per turn.
-pub fn screw_drive(slot: &Point3<f64>, axis: &Vector3<f64>, angle: f64) -> Pose {
+pub(crate) fn screw_drive(slot: &Point3<f64>, axis: &Vector3<f64>, angle: f64) -> Pose {
     let advance = Pose::from_parts(Translation3::from(-axis * SCREW_LEAD * angle / TAU), UnitQuaternion::identity());
     advance * rotate_about(slot, axis, -angle)
 }
 
 /// The frame of the letter "R" on a board at `t_world_board`: on its `surface` feature, its x and y along the
 /// board's, the letter centred on the feature point.
-pub fn letter_frame(board: &SceneObject, t_world_board: &Pose) -> Option<Pose> {
+pub(crate) fn letter_frame(board: &SceneObject, t_world_board: &Pose) -> Option<Pose> {
     let s = board.spec.feature("surface")?;
     let offset = Vector3::new(-0.0175, -0.5 * letter::HEIGHT, 0.0);
     Some(t_world_board * Pose::from_parts(Translation3::from(s.point.coords + offset), UnitQuaternion::identity()))

@@ -25,16 +25,16 @@ use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, ch
 use crate::evaluate::pushing::for_each_substep;
 
 /// The edge must pass this close to a cut sample, seen from above (m).
-pub const LATERAL_TOLERANCE: f64 = 0.0015;
+pub(crate) const LATERAL_TOLERANCE: f64 = 0.0015;
 /// ... and be at most this high above the putty's bottom (m): full depth.
-pub const DEPTH_TOLERANCE: f64 = 0.003;
+pub(crate) const DEPTH_TOLERANCE: f64 = 0.003;
 /// ... running along the cut within this angle (rad, mod π).
-pub const ALIGNMENT_TOLERANCE: f64 = 30.0 * std::f64::consts::PI / 180.0;
+pub(crate) const ALIGNMENT_TOLERANCE: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Success: at least this share of the intended cut.
-pub const MIN_CUT: f64 = 0.95;
+pub(crate) const MIN_CUT: f64 = 0.95;
 const SAMPLE_STEP: f64 = 1e-3;
 /// The longest intended cut accepted (m).
-pub const MAX_CUT_LENGTH: f64 = 2.0;
+pub(crate) const MAX_CUT_LENGTH: f64 = 2.0;
 
 /// Scores a cut. Errors: an empty or non-finite trajectory, a target other than [`Target::Cut`] or one that misses
 /// the putty, a tool without `edge_start` and `edge_end`.

@@ -26,9 +26,9 @@ use crate::physics::{Body, PushedObject, yaw_relative};
 use tristar_geom::Pose;
 
 /// Success tolerance on the translation error (m).
-pub const TRANSLATION_TOLERANCE: f64 = 0.01;
+pub(crate) const TRANSLATION_TOLERANCE: f64 = 0.01;
 /// Executed poses further apart than this (m, at the tool's extremities) are subdivided.
-pub const MAX_STEP: f64 = 0.0015;
+pub(crate) const MAX_STEP: f64 = 0.0015;
 /// Sample spacing of the meshes (m).
 const SPACING: f64 = 0.002;
 

@@ -36,11 +36,11 @@ use crate::evaluate::pushing::for_each_substep;
 use crate::physics::{Body, touches};
 
 /// Clearances beyond this are not measured (m).
-pub const CLEARANCE_HORIZON: f64 = 0.01;
+pub(crate) const CLEARANCE_HORIZON: f64 = 0.01;
 /// A signed clearance below minus this (m) is a pass through the wall.
-pub const PENETRATION_TOLERANCE: f64 = 0.001;
+pub(crate) const PENETRATION_TOLERANCE: f64 = 0.001;
 /// Slack on the circles (fraction of a circle).
-pub const CIRCLE_SLACK: f64 = 0.05;
+pub(crate) const CIRCLE_SLACK: f64 = 0.05;
 /// Floor grid cell (m).
 const CELL: f64 = 0.004;
 /// The tool sweeps the floor with the part of its surface at most this high above it (m).

@@ -2,11 +2,10 @@
 //! tools and manipulanda of the seven tasks.
 
 pub mod catalogue;
-pub mod polygonize;
-pub mod simplify;
+pub(crate) mod polygonize;
+pub(crate) mod simplify;
 pub mod solid;
 
 pub use catalogue::{BuiltObject, ObjectModel, catalogue, object};
-pub use polygonize::{RawMesh, polygonize};
-pub use simplify::{SimplifyLimits, simplify};
+pub use polygonize::RawMesh;
 pub use solid::Solid;

@@ -40,7 +40,7 @@ pub struct RawMesh {
 }
 
 /// Polygonises `solid` on a grid of `cell` metres. `None` when the solid is empty or `cell` is not positive.
-pub fn polygonize(solid: &Solid, cell: f64) -> Option<RawMesh> {
+pub(crate) fn polygonize(solid: &Solid, cell: f64) -> Option<RawMesh> {
     if !(cell.is_finite() && cell > 0.0) {
         return None;
     }

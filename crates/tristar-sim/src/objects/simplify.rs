@@ -16,7 +16,7 @@ use super::polygonize::RawMesh;
 
 /// When to stop simplifying.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimplifyLimits {
+pub(crate) struct SimplifyLimits {
     /// Stop once the mesh has at most this many faces.
     pub target_faces: usize,
     /// Never collapse an edge whose new point lies farther than this from the planes of the faces it replaces (m).
@@ -50,7 +50,7 @@ impl Ord for Candidate {
 }
 
 /// Simplifies a closed mesh in place of a copy; returns the simplified mesh with unused vertices removed.
-pub fn simplify(mesh: &RawMesh, limits: &SimplifyLimits) -> RawMesh {
+pub(crate) fn simplify(mesh: &RawMesh, limits: &SimplifyLimits) -> RawMesh {
     let mut s = State::new(mesh);
     let mut heap = BinaryHeap::new();
     for (u, v) in s.edges() {
@@ -268,8 +268,9 @@ impl State {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::objects::Solid;
+    use crate::objects::polygonize::polygonize;
     use crate::objects::polygonize::tests::{assert_closed, volume};
-    use crate::objects::{Solid, polygonize};
     use approx::assert_relative_eq;
 
     #[test]

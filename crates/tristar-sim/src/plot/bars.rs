@@ -10,7 +10,7 @@ use crate::scenario::Method;
 
 /// One bar: a mean and its standard deviation (the error bar).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bar {
+pub(crate) struct Bar {
     /// The mean.
     pub mean: f64,
     /// The standard deviation (drawn as ± SD).
@@ -20,7 +20,7 @@ pub struct Bar {
 /// The bars of one group (a condition, a substitute pair, an arm), one per series (method); `None` where the
 /// series has no value there (not run, or every trial aborted).
 #[derive(Debug, Clone, PartialEq)]
-pub struct BarGroup {
+pub(crate) struct BarGroup {
     /// The group's label under the axis.
     pub label: String,
     /// One entry per series of the panel.
@@ -29,7 +29,7 @@ pub struct BarGroup {
 
 /// One chart: groups of bars along x, one colour per series.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BarPanel {
+pub(crate) struct BarPanel {
     /// The panel's caption.
     pub title: String,
     /// The y axis' label, with the unit.
@@ -44,7 +44,7 @@ pub struct BarPanel {
 
 /// Panels in a grid, under a title.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BarFigure {
+pub(crate) struct BarFigure {
     /// The figure's title.
     pub title: String,
     /// The panels, row by row.
@@ -55,7 +55,7 @@ pub struct BarFigure {
 
 /// The standard deviation of a success rate `p` over `n` trials as a sample of 0/1 outcomes (the error bar of a
 /// success-rate bar): `sqrt(p (1 − p) n / (n − 1))`, 0 for fewer than two trials.
-pub fn success_sd(p: f64, n: usize) -> f64 {
+pub(crate) fn success_sd(p: f64, n: usize) -> f64 {
     if n < 2 { 0.0 } else { (p * (1.0 - p) * n as f64 / (n as f64 - 1.0)).max(0.0).sqrt() }
 }
 
@@ -81,7 +81,7 @@ fn axis_label(metric: &str) -> String {
 /// method. `entries` are labelled cell lists: for Star 1 one entry with an empty label (groups are the perception
 /// conditions), for Star 2 one per substitute pair (`"pair 1"`), for Star 3 one per arm; a group is labelled
 /// `"<entry> / <condition>"`, or just the condition when the label is empty.
-pub fn study_bars(title: &str, entries: &[(String, Vec<Cell>)]) -> BarFigure {
+pub(crate) fn study_bars(title: &str, entries: &[(String, Vec<Cell>)]) -> BarFigure {
     let mut methods: Vec<Method> = entries.iter().flat_map(|(_, cs)| cs.iter().map(|c| c.method)).collect();
     methods.sort();
     methods.dedup();

@@ -109,7 +109,7 @@ impl ContactMap {
 
 /// One panel: an object's samples with highlighted subsets.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ContactPanel {
+pub(crate) struct ContactPanel {
     /// The caption.
     pub label: String,
     /// The samples (m).
@@ -123,7 +123,7 @@ pub struct ContactPanel {
 /// The paper's Figure 9 for one task: a row for the tool and one for the manipulandum, the source in the first
 /// column and each substitute after it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ContactFigure {
+pub(crate) struct ContactFigure {
     /// The title.
     pub title: String,
     /// Rows of panels.
@@ -132,7 +132,7 @@ pub struct ContactFigure {
 
 impl ContactFigure {
     /// The figure of one task from its substitutions (the source taken from the first).
-    pub fn of_task(task: Task, maps: &[ContactMap]) -> Self {
+    pub(crate) fn of_task(task: Task, maps: &[ContactMap]) -> Self {
         let maps: Vec<&ContactMap> = maps.iter().filter(|m| m.task == task).collect();
         let row = |pick: &dyn Fn(&ContactMap) -> Option<&ObjectContact>| -> Vec<ContactPanel> {
             let objects: Vec<(&str, &ObjectContact)> =

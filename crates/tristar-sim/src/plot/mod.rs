@@ -23,17 +23,18 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub use bars::{Bar, BarFigure, BarGroup, BarPanel, study_bars, success_sd};
-pub use contact::{ContactFigure, ContactMap, ObjectContact};
-pub use paths::{LetterFigure, LetterTrace, PushFigure, PushPath, letter_trace, push_path, tool_tip};
+pub(crate) use bars::{Bar, BarFigure, BarGroup, BarPanel, study_bars};
+pub(crate) use contact::ContactFigure;
+pub use contact::{ContactMap, ObjectContact};
+pub(crate) use paths::{LetterFigure, PushFigure, letter_trace, push_path, tool_tip};
 
 /// The font family every figure's text uses (registered by [`register_font`]).
-pub const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Registers the shipped DejaVu Sans as plotters' `sans-serif` (once per process; later calls are free).
-pub fn register_font() -> Result<(), PlotError> {
+pub(crate) fn register_font() -> Result<(), PlotError> {
     static DONE: OnceLock<bool> = OnceLock::new();
     let ok = *DONE.get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU_SANS).is_ok());
     if ok { Ok(()) } else { Err(PlotError::Draw("the shipped DejaVu Sans could not be read as a font".into())) }
@@ -162,7 +163,7 @@ pub(crate) mod testing {
     };
 
     /// Checks the PNG signature and the SVG root element of a written figure, and that both are non-trivial.
-    pub fn assert_valid(w: &super::Written) {
+    pub(crate) fn assert_valid(w: &super::Written) {
         let png = std::fs::read(&w.png).expect("the PNG was written");
         assert!(png.len() > 1000, "{} is {} bytes", w.png.display(), png.len());
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "PNG signature of {}", w.png.display());

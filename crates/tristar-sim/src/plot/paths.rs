@@ -11,7 +11,7 @@ use crate::world::shipped_objects_dir;
 
 /// The `tip` feature of a shipped tool (its sidecar in `models/objects/`), in the tool's frame; `None` when the
 /// sidecar cannot be read or has no tip.
-pub fn tool_tip(tool_id: &str) -> Option<Point3<f64>> {
+pub(crate) fn tool_tip(tool_id: &str) -> Option<Point3<f64>> {
     let text = std::fs::read_to_string(shipped_objects_dir().join(format!("{tool_id}.ron"))).ok()?;
     let spec: tristar_skill::object::ObjectSpec = ron::from_str(&text).ok()?;
     spec.feature("tip").map(|f| f.point)
@@ -33,7 +33,7 @@ fn tip_path(record: &TrialRecord, tip: &Point3<f64>) -> Vec<(Point3<f64>, bool)>
 
 /// A writing trial's letter: the reference and the tip's trace, in the letter's frame (mm).
 #[derive(Debug, Clone, PartialEq)]
-pub struct LetterTrace {
+pub(crate) struct LetterTrace {
     /// The panel's caption (the trial, the arm).
     pub label: String,
     /// The letter asked for ([`crate::letter`] at the trial's scale and rotation), sampled every 0.5 mm (mm).
@@ -47,7 +47,7 @@ pub struct LetterTrace {
 
 /// The letter of a writing trial's record, the tool's `tip` given in its frame; `None` for a record without a
 /// letter target (another task) or without an executed trajectory.
-pub fn letter_trace(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option<LetterTrace> {
+pub(crate) fn letter_trace(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option<LetterTrace> {
     let target = record.letter?;
     if record.tool_trajectory.is_empty() {
         return None;
@@ -85,7 +85,7 @@ fn note(record: &TrialRecord, metrics: &[&str]) -> String {
 
 /// A push seen from above: the manipulandum's start and goal and the tool tip's path (world x, y in cm).
 #[derive(Debug, Clone, PartialEq)]
-pub struct PushPath {
+pub(crate) struct PushPath {
     /// The panel's caption.
     pub label: String,
     /// The manipulandum's start position (cm).
@@ -101,7 +101,7 @@ pub struct PushPath {
 
 /// The push of a record (its manipulandum's start and goal, the tool's `tip` given in its frame); `None` when the
 /// record has no manipulandum start pose.
-pub fn push_path(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option<PushPath> {
+pub(crate) fn push_path(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option<PushPath> {
     let man = record.objects.iter().find(|o| o.role == "manipulandum")?;
     let xy = |p: &crate::scenario::PoseJson| (p.position[0] * 100.0, p.position[1] * 100.0);
     let start = xy(man.t_world_start.as_ref()?);
@@ -121,7 +121,7 @@ pub fn push_path(record: &TrialRecord, tip: &Point3<f64>, label: &str) -> Option
 }
 
 /// How far above the manipulandum's start height the tip is drawn as pushing (m).
-pub const PUSH_HEIGHT: f64 = 0.04;
+pub(crate) const PUSH_HEIGHT: f64 = 0.04;
 
 const PANEL: u32 = 320;
 const TITLE_H: u32 = 40;
@@ -134,7 +134,7 @@ fn grid_size(n: usize, columns: usize) -> (u32, u32) {
 
 /// The letters of several trials (or arms), one panel each.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LetterFigure {
+pub(crate) struct LetterFigure {
     /// The figure's title.
     pub title: String,
     /// One per panel.
@@ -261,7 +261,7 @@ fn legend<'a, DB: DrawingBackend + 'a>(chart: &mut TopChart<'a, DB>) -> Result<(
 
 /// Pushes, one panel each.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PushFigure {
+pub(crate) struct PushFigure {
     /// The figure's title.
     pub title: String,
     /// One per panel.

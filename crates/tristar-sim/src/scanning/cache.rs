@@ -36,7 +36,7 @@ pub fn scan_tool_cached(name: &str, params: &ScanParams) -> Result<Arc<ScanRepor
 /// tool's frame through the scan's known grasp ([`ScanReport::t_tool_mesh`]: the placement carries the error of
 /// the whole chain, axis, merge and registration), with the tool's sidecar (its features, such as the handle a
 /// robot knows it holds, stay where the sidecar puts them). Cached by [`scan_tool_cached`].
-pub fn scanned_model(tool: &SceneObject, params: &ScanParams) -> Result<SceneObject, ScanError> {
+pub(crate) fn scanned_model(tool: &SceneObject, params: &ScanParams) -> Result<SceneObject, ScanError> {
     let report = scan_tool_cached(&tool.spec.name, params)?;
     let mesh = report.mesh.transformed(&report.t_tool_mesh).map_err(|source| ScanError::Percept {
         tool: tool.spec.name.clone(),

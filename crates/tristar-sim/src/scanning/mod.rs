@@ -33,7 +33,8 @@
 mod cache;
 pub mod study;
 
-pub use cache::{scan_tool_cached, scanned_model};
+pub use cache::scan_tool_cached;
+pub(crate) use cache::scanned_model;
 
 use std::sync::Arc;
 
@@ -376,7 +377,7 @@ pub fn scan_steps(params: &ScanParams) -> usize {
 }
 
 /// Called after each step of a scan with (steps done, steps in all, what was done).
-pub type ScanProgress<'a> = &'a (dyn Fn(usize, usize, &'static str) + Sync);
+pub(crate) type ScanProgress<'a> = &'a (dyn Fn(usize, usize, &'static str) + Sync);
 
 pub(crate) fn run_scan(
     tool: &Arc<SceneObject>,
@@ -458,7 +459,7 @@ pub(crate) fn run_scan(
 
 /// Scans `tool` (two grasps), reconstructs its mesh and measures it against the true mesh. Deterministic for
 /// `params.seed`.
-pub fn scan_object(tool: &SceneObject, params: &ScanParams) -> Result<ScanReport, ScanError> {
+pub(crate) fn scan_object(tool: &SceneObject, params: &ScanParams) -> Result<ScanReport, ScanError> {
     scan_object_with_progress(tool, params, &|_, _, _| {})
 }
 
@@ -536,13 +537,6 @@ pub fn shipped_tool_names() -> Result<Vec<String>, ScanError> {
     }
     names.sort();
     Ok(names)
-}
-
-/// Scans every shipped tool, in name order (in parallel; each result is independent of the thread count).
-pub fn scan_all_tools(params: &ScanParams) -> Result<Vec<ScanReport>, ScanError> {
-    use rayon::prelude::*;
-    let names = shipped_tool_names()?;
-    names.par_iter().map(|n| scan_tool(n, params)).collect()
 }
 
 #[cfg(test)]

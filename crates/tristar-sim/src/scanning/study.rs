@@ -287,7 +287,7 @@ pub fn scan_table(result: &ScanScenarioResult) -> String {
 const TOOLS_PER_PANEL: usize = 5;
 
 /// The scan figure: per group of tools two panels, the Chamfer and the Hausdorff distance (mm, mean ± SD).
-pub fn scan_figure(result: &ScanScenarioResult) -> BarFigure {
+pub(crate) fn scan_figure(result: &ScanScenarioResult) -> BarFigure {
     let mut panels = Vec::new();
     let chunks: Vec<&[ToolScan]> = result.tools.chunks(TOOLS_PER_PANEL).collect();
     for (i, chunk) in chunks.iter().enumerate() {
@@ -320,7 +320,7 @@ pub fn scan_figure(result: &ScanScenarioResult) -> BarFigure {
 /// What scanning costs Star 2, as a Markdown table: each scenario run with `tool_models: scanned` beside the
 /// scenario of the same objects, robot and seed run with the true models, cell by cell (task, method,
 /// condition): success and the task's first headline figure. Empty when no such pair was run.
-pub fn scanned_vs_true(results: &[ScenarioResult]) -> String {
+pub(crate) fn scanned_vs_true(results: &[ScenarioResult]) -> String {
     let mut out = String::new();
     for scanned in results.iter().filter(|r| r.scenario.tool_models == ToolModels::Scanned) {
         let s = &scanned.scenario;

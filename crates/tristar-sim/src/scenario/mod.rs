@@ -37,12 +37,9 @@ pub use record::{
     JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RecordWriteError,
     RobotRecord, TimedPose, TrialRecord, write_records,
 };
-pub use run::{
-    CUT_PLACEMENT, ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, run_condition, run_scenarios,
-    run_task, run_trial,
-};
+pub use run::{ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, run_scenarios, run_trial};
 pub use setup::TaskSetup;
-pub use spec::{GraspError, Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study, ToolModels};
+pub use spec::{GraspError, Objects, Perception, RobotSpec, Scenario, SpecError, Study, ToolModels};
 pub use trials::{TrialSetup, trials};
 
 use serde::{Deserialize, Serialize};

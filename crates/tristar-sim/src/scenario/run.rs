@@ -83,7 +83,11 @@ impl<'a> TaskRun<'a> {
 
     /// [`TaskRun::prepare`], with the tools segmented (`segmented`) or each taken as one segment (the action part
     /// is then the whole tool; for comparisons).
-    pub fn prepare_with(scenario: &Scenario, setup: &'a TaskSetup, segmented: bool) -> Result<Self, ScenarioError> {
+    pub(crate) fn prepare_with(
+        scenario: &Scenario,
+        setup: &'a TaskSetup,
+        segmented: bool,
+    ) -> Result<Self, ScenarioError> {
         let task = setup.task;
         if scenario.objects == Objects::Source {
             return Ok(Self::source(setup));
@@ -153,7 +157,7 @@ impl<'a> TaskRun<'a> {
     /// The run with the base pose and the grasp `arm` chooses for the held tool over the demonstrated tool poses
     /// ([`hold_tool`]; the grasp is [`tristar_robot::best_grasp`]'s): the skills are tool poses, and each arm holds the
     /// tool in its own gripper, standing where it reaches the task.
-    pub fn held_by(mut self, arm: &Arm) -> Self {
+    pub(crate) fn held_by(mut self, arm: &Arm) -> Self {
         let t_srctool_tool =
             self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
         let poses = demonstrated_poses(&self.setup.demonstrations, &t_srctool_tool);
@@ -412,13 +416,7 @@ fn cut_across(run: &TaskRun, trial: &TrialSetup, executed: &[Pose]) -> Option<Ta
 }
 
 /// How far from the putty's centre a cut may run and still count as the intended one (m).
-pub const CUT_PLACEMENT: f64 = 0.01;
-
-/// Every trial of one task under one condition, with each method, in (method, trial) order. Trials run in
-/// parallel on rayon's pool; the result does not depend on the number of threads.
-pub fn run_condition(run: &TaskRun, arm: &Arm, params: &ScenarioParams, methods: &[Method]) -> Vec<TrialRun> {
-    run_condition_with(run, arm, params, methods, &|_| {})
-}
+pub(crate) const CUT_PLACEMENT: f64 = 0.01;
 
 fn run_condition_with(
     run: &TaskRun,
@@ -436,13 +434,6 @@ fn run_condition_with(
             r
         })
         .collect()
-}
-
-/// Runs every trial of one task with its source objects and both methods (Star 1).
-pub fn run_task(task: Task, arm: &Arm, params: &ScenarioParams) -> Result<Vec<TrialResult>, ScenarioError> {
-    let setup = TaskSetup::learn(task)?;
-    let run = TaskRun::source(&setup);
-    Ok(run_condition(&run, arm, params, &[Method::TriStar, Method::Baseline]).into_iter().map(|r| r.result).collect())
 }
 
 /// The trials of one task under one perception condition of a scenario.

@@ -32,12 +32,12 @@ pub struct TaskSetup {
 }
 
 /// The `fixtures/demos/` directory of this source tree.
-pub fn shipped_demos_dir() -> PathBuf {
+pub(crate) fn shipped_demos_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/demos")
 }
 
 /// Reads every `*.ron` demonstration of `dir`, in file-name order.
-pub fn read_demonstrations(task: Task, dir: &Path) -> Result<Vec<Demonstration>, ScenarioError> {
+pub(crate) fn read_demonstrations(task: Task, dir: &Path) -> Result<Vec<Demonstration>, ScenarioError> {
     let fail = |message: String| ScenarioError::Demonstrations { task, message };
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| fail(format!("{}: {e}", dir.display())))?
@@ -62,7 +62,7 @@ impl TaskSetup {
     }
 
     /// Learns the skill from the given demonstrations of `task` with its source objects.
-    pub fn learn_from(task: Task, demonstrations: Vec<Demonstration>) -> Result<Self, ScenarioError> {
+    pub(crate) fn learn_from(task: Task, demonstrations: Vec<Demonstration>) -> Result<Self, ScenarioError> {
         let (tool_name, man_name) = source_objects(task);
         let tool = crate::world::shipped_object(tool_name)?;
         let manipulandum = crate::world::shipped_object(man_name)?;

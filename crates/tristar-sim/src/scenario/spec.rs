@@ -48,7 +48,7 @@ use crate::world::{ObjectError, SceneObject, shipped_objects_dir};
 use tristar_skill::object::{Kind, Role};
 
 /// The format version of scenario files this build reads.
-pub const SCENARIO_VERSION: u32 = 1;
+pub(crate) const SCENARIO_VERSION: u32 = 1;
 
 /// Which of the paper's experiments a scenario reproduces (it names the report section and the table's shape).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -200,7 +200,7 @@ impl GraspError {
     pub const NONE: GraspError = GraspError { translation: 0.0, rotation_deg: 0.0 };
 
     /// Whether both parts are zero.
-    pub fn is_zero(&self) -> bool {
+    pub(crate) fn is_zero(&self) -> bool {
         self.translation == 0.0 && self.rotation_deg == 0.0
     }
 }
@@ -245,7 +245,7 @@ impl Perception {
     }
 
     /// Whether the sensors run (any `sensors(..)` condition, even at zero noise).
-    pub fn uses_sensors(&self) -> bool {
+    pub(crate) fn uses_sensors(&self) -> bool {
         matches!(self, Perception::Sensors { .. })
     }
 }
@@ -505,7 +505,7 @@ impl Scenario {
 }
 
 /// The name of the shipped object that is `task`'s substitute `pair` in `role`, by the sidecars' fields.
-pub fn substitute_name(task: Task, role: Role, pair: u8) -> Result<Option<String>, SpecError> {
+pub(crate) fn substitute_name(task: Task, role: Role, pair: u8) -> Result<Option<String>, SpecError> {
     let dir = shipped_objects_dir();
     let io = |source| SpecError::Io { path: dir.clone(), source };
     let mut names: Vec<String> = Vec::new();
