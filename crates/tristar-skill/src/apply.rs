@@ -202,20 +202,76 @@ impl Skill {
         meshes: Option<ContactMeshes>,
     ) -> Result<Vec<Candidate>, ApplyError> {
         let config = config.validated()?;
+        self.check_apply_params(&config, params)?;
+        let functional = FunctionalMotion {
+            category: self.category,
+            template: self.functional_template(&config)?,
+            // The goal as a motion of the manipulandum, in the world: t_world_man_goal · t_world_man_start⁻¹.
+            t_goal_motion: config.t_world_man_goal * config.t_world_man_start.inverse(),
+            symmetry: config.symmetry.unwrap_or(1),
+        };
+        let letter_turn = self.letter_turn(&config)?;
+        let t_world_manref = if self.category == TaskCategory::InfiniteGoal {
+            goal_based_frame(&config.t_world_man_start, &config.t_world_man_goal, &self.gravity)
+                .ok_or(ApplyError::NoMovingDirection)?
+        } else {
+            config.t_world_man_start
+        };
+        let touch = self.touch(params, meshes);
+        let angles = self
+            .contact
+            .candidate_angles(params.range_step)
+            .map_err(|_| ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" })?;
+        let mut out = Vec::with_capacity(angles.len());
+        // Tool poses of the candidates so far, against MAX_POSES.
+        let mut total = 0usize;
+        for theta in angles {
+            let t_tool_manref = self.contact.pose(theta);
+            let mut t_world_funcstart = t_world_manref * t_tool_manref.inverse();
+            if let Some(turn) = &letter_turn {
+                t_world_funcstart *= turn;
+            }
+            let mut touch_offset_found = None;
+            if let Some(touch) = &touch
+                && let Some(first) = functional.from(&t_world_funcstart).first()
+                && let Some((d, s)) = self.slide_to_touch(touch, first, &config, &t_world_funcstart, params)
+            {
+                t_world_funcstart = Translation3::from(d * s) * t_world_funcstart;
+                touch_offset_found = Some(s);
+            }
+            let trajectory =
+                self.sample_candidate(&functional.from(&t_world_funcstart), &t_world_funcstart, params, &mut total)?;
+            out.push(Candidate {
+                contact_angle: theta,
+                t_tool_man: t_world_funcstart.inverse() * config.t_world_man_start,
+                touch_offset: touch_offset_found,
+                trajectory,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Refuses steps and task parameters the skill cannot apply.
+    fn check_apply_params(&self, config: &TaskConfig, params: &ApplyParams) -> Result<(), ApplyError> {
         if !(params.range_step.is_finite() && params.range_step > 0.0) {
             return Err(ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" });
         }
         if !(params.touch_search.is_finite() && params.touch_search >= 0.0) {
             return Err(ApplyError::InvalidParameter { name: "touch_search", expected: "a finite distance >= 0 m" });
         }
-        let npb = self.category == TaskCategory::NonPoseBased;
-        if !npb && (config.circles.is_some() || config.scale.is_some() || config.rotation.is_some()) {
+        if self.category != TaskCategory::NonPoseBased
+            && (config.circles.is_some() || config.scale.is_some() || config.rotation.is_some())
+        {
             return Err(ApplyError::InvalidParameter {
                 name: "circles/scale/rotation",
                 expected: "no circles, scale or rotation for a Pose-Based task, whose goal sets the motion",
             });
         }
-        // The functional template, with the task's parameters.
+        Ok(())
+    }
+
+    /// The functional template with the task's parameters: stirring's number of circles, writing's scale.
+    fn functional_template(&self, config: &TaskConfig) -> Result<Vec<ScrewMotion>, ApplyError> {
         let mut functional = self.template.functional.clone();
         if let Some(circles) = config.circles {
             match functional.as_mut_slice() {
@@ -235,30 +291,34 @@ impl Skill {
                 .collect::<Result<_, _>>()
                 .map_err(|_| ApplyError::InvalidParameter { name: "scale", expected: "a finite scale > 0" })?;
         }
-        let letter_turn = match config.rotation {
+        Ok(functional)
+    }
+
+    /// Writing's rotation about the letter's normal, when the configuration asks for one.
+    fn letter_turn(&self, config: &TaskConfig) -> Result<Option<Pose>, ApplyError> {
+        match config.rotation {
             Some(angle) if angle != 0.0 => {
                 let n = letter_normal(self).ok_or(ApplyError::InvalidParameter {
                     name: "rotation",
                     expected: "a skill whose functional path spans a plane (writing)",
                 })?;
-                Some(Pose::from_parts(
+                Ok(Some(Pose::from_parts(
                     Translation3::identity(),
                     UnitQuaternion::from_axis_angle(&Unit::new_normalize(n), angle),
-                ))
+                )))
             }
-            _ => None,
-        };
-        let t_world_manref = if self.category == TaskCategory::InfiniteGoal {
-            goal_based_frame(&config.t_world_man_start, &config.t_world_man_goal, &self.gravity)
-                .ok_or(ApplyError::NoMovingDirection)?
-        } else {
-            config.t_world_man_start
-        };
-        // The goal as a motion of the manipulandum, in the world: t_world_man_goal · t_world_man_start⁻¹.
-        let t_goal_motion = config.t_world_man_goal * config.t_world_man_start.inverse();
-        let touch = match (&self.geometry, &self.contact_areas) {
+            _ => Ok(None),
+        }
+    }
+
+    /// How the touch adjustment will measure, if it applies: Pose-Based tasks of a skill with geometry.
+    fn touch<'m>(&self, params: &ApplyParams, meshes: Option<ContactMeshes<'m>>) -> Option<Touch<'m>> {
+        match (&self.geometry, &self.contact_areas) {
             (Some(g), Some(a))
-                if params.adjust_touch && !npb && !a.tool.is_empty() && !g.manipulandum_points.is_empty() =>
+                if params.adjust_touch
+                    && self.category != TaskCategory::NonPoseBased
+                    && !a.tool.is_empty()
+                    && !g.manipulandum_points.is_empty() =>
             {
                 match meshes {
                     Some(m) => Some(Touch::Meshes(m)),
@@ -270,144 +330,129 @@ impl Skill {
                 }
             }
             _ => None,
-        };
-        let angles = self
-            .contact
-            .candidate_angles(params.range_step)
-            .map_err(|_| ApplyError::InvalidParameter { name: "range_step", expected: "a finite step > 0 rad" })?;
-        let step = &params.step;
-        let mut out = Vec::with_capacity(angles.len());
-        // Tool poses of the candidates so far, against MAX_POSES.
-        let mut total = 0usize;
-        for theta in angles {
-            let t_tool_manref = self.contact.pose(theta);
-            let mut t_world_funcstart = t_world_manref * t_tool_manref.inverse();
-            if let Some(turn) = &letter_turn {
-                t_world_funcstart *= turn;
-            }
-            // The functional motion from a given start (the goal-implied end for Pose-Based tasks).
-            let motions_from = |start: &Pose| -> Vec<ScrewMotion> {
-                match self.category {
-                    TaskCategory::NonPoseBased => functional.clone(),
-                    TaskCategory::InfiniteGoal => {
-                        ScrewMotion::between_body(start, &(t_goal_motion * start)).into_iter().collect()
-                    }
-                    TaskCategory::FiniteGoal => {
-                        let mut motions = functional.clone();
-                        if let Some((last, rest)) = motions.split_last_mut() {
-                            let t_start_laststart = rest.iter().fold(Pose::identity(), |t, m| t * m.exp());
-                            let t_start_target = start.inverse() * t_goal_motion * start;
-                            last.theta = finite_goal_theta_modulo(
-                                last,
-                                &(t_start_laststart.inverse() * t_start_target),
-                                config.symmetry.unwrap_or(1),
-                            );
-                        }
-                        motions
-                    }
-                }
-            };
-            let mut touch_offset_found = None;
-            if let Some(touch) = &touch
-                && let Some(first) = motions_from(&t_world_funcstart).first()
-            {
-                let xi = first.twist();
-                let (w, v) = (Vector3::new(xi[0], xi[1], xi[2]), Vector3::new(xi[3], xi[4], xi[5]));
-                // The direction the tool moves in, to slide along until it touches (paper 2.2.2.2: "adjusted along
-                // the tool-moving direction"). Only a translation has one: a rotation (a screw driven, a scoop
-                // turned) would slide along the contact area's tangential velocity, sideways out of a slot, and a
-                // blade already in a slot touches its walls before its tip reaches the bottom. Rotations keep the
-                // learned contact pose. Nor does a lift (a translation within 45° of straight up, against the
-                // skill's gravity): the object rides on the tool and gravity keeps them in contact, so the tool
-                // has nothing to slide into; a cup lifted from under an object would slide back, down through
-                // the table, until its walls clear the object's sides.
-                let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
-                let found = velocity.try_normalize(1e-12).filter(|d| !is_lift(d, &self.gravity)).and_then(|d| {
-                    let s = match touch {
-                        Touch::Meshes(m) => touch_offset_on_meshes(
-                            m,
-                            &config.t_world_man_start,
-                            &t_world_funcstart,
-                            &d,
-                            params.touch_search,
-                        ),
-                        Touch::Samples { tool_contact, manipulandum, target } => touch_offset(
-                            tool_contact,
-                            manipulandum,
-                            &config.t_world_man_start,
-                            &t_world_funcstart,
-                            &d,
-                            *target + 1e-4,
-                            params.touch_search,
-                        ),
-                    };
-                    s.map(|s| (d, s))
-                });
-                if let Some((d, s)) = found {
-                    t_world_funcstart = Translation3::from(d * s) * t_world_funcstart;
-                    touch_offset_found = Some(s);
-                }
-            }
-            // The candidate's poses are counted first (the functional motions, the preparation and the contact;
-            // the finishing once the functional end is known), so that a skill that would give too many is refused
-            // before they are sampled.
-            let motions = motions_from(&t_world_funcstart);
-            let t_world_prepstart = t_world_funcstart * self.template.t_funcstart_prepstart;
-            let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend_of();
-            let mut poses = 0usize;
-            for m in &motions {
-                poses = poses.saturating_add(
-                    step.intervals(m)
-                        .map_err(|source| ApplyError::Interpolation { component: Component::Functional, source })?,
-                );
-                within_budget(Component::Functional, total.saturating_add(poses))?;
-            }
-            poses = poses.saturating_add(poses_between(
-                Component::Preparation,
-                &t_world_prepstart,
-                &t_world_prepend,
-                step,
-            )?);
-            if self.template.contact.is_empty() {
-                poses = poses.saturating_add(poses_between(
-                    Component::Contact,
-                    &t_world_prepend,
-                    &t_world_funcstart,
-                    step,
-                )?);
-            }
-            for m in &self.template.contact {
-                poses = poses.saturating_add(
-                    step.intervals(m)
-                        .map_err(|source| ApplyError::Interpolation { component: Component::Contact, source })?,
-                );
-            }
-            within_budget(Component::Contact, total.saturating_add(poses))?;
-            // Functional component.
-            let func = along_path(Component::Functional, &t_world_funcstart, &motions, step)?;
-            let t_world_funcend = *func.last().expect("a path holds its start pose");
-            // Peripheral components, re-anchored.
-            let prep = sampled(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?;
-            let contact = if self.template.contact.is_empty() {
-                sampled(Component::Contact, &t_world_prepend, &t_world_funcstart, step)?
-            } else {
-                along_path(Component::Contact, &t_world_prepend, &self.template.contact, step)?
-            };
-            let contact = if contact.len() > 2 { contact[1..contact.len() - 1].to_vec() } else { Vec::new() };
-            let t_world_finend = t_world_funcend * self.template.t_funcend_finend;
-            poses = poses.saturating_add(poses_between(Component::Finishing, &t_world_funcend, &t_world_finend, step)?);
-            total = total.saturating_add(poses);
-            within_budget(Component::Finishing, total)?;
-            let fin = sampled(Component::Finishing, &t_world_funcend, &t_world_finend, step)?;
-            let trajectory = ToolTrajectory::from_components(&prep, &contact, &func, &fin[1..])?;
-            out.push(Candidate {
-                contact_angle: theta,
-                t_tool_man: t_world_funcstart.inverse() * config.t_world_man_start,
-                touch_offset: touch_offset_found,
-                trajectory,
-            });
         }
-        Ok(out)
+    }
+
+    /// The direction and distance (m) the functional start slides along its first motion until tool and
+    /// manipulandum touch, or `None` when it keeps the learned contact pose.
+    ///
+    /// Only a translation has a direction to slide along (paper 2.2.2.2: "adjusted along the tool-moving
+    /// direction"): a rotation (a screw driven, a scoop turned) would slide along the contact area's tangential
+    /// velocity, sideways out of a slot, and a blade already in a slot touches its walls before its tip reaches the
+    /// bottom. Nor does a lift (a translation within [`LIFT_CONE`] of straight up, against the skill's gravity):
+    /// the object rides on the tool and gravity keeps them in contact, so the tool has nothing to slide into; a cup
+    /// lifted from under an object would slide back, down through the table, until its walls clear the object's
+    /// sides.
+    fn slide_to_touch(
+        &self,
+        touch: &Touch,
+        first: &ScrewMotion,
+        config: &TaskConfig,
+        t_world_funcstart: &Pose,
+        params: &ApplyParams,
+    ) -> Option<(Vector3<f64>, f64)> {
+        let xi = first.twist();
+        let (w, v) = (Vector3::new(xi[0], xi[1], xi[2]), Vector3::new(xi[3], xi[4], xi[5]));
+        let velocity = if w.norm() > 1e-9 { Vector3::zeros() } else { t_world_funcstart.rotation * v };
+        velocity.try_normalize(1e-12).filter(|d| !is_lift(d, &self.gravity)).and_then(|d| {
+            let s = match touch {
+                Touch::Meshes(m) => {
+                    touch_offset_on_meshes(m, &config.t_world_man_start, t_world_funcstart, &d, params.touch_search)
+                }
+                Touch::Samples { tool_contact, manipulandum, target } => touch_offset(
+                    tool_contact,
+                    manipulandum,
+                    &config.t_world_man_start,
+                    t_world_funcstart,
+                    &d,
+                    *target + 1e-4,
+                    params.touch_search,
+                ),
+            };
+            s.map(|s| (d, s))
+        })
+    }
+
+    /// One candidate's trajectory: the functional `motions` from `t_world_funcstart` and the peripheral
+    /// components re-anchored on its start and end, sampled at [`ApplyParams::step`]. The poses are counted first
+    /// (the functional motions, the preparation and the contact; the finishing once the functional end is known)
+    /// and added to `total`, so that a skill that would give more than [`MAX_POSES`] is refused before they are
+    /// sampled.
+    fn sample_candidate(
+        &self,
+        motions: &[ScrewMotion],
+        t_world_funcstart: &Pose,
+        params: &ApplyParams,
+        total: &mut usize,
+    ) -> Result<ToolTrajectory, ApplyError> {
+        let step = &params.step;
+        let t_world_prepstart = t_world_funcstart * self.template.t_funcstart_prepstart;
+        let t_world_prepend = t_world_funcstart * self.template.t_funcstart_prepend_of();
+        let mut poses = 0usize;
+        for m in motions {
+            poses = poses.saturating_add(
+                step.intervals(m)
+                    .map_err(|source| ApplyError::Interpolation { component: Component::Functional, source })?,
+            );
+            within_budget(Component::Functional, total.saturating_add(poses))?;
+        }
+        poses =
+            poses.saturating_add(poses_between(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?);
+        if self.template.contact.is_empty() {
+            poses = poses.saturating_add(poses_between(Component::Contact, &t_world_prepend, t_world_funcstart, step)?);
+        }
+        for m in &self.template.contact {
+            poses = poses.saturating_add(
+                step.intervals(m)
+                    .map_err(|source| ApplyError::Interpolation { component: Component::Contact, source })?,
+            );
+        }
+        within_budget(Component::Contact, total.saturating_add(poses))?;
+        let func = along_path(Component::Functional, t_world_funcstart, motions, step)?;
+        let t_world_funcend = *func.last().expect("a path holds its start pose");
+        let prep = sampled(Component::Preparation, &t_world_prepstart, &t_world_prepend, step)?;
+        let contact = if self.template.contact.is_empty() {
+            sampled(Component::Contact, &t_world_prepend, t_world_funcstart, step)?
+        } else {
+            along_path(Component::Contact, &t_world_prepend, &self.template.contact, step)?
+        };
+        let contact = if contact.len() > 2 { contact[1..contact.len() - 1].to_vec() } else { Vec::new() };
+        let t_world_finend = t_world_funcend * self.template.t_funcend_finend;
+        poses = poses.saturating_add(poses_between(Component::Finishing, &t_world_funcend, &t_world_finend, step)?);
+        *total = total.saturating_add(poses);
+        within_budget(Component::Finishing, *total)?;
+        let fin = sampled(Component::Finishing, &t_world_funcend, &t_world_finend, step)?;
+        Ok(ToolTrajectory::from_components(&prep, &contact, &func, &fin[1..])?)
+    }
+}
+
+/// The functional component of a candidate from a given start: the template for Non-Pose-Based tasks, the
+/// learned axis with the goal's angle for Finite-Goal tasks, the goal's motion for Infinite-Goal tasks.
+struct FunctionalMotion {
+    category: TaskCategory,
+    template: Vec<ScrewMotion>,
+    t_goal_motion: Pose,
+    symmetry: u32,
+}
+
+impl FunctionalMotion {
+    fn from(&self, start: &Pose) -> Vec<ScrewMotion> {
+        match self.category {
+            TaskCategory::NonPoseBased => self.template.clone(),
+            TaskCategory::InfiniteGoal => {
+                ScrewMotion::between_body(start, &(self.t_goal_motion * start)).into_iter().collect()
+            }
+            TaskCategory::FiniteGoal => {
+                let mut motions = self.template.clone();
+                if let Some((last, rest)) = motions.split_last_mut() {
+                    let t_start_laststart = rest.iter().fold(Pose::identity(), |t, m| t * m.exp());
+                    let t_start_target = start.inverse() * self.t_goal_motion * start;
+                    last.theta =
+                        finite_goal_theta_modulo(last, &(t_start_laststart.inverse() * t_start_target), self.symmetry);
+                }
+                motions
+            }
+        }
     }
 }
 
