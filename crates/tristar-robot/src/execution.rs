@@ -485,6 +485,54 @@ fn cuts_of(traj: &ToolTrajectory, dense: &[Dense], plan: &CandidatePlan) -> Vec<
     cuts
 }
 
+/// The kept world axis in the base frame, for an arm with fewer than 6 joints that keeps one.
+fn kept_world_axis_in_base(
+    dof: usize,
+    t_base_world: &Pose,
+    options: &ExecutionOptions,
+) -> Result<Option<nalgebra::Vector3<f64>>, ExecutionError> {
+    match options.kept_world_axis {
+        Some(u) if dof < 6 => {
+            let Some(u) = u.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
+                return Err(ExecutionError::BadInput(format!("the kept world axis {u:?} is not a direction")));
+            };
+            Ok(Some(t_base_world.rotation * u))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// `robot` as the plan uses it, when it differs: an arm with fewer than 6 joints keeps the task's tool line (its
+/// axis through its point), the same line in the end-effector frame; the held tool joins the collision check
+/// against the table.
+fn adapted_robot(robot: &Robot, t_ee_tool: &Pose, options: &ExecutionOptions) -> Result<Option<Robot>, ExecutionError> {
+    let chain = robot.solver.chain();
+    let mut adapted: Option<Robot> = None;
+    if let Some(axis) = options.kept_tool_axis.or(options.kept_world_axis.map(|_| nalgebra::Vector3::z()))
+        && chain.dof() < 6
+    {
+        let axis_ee = t_ee_tool.rotation * axis;
+        let Some(axis_ee) = axis_ee.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
+            return Err(ExecutionError::BadInput(format!("the kept tool axis {axis:?} is not a direction")));
+        };
+        let point_ee = match options.kept_tool_point {
+            Some(p) if p.iter().all(|v| v.is_finite()) => (t_ee_tool * p).coords,
+            Some(p) => return Err(ExecutionError::BadInput(format!("the kept tool point {p:?} is not finite"))),
+            None => nalgebra::Vector3::zeros(),
+        };
+        let ik = crate::IkOptions { tool_axis: axis_ee, tool_point: point_ee, ..robot.solver.options().clone() };
+        adapted = Some(Robot { solver: IkSolver::with_options(chain.clone(), ik), ..robot.clone() });
+    }
+    let current = adapted.as_ref().unwrap_or(robot);
+    if let Some(model) = &current.collision
+        && !options.held_tool_points.is_empty()
+    {
+        let model = model.with_held_tool(chain, &options.held_tool_points, t_ee_tool, options.held_tool_allowance);
+        adapted = Some(Robot { collision: Some(model), ..current.clone() });
+    }
+    Ok(adapted)
+}
+
 /// Applies the execution rules (module docs) to `candidates` for `robot`, holding the tool with `t_ee_tool`,
 /// starting from `q_current`.
 pub fn plan_execution(
@@ -511,45 +559,9 @@ pub fn plan_execution(
     }
     let t_tool_ee = t_ee_tool.inverse();
     let t_base_world = robot.t_world_base.inverse();
-    // An arm with fewer than 6 joints keeps the task's tool line (its axis through its point): the same line in
-    // the end-effector frame.
-    let with_axis;
-    let world_axis = match options.kept_world_axis {
-        Some(u) if chain.dof() < 6 => {
-            let Some(u) = u.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
-                return Err(ExecutionError::BadInput(format!("the kept world axis {u:?} is not a direction")));
-            };
-            Some(t_base_world.rotation * u)
-        }
-        _ => None,
-    };
-    let robot = match options.kept_tool_axis.or(options.kept_world_axis.map(|_| nalgebra::Vector3::z())) {
-        Some(axis) if chain.dof() < 6 => {
-            let axis_ee = t_ee_tool.rotation * axis;
-            let Some(axis_ee) = axis_ee.try_normalize(1e-12).filter(|a| a.iter().all(|v| v.is_finite())) else {
-                return Err(ExecutionError::BadInput(format!("the kept tool axis {axis:?} is not a direction")));
-            };
-            let point_ee = match options.kept_tool_point {
-                Some(p) if p.iter().all(|v| v.is_finite()) => (t_ee_tool * p).coords,
-                Some(p) => return Err(ExecutionError::BadInput(format!("the kept tool point {p:?} is not finite"))),
-                None => nalgebra::Vector3::zeros(),
-            };
-            let ik = crate::IkOptions { tool_axis: axis_ee, tool_point: point_ee, ..robot.solver.options().clone() };
-            with_axis = Robot { solver: IkSolver::with_options(chain.clone(), ik), ..robot.clone() };
-            &with_axis
-        }
-        _ => robot,
-    };
-    // The held tool joins the collision check against the table.
-    let with_tool;
-    let robot = match &robot.collision {
-        Some(model) if !options.held_tool_points.is_empty() => {
-            let model = model.with_held_tool(chain, &options.held_tool_points, t_ee_tool, options.held_tool_allowance);
-            with_tool = Robot { collision: Some(model), ..robot.clone() };
-            &with_tool
-        }
-        _ => robot,
-    };
+    let world_axis = kept_world_axis_in_base(chain.dof(), &t_base_world, options)?;
+    let adapted = adapted_robot(robot, t_ee_tool, options)?;
+    let robot = adapted.as_ref().unwrap_or(robot);
     // Branch and bound over (candidate, start) pairs, nearest starts first: a pair whose lower bound on joint
     // motion exceeds the best plan found cannot be chosen, so it is not planned (or planned only until its
     // motion passes the best). The choice is the same as planning every pair: least motion, ties to the lower
