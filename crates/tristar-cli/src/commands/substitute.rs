@@ -10,7 +10,8 @@ use std::path::PathBuf;
 use nalgebra::{Point3, Vector3};
 use serde_json::{Value, json};
 use tristar_skill::alignment::{AlignmentObject, AlignmentResult, AlignmentStep, ThreeStepAlignment};
-use tristar_skill::substitute::{SubstituteObjects, plan_substitution};
+use tristar_skill::substitute::{SubstituteObjects, SubstitutionPlan, plan_substitution};
+use tristar_skill::{ContactAreas, ObjectGeometry, Skill};
 
 use super::files::{read_mesh, read_skill, write_atomic};
 use super::segment::SummaryFormat;
@@ -182,10 +183,8 @@ fn pose_text(t: &tristar_geom::Pose) -> String {
     )
 }
 
-fn substitute(args: &Args) -> Result<Outcome, Failure> {
-    if args.samples == 0 {
-        return Err(bad("--samples: must be at least 1"));
-    }
+/// How `--segment K,LAMBDA` or `--sweep` asks for the substitute tool to be segmented.
+fn segmenting(args: &Args) -> Result<Option<Segmenting>, Failure> {
     let segment = match &args.segment {
         None => None,
         Some(t) => {
@@ -203,7 +202,141 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
             Some(Segmenting::Once(k, l))
         }
     };
-    let segment = if args.sweep { Some(Segmenting::Sweep) } else { segment };
+    Ok(if args.sweep { Some(Segmenting::Sweep) } else { segment })
+}
+
+/// What a substitution planned, for its summary.
+struct Run<'a> {
+    skill: &'a Skill,
+    plan: &'a SubstitutionPlan,
+    tool_points: &'a [Point3<f64>],
+    man_points: &'a [Point3<f64>],
+    source_areas: &'a ContactAreas,
+}
+
+impl Run<'_> {
+    fn json(&self, args: &Args) -> Value {
+        let Run { skill, plan, tool_points, man_points, source_areas } = self;
+        let sub = &plan.substitution;
+        json!({
+            "skill": args.skill.display().to_string(),
+            "task": skill.task,
+            "category": format!("{:?}", skill.category),
+            "t_srctool_subtool": pose7(&sub.t_srctool_subtool),
+            "t_srcman_subman": pose7(&sub.t_srcman_subman),
+            "functional_scale": sub.functional_scale,
+            "tool": alignment_json(&plan.tool, tool_points),
+            "manipulandum": plan.manipulandum.as_ref().map(|m| alignment_json(m, man_points)),
+            "source_contact_points": { "tool": source_areas.tool.len(), "manipulandum": source_areas.manipulandum.len() },
+            "support": plan.support.map(|r| json!({
+                "clearance": r.clearance,
+                "reaches": r.reaches(),
+                "down_tool": [r.down_tool.x, r.down_tool.y, r.down_tool.z],
+            })),
+        })
+    }
+
+    fn text(&self, args: &Args) -> String {
+        let Run { skill, plan, tool_points, man_points, .. } = self;
+        let sub = &plan.substitution;
+        let mut s = String::new();
+        let _ = writeln!(s, "{} ({:?}): {} -> {}", skill.task, skill.category, skill.tool, args.tool.display());
+        let _ = writeln!(s, "t_srctool_subtool {}", pose_text(&sub.t_srctool_subtool));
+        let t = &plan.tool;
+        let _ = writeln!(
+            s,
+            "  tool contact area: {} of {} points, centred at {} m in the substitute's frame; {} step chosen",
+            t.contact.len(),
+            tool_points.len(),
+            centroid(tool_points, &t.contact)
+                .map(|c| format!("({:.4}, {:.4}, {:.4})", c[0], c[1], c[2]))
+                .unwrap_or_else(|| "(none)".into()),
+            step(t.chosen)
+        );
+        match &plan.manipulandum {
+            Some(m) => {
+                let _ = writeln!(s, "t_srcman_subman {}", pose_text(&sub.t_srcman_subman));
+                let _ = writeln!(
+                    s,
+                    "  manipulandum contact area: {} of {} points, {} step chosen",
+                    m.contact.len(),
+                    man_points.len(),
+                    step(m.chosen)
+                );
+            }
+            None => {
+                let _ = writeln!(s, "t_srcman_subman identity (an Infinite-Goal task needs no manipulandum mapping)");
+            }
+        }
+        let _ = writeln!(s, "functional scale {:.3}", sub.functional_scale);
+        match plan.support {
+            Some(r) if r.reaches() => {
+                let _ = writeln!(
+                    s,
+                    "the motion reaches the table (the source tool {:.1} mm from it): the substitute tool is placed \
+                     as low as the source's contact area, the manipulandum on the same table",
+                    r.clearance * 1e3
+                );
+            }
+            Some(r) => {
+                let _ = writeln!(s, "the motion stays {:.1} mm above the table", r.clearance * 1e3);
+            }
+            None => {}
+        }
+        for (p, what) in [(&args.picture, "picture"), (&args.save, "substitution")] {
+            if let Some(p) = p {
+                let _ = writeln!(s, "wrote the {what} {}", p.display());
+            }
+        }
+        s
+    }
+}
+
+/// The four panels of `--picture`: source and substitute, tool and manipulandum, contact areas marked.
+struct Panels<'a> {
+    skill: &'a Skill,
+    geometry: &'a ObjectGeometry,
+    source_areas: &'a ContactAreas,
+    plan: &'a SubstitutionPlan,
+    tool_points: &'a [Point3<f64>],
+    man_points: &'a [Point3<f64>],
+}
+
+impl Panels<'_> {
+    fn picture(&self, args: &Args) -> String {
+        let Panels { skill, geometry, source_areas, plan, tool_points, man_points } = self;
+        let man_contact = plan.manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default();
+        let panels = [
+            Panel {
+                title: format!("source tool {}", skill.tool),
+                points: &geometry.tool_points,
+                contact: &source_areas.tool,
+            },
+            Panel {
+                title: format!("substitute tool {}", args.tool.display()),
+                points: tool_points,
+                contact: &plan.tool.contact,
+            },
+            Panel {
+                title: format!("source manipulandum {}", skill.manipulandum),
+                points: &geometry.manipulandum_points,
+                contact: &source_areas.manipulandum,
+            },
+            Panel {
+                title: format!("substitute manipulandum {}", args.manipulandum.display()),
+                points: man_points,
+                contact: &man_contact,
+            },
+        ];
+        picture(&panels, 2)
+    }
+}
+
+fn substitute(args: &Args) -> Result<Outcome, Failure> {
+    if args.samples == 0 {
+        return Err(bad("--samples: must be at least 1"));
+    }
+    let segment = segmenting(args)?;
     if args.source_tool.is_some() && segment.is_none() {
         return Err(bad("--source-tool: only used to segment the source tool, with --segment or --sweep"));
     }
@@ -258,104 +391,20 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
         write_atomic(p, text.as_bytes(), "--save")?;
     }
     if let Some(p) = &args.picture {
-        let man_contact = plan.manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default();
-        let panels = [
-            Panel {
-                title: format!("source tool {}", skill.tool),
-                points: &geometry.tool_points,
-                contact: &source_areas.tool,
-            },
-            Panel {
-                title: format!("substitute tool {}", args.tool.display()),
-                points: &tool_points,
-                contact: &plan.tool.contact,
-            },
-            Panel {
-                title: format!("source manipulandum {}", skill.manipulandum),
-                points: &geometry.manipulandum_points,
-                contact: &source_areas.manipulandum,
-            },
-            Panel {
-                title: format!("substitute manipulandum {}", args.manipulandum.display()),
-                points: &man_points,
-                contact: &man_contact,
-            },
-        ];
-        write_atomic(p, picture(&panels, 2).as_bytes(), "--picture")?;
+        let panels = Panels {
+            skill: &skill,
+            geometry,
+            source_areas,
+            plan: &plan,
+            tool_points: &tool_points,
+            man_points: &man_points,
+        };
+        write_atomic(p, panels.picture(args).as_bytes(), "--picture")?;
     }
+    let run = Run { skill: &skill, plan: &plan, tool_points: &tool_points, man_points: &man_points, source_areas };
     match args.format {
-        SummaryFormat::Json => {
-            let v = json!({
-                "skill": args.skill.display().to_string(),
-                "task": skill.task,
-                "category": format!("{:?}", skill.category),
-                "t_srctool_subtool": pose7(&sub.t_srctool_subtool),
-                "t_srcman_subman": pose7(&sub.t_srcman_subman),
-                "functional_scale": sub.functional_scale,
-                "tool": alignment_json(&plan.tool, &tool_points),
-                "manipulandum": plan.manipulandum.as_ref().map(|m| alignment_json(m, &man_points)),
-                "source_contact_points": { "tool": source_areas.tool.len(), "manipulandum": source_areas.manipulandum.len() },
-                "support": plan.support.map(|r| json!({
-                    "clearance": r.clearance,
-                    "reaches": r.reaches(),
-                    "down_tool": [r.down_tool.x, r.down_tool.y, r.down_tool.z],
-                })),
-            });
-            println!("{v}");
-        }
-        SummaryFormat::Text => {
-            let mut s = String::new();
-            let _ = writeln!(s, "{} ({:?}): {} -> {}", skill.task, skill.category, skill.tool, args.tool.display());
-            let _ = writeln!(s, "t_srctool_subtool {}", pose_text(&sub.t_srctool_subtool));
-            let t = &plan.tool;
-            let _ = writeln!(
-                s,
-                "  tool contact area: {} of {} points, centred at {} m in the substitute's frame; {} step chosen",
-                t.contact.len(),
-                tool_points.len(),
-                centroid(&tool_points, &t.contact)
-                    .map(|c| format!("({:.4}, {:.4}, {:.4})", c[0], c[1], c[2]))
-                    .unwrap_or_else(|| "(none)".into()),
-                step(t.chosen)
-            );
-            match &plan.manipulandum {
-                Some(m) => {
-                    let _ = writeln!(s, "t_srcman_subman {}", pose_text(&sub.t_srcman_subman));
-                    let _ = writeln!(
-                        s,
-                        "  manipulandum contact area: {} of {} points, {} step chosen",
-                        m.contact.len(),
-                        man_points.len(),
-                        step(m.chosen)
-                    );
-                }
-                None => {
-                    let _ =
-                        writeln!(s, "t_srcman_subman identity (an Infinite-Goal task needs no manipulandum mapping)");
-                }
-            }
-            let _ = writeln!(s, "functional scale {:.3}", sub.functional_scale);
-            match plan.support {
-                Some(r) if r.reaches() => {
-                    let _ = writeln!(
-                        s,
-                        "the motion reaches the table (the source tool {:.1} mm from it): the substitute tool is placed \
-                         as low as the source's contact area, the manipulandum on the same table",
-                        r.clearance * 1e3
-                    );
-                }
-                Some(r) => {
-                    let _ = writeln!(s, "the motion stays {:.1} mm above the table", r.clearance * 1e3);
-                }
-                None => {}
-            }
-            for (p, what) in [(&args.picture, "picture"), (&args.save, "substitution")] {
-                if let Some(p) = p {
-                    let _ = writeln!(s, "wrote the {what} {}", p.display());
-                }
-            }
-            print!("{s}");
-        }
+        SummaryFormat::Json => println!("{}", run.json(args)),
+        SummaryFormat::Text => print!("{}", run.text(args)),
     }
     Ok(Outcome::Success)
 }
