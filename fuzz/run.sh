@@ -22,7 +22,7 @@ case $target in
         for d in ../fixtures/bad/demos/*/; do
             for f in "$d"*.ron; do [ -e "$f" ] && cp "$f" "$corpus/$(basename "$d")-$(basename "$f")"; done
         done
-        cp ../fixtures/demos/knocking/demo_00.ron "$corpus"/real-knocking.ron
+        cp ../models/demos/knocking/demo_00.ron "$corpus"/real-knocking.ron
         cp ../fixtures/bad/tasks/*.ron "$corpus"/ ;;
     skill_ron) cp ../fixtures/bad/skills/*.ron "$corpus"/ ;;
     placements_ron) cp ../fixtures/bad/placements/*.ron ../models/robots/placements.ron "$corpus"/ ;;

@@ -1,5 +1,5 @@
 //! `cargo xtask gen-demos`: writes the teacher's demonstrations of every task as
-//! `fixtures/demos/<task>/demo_NN.ron`.
+//! `models/demos/<task>/demo_NN.ron`.
 //!
 //! The teacher is seeded per task, so regenerating gives identical files; the test
 //! `committed_demonstrations_are_current` in tristar-sim checks that the committed ones match.
@@ -10,9 +10,11 @@ use anyhow::Context;
 use tristar_sim::Task;
 use tristar_sim::teacher::{TeacherParams, demo_seed, demonstrate};
 
-pub fn run(dir: &Path) -> anyhow::Result<()> {
+pub fn run(models: &Path) -> anyhow::Result<()> {
+    let shipped = tristar_sim::Shipped::at(models);
+    let dir = shipped.demos_dir();
     for task in Task::ALL {
-        let demos = demonstrate(task, &TeacherParams::default(), demo_seed(task))
+        let demos = demonstrate(&shipped, task, &TeacherParams::default(), demo_seed(task))
             .with_context(|| format!("demonstrating {task}"))?;
         let task_dir = dir.join(task.name());
         if task_dir.exists() {

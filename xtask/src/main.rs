@@ -41,9 +41,9 @@ const TASKS: &[Task] = &[
     },
     Task {
         name: "gen-demos",
-        summary: "regenerate fixtures/demos/ (20 teacher demonstrations per task)",
+        summary: "regenerate models/demos/ (20 teacher demonstrations per task)",
         usage: "cargo xtask gen-demos (no arguments)",
-        run: |root, args| no_arguments(args).and_then(|()| gen_demos::run(&root.join("fixtures/demos"))),
+        run: |root, args| no_arguments(args).and_then(|()| gen_demos::run(&root.join("models"))),
     },
     Task {
         name: "gen-objects",

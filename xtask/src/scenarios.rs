@@ -66,6 +66,7 @@ impl Options {
 
 pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
+    let shipped = tristar_sim::Shipped::at(root.join("models"));
     let dir = root.join("fixtures/scenarios");
     let mut scenarios = Scenario::all_in(&dir)?;
     if !opts.only.is_empty() {
@@ -91,8 +92,10 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         scenarios.into_iter().partition(|s| s.study == Study::Scan);
 
     let total: usize = scenarios.iter().map(|s| s.tasks.len() * s.perception.len() * s.methods.len() * s.trials).sum();
-    let scans_total: usize =
-        scan_scenarios.iter().map(|s| Ok(scenario_tools(s)?.len() * s.trials)).sum::<anyhow::Result<usize>>()?;
+    let scans_total: usize = scan_scenarios
+        .iter()
+        .map(|s| Ok(scenario_tools(&shipped, s)?.len() * s.trials))
+        .sum::<anyhow::Result<usize>>()?;
     let bar = indicatif::ProgressBar::new((total + scans_total) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials and scans {msg}")
@@ -109,9 +112,9 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     // Scans first: a Star 2 scenario with `tool_models: scanned` reuses them (tristar_sim::scanning::scan_tool_cached).
     let on_scan = |_: &tristar_sim::scanning::ScanReport| bar.inc(1);
     let scans: Vec<ScanScenarioResult> =
-        scan_scenarios.iter().map(|s| run_scan_scenario(s, &on_scan)).collect::<Result<_, _>>()?;
+        scan_scenarios.iter().map(|s| run_scan_scenario(&shipped, s, &on_scan)).collect::<Result<_, _>>()?;
     let scan_seconds = started.elapsed().as_secs_f64();
-    let results = run_scenarios(&scenarios, &on_trial)?;
+    let results = run_scenarios(&shipped, &scenarios, &on_trial)?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
 

@@ -20,7 +20,7 @@ use clap::{Parser, Subcommand};
     version,
     about,
     after_help = "From demonstrations to a robot trajectory (docs/tutorial.md):
-  tristar learn fixtures/demos/knocking -o knocking.ron --tool models/objects/gavel.obj --manipulandum models/objects/gavel_target.obj
+  tristar learn models/demos/knocking -o knocking.ron --tool models/objects/gavel.obj --manipulandum models/objects/gavel_target.obj
   tristar apply knocking.ron --config fixtures/configs/knocking.ron --robot-name ur5e -o knocking_ur5e.csv
   tristar transfer knocking.ron --robot-name baxter_left_arm --config fixtures/configs/knocking.ron
   tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj

@@ -31,7 +31,7 @@ fn skills(dir: &Path) {
         dir,
         &[
             "learn",
-            "fixtures/demos/knocking",
+            "models/demos/knocking",
             "-o",
             "knocking.ron",
             "--tool",
@@ -41,7 +41,7 @@ fn skills(dir: &Path) {
         ],
     );
     assert_eq!(c, 0, "{e}");
-    let (c, _, e) = run_in(dir, &["learn", "fixtures/demos/pushing", "-o", "pushing.ron"]);
+    let (c, _, e) = run_in(dir, &["learn", "models/demos/pushing", "-o", "pushing.ron"]);
     assert_eq!(c, 0, "{e}");
 }
 
@@ -64,7 +64,7 @@ fn learn_names_the_bad_file_and_writes_nothing() {
     std::fs::create_dir(&demos).unwrap();
     for i in 0..5 {
         let f = format!("demo_{i:02}.ron");
-        std::fs::copy(dir.join("fixtures/demos/knocking").join(&f), demos.join(&f)).unwrap();
+        std::fs::copy(dir.join("models/demos/knocking").join(&f), demos.join(&f)).unwrap();
     }
     std::fs::write(demos.join("demo_99.ron"), "(version: 1, task: \"knocking\", tool: 3)").unwrap();
     bad(&dir, &["learn", "demos", "-o", "s.ron"], &["demo_99.ron"]);
@@ -73,7 +73,7 @@ fn learn_names_the_bad_file_and_writes_nothing() {
 
     bad(
         &dir,
-        &["learn", "fixtures/demos/knocking", "-o", "s.ron", "--tool", "missing.obj", "--manipulandum", "x.obj"],
+        &["learn", "models/demos/knocking", "-o", "s.ron", "--tool", "missing.obj", "--manipulandum", "x.obj"],
         &["--tool", "missing.obj"],
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -23,7 +23,7 @@ fn learn_knocking(dir: &std::path::Path) {
         dir,
         &[
             "learn",
-            "fixtures/demos/knocking",
+            "models/demos/knocking",
             "-o",
             "knocking.ron",
             "--tool",

@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Matrix6xX, Rotation3, Translation3, UnitQuaternion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tristar_geom::Pose;
-use tristar_robot::{Chain, IkOptions, IkSolver, JacobianFrame, shipped_models_dir};
+use tristar_robot::{Chain, IkOptions, IkSolver, JacobianFrame};
 
 struct IkProblem {
     target: Pose,
@@ -261,3 +261,8 @@ criterion_group! {
     targets = benches
 }
 criterion_main!(kinematics);
+
+/// The shipped `models/robots` folder of this source tree.
+fn shipped_models_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/robots")
+}

@@ -529,8 +529,12 @@ mod tests {
 
     #[test]
     fn both_code_paths_agree() {
-        let chain = crate::Chain::from_urdf_file(crate::shipped_models_dir().join("ur5e.urdf"), "base", "tool0")
-            .expect("shipped model");
+        let chain = crate::Chain::from_urdf_file(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/robots/ur5e.urdf"),
+            "base",
+            "tool0",
+        )
+        .expect("shipped model");
         for k in 0..200 {
             let q: Vec<f64> = (0..6).map(|i| ((k * 37 + i * 11) % 628) as f64 / 100.0 - 3.0).collect();
             let a = chain.fk_xf_g::<false>(&q);

@@ -28,5 +28,5 @@ pub use grasp::{GraspScore, TRAINING_GRASP_DEPTH, ToolModel, best_grasp, grasp_s
 pub use ik::{IkError, IkGoal, IkOptions, IkSolution, IkSolver, NumericIk, UrKinematics, distance};
 pub use jacobian::JacobianFrame;
 pub use path::{FailureReason, JointPath, PathFailure, PathOptions, interpolate, plan_path};
-pub use placement::{Placements, PoseRecord, RobotPlacement, default_grasp_depth, shipped_models_dir};
+pub use placement::{Placements, PoseRecord, RobotPlacement, default_grasp_depth};
 pub use station::{HeldPlan, HeldTool, hold_tool};

@@ -181,9 +181,3 @@ impl Placements {
         Ok((chain, r.t_table_base.to_pose()))
     }
 }
-
-/// The `models/robots` folder of this source tree (the shipped URDFs and `placements.ron`). Only meaningful when
-/// the crate is used from its repository (tests, benches, examples).
-pub fn shipped_models_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/robots")
-}

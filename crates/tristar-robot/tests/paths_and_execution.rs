@@ -528,3 +528,8 @@ fn at_table_puts_the_table_at_world_z_zero() {
         matches!(model.check(&chain, &[0.0, -1.0, 3.1, 0.0, 0.0, 0.0]).unwrap(), Some(Contact::Links { depth, .. }) if depth > AT_TABLE_LINK_ALLOWANCE)
     );
 }
+
+/// The shipped `models/robots` folder of this source tree.
+fn shipped_models_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/robots")
+}

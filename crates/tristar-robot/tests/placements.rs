@@ -2,7 +2,7 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
-use tristar_robot::{IkSolver, Placements, shipped_models_dir};
+use tristar_robot::{IkSolver, Placements};
 
 fn workspace() -> Vec<Pose> {
     let mut out = Vec::new();
@@ -92,4 +92,9 @@ fn stations_are_extra_base_poses_after_the_own_one() {
                stations: [(xyz: (inf, 0.0, 0.0), rpy: (0.0, 0.0, 0.0))], notes: \"\")])";
     let e = Placements::from_ron_str(bad, "p.ron").unwrap_err();
     assert!(e.to_string().contains("station"), "{e}");
+}
+
+/// The shipped `models/robots` folder of this source tree.
+fn shipped_models_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/robots")
 }

@@ -5,7 +5,7 @@ use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use tristar_geom::Pose;
-use tristar_robot::{IkSolver, PathOptions, Placements, plan_path, shipped_models_dir};
+use tristar_robot::{IkSolver, PathOptions, Placements, plan_path};
 
 fn arm(name: &str) -> (IkSolver, Pose) {
     let dir = shipped_models_dir();
@@ -107,4 +107,9 @@ fn youbot_keeps_position_and_a_slightly_unreachable_axis() {
             Err(e) => assert!(!reachable, "{tilt_deg} deg: {e}"),
         }
     }
+}
+
+/// The shipped `models/robots` folder of this source tree.
+fn shipped_models_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/robots")
 }

@@ -7,7 +7,7 @@ use tristar_sim::perception::{PerceptionConfig, PerceptionMode, estimate_pose_wi
 use tristar_sim::sensor::{DepthNoise, Scene, SensorRig, resting_pose};
 
 fn scene(name: &str) -> Scene {
-    let obj = Arc::new(tristar_sim::world::shipped_object(name).expect("shipped object"));
+    let obj = Arc::new(shipped().object(name).expect("shipped object"));
     let mut scene = Scene::with_table();
     let t = resting_pose(&obj.mesh, 0.02, -0.03, 0.7);
     scene.add(obj, t);
@@ -34,3 +34,8 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 criterion_main!(benches);
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
+}

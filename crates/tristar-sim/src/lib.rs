@@ -12,7 +12,9 @@ pub mod report;
 pub mod scanning;
 pub mod scenario;
 pub mod sensor;
+pub mod shipped;
 pub mod teacher;
 pub mod world;
 
+pub use shipped::Shipped;
 pub use tristar_skill::object::Task;

@@ -372,12 +372,12 @@ fn records<'a>(
 }
 
 /// The tool tip of a record's tool (its sidecar's `tip`), or the tool frame's origin.
-fn tip_of(record: &crate::scenario::TrialRecord) -> nalgebra::Point3<f64> {
+fn tip_of(result: &ScenarioResult, record: &crate::scenario::TrialRecord) -> nalgebra::Point3<f64> {
     record
         .objects
         .iter()
         .find(|o| o.role == "tool")
-        .and_then(|o| crate::plot::tool_tip(&o.id))
+        .and_then(|o| result.tool_tips.get(&o.id).copied())
         .unwrap_or_else(nalgebra::Point3::origin)
 }
 
@@ -476,7 +476,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
                 } else {
                     format!("trial {} ({})", rec.index, rec.condition)
                 };
-                letters.extend(letter_trace(rec, &tip_of(rec), &label));
+                letters.extend(letter_trace(rec, &tip_of(r, rec), &label));
             }
         }
         letters.truncate(if study == Study::Star3 { usize::MAX } else { MAX_PATH_PANELS });
@@ -496,7 +496,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], preamble: &str) -> R
         for r in &runs {
             for rec in records(r, Task::Pushing, Method::TriStar) {
                 let label = format!("{} trial {} ({})", entry_label(r), rec.index, rec.condition);
-                pushes.extend(push_path(rec, &tip_of(rec), label.trim()));
+                pushes.extend(push_path(rec, &tip_of(r, rec), label.trim()));
             }
         }
         pushes.truncate(MAX_PATH_PANELS);
@@ -618,6 +618,7 @@ mod tests {
             scenario: s,
             conditions: vec![ConditionResult { task: Task::Pushing, condition: "perfect".into(), trials }],
             contact_maps: Vec::new(),
+            tool_tips: Default::default(),
         };
         let results = vec![
             result(

@@ -88,15 +88,20 @@ pub(crate) fn source_objects(task: Task) -> (&'static str, &'static str) {
     }
 }
 
-/// The seed of the committed demonstrations of `task` (`fixtures/demos/<task>/`).
+/// The seed of the committed demonstrations of `task` (`models/demos/<task>/`).
 pub fn demo_seed(task: Task) -> u64 {
     0x7215_7a40 + Task::ALL.iter().position(|&t| t == task).expect("ALL holds every task") as u64
 }
 
 /// Demonstrations of `task` with its source objects from `models/objects/`, drawn from `seed`.
-pub fn demonstrate(task: Task, params: &TeacherParams, seed: u64) -> Result<Vec<Demonstration>, TeacherError> {
+pub fn demonstrate(
+    shipped: &crate::Shipped,
+    task: Task,
+    params: &TeacherParams,
+    seed: u64,
+) -> Result<Vec<Demonstration>, TeacherError> {
     let (tool, man) = source_objects(task);
-    let (tool, man) = (crate::world::shipped_object(tool)?, crate::world::shipped_object(man)?);
+    let (tool, man) = (shipped.object(tool)?, shipped.object(man)?);
     demonstrate_with(task, &tool, &man, params, seed)
 }
 

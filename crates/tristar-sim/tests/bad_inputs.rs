@@ -19,7 +19,6 @@ use tristar_percept::{io, sampling, segmentation};
 use tristar_robot::Arm;
 use tristar_robot::{Chain, ExecutionOptions, JacobianFrame, Placements, plan_execution};
 use tristar_sim::scenario::{Scenario, arm_from_spec, shipped_arm, tool_model};
-use tristar_sim::world::{SceneObject, shipped_objects_dir};
 use tristar_skill::{ApplyParams, Demonstration, LearnParams, Skill, TaskConfig};
 
 #[path = "../../../fixtures/bad/manifest.rs"]
@@ -76,9 +75,9 @@ fn read_config(path: &Path) -> Result<TaskConfig, (String, String)> {
 fn ur5e() -> &'static (Arm, ExecutionOptions) {
     static ROBOT: OnceLock<(Arm, ExecutionOptions)> = OnceLock::new();
     ROBOT.get_or_init(|| {
-        let arm = shipped_arm("ur5e").expect("the shipped UR5e");
+        let arm = shipped_arm(&shipped(), "ur5e").expect("the shipped UR5e");
         assert!(arm.robot.collision.is_some(), "the scenario arm has its collision model");
-        let gavel = SceneObject::load(shipped_objects_dir(), &control_skill().tool).expect("the control set's tool");
+        let gavel = shipped().object(&control_skill().tool).expect("the control set's tool");
         let options = arm.execution_options(&tool_model(&gavel));
         (arm, options)
     })
@@ -146,9 +145,9 @@ fn run_entry(e: &Entry) -> Outcome {
             // what `tristar simulate` does before it runs a trial: read the file, load the arm and every task's
             // objects (running the trials is the CLI test's part, on the control scenario)
             let s = Scenario::from_file(&path).map_err(typed("SpecError"))?;
-            arm_from_spec(&s.robot).map_err(typed("ScenarioError"))?;
+            arm_from_spec(&shipped(), &s.robot).map_err(typed("ScenarioError"))?;
             for &task in &s.tasks {
-                s.objects_for(task).map_err(typed("SpecError"))?;
+                s.objects_for(&shipped(), task).map_err(typed("SpecError"))?;
             }
             Ok(format!("{} task(s), arm and objects loaded", s.tasks.len()))
         }
@@ -227,4 +226,9 @@ fn the_manifest_covers_every_file() {
         *formats.entry(e.format.name()).or_default() += 1;
     }
     assert!(formats.keys().copied().eq(BTreeSet::from(Format::NAMES)), "every format has entries: {formats:?}");
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

@@ -11,17 +11,17 @@ use std::path::PathBuf;
 use tristar_sim::Task;
 use tristar_sim::scenario::{Scenario, ScenarioResult, run_scenarios};
 
-fn shipped(name: &str) -> Scenario {
+fn scenario_file(name: &str) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../fixtures/scenarios/{name}.ron"));
     Scenario::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// The reduced matrix: a few tasks of Star 1 and Star 2, two trials each.
 fn matrix() -> Vec<Scenario> {
-    let mut star1 = shipped("star1");
+    let mut star1 = scenario_file("star1");
     star1.tasks = vec![Task::Knocking, Task::Pushing, Task::Writing];
     star1.trials = 2;
-    let mut star2 = shipped("star2_pair1");
+    let mut star2 = scenario_file("star2_pair1");
     star2.tasks = vec![Task::Pushing];
     star2.trials = 2;
     vec![star1, star2]
@@ -41,7 +41,7 @@ fn text(results: &[ScenarioResult]) -> Vec<String> {
 
 fn run_on(threads: usize, scenarios: &[Scenario]) -> Vec<String> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
-    let results = pool.install(|| run_scenarios(scenarios, &|_| {})).expect("the reduced matrix runs");
+    let results = pool.install(|| run_scenarios(&shipped(), scenarios, &|_| {})).expect("the reduced matrix runs");
     text(&results)
 }
 
@@ -64,4 +64,9 @@ fn scenarios_are_bit_identical_run_twice_and_on_1_or_2_threads() {
             );
         }
     }
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

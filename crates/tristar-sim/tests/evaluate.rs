@@ -10,7 +10,7 @@ use tristar_sim::evaluate::{EvalError, Outcome, Target, Trial, evaluate};
 use tristar_sim::world::SceneObject;
 
 fn object(name: &str) -> SceneObject {
-    tristar_sim::world::shipped_object(name).expect("shipped object loads")
+    shipped().object(name).expect("shipped object loads")
 }
 
 fn rot(axis: Vector3<f64>, angle: f64) -> UnitQuaternion<f64> {
@@ -607,4 +607,9 @@ fn scooping_with_a_frying_pan_whose_cavity_point_is_its_floor() {
     path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
     let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
     assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

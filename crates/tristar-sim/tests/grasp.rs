@@ -13,9 +13,9 @@ fn poses(setup: &TaskSetup) -> Vec<Pose> {
 
 #[test]
 fn the_ur5e_holds_the_tool_as_the_demonstrations_did() {
-    let arm = shipped_arm("ur5e").unwrap();
+    let arm = shipped_arm(&shipped(), "ur5e").unwrap();
     for task in [Task::Pushing, Task::Writing] {
-        let setup = TaskSetup::learn(task).unwrap();
+        let setup = TaskSetup::learn(&shipped(), task).unwrap();
         let g =
             best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
         assert!(
@@ -31,8 +31,8 @@ fn the_ur5e_holds_the_tool_as_the_demonstrations_did() {
 
 #[test]
 fn the_youbot_chooses_a_grasp_it_can_use() {
-    let arm = shipped_arm("youbot_arm").unwrap();
-    let setup = TaskSetup::learn(Task::Writing).unwrap();
+    let arm = shipped_arm(&shipped(), "youbot_arm").unwrap();
+    let setup = TaskSetup::learn(&shipped(), Task::Writing).unwrap();
     let p = poses(&setup);
     let line = tool_model(&setup.tool).kept;
     let g = best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
@@ -47,9 +47,9 @@ fn the_youbot_chooses_a_grasp_it_can_use() {
 
 #[test]
 fn a_fixed_arm_stands_where_it_is_and_holds_the_tool_as_best_grasp_does() {
-    let arm = shipped_arm("ur5e").unwrap();
+    let arm = shipped_arm(&shipped(), "ur5e").unwrap();
     assert!(arm.stations.is_empty());
-    let setup = TaskSetup::learn(Task::Pushing).unwrap();
+    let setup = TaskSetup::learn(&shipped(), Task::Pushing).unwrap();
     let held = hold_tool(&arm, &tool_model(&setup.tool), &poses(&setup));
     assert_eq!(held.arm.robot.t_world_base, arm.robot.t_world_base);
     assert_eq!(held.arm.q_home, arm.q_home);
@@ -60,9 +60,9 @@ fn a_fixed_arm_stands_where_it_is_and_holds_the_tool_as_best_grasp_does() {
 
 #[test]
 fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
-    let arm = shipped_arm("youbot_arm").unwrap();
+    let arm = shipped_arm(&shipped(), "youbot_arm").unwrap();
     assert!(!arm.stations.is_empty(), "the youBot's placement lists stations");
-    let setup = TaskSetup::learn(Task::Stirring).unwrap();
+    let setup = TaskSetup::learn(&shipped(), Task::Stirring).unwrap();
     // every 4th demonstrated keyframe keeps the test quick; the scenarios use them all
     let p: Vec<Pose> = poses(&setup).into_iter().step_by(4).collect();
     let held = hold_tool(&arm, &tool_model(&setup.tool), &p);
@@ -86,7 +86,7 @@ fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
 #[test]
 fn each_tool_keeps_the_line_its_task_does_not_depend_on() {
     let line = |name: &str| {
-        let tool = tristar_sim::world::shipped_object(name).unwrap();
+        let tool = shipped().object(name).unwrap();
         (tool.spec.kept_tool_line(), tool)
     };
     // the gavel: the strike face's normal through the face
@@ -108,4 +108,9 @@ fn each_tool_keeps_the_line_its_task_does_not_depend_on() {
     let (l, plunger) = line("plunger");
     let handle = plunger.spec.feature("handle").unwrap();
     assert!(!l.in_world && l.point == handle.point && (l.direction - handle.direction.unwrap()).norm() < 1e-12);
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

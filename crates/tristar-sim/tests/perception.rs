@@ -10,7 +10,7 @@ use tristar_sim::sensor::{CameraIntrinsics, DepthCamera, DepthNoise, Scene, Sens
 use tristar_sim::world::SceneObject;
 
 fn shipped(name: &str) -> Arc<SceneObject> {
-    Arc::new(tristar_sim::world::shipped_object(name).unwrap())
+    Arc::new(tristar_sim::Shipped::source_tree().unwrap().object(name).unwrap())
 }
 
 /// The gavel target is a 100 x 100 x 40 mm box centred on its frame.

@@ -14,7 +14,7 @@ fn a_record_keeps_the_believed_grasp_beside_the_true_one() {
     s.trials = 1;
     s.perception =
         vec![Perception::Sensors { noise: 0.0, grasp_error: GraspError { translation: 0.003, rotation_deg: 3.0 } }];
-    let results = run_scenarios(&[s], &|_| {}).unwrap();
+    let results = run_scenarios(&shipped(), &[s], &|_| {}).unwrap();
     let trial = &results[0].conditions[0].trials[0];
     let held = trial.record.t_ee_tool.to_pose();
     let believed = trial.record.t_ee_tool_believed.as_ref().expect("the believed grasp is recorded").to_pose();
@@ -27,4 +27,9 @@ fn a_record_keeps_the_believed_grasp_beside_the_true_one() {
     json.as_object_mut().unwrap().remove("t_ee_tool_believed");
     let old: tristar_sim::scenario::TrialRecord = serde_json::from_value(json).unwrap();
     assert!(old.t_ee_tool_believed.is_none());
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

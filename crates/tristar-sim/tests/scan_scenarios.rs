@@ -36,7 +36,7 @@ fn every_shipped_scenario_parses_and_the_scanning_ones_say_what_they_are() {
     let scan = all.iter().find(|s| s.name == "scan_tools").expect("scan_tools.ron");
     assert_eq!(scan.study, Study::Scan);
     assert!(scan.tasks.is_empty());
-    assert_eq!(scenario_tools(scan).unwrap().len(), 22, "every shipped tool");
+    assert_eq!(scenario_tools(&shipped(), scan).unwrap().len(), 22, "every shipped tool");
     let scanned = all.iter().find(|s| s.name == "star2_scanned").expect("star2_scanned.ron");
     assert_eq!(scanned.tool_models, ToolModels::Scanned);
     assert_eq!(scanned.objects_label(), "pair 1 (scanned tool)");
@@ -61,7 +61,7 @@ fn a_scan_scenario_takes_settings_and_names_tools() {
     assert_eq!(s.scan.decimation, 2, "fields left out keep their defaults");
     let p = s.scan.params(s.seed);
     assert_eq!((p.views, p.noise.sigma, p.seed), (8, 0.002, 5));
-    assert_eq!(scenario_tools(&s).unwrap(), ["gavel", "mallet"]);
+    assert_eq!(scenario_tools(&shipped(), &s).unwrap(), ["gavel", "mallet"]);
 }
 
 #[test]
@@ -102,7 +102,7 @@ fn scanned_tool_models_change_what_the_planner_aligns_and_not_what_is_scored() {
              seed: 2021, tool_models: {models}, scan: (views: 8, metric_samples: 2000))"
         )
     };
-    let setup = TaskSetup::learn(Task::Pushing).unwrap();
+    let setup = TaskSetup::learn(&shipped(), Task::Pushing).unwrap();
     let truth = TaskRun::prepare(&parse(&text("true")).unwrap(), &setup).unwrap();
     let scanned = TaskRun::prepare(&parse(&text("scanned")).unwrap(), &setup).unwrap();
     // the trials hold and score the true substitute tool either way
@@ -117,4 +117,9 @@ fn scanned_tool_models_change_what_the_planner_aligns_and_not_what_is_scored() {
     assert!(mean < 0.002, "scanned samples {:.2} mm from the true tool on average", mean * 1e3);
     // the manipulandum is not scanned
     assert_eq!(s.manipulandum_points, t.manipulandum_points);
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

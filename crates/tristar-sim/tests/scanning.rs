@@ -11,7 +11,7 @@ fn light() -> ScanParams {
 
 #[test]
 fn scanning_the_plastic_knife_recovers_its_shape_within_1_5_mm() {
-    let r = scan_tool("plastic_knife", &light()).unwrap();
+    let r = scan_tool(&shipped(), "plastic_knife", &light()).unwrap();
     // the refinement must bring the axis closer, where the tool is, than the calibration error it started from
     // (the tilt alone is poorly observable on a thin blade turning about its own length: not asserted)
     for s in &r.scans {
@@ -26,7 +26,7 @@ fn scanning_the_plastic_knife_recovers_its_shape_within_1_5_mm() {
 
 #[test]
 fn the_shipped_tools_are_the_22_with_role_tool() {
-    let names = shipped_tool_names().unwrap();
+    let names = shipped_tool_names(&shipped()).unwrap();
     assert_eq!(names.len(), 22);
     assert!(names.contains(&"gavel".to_string()) && !names.contains(&"puck".to_string()));
 }
@@ -36,9 +36,14 @@ fn a_scan_is_the_same_on_one_thread_and_on_two() {
     let p = ScanParams { metric_samples: 2000, ..Default::default() };
     let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let a = two.install(|| scan_tool("plastic_knife", &p)).unwrap();
-    let b = one.install(|| scan_tool("plastic_knife", &p)).unwrap();
+    let a = two.install(|| scan_tool(&shipped(), "plastic_knife", &p)).unwrap();
+    let b = one.install(|| scan_tool(&shipped(), "plastic_knife", &p)).unwrap();
     assert_eq!(a.mesh, b.mesh);
     assert_eq!(a.chamfer_mm.to_bits(), b.chamfer_mm.to_bits());
     assert_eq!(a.t_tool_mesh, b.t_tool_mesh);
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

@@ -6,8 +6,8 @@ use tristar_sim::Task;
 use tristar_sim::scenario::{Method, ScenarioParams, TaskRun, TaskSetup, run_trial, shipped_arm, trials};
 
 fn one(task: Task, method: Method) -> tristar_sim::scenario::TrialResult {
-    let arm = shipped_arm("ur5e").expect("the shipped UR5e loads and reaches its home pose");
-    let setup = TaskSetup::learn(task).expect("the task learns from the committed demonstrations");
+    let arm = shipped_arm(&shipped(), "ur5e").expect("the shipped UR5e loads and reaches its home pose");
+    let setup = TaskSetup::learn(&shipped(), task).expect("the task learns from the committed demonstrations");
     let params = ScenarioParams { trials: 1, ..ScenarioParams::default() };
     let run = TaskRun::source(&setup);
     let trial = &trials(&run, &params)[0];
@@ -41,4 +41,9 @@ fn screw_driving_seats_the_blade_and_drives_to_depth() {
     let o = ours.outcome.as_ref().unwrap_or_else(|| panic!("aborted: {:?}", ours.aborted));
     assert!(o.success, "{o:?}");
     assert!(o.metric("depth_error_mm").expect("seated") < 1.0, "{o:?}");
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

@@ -10,8 +10,8 @@ use tristar_skill::{ApplyParams, ContactMeshes};
 
 #[test]
 fn the_youbot_pushes_in_every_direction_from_a_station_of_its_own_trial() {
-    let arm = shipped_arm("youbot_arm").unwrap();
-    let setup = TaskSetup::learn(Task::Pushing).unwrap();
+    let arm = shipped_arm(&shipped(), "youbot_arm").unwrap();
+    let setup = TaskSetup::learn(&shipped(), Task::Pushing).unwrap();
     // every 4th demonstrated keyframe keeps the test quick (the scenarios use them all); the per-trial choice then
     // goes through every station that reaches any of them
     let poses: Vec<Pose> = setup.demonstrations.iter().flat_map(|d| d.keyframes.iter().copied()).step_by(4).collect();
@@ -62,4 +62,9 @@ fn the_youbot_pushes_in_every_direction_from_a_station_of_its_own_trial() {
     }
     assert!(away >= 2, "the trials push away from the arm's side of the table ({away})");
     assert!(moved >= 1, "some trial needs another station than the task's");
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

@@ -15,7 +15,7 @@ fn expected(task: Task) -> TaskCategory {
 #[test]
 fn demonstrations_are_learnable_into_the_right_category() {
     for task in Task::ALL {
-        let demos = demonstrate(task, &TeacherParams::default(), 7).expect("the source objects load");
+        let demos = demonstrate(&shipped(), task, &TeacherParams::default(), 7).expect("the source objects load");
         assert_eq!(demos.len(), 20);
         let counts: std::collections::BTreeSet<usize> = demos.iter().map(|d| d.keyframes.len()).collect();
         assert!(counts.len() > 1, "{task}: every demonstration has {counts:?} keyframes");
@@ -34,9 +34,9 @@ fn demonstrations_are_learnable_into_the_right_category() {
 
 #[test]
 fn the_same_seed_gives_the_same_demonstrations() {
-    let a = demonstrate(Task::Writing, &TeacherParams::default(), 3).unwrap();
-    let b = demonstrate(Task::Writing, &TeacherParams::default(), 3).unwrap();
-    let c = demonstrate(Task::Writing, &TeacherParams::default(), 4).unwrap();
+    let a = demonstrate(&shipped(), Task::Writing, &TeacherParams::default(), 3).unwrap();
+    let b = demonstrate(&shipped(), Task::Writing, &TeacherParams::default(), 3).unwrap();
+    let c = demonstrate(&shipped(), Task::Writing, &TeacherParams::default(), 4).unwrap();
     assert_eq!(a, b);
     assert_ne!(a, c);
 }
@@ -45,13 +45,18 @@ fn the_same_seed_gives_the_same_demonstrations() {
 #[test]
 fn committed_demonstrations_are_current() {
     use tristar_sim::teacher::demo_seed;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/demos");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/demos");
     for task in Task::ALL {
-        let demos = demonstrate(task, &TeacherParams::default(), demo_seed(task)).unwrap();
+        let demos = demonstrate(&shipped(), task, &TeacherParams::default(), demo_seed(task)).unwrap();
         for (i, d) in demos.iter().enumerate() {
             let path = root.join(task.name()).join(format!("demo_{i:02}.ron"));
             let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(text, d.to_ron().unwrap(), "{} is stale: run `cargo xtask gen-demos`", path.display());
         }
     }
+}
+
+/// The models folder of this source tree.
+fn shipped() -> tristar_sim::Shipped {
+    tristar_sim::Shipped::source_tree().expect("the source tree's models folder")
 }

@@ -212,6 +212,8 @@ pub struct SceneObject {
     pub mesh: TriangleMesh,
     /// Name, role, task, kind and the features the evaluators measure.
     pub spec: ObjectSpec,
+    /// The mesh file it was loaded from; `None` for a mesh made in memory (a scan's reconstruction).
+    pub mesh_file: Option<PathBuf>,
 }
 
 impl SceneObject {
@@ -240,6 +242,6 @@ impl SceneObject {
         if spec.name != name {
             return Err(sidecar(format!("names the object `{}`", spec.name)));
         }
-        Ok(Self { mesh, spec })
+        Ok(Self { mesh, spec, mesh_file: Some(mesh_path.to_path_buf()) })
     }
 }

@@ -14,10 +14,10 @@ use super::{Failure, Outcome, bad, finish};
 /// Arguments of `tristar learn`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:
-  tristar learn fixtures/demos/knocking -o knocking.ron
-  tristar learn fixtures/demos/pushing -o pushing.ron --tool models/objects/plunger.obj --manipulandum models/objects/puck.obj
+  tristar learn models/demos/knocking -o knocking.ron
+  tristar learn models/demos/pushing -o pushing.ron --tool models/objects/plunger.obj --manipulandum models/objects/puck.obj
 
-Demonstrations are RON files (fixtures/demos/<task>/demo_NN.ron): task, tool and manipulandum ids, the
+Demonstrations are RON files (models/demos/<task>/demo_NN.ron): task, tool and manipulandum ids, the
 manipulandum's start and goal poses and the tool's keyframes t_world_tool. The meshes, in each object's own frame,
 give the skill contact areas (needed by `tristar substitute`).")]
 pub struct Args {

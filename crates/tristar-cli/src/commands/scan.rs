@@ -178,6 +178,7 @@ fn tool_object(path: &Path, mesh: TriangleMesh) -> SceneObject {
             description: format!("{} as given to tristar scan", path.display()),
             features: Vec::new(),
         },
+        mesh_file: Some(path.to_path_buf()),
     }
 }
 

@@ -9,12 +9,13 @@
 
 use std::path::PathBuf;
 
-use tristar_robot::{Chain, Placements, PoseRecord, shipped_models_dir};
+use tristar_robot::{Chain, Placements, PoseRecord};
+use tristar_sim::Shipped;
 use tristar_sim::report::{summarise_scenario, table};
 use tristar_sim::scenario::{RobotSpec, Scenario, TrialResult, arm_from_spec, run_scenarios};
 
 use super::robot::UrdfArmArgs;
-use super::{Failure, Outcome, bad, finish, parse_pose};
+use super::{Failure, Outcome, bad, finish, models_dir, parse_pose};
 
 /// Arguments of `tristar simulate`.
 #[derive(Debug, clap::Args)]
@@ -41,10 +42,18 @@ pub struct Args {
     /// (DIR/<scenario>/report.md, figures as PNG and SVG) go. Default: ./tristar-simulate.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// The models folder (robots/, objects/, demos/): the source objects, their demonstrations and the shipped
+    /// arms. Default: $TRISTAR_MODELS, else the models/ folder of the source tree this binary was built from.
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
 }
 
-/// The scenario with the command's overrides applied, its arm checked.
-fn scenario(args: &Args) -> Result<Scenario, Failure> {
+/// The scenario with the command's overrides applied, its arm checked, and the models folder it runs on.
+fn scenario(args: &Args) -> Result<(Scenario, Shipped), Failure> {
+    let shipped = Shipped::at(models_dir(args.models.as_deref())?);
+    if !shipped.is_models() {
+        return Err(bad(format!("{}: not a models folder (it needs robots/ and objects/)", shipped.root().display())));
+    }
     let mut s = Scenario::from_file(&args.scenario).map_err(|e| bad(e.to_string()))?;
     if s.study == tristar_sim::scenario::Study::Scan {
         return Err(bad(format!(
@@ -77,7 +86,7 @@ fn scenario(args: &Args) -> Result<Scenario, Failure> {
         };
         s.robot = RobotSpec::Urdf { path: urdf.clone(), base_link: base.clone(), tip_link: tip.clone(), t_world_base };
     } else if let RobotSpec::Shipped(name) = &s.robot {
-        let file = shipped_models_dir().join("placements.ron");
+        let file = shipped.placements_file();
         let placements = Placements::from_file(&file).map_err(|e| bad(e.to_string()))?;
         if placements.robot(name).is_err() {
             let known: Vec<&str> = placements.robots.iter().map(|r| r.name.as_str()).collect();
@@ -93,15 +102,15 @@ fn scenario(args: &Args) -> Result<Scenario, Failure> {
     }
     // Every task's objects load (a missing named object is bad input, found before anything is run or written).
     for &task in &s.tasks {
-        s.objects_for(task).map_err(|e| bad(format!("{}: {e}", args.scenario.display())))?;
+        s.objects_for(&shipped, task).map_err(|e| bad(format!("{}: {e}", args.scenario.display())))?;
     }
     // The arm loads; one that cannot reach its start configuration is a valid request that cannot be met.
-    arm_from_spec(&s.robot).map_err(|e| Failure::NotExecutable(e.to_string()))?;
-    Ok(s)
+    arm_from_spec(&shipped, &s.robot).map_err(|e| Failure::NotExecutable(e.to_string()))?;
+    Ok((s, shipped))
 }
 
 fn simulate(args: &Args) -> Result<Outcome, Failure> {
-    let s = scenario(args)?;
+    let (s, shipped) = scenario(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("tristar-simulate"));
     let dir = out.join(&s.name);
 
@@ -113,7 +122,7 @@ fn simulate(args: &Args) -> Result<Outcome, Failure> {
             .progress_chars("=> "),
     );
     let on_trial = |_: &TrialResult| bar.inc(1);
-    let results = run_scenarios(std::slice::from_ref(&s), &on_trial);
+    let results = run_scenarios(&shipped, std::slice::from_ref(&s), &on_trial);
     bar.finish_and_clear();
     let results = results.map_err(|e| match e {
         tristar_sim::scenario::ScenarioError::Robot(m) => Failure::NotExecutable(m),

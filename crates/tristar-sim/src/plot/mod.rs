@@ -26,7 +26,7 @@ use plotters::prelude::*;
 pub(crate) use bars::{Bar, BarFigure, BarGroup, BarPanel, study_bars};
 pub(crate) use contact::ContactFigure;
 pub use contact::{ContactMap, ObjectContact};
-pub(crate) use paths::{LetterFigure, PushFigure, letter_trace, push_path, tool_tip};
+pub(crate) use paths::{LetterFigure, PushFigure, letter_trace, push_path};
 
 /// The font family every figure's text uses (registered by [`register_font`]).
 pub(crate) const FONT: &str = "sans-serif";

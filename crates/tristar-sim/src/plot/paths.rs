@@ -7,15 +7,6 @@ use plotters::prelude::*;
 use super::{FONT, Figure, PlotError, draw_err, equal_ranges, series_colour};
 use crate::evaluate::writing::{ON_BOARD_ABOVE, ON_BOARD_BELOW};
 use crate::scenario::TrialRecord;
-use crate::world::shipped_objects_dir;
-
-/// The `tip` feature of a shipped tool (its sidecar in `models/objects/`), in the tool's frame; `None` when the
-/// sidecar cannot be read or has no tip.
-pub(crate) fn tool_tip(tool_id: &str) -> Option<Point3<f64>> {
-    let text = std::fs::read_to_string(shipped_objects_dir().join(format!("{tool_id}.ron"))).ok()?;
-    let spec: tristar_skill::object::ObjectSpec = ron::from_str(&text).ok()?;
-    spec.feature("tip").map(|f| f.point)
-}
 
 /// The tip's positions along a record's executed tool trajectory, in the world, with whether each was executed
 /// after the free move from home (`false` for the `approach` waypoint).
@@ -379,13 +370,6 @@ mod tests {
         assert_eq!(fig.size(), (PANEL, PANEL + TITLE_H));
         testing::assert_valid(&fig.write(&dir.join("push")).unwrap());
         std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn the_shipped_plunger_has_a_tip() {
-        let tip = tool_tip("plunger").unwrap();
-        assert!(tip.z > 0.1, "{tip}");
-        assert!(tool_tip("no_such_tool").is_none());
     }
 
     #[test]

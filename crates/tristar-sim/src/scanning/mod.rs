@@ -33,7 +33,7 @@
 mod cache;
 pub mod study;
 
-pub use cache::scan_tool_cached;
+pub use cache::scan_object_cached;
 pub(crate) use cache::scanned_model;
 
 use std::sync::Arc;
@@ -53,9 +53,10 @@ use tristar_percept::scanning::{
 };
 use tristar_percept::{PerceptError, PointCloud, TriangleMesh};
 
+use crate::Shipped;
 use crate::Task;
 use crate::sensor::{CameraIntrinsics, DepthCamera, DepthNoise, Scene, SensorError, Table, frame_seed};
-use crate::world::{ObjectError, SceneObject, shipped_objects_dir};
+use crate::world::{ObjectError, SceneObject};
 use tristar_skill::object::{Kind, ObjectSpec, Role, SPEC_VERSION};
 
 /// Why a scan failed.
@@ -356,6 +357,7 @@ fn gripper_object(boxes: &[Obb]) -> Result<SceneObject, PerceptError> {
             description: "the scanning gripper: wrist, palm and two fingers".into(),
             features: Vec::new(),
         },
+        mesh_file: None,
     })
 }
 
@@ -512,14 +514,14 @@ pub fn scan_object_with_progress(
     })
 }
 
-/// Scans the shipped tool `name` (`models/objects/<name>.obj`).
-pub fn scan_tool(name: &str, params: &ScanParams) -> Result<ScanReport, ScanError> {
-    scan_object(&crate::world::shipped_object(name)?, params)
+/// Scans the shipped tool `name` (`objects/<name>.obj` of `shipped`).
+pub fn scan_tool(shipped: &Shipped, name: &str, params: &ScanParams) -> Result<ScanReport, ScanError> {
+    scan_object(&shipped.object(name)?, params)
 }
 
-/// The names of the shipped objects whose sidecar says `role: tool`, sorted.
-pub fn shipped_tool_names() -> Result<Vec<String>, ScanError> {
-    let dir = shipped_objects_dir();
+/// The names of the objects of `shipped` whose sidecar says `role: tool`, sorted.
+pub fn shipped_tool_names(shipped: &Shipped) -> Result<Vec<String>, ScanError> {
+    let dir = shipped.objects_dir();
     let entries = std::fs::read_dir(&dir).map_err(|e| ScanError::Listing(format!("{}: {e}", dir.display())))?;
     let mut names = Vec::new();
     for e in entries {
@@ -545,7 +547,7 @@ mod tests {
 
     #[test]
     fn grasps_put_the_tool_beyond_the_palm_along_the_wrist_axis() {
-        let tool = crate::world::shipped_object("gavel").unwrap();
+        let tool = crate::Shipped::source_tree().unwrap().object("gavel").unwrap();
         for flipped in [false, true] {
             let g = scan_grasp(&tool.mesh, flipped);
             let lowest = tool.mesh.vertices().iter().map(|p| (g * p).z).fold(f64::MAX, f64::min);

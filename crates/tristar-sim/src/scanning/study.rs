@@ -11,11 +11,13 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{ScanError, ScanParams, ScanReport, scan_tool_cached, shipped_tool_names};
+use super::{ScanError, ScanParams, ScanReport, scan_object_cached, shipped_tool_names};
+use crate::Shipped;
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel, Figure, PlotError, Written};
 use crate::report::{Cell, ReportError, headline, summarise_scenario};
 use crate::scenario::{Scenario, ScenarioResult, Study, ToolModels};
 use crate::sensor::DepthNoise;
+use crate::world::SceneObject;
 
 /// How a scenario scans tools (the `scan` field of a scenario file). Every field has a default; the rest of
 /// [`ScanParams`] keeps its defaults, and the seed is the scenario's.
@@ -121,15 +123,16 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// The tools a scan scenario scans: its `scan.tools`, or every shipped tool.
-pub fn scenario_tools(scenario: &Scenario) -> Result<Vec<String>, ScanError> {
-    if scenario.scan.tools.is_empty() { shipped_tool_names() } else { Ok(scenario.scan.tools.clone()) }
+/// The tools a scan scenario scans: its `scan.tools`, or every tool of `shipped`.
+pub fn scenario_tools(shipped: &Shipped, scenario: &Scenario) -> Result<Vec<String>, ScanError> {
+    if scenario.scan.tools.is_empty() { shipped_tool_names(shipped) } else { Ok(scenario.scan.tools.clone()) }
 }
 
-/// Runs a scan scenario: every (tool, scan) on rayon's pool, through [`scan_tool_cached`] (so a Star 2 scenario
+/// Runs a scan scenario: every (tool, scan) on rayon's pool, through [`scan_object_cached`] (so a Star 2 scenario
 /// with `tool_models: scanned` in the same run reuses the scans of equal settings and seed). `on_scan` is called
 /// as each scan finishes, from any thread. The result is the same for any number of threads.
 pub fn run_scan_scenario(
+    shipped: &Shipped,
     scenario: &Scenario,
     on_scan: &(dyn Fn(&ScanReport) + Sync),
 ) -> Result<ScanScenarioResult, ScanError> {
@@ -139,13 +142,14 @@ pub fn run_scan_scenario(
             message: format!("{}: not a scan scenario (study: {:?})", scenario.name, scenario.study),
         });
     }
-    let tools = scenario_tools(scenario)?;
+    let tools = scenario_tools(shipped, scenario)?;
+    let objects: Vec<SceneObject> = tools.iter().map(|t| shipped.object(t)).collect::<Result<_, _>>()?;
     let jobs: Vec<(usize, u64)> =
         (0..tools.len()).flat_map(|t| (0..scenario.trials as u64).map(move |i| (t, i))).collect();
     let done: Vec<std::sync::Arc<ScanReport>> = jobs
         .par_iter()
         .map(|&(t, i)| {
-            let r = scan_tool_cached(&tools[t], &scenario.scan.params(scenario.seed.wrapping_add(i)))?;
+            let r = scan_object_cached(&objects[t], &scenario.scan.params(scenario.seed.wrapping_add(i)))?;
             on_scan(&r);
             Ok(r)
         })

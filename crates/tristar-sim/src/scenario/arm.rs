@@ -3,22 +3,22 @@
 //! CLI's `apply` and `transfer` share that one path.
 
 use tristar_geom::Pose;
-use tristar_robot::{Arm, ToolModel, shipped_models_dir};
+use tristar_robot::{Arm, ToolModel};
 use tristar_skill::Demonstration;
 
 use super::{RobotSpec, ScenarioError};
+use crate::Shipped;
 use crate::world::SceneObject;
 
-/// A shipped arm by its name in `models/robots/placements.ron`.
-pub fn shipped_arm(name: &str) -> Result<Arm, ScenarioError> {
-    Arm::from_placements(shipped_models_dir().join("placements.ron"), name)
-        .map_err(|e| ScenarioError::Robot(e.to_string()))
+/// A shipped arm by its name in `robots/placements.ron`.
+pub fn shipped_arm(shipped: &Shipped, name: &str) -> Result<Arm, ScenarioError> {
+    Arm::from_placements(shipped.placements_file(), name).map_err(|e| ScenarioError::Robot(e.to_string()))
 }
 
 /// The arm a scenario names: shipped, or any URDF chain at a given base pose.
-pub fn arm_from_spec(spec: &RobotSpec) -> Result<Arm, ScenarioError> {
+pub fn arm_from_spec(shipped: &Shipped, spec: &RobotSpec) -> Result<Arm, ScenarioError> {
     match spec {
-        RobotSpec::Shipped(name) => shipped_arm(name),
+        RobotSpec::Shipped(name) => shipped_arm(shipped, name),
         RobotSpec::Urdf { path, base_link, tip_link, t_world_base } => {
             Arm::from_urdf(&spec.label(), path, base_link, tip_link, t_world_base.to_pose())
                 .map_err(|e| ScenarioError::Robot(e.to_string()))

@@ -241,15 +241,6 @@ pub(crate) fn nominal_times(joints: &[Vec<f64>], tools: &[Pose]) -> Vec<f64> {
     out
 }
 
-/// A path for a record: relative to the project root when it lies inside it.
-pub(crate) fn project_relative(path: &std::path::Path) -> String {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let (Ok(p), Ok(r)) = (path.canonicalize(), root.canonicalize()) else {
-        return path.display().to_string();
-    };
-    p.strip_prefix(&r).map_or_else(|_| p.display().to_string(), |rel| rel.display().to_string())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -338,6 +329,7 @@ mod tests {
                 },
             ],
             contact_maps: Vec::new(),
+            tool_tips: Default::default(),
         };
         let dir = std::env::temp_dir().join(format!("tristar-records-{}", std::process::id())).join("nested");
         let _ = std::fs::remove_dir_all(&dir);

@@ -14,7 +14,7 @@ use tristar_skill::{ApplyParams, Candidate, ToolTrajectory};
 use super::arm::{demonstrated_poses, tool_model};
 use super::record::{
     JointWaypoint, LetterTarget, ObjectRecord, PoseJson, RECORD_VERSION, RobotRecord, TimedPose, TrialRecord,
-    nominal_times, project_relative,
+    nominal_times,
 };
 use super::setup::sample;
 use super::trials::extent_xy;
@@ -22,10 +22,10 @@ use super::{
     Method, Objects, Scenario, ScenarioError, ScenarioParams, TaskSetup, ToolModels, TrialResult, TrialSetup,
     arm_from_spec, baseline, trials,
 };
-use crate::Task;
 use crate::evaluate::{Target, Trial, evaluate};
 use crate::teacher::demo_seed;
 use crate::world::SceneObject;
+use crate::{Shipped, Task};
 
 /// A task as one scenario runs it: the learned skill, the tool held and the manipulandum acted on, and for
 /// substitutes the three-step alignment's plan.
@@ -92,8 +92,9 @@ impl<'a> TaskRun<'a> {
         if scenario.objects == Objects::Source {
             return Ok(Self::source(setup));
         }
-        let (tool, manipulandum) = scenario.objects_for(task)?;
-        if tool.spec.name == setup.tool.spec.name && manipulandum.spec.name == setup.manipulandum.spec.name {
+        let (tool, manipulandum) = scenario.objects_for(&setup.shipped, task)?;
+        let same = |a: &SceneObject, b: &SceneObject| a.spec.name == b.spec.name && a.mesh_file == b.mesh_file;
+        if same(&tool, &setup.tool) && same(&manipulandum, &setup.manipulandum) {
             return Ok(Self::source(setup));
         }
         // With `tool_models: scanned` the planner knows the substitute tool only by its scan; the trials still
@@ -332,8 +333,11 @@ pub fn run_trial(
 
 fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, method: Method) -> TrialRecord {
     let chain = arm.robot.solver.chain();
-    let mesh =
-        |o: &SceneObject| project_relative(&crate::world::shipped_objects_dir().join(format!("{}.obj", o.spec.name)));
+    let shipped = &run.setup.shipped;
+    let mesh = |o: &SceneObject| {
+        let file = o.mesh_file.clone().unwrap_or_else(|| shipped.objects_dir().join(format!("{}.obj", o.spec.name)));
+        shipped.record_path(&file)
+    };
     let goal = (trial.config.t_world_man_goal != trial.t_world_man_start)
         .then(|| PoseJson::from(&trial.config.t_world_man_goal));
     TrialRecord {
@@ -345,7 +349,7 @@ fn empty_record(run: &TaskRun, arm: &Arm, trial: &TrialSetup, index: usize, meth
         index,
         robot: RobotRecord {
             name: arm.robot.name.clone(),
-            urdf: project_relative(&arm.urdf),
+            urdf: shipped.record_path(&arm.urdf),
             base_link: chain.base_link().to_string(),
             tip_link: chain.tip_link().to_string(),
             t_world_base: PoseJson::from(&arm.robot.t_world_base),
@@ -457,13 +461,16 @@ pub struct ScenarioResult {
     /// With substitute objects (Star 2): per task, the contact areas the three-step alignment mapped, for the
     /// report's Figure 9.
     pub contact_maps: Vec<crate::plot::ContactMap>,
+    /// The `tip` feature of each tool its trials held (from the tool's sidecar), by name, in the tool's frame.
+    pub tool_tips: BTreeMap<String, nalgebra::Point3<f64>>,
 }
 
-/// Runs scenarios: each task is learned once for all of them, then every (scenario, task, condition) and within it
+/// Runs scenarios on the models of `shipped`: each task is learned once for all of them, then every (scenario, task, condition) and within it
 /// every trial runs on rayon's pool. `on_trial` is called as each trial finishes (for progress bars), from any
 /// thread. The results come in scenario, task, condition, method and trial order, and are the same for any number
 /// of threads.
 pub fn run_scenarios(
+    shipped: &Shipped,
     scenarios: &[Scenario],
     on_trial: &(dyn Fn(&TrialResult) + Sync),
 ) -> Result<Vec<ScenarioResult>, ScenarioError> {
@@ -472,11 +479,11 @@ pub fn run_scenarios(
     tasks.dedup();
     let learned: BTreeMap<Task, TaskSetup> = tasks
         .par_iter()
-        .map(|&t| TaskSetup::learn(t).map(|s| (t, s)))
+        .map(|&t| TaskSetup::learn(shipped, t).map(|s| (t, s)))
         .collect::<Result<Vec<_>, _>>()?
         .into_iter()
         .collect();
-    let arms: Vec<Arm> = scenarios.iter().map(|s| arm_from_spec(&s.robot)).collect::<Result<_, _>>()?;
+    let arms: Vec<Arm> = scenarios.iter().map(|s| arm_from_spec(shipped, &s.robot)).collect::<Result<_, _>>()?;
     let runs: Vec<Vec<TaskRun>> = scenarios
         .iter()
         .zip(&arms)
@@ -515,6 +522,10 @@ pub fn run_scenarios(
             scenario: sc.clone(),
             conditions: results.by_ref().take(sc.tasks.len() * sc.perception.len()).collect(),
             contact_maps: runs.iter().filter_map(|r| crate::plot::ContactMap::of(r, &sc.objects_label())).collect(),
+            tool_tips: runs
+                .iter()
+                .filter_map(|r| r.tool.spec.feature("tip").map(|f| (r.tool.spec.name.clone(), f.point)))
+                .collect(),
         })
         .collect())
 }

@@ -8,9 +8,9 @@ use tristar_skill::{Demonstration, LearnParams, ObjectGeometry, Skill};
 
 use super::ScenarioError;
 use super::arm::{demonstrated_poses, tool_model};
-use crate::Task;
 use crate::teacher::source_objects;
 use crate::world::SceneObject;
+use crate::{Shipped, Task};
 
 /// Surface samples of an object for contact areas and alignment (per object, seeded).
 pub(crate) const GEOMETRY_SAMPLES: usize = 3000;
@@ -23,17 +23,14 @@ pub struct TaskSetup {
     pub tool: SceneObject,
     /// The source manipulandum.
     pub manipulandum: SceneObject,
-    /// The committed demonstrations (`fixtures/demos/<task>/`).
+    /// The committed demonstrations (`models/demos/<task>/`).
     pub demonstrations: Vec<Demonstration>,
     /// The skill learned from them.
     pub skill: Skill,
     /// The grasp the demonstrations were shown with.
     pub training_grasp: Pose,
-}
-
-/// The `fixtures/demos/` directory of this source tree.
-pub(crate) fn shipped_demos_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/demos")
+    /// The models folder it was learned from; the scenarios' named objects and arms come from it too.
+    pub shipped: Shipped,
 }
 
 /// Reads every `*.ron` demonstration of `dir`, in file-name order.
@@ -55,24 +52,29 @@ pub(crate) fn read_demonstrations(task: Task, dir: &Path) -> Result<Vec<Demonstr
 }
 
 impl TaskSetup {
-    /// Loads the source objects and the committed demonstrations and learns the skill.
-    pub fn learn(task: Task) -> Result<Self, ScenarioError> {
-        let demonstrations = read_demonstrations(task, &shipped_demos_dir().join(task.name()))?;
-        Self::learn_from(task, demonstrations)
+    /// Loads the source objects and the committed demonstrations (`demos/<task>/`) of `shipped` and learns the
+    /// skill.
+    pub fn learn(shipped: &Shipped, task: Task) -> Result<Self, ScenarioError> {
+        let demonstrations = read_demonstrations(task, &shipped.demos_dir().join(task.name()))?;
+        Self::learn_from(shipped, task, demonstrations)
     }
 
     /// Learns the skill from the given demonstrations of `task` with its source objects.
-    pub(crate) fn learn_from(task: Task, demonstrations: Vec<Demonstration>) -> Result<Self, ScenarioError> {
+    pub(crate) fn learn_from(
+        shipped: &Shipped,
+        task: Task,
+        demonstrations: Vec<Demonstration>,
+    ) -> Result<Self, ScenarioError> {
         let (tool_name, man_name) = source_objects(task);
-        let tool = crate::world::shipped_object(tool_name)?;
-        let manipulandum = crate::world::shipped_object(man_name)?;
+        let tool = shipped.object(tool_name)?;
+        let manipulandum = shipped.object(man_name)?;
         let geometry =
             ObjectGeometry { tool_points: sample(&tool, 11)?, manipulandum_points: sample(&manipulandum, 12)? };
         let skill = Skill::learn(&demonstrations, Some(&geometry), &LearnParams::default())
             .map_err(|source| ScenarioError::Learn { task, source })?;
         let training_grasp =
             training_grasp(&tool_model(&tool), &demonstrated_poses(&demonstrations, &Pose::identity()));
-        Ok(Self { task, tool, manipulandum, demonstrations, skill, training_grasp })
+        Ok(Self { task, tool, manipulandum, demonstrations, skill, training_grasp, shipped: shipped.clone() })
     }
 }
 

@@ -41,10 +41,11 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::Shipped;
 use crate::Task;
 use crate::scanning::study::ScanSettings;
 use crate::scenario::Method;
-use crate::world::{ObjectError, SceneObject, shipped_objects_dir};
+use crate::world::{ObjectError, SceneObject};
 use tristar_skill::object::{Kind, Role};
 
 /// The format version of scenario files this build reads.
@@ -288,7 +289,7 @@ pub struct Scenario {
     /// One line for people.
     #[serde(default)]
     pub description: String,
-    /// The tasks, each learned from its demonstrations in `fixtures/demos/<task>/`.
+    /// The tasks, each learned from its demonstrations in `models/demos/<task>/`.
     pub tasks: Vec<Task>,
     /// The objects.
     #[serde(default)]
@@ -475,28 +476,26 @@ impl Scenario {
         paths.iter().map(Self::from_file).collect()
     }
 
-    /// The tool and manipulandum of `task` in this scenario, loaded from `models/objects/` or from the files the
-    /// scenario names.
-    pub fn objects_for(&self, task: Task) -> Result<(SceneObject, SceneObject), SpecError> {
+    /// The tool and manipulandum of `task` in this scenario, loaded from the `objects/` of `shipped` or from the
+    /// files the scenario names.
+    pub fn objects_for(&self, shipped: &Shipped, task: Task) -> Result<(SceneObject, SceneObject), SpecError> {
         match &self.objects {
             Objects::Source => {
                 let (tool, man) = crate::teacher::source_objects(task);
-                Ok((crate::world::shipped_object(tool)?, crate::world::shipped_object(man)?))
+                Ok((shipped.object(tool)?, shipped.object(man)?))
             }
-            Objects::Named { tool, manipulandum } => {
-                Ok((crate::world::shipped_object(tool)?, crate::world::shipped_object(manipulandum)?))
-            }
+            Objects::Named { tool, manipulandum } => Ok((shipped.object(tool)?, shipped.object(manipulandum)?)),
             Objects::Files { tool, manipulandum } => {
                 Ok((SceneObject::load_file(tool)?, SceneObject::load_file(manipulandum)?))
             }
             Objects::Substitute { pair } => {
                 let find = |role: Role| -> Result<SceneObject, SpecError> {
-                    let name = substitute_name(task, role, *pair)?.ok_or_else(|| SpecError::Invalid {
+                    let name = substitute_name(shipped, task, role, *pair)?.ok_or_else(|| SpecError::Invalid {
                         path: PathBuf::from(format!("{}.ron", self.name)),
                         field: "objects",
                         message: format!("{task} has no substitute pair {pair} {role:?} in models/objects"),
                     })?;
-                    Ok(crate::world::shipped_object(&name)?)
+                    Ok(shipped.object(&name)?)
                 };
                 Ok((find(Role::Tool)?, find(Role::Manipulandum)?))
             }
@@ -505,8 +504,13 @@ impl Scenario {
 }
 
 /// The name of the shipped object that is `task`'s substitute `pair` in `role`, by the sidecars' fields.
-pub(crate) fn substitute_name(task: Task, role: Role, pair: u8) -> Result<Option<String>, SpecError> {
-    let dir = shipped_objects_dir();
+pub(crate) fn substitute_name(
+    shipped: &Shipped,
+    task: Task,
+    role: Role,
+    pair: u8,
+) -> Result<Option<String>, SpecError> {
+    let dir = shipped.objects_dir();
     let io = |source| SpecError::Io { path: dir.clone(), source };
     let mut names: Vec<String> = Vec::new();
     for entry in std::fs::read_dir(&dir).map_err(io)? {
