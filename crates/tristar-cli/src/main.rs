@@ -2,7 +2,7 @@
 //! it holds no algorithm of its own.
 //!
 //! Each subcommand lives in its own module under `commands/` with an `Args` struct (clap) and a `run` function
-//! returning an [`Outcome`](commands::Outcome); add a subcommand by adding a module and a variant of [`Command`].
+//! returning an [`Exit`](commands::Exit); add a subcommand by adding a module and a variant of [`Command`].
 //!
 //! Exit codes: 0 success, 1 the request is valid but cannot be met (e.g. an unreachable pose; the residual is
 //! printed), 2 bad input (the message names the flag, file or line).

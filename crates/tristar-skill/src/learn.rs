@@ -10,7 +10,9 @@ use crate::error::{IdField, LearnError};
 use crate::format::{self, FORMAT_VERSION};
 use crate::proximity::{ContactAreas, ProximityParams, contact_area};
 use crate::taxonomy::{Categorization, TaskCategory, TaxonomyParams, categorize};
-use crate::trajectory::{DemoComponents, Exclusion, SegmentParams, TrajectoryTemplate, components, learn_template};
+use crate::trajectory::{
+    DemoComponents, Exclusion, ScrewSegmentParams, TrajectoryTemplate, components, learn_template,
+};
 use crate::{Demonstration, FormatError, ObjectGeometry};
 
 /// Every threshold of learning, each with the default documented on its field.
@@ -19,7 +21,7 @@ pub struct LearnParams {
     /// The taxonomy.
     pub taxonomy: TaxonomyParams,
     /// Grouping keyframes into segments.
-    pub segment: SegmentParams,
+    pub segment: ScrewSegmentParams,
     /// The contact-pose class.
     pub contact: ContactParams,
     /// Contact areas by proximity.
@@ -33,7 +35,7 @@ impl Default for LearnParams {
     fn default() -> Self {
         Self {
             taxonomy: TaxonomyParams::default(),
-            segment: SegmentParams::default(),
+            segment: ScrewSegmentParams::default(),
             contact: ContactParams::default(),
             proximity: ProximityParams::default(),
             gravity: -Vector3::z(),

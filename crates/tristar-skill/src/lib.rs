@@ -26,5 +26,5 @@ pub use learn::{LearnParams, LearnReport, Skill};
 pub use proximity::{ContactAreas, ContactMeshes, ProximityParams};
 pub use substitute::{SubstituteError, Substitution, SubstitutionPlan};
 pub use taxonomy::{Categorization, TaskCategory, TaxonomyParams};
-pub use trajectory::{Exclusion, SegmentParams, TrajectoryTemplate};
+pub use trajectory::{Exclusion, ScrewSegmentParams, TrajectoryTemplate};
 pub use tristar_geom::tool_trajectory::{Component, ToolTrajectory, ToolTrajectoryError, ToolWaypoint};

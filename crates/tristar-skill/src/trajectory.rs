@@ -14,7 +14,7 @@ use crate::{Demonstration, TaskCategory};
 
 /// Thresholds for grouping keyframes into segments.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SegmentParams {
+pub struct ScrewSegmentParams {
     /// When adjacent motions have the same axis and are merged. Default: the authors' code's 5° between ω parts,
     /// 20° between v parts, 5° between translation directions.
     pub tolerance: AxisTolerance,
@@ -48,7 +48,7 @@ pub struct SegmentParams {
     pub negligible_distance: f64,
 }
 
-impl Default for SegmentParams {
+impl Default for ScrewSegmentParams {
     fn default() -> Self {
         Self {
             tolerance: AxisTolerance::default(),
@@ -66,7 +66,7 @@ impl Default for SegmentParams {
     }
 }
 
-impl SegmentParams {
+impl ScrewSegmentParams {
     pub(crate) fn check(&self) -> Result<(), LearnError> {
         let t = &self.tolerance;
         let ok = |x: f64| x.is_finite() && x >= 0.0;
@@ -105,8 +105,8 @@ pub struct Segment {
     pub motion: ScrewMotion,
 }
 
-/// The motion of one step between keyframes, `None` when the tool did not move (see [`SegmentParams`]).
-pub fn step_motion(t_world_a: &Pose, t_world_b: &Pose, params: &SegmentParams) -> Option<ScrewMotion> {
+/// The motion of one step between keyframes, `None` when the tool did not move (see [`ScrewSegmentParams`]).
+pub fn step_motion(t_world_a: &Pose, t_world_b: &Pose, params: &ScrewSegmentParams) -> Option<ScrewMotion> {
     let t_a_b = t_world_a.inverse() * t_world_b;
     let angle = t_a_b.rotation.angle();
     let dist = t_a_b.translation.vector.norm();
@@ -151,10 +151,10 @@ pub(crate) fn motions_agree(a: &ScrewMotion, b: &ScrewMotion, tol: &AxisToleranc
     axes_agree(&a.directed().axis, &b.directed().axis, tol)
 }
 
-/// The merging tolerance for a segment of motion `a` and a step `b`: [`SegmentParams::tolerance`], with the ω
+/// The merging tolerance for a segment of motion `a` and a step `b`: [`ScrewSegmentParams::tolerance`], with the ω
 /// (or translation-direction) angle and the v distance widened for short motions whose axis is mostly hand
 /// noise.
-pub(crate) fn merge_tolerance(a: &ScrewMotion, b: &ScrewMotion, params: &SegmentParams) -> AxisTolerance {
+pub(crate) fn merge_tolerance(a: &ScrewMotion, b: &ScrewMotion, params: &ScrewSegmentParams) -> AxisTolerance {
     let mut tol = params.tolerance;
     let widen = |base: f64, noise: f64, size: f64| {
         if size > 0.0 {
@@ -194,9 +194,9 @@ pub(crate) fn weighted_axis_mean(axes: &[(ScrewAxis, f64)]) -> Result<ScrewAxis,
 /// Groups keyframes into segments (paper 2.2.1.1, the grouping stage): the motion between adjacent keyframes is
 /// merged into the running segment while its axis agrees with the segment's mean axis (a θ-weighted mean, since a
 /// short step's axis is mostly noise) within a tolerance widened for the hand noise of short steps
-/// ([`SegmentParams::orientation_noise`]); angles are summed. Segments below the negligible thresholds are folded
+/// ([`ScrewSegmentParams::orientation_noise`]); angles are summed. Segments below the negligible thresholds are folded
 /// into their neighbour.
-pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
+pub fn segments(keyframes: &[Pose], params: &ScrewSegmentParams) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::new();
     let mut members: Vec<(ScrewAxis, f64)> = Vec::new();
     let mut open: Option<Segment> = None;
@@ -233,7 +233,7 @@ pub fn segments(keyframes: &[Pose], params: &SegmentParams) -> Vec<Segment> {
 /// Folds segments that move less than the negligible thresholds (a last short step after a long motion, the hand
 /// settling) into the segment before them (the first one into the one after it): they are noise, and would
 /// otherwise count as a segment of their own.
-fn absorb_negligible(segs: Vec<Segment>, params: &SegmentParams) -> Vec<Segment> {
+fn absorb_negligible(segs: Vec<Segment>, params: &ScrewSegmentParams) -> Vec<Segment> {
     let negligible = |s: &Segment| {
         s.motion.rotation_angle() < params.negligible_angle
             && s.motion.origin_path_length() < params.negligible_distance
@@ -311,7 +311,7 @@ pub fn components(
     demo: &Demonstration,
     index: usize,
     category: TaskCategory,
-    params: &SegmentParams,
+    params: &ScrewSegmentParams,
 ) -> Result<DemoComponents, LearnError> {
     let kf = &demo.keyframes;
     let segs = segments(kf, params);
@@ -547,7 +547,7 @@ mod tests {
         let top = kf[8] * Pose::translation(0.0, 0.0, 0.1);
         kf.push(kf[8]);
         kf.push(top);
-        let segs = segments(&kf, &SegmentParams::default());
+        let segs = segments(&kf, &ScrewSegmentParams::default());
         assert_eq!(segs.len(), 2);
         assert_eq!((segs[0].first_keyframe, segs[0].last_keyframe), (0, 9));
         assert!((segs[0].motion.theta - TAU).abs() < 1e-9);
@@ -560,10 +560,10 @@ mod tests {
         let a = Pose::identity();
         let wobble = UnitQuaternion::from_scaled_axis(Vector3::new(0.02, 0.0, 0.0)); // 1.1°
         let b = Pose::from_parts(nalgebra::Translation3::new(0.0, 0.03, 0.0), wobble);
-        let m = step_motion(&a, &b, &SegmentParams::default()).unwrap();
+        let m = step_motion(&a, &b, &ScrewSegmentParams::default()).unwrap();
         assert!(m.axis.is_translation());
         assert!((m.theta - 0.03).abs() < 1e-15);
-        assert!(step_motion(&a, &Pose::translation(0.0005, 0.0, 0.0), &SegmentParams::default()).is_none());
+        assert!(step_motion(&a, &Pose::translation(0.0005, 0.0, 0.0), &ScrewSegmentParams::default()).is_none());
     }
 
     #[test]

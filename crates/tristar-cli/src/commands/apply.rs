@@ -25,7 +25,7 @@ use super::files::{emit, read_config, read_skill};
 use tristar_robot::Arm;
 
 use super::robot::{RobotArgs, execute, hold, load_arm};
-use super::{Failure, Outcome, bad, finish, pose_values};
+use super::{Exit, Failure, bad, finish, pose_values};
 
 /// Output format of `apply` and `transfer`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -256,7 +256,7 @@ pub fn summary(skill: &Skill, candidates: &[Candidate], executed: Option<&Execut
     s
 }
 
-fn apply(args: &Args) -> Result<Outcome, Failure> {
+fn apply(args: &Args) -> Result<Exit, Failure> {
     let format = resolve_format(args.format, args.output.as_deref())?;
     let skill = read_skill(&args.skill)?;
     let config = read_config(&args.config)?;
@@ -310,10 +310,10 @@ fn apply(args: &Args) -> Result<Outcome, Failure> {
         print!("{summary}");
         println!("wrote {}", o.display());
     }
-    Ok(Outcome::Success)
+    Ok(Exit::Success)
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(apply(args))
 }

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use serde_json::json;
 use tristar_robot::Chain;
 
-use super::{ChainArgs, Format, Outcome, parse_list, pose_values, read_batch, report_bad};
+use super::{ChainArgs, Exit, Format, parse_list, pose_values, read_batch, report_bad};
 
 /// Arguments of `tristar fk`.
 #[derive(Debug, clap::Args)]
@@ -30,7 +30,7 @@ struct Query {
     joints: Vec<f64>,
 }
 
-fn one(chain: &Chain, q: &[f64], format: Format, line: Option<usize>) -> Outcome {
+fn one(chain: &Chain, q: &[f64], format: Format, line: Option<usize>) -> Exit {
     match chain.fk(q) {
         Ok(t) => {
             let (p, r) = pose_values(&t);
@@ -40,7 +40,7 @@ fn one(chain: &Chain, q: &[f64], format: Format, line: Option<usize>) -> Outcome
                 }
                 Format::Json => println!("{}", json!({ "translation": p, "quaternion": r })),
             }
-            Outcome::Success
+            Exit::Success
         }
         Err(e) => report_bad(format, &with_line(line, &format!("--joints: {e}"))),
     }
@@ -54,7 +54,7 @@ fn with_line(line: Option<usize>, m: &str) -> String {
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     let format = args.chain.format;
     let chain = match args.chain.load() {
         Ok(c) => c,
@@ -65,7 +65,7 @@ pub fn run(args: &Args) -> Outcome {
             Ok(l) => l,
             Err(m) => return report_bad(format, &m),
         };
-        let mut worst = Outcome::Success;
+        let mut worst = Exit::Success;
         for (n, l) in lines {
             let o = match serde_json::from_str::<Query>(&l) {
                 Ok(qy) => one(&chain, &qy.joints, format, Some(n)),

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use serde_json::json;
 use tristar_robot::{IkError, IkGoal, IkSolution, IkSolver};
 
-use super::{ChainArgs, Format, Outcome, parse_list, pose_from_values, read_batch, report_bad};
+use super::{ChainArgs, Exit, Format, parse_list, pose_from_values, read_batch, report_bad};
 
 /// Arguments of `tristar ik`.
 #[derive(Debug, clap::Args)]
@@ -57,7 +57,7 @@ fn sol_json(s: &IkSolution) -> serde_json::Value {
     })
 }
 
-fn one(solver: &IkSolver, pose: &[f64], seed: Option<&[f64]>, format: Format, line: Option<usize>) -> Outcome {
+fn one(solver: &IkSolver, pose: &[f64], seed: Option<&[f64]>, format: Format, line: Option<usize>) -> Exit {
     let at = |m: String| match line {
         Some(l) => format!("batch line {l}: {m}"),
         None => m,
@@ -98,7 +98,7 @@ fn one(solver: &IkSolver, pose: &[f64], seed: Option<&[f64]>, format: Format, li
                     println!("{}", json!({ "reachable": full, "solutions": sols }));
                 }
             }
-            if full { Outcome::Success } else { Outcome::Unreachable }
+            if full { Exit::Success } else { Exit::Unreachable }
         }
         Err(IkError::Unreachable { best }) => {
             match format {
@@ -112,14 +112,14 @@ fn one(solver: &IkSolver, pose: &[f64], seed: Option<&[f64]>, format: Format, li
                             "orientation_error": best.orientation_error, "closest": best.q })
                 ),
             }
-            Outcome::Unreachable
+            Exit::Unreachable
         }
         Err(e) => report_bad(format, &at(e.to_string())),
     }
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     let format = args.chain.format;
     let chain = match args.chain.load() {
         Ok(c) => c,
@@ -131,7 +131,7 @@ pub fn run(args: &Args) -> Outcome {
             Ok(l) => l,
             Err(m) => return report_bad(format, &m),
         };
-        let mut worst = Outcome::Success;
+        let mut worst = Exit::Success;
         for (n, l) in lines {
             let o = match serde_json::from_str::<Query>(&l) {
                 Ok(qy) => one(&solver, &qy.pose, qy.seed.as_deref(), format, Some(n)),

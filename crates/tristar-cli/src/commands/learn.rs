@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use tristar_skill::{ContactAngles, Demonstration, LearnParams, ObjectGeometry, Skill};
 
 use super::files::{read_mesh, read_text, write_atomic};
-use super::{Failure, Outcome, bad, finish};
+use super::{Exit, Failure, bad, finish};
 
 /// Arguments of `tristar learn`.
 #[derive(Debug, clap::Args)]
@@ -150,7 +150,7 @@ pub fn summary(skill: &Skill) -> String {
     s
 }
 
-fn learn(args: &Args) -> Result<Outcome, Failure> {
+fn learn(args: &Args) -> Result<Exit, Failure> {
     let demos = read_demos(&args.demos)?;
     let geometry = match (&args.tool, &args.manipulandum) {
         (Some(t), Some(m)) => {
@@ -170,10 +170,10 @@ fn learn(args: &Args) -> Result<Outcome, Failure> {
     write_atomic(&args.output, text.as_bytes(), "-o")?;
     print!("{}", summary(&skill));
     println!("wrote {}", args.output.display());
-    Ok(Outcome::Success)
+    Ok(Exit::Success)
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(learn(args))
 }

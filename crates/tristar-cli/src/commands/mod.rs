@@ -22,7 +22,7 @@ use tristar_robot::Chain;
 
 /// How a command ended; decides the exit code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Outcome {
+pub enum Exit {
     /// Exit 0.
     Success,
     /// Exit 1: valid request that cannot be met (unreachable pose).
@@ -31,13 +31,13 @@ pub enum Outcome {
     BadInput,
 }
 
-impl Outcome {
+impl Exit {
     /// The process exit code.
     pub fn exit_code(self) -> i32 {
         match self {
-            Outcome::Success => 0,
-            Outcome::Unreachable => 1,
-            Outcome::BadInput => 2,
+            Exit::Success => 0,
+            Exit::Unreachable => 1,
+            Exit::BadInput => 2,
         }
     }
 }
@@ -142,12 +142,12 @@ pub fn read_batch(path: &std::path::Path) -> Result<Vec<(usize, String)>, String
 }
 
 /// Prints a bad-input message in the chosen format (stderr for text, a JSON error object on stdout for json).
-pub fn report_bad(format: Format, message: &str) -> Outcome {
+pub fn report_bad(format: Format, message: &str) -> Exit {
     match format {
         Format::Text => eprintln!("tristar: {message}"),
         Format::Json => println!("{}", serde_json::json!({ "error": "bad_input", "message": message })),
     }
-    Outcome::BadInput
+    Exit::BadInput
 }
 
 /// Why a command stopped short: bad input (exit 2) or a valid request that cannot be met (exit 1). The message
@@ -162,22 +162,22 @@ pub enum Failure {
 
 impl Failure {
     /// Prints the message on stderr and returns the outcome.
-    pub fn report(&self) -> Outcome {
+    pub fn report(&self) -> Exit {
         match self {
             Failure::Bad(m) => {
                 eprintln!("tristar: {m}");
-                Outcome::BadInput
+                Exit::BadInput
             }
             Failure::NotExecutable(m) => {
                 eprintln!("tristar: not executable: {m}");
-                Outcome::Unreachable
+                Exit::Unreachable
             }
         }
     }
 }
 
 /// Maps a command's result onto its outcome, printing the failure.
-pub fn finish(result: Result<Outcome, Failure>) -> Outcome {
+pub fn finish(result: Result<Exit, Failure>) -> Exit {
     result.unwrap_or_else(|f| f.report())
 }
 

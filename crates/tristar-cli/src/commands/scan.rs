@@ -23,7 +23,7 @@ use tristar_skill::object::{Kind, ObjectSpec, Role};
 
 use super::files::{read_mesh, write_atomic_with};
 use super::segment::SummaryFormat;
-use super::{Failure, Outcome, bad, finish, pose_values};
+use super::{Exit, Failure, bad, finish, pose_values};
 
 /// The axis of the input mesh that the gripper holds along the wrist (its handle's axis).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -287,7 +287,7 @@ fn print_text(args: &Args, r: &ScanReport, t_input_mesh: &Isometry3<f64>) {
     }
 }
 
-fn scan_cmd(args: &Args) -> Result<Outcome, Failure> {
+fn scan_cmd(args: &Args) -> Result<Exit, Failure> {
     let format = args.output.as_deref().map(mesh_format).transpose()?;
     let params = params(args)?;
     let input = read_mesh(&args.mesh, "MESH")?;
@@ -327,11 +327,11 @@ fn scan_cmd(args: &Args) -> Result<Outcome, Failure> {
         SummaryFormat::Json => println!("{}", summary_json(args, &report, &t_input_mesh)),
         SummaryFormat::Text => print_text(args, &report, &t_input_mesh),
     }
-    Ok(Outcome::Success)
+    Ok(Exit::Success)
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(scan_cmd(args))
 }
 

@@ -17,7 +17,7 @@ use tristar_percept::segmentation::{
 };
 
 use super::files::{read_mesh, write_atomic, write_atomic_with};
-use super::{Failure, Outcome, bad, finish};
+use super::{Exit, Failure, bad, finish};
 
 /// Summary format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -123,7 +123,7 @@ fn bar_style() -> indicatif::ProgressStyle {
         .progress_chars("=> ")
 }
 
-fn segment_cmd(args: &Args) -> Result<Outcome, Failure> {
+fn segment_cmd(args: &Args) -> Result<Exit, Failure> {
     if !args.sweep && args.k.is_none() {
         return Err(bad("give --k K --lambda L for one segmentation, or --sweep"));
     }
@@ -234,10 +234,10 @@ fn segment_cmd(args: &Args) -> Result<Outcome, Failure> {
             }
         }
     }
-    Ok(Outcome::Success)
+    Ok(Exit::Success)
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(segment_cmd(args))
 }

@@ -15,7 +15,7 @@ use tristar_sim::report::{summarise_scenario, table};
 use tristar_sim::scenario::{RobotSpec, Scenario, TrialResult, arm_from_spec, run_scenarios};
 
 use super::robot::UrdfArmArgs;
-use super::{Failure, Outcome, bad, finish, models_dir, parse_pose};
+use super::{Exit, Failure, bad, finish, models_dir, parse_pose};
 
 /// Arguments of `tristar simulate`.
 #[derive(Debug, clap::Args)]
@@ -109,7 +109,7 @@ fn scenario(args: &Args) -> Result<(Scenario, Shipped), Failure> {
     Ok((s, shipped))
 }
 
-fn simulate(args: &Args) -> Result<Outcome, Failure> {
+fn simulate(args: &Args) -> Result<Exit, Failure> {
     let (s, shipped) = scenario(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("tristar-simulate"));
     let dir = out.join(&s.name);
@@ -149,10 +149,10 @@ fn simulate(args: &Args) -> Result<Outcome, Failure> {
         reasons.dedup();
         return Err(Failure::NotExecutable(format!("every trial aborted; why: {}", reasons.join("; "))));
     }
-    Ok(Outcome::Success)
+    Ok(Exit::Success)
 }
 
 /// Runs `tristar simulate`.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(simulate(args))
 }

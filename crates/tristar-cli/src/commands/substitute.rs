@@ -16,7 +16,7 @@ use tristar_skill::{ContactAreas, ObjectGeometry, Skill};
 use super::files::{read_mesh, read_skill, write_atomic};
 use super::segment::SummaryFormat;
 use super::svg::{Panel, picture};
-use super::{Failure, Outcome, bad, finish, pose_values};
+use super::{Exit, Failure, bad, finish, pose_values};
 
 /// Arguments of `tristar substitute`.
 #[derive(Debug, clap::Args)]
@@ -332,7 +332,7 @@ impl Panels<'_> {
     }
 }
 
-fn substitute(args: &Args) -> Result<Outcome, Failure> {
+fn substitute(args: &Args) -> Result<Exit, Failure> {
     if args.samples == 0 {
         return Err(bad("--samples: must be at least 1"));
     }
@@ -406,10 +406,10 @@ fn substitute(args: &Args) -> Result<Outcome, Failure> {
         SummaryFormat::Json => println!("{}", run.json(args)),
         SummaryFormat::Text => print!("{}", run.text(args)),
     }
-    Ok(Outcome::Success)
+    Ok(Exit::Success)
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(substitute(args))
 }

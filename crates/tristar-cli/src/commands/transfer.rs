@@ -13,7 +13,7 @@ use serde_json::json;
 use super::apply::{DataFormat, Executed, candidates};
 use super::files::{read_config, read_skill, write_atomic};
 use super::robot::{RobotArgs, execute, hold, load_arm};
-use super::{Failure, Outcome, bad, finish};
+use super::{Exit, Failure, bad, finish};
 
 /// Arguments of `tristar transfer`.
 #[derive(Debug, clap::Args)]
@@ -45,7 +45,7 @@ pub struct Args {
     pub format: DataFormat,
 }
 
-fn transfer(args: &Args) -> Result<Outcome, Failure> {
+fn transfer(args: &Args) -> Result<Exit, Failure> {
     if args.format == DataFormat::Csv {
         return Err(bad("--format: transfer reports as text or json; use --out-dir for the CSV trajectories"));
     }
@@ -59,7 +59,7 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
     if let Some(d) = &args.out_dir {
         std::fs::create_dir_all(d).map_err(|e| bad(format!("--out-dir {}: {e}", d.display())))?;
     }
-    let mut worst = Outcome::Success;
+    let mut worst = Exit::Success;
     let mut rows = Vec::new();
     let mut text = String::new();
     let bar = indicatif::ProgressBar::new(configs.len() as u64);
@@ -119,7 +119,7 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
                 }));
             }
             Err(Failure::NotExecutable(why)) => {
-                worst = worst.max(Outcome::Unreachable);
+                worst = worst.max(Exit::Unreachable);
                 let _ = writeln!(text, "{}: aborted: {why}", path.display());
                 rows.push(json!({
                     "config": path.display().to_string(),
@@ -140,13 +140,13 @@ fn transfer(args: &Args) -> Result<Outcome, Failure> {
         ),
         _ => print!("{text}"),
     }
-    if worst != Outcome::Success {
+    if worst != Exit::Success {
         eprintln!("tristar: not executable: {} aborts at least one configuration", arm.arm.robot.name);
     }
     Ok(worst)
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> Outcome {
+pub fn run(args: &Args) -> Exit {
     finish(transfer(args))
 }

@@ -59,7 +59,7 @@ impl PoseJson {
 pub struct RobotRecord {
     /// Its name.
     pub name: String,
-    /// The URDF file (relative to the project root when it lies inside it).
+    /// The URDF file (relative to the folder that holds the models folder when it lies inside it, else absolute).
     pub urdf: String,
     /// The chain's base link.
     pub base_link: String,
@@ -78,7 +78,7 @@ pub struct ObjectRecord {
     pub id: String,
     /// `"tool"` or `"manipulandum"`.
     pub role: String,
-    /// The mesh file (relative to the project root).
+    /// The mesh file (relative to the folder that holds the models folder when it lies inside it, else absolute).
     pub mesh: String,
     /// Where it started in the world (the manipulandum; the tool is held at `t_ee_tool`).
     pub t_world_start: Option<PoseJson>,
