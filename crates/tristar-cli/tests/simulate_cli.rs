@@ -69,19 +69,39 @@ fn a_scenario_names_its_own_meshes_by_file() {
         seed: 7,
     )"#;
     std::fs::write(dir.join("mine.ron"), scenario).unwrap();
-    let (code, out, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim"]);
+    // the models folder (source objects, demonstrations, arms) given by path, a copy outside the source tree
+    copy_dir(&common::repo().join("models"), &dir.join("models"));
+    let (code, out, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim", "--models", "models"]);
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(out.contains("| pushing | TriStar | perfect | 100% |"), "{out}");
-    assert!(
-        dir.join("sim/my_pusher").read_dir().unwrap().any(|e| e
-            .unwrap()
-            .path()
-            .extension()
-            .is_some_and(|x| x == "json"))
-    );
+    let record = dir
+        .join("sim/my_pusher")
+        .read_dir()
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "json"))
+        .expect("a trial record");
+    let record = std::fs::read_to_string(record).unwrap();
+    // paths in a record are relative to the folder that holds the models folder
+    assert!(record.contains("\"mesh\":\"my_objects/my_pusher.obj\""), "{record}");
+    assert!(record.contains("\"urdf\":\"models/robots/"), "{record}");
+    // a folder that is not a models folder is bad input, named
+    let (code, _, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim3", "--models", "my_objects"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("my_objects: not a models folder"), "{err}");
     // a mesh that is not there is bad input, named
     std::fs::write(dir.join("missing.ron"), scenario.replace("my_toy.obj", "nothing.obj")).unwrap();
     let (code, _, err) = run_in(&dir, &["simulate", "missing.ron", "--out", "sim2"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("nothing"), "{err}");
+}
+
+/// Copies the folder `from` into `to`, recursively.
+fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let target = to.join(path.file_name().unwrap());
+        if path.is_dir() { copy_dir(&path, &target) } else { std::fs::copy(&path, &target).map(|_| ()).unwrap() }
+    }
 }

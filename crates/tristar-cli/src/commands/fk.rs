@@ -6,7 +6,7 @@ use serde::Deserialize;
 use serde_json::json;
 use tristar_robot::Chain;
 
-use super::{ChainArgs, Exit, Format, parse_list, pose_values, read_batch, report_bad};
+use super::{ChainArgs, Exit, Format, parse_list, pose_values, report_bad, run_batch};
 
 /// Arguments of `tristar fk`.
 #[derive(Debug, clap::Args)]
@@ -61,21 +61,7 @@ pub fn run(args: &Args) -> Exit {
         Err(m) => return report_bad(format, &m),
     };
     if let Some(path) = &args.chain.batch {
-        let lines = match read_batch(path) {
-            Ok(l) => l,
-            Err(m) => return report_bad(format, &m),
-        };
-        let mut worst = Exit::Success;
-        for (n, l) in lines {
-            let o = match serde_json::from_str::<Query>(&l) {
-                Ok(qy) => one(&chain, &qy.joints, format, Some(n)),
-                Err(e) => {
-                    report_bad(format, &format!("{}: line {n}: {e}; expected {{\"joints\": [..]}}", path.display()))
-                }
-            };
-            worst = worst.max(o);
-        }
-        return worst;
+        return run_batch(path, format, "{\"joints\": [..]}", |qy: Query, n| one(&chain, &qy.joints, format, Some(n)));
     }
     let Some(text) = &args.joints else { return report_bad(format, "--joints or --batch is required") };
     match parse_list(text, "--joints") {

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use serde_json::json;
 use tristar_robot::{IkError, IkGoal, IkSolution, IkSolver};
 
-use super::{ChainArgs, Exit, Format, parse_list, pose_from_values, read_batch, report_bad};
+use super::{ChainArgs, Exit, Format, parse_list, pose_from_values, report_bad, run_batch};
 
 /// Arguments of `tristar ik`.
 #[derive(Debug, clap::Args)]
@@ -127,25 +127,9 @@ pub fn run(args: &Args) -> Exit {
     };
     let solver = IkSolver::new(chain);
     if let Some(path) = &args.chain.batch {
-        let lines = match read_batch(path) {
-            Ok(l) => l,
-            Err(m) => return report_bad(format, &m),
-        };
-        let mut worst = Exit::Success;
-        for (n, l) in lines {
-            let o = match serde_json::from_str::<Query>(&l) {
-                Ok(qy) => one(&solver, &qy.pose, qy.seed.as_deref(), format, Some(n)),
-                Err(e) => report_bad(
-                    format,
-                    &format!(
-                        "{}: line {n}: {e}; expected {{\"pose\": [x,y,z,qx,qy,qz,qw], \"seed\": [..]}}",
-                        path.display()
-                    ),
-                ),
-            };
-            worst = worst.max(o);
-        }
-        return worst;
+        return run_batch(path, format, "{\"pose\": [x,y,z,qx,qy,qz,qw], \"seed\": [..]}", |qy: Query, n| {
+            one(&solver, &qy.pose, qy.seed.as_deref(), format, Some(n))
+        });
     }
     let Some(pose_text) = &args.pose else { return report_bad(format, "--pose or --batch is required") };
     let pose = match parse_list(pose_text, "--pose") {

@@ -150,6 +150,29 @@ pub fn report_bad(format: Format, message: &str) -> Exit {
     Exit::BadInput
 }
 
+/// Runs `one` on every query of the batch file `path` (one JSON object per line) with its line number, and returns
+/// the worst exit; a line that is not a `Q` is bad input, reported with what was `expected`.
+pub fn run_batch<Q: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    format: Format,
+    expected: &str,
+    one: impl Fn(Q, usize) -> Exit,
+) -> Exit {
+    let lines = match read_batch(path) {
+        Ok(l) => l,
+        Err(m) => return report_bad(format, &m),
+    };
+    let mut worst = Exit::Success;
+    for (n, l) in lines {
+        let o = match serde_json::from_str::<Q>(&l) {
+            Ok(q) => one(q, n),
+            Err(e) => report_bad(format, &format!("{}: line {n}: {e}; expected {expected}", path.display())),
+        };
+        worst = worst.max(o);
+    }
+    worst
+}
+
 /// Why a command stopped short: bad input (exit 2) or a valid request that cannot be met (exit 1). The message
 /// names the file, flag or line.
 #[derive(Debug, Clone, PartialEq)]

@@ -307,27 +307,16 @@ impl Panels<'_> {
         let Panels { skill, geometry, source_areas, plan, tool_points, man_points } = self;
         let man_contact = plan.manipulandum.as_ref().map(|m| m.contact.clone()).unwrap_or_default();
         let panels = [
-            Panel {
-                title: format!("source tool {}", skill.tool),
-                points: &geometry.tool_points,
-                contact: &source_areas.tool,
-            },
-            Panel {
-                title: format!("substitute tool {}", args.tool.display()),
-                points: tool_points,
-                contact: &plan.tool.contact,
-            },
-            Panel {
-                title: format!("source manipulandum {}", skill.manipulandum),
-                points: &geometry.manipulandum_points,
-                contact: &source_areas.manipulandum,
-            },
-            Panel {
-                title: format!("substitute manipulandum {}", args.manipulandum.display()),
-                points: man_points,
-                contact: &man_contact,
-            },
-        ];
+            (format!("source tool {}", skill.tool), &geometry.tool_points[..], &source_areas.tool[..]),
+            (format!("substitute tool {}", args.tool.display()), tool_points, &plan.tool.contact[..]),
+            (
+                format!("source manipulandum {}", skill.manipulandum),
+                &geometry.manipulandum_points,
+                &source_areas.manipulandum,
+            ),
+            (format!("substitute manipulandum {}", args.manipulandum.display()), man_points, &man_contact),
+        ]
+        .map(|(title, points, contact)| Panel { title, points, contact });
         picture(&panels, 2)
     }
 }

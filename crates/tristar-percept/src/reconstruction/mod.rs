@@ -5,7 +5,7 @@
 //! | step | module | what |
 //! | --- | --- | --- |
 //! | sampling | [`crate::sampling::sample_poisson_disk_cloud`] | weighted sample elimination down to `samples` points |
-//! | meshing | [`ball_pivoting`] | Bernardini's ball pivoting, several radii from the point spacing |
+//! | meshing | [`ball_pivoting()`] | Bernardini's ball pivoting, several radii from the point spacing |
 //! | smoothing | [`smoothing`] | Taubin λ\|μ (λ = 0.5, μ = −0.53, 10 steps) |
 //! | holes | [`holes`] | ring patches, bi-Laplacian fairing solved with faer's sparse Cholesky |
 //! | frame | [`crate::bbox::min_volume_obb`] | the mesh expressed in its minimum-volume box (centred, axes along the box) |

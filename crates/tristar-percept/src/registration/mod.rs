@@ -149,6 +149,19 @@ pub struct RegistrationResult {
     pub fitness_distance: f64,
 }
 
+impl RegistrationResult {
+    /// The result at pose `t` with its `(fitness, inlier_rmse, inliers)` at `fitness_distance`.
+    fn scored(
+        t: Isometry3<f64>,
+        iterations: usize,
+        converged: bool,
+        fitness_distance: f64,
+        (fitness, inlier_rmse, inliers): (f64, f64, usize),
+    ) -> Self {
+        Self { t_target_source: t, iterations, converged, fitness, inlier_rmse, inliers, fitness_distance }
+    }
+}
+
 /// Fitness, inlier RMSE and inlier count of `t_target_source` at distance `dist`: each source point is moved into
 /// the target frame and matched to its nearest target point within `dist`.
 pub fn evaluate_registration(
@@ -188,16 +201,7 @@ pub(crate) fn finish(
     converged: bool,
     dist: f64,
 ) -> RegistrationResult {
-    let (fitness, inlier_rmse, inliers) = evaluate_registration(source, tree, &t, dist);
-    RegistrationResult {
-        t_target_source: t,
-        iterations,
-        converged,
-        fitness,
-        inlier_rmse,
-        inliers,
-        fitness_distance: dist,
-    }
+    RegistrationResult::scored(t, iterations, converged, dist, evaluate_registration(source, tree, &t, dist))
 }
 
 /// Left update `T ← (exp(ω), v) · T` with δ = (ω, v).
@@ -366,16 +370,8 @@ impl<'a> Matcher<'a> {
 
     /// The full result at pose `t`.
     pub fn finish(&mut self, t: Isometry3<f64>, iterations: usize, converged: bool, dist: f64) -> RegistrationResult {
-        let (fitness, inlier_rmse, inliers) = self.evaluate(&t, dist);
-        RegistrationResult {
-            t_target_source: t,
-            iterations,
-            converged,
-            fitness,
-            inlier_rmse,
-            inliers,
-            fitness_distance: dist,
-        }
+        let score = self.evaluate(&t, dist);
+        RegistrationResult::scored(t, iterations, converged, dist, score)
     }
 }
 

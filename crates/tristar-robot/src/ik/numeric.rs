@@ -62,6 +62,13 @@ struct Work {
     locked: Vec<bool>,
 }
 
+impl Work {
+    /// Buffers for a chain of `n` joints.
+    fn new(n: usize) -> Self {
+        Self { j: Matrix6xX::zeros(n), q_try: vec![0.0; n], dq: vec![0.0; n], d: vec![0.0; n], locked: vec![false; n] }
+    }
+}
+
 /// Numerical IK over any chain. Borrow it from [`IkSolver`](crate::IkSolver) or build it directly.
 #[derive(Debug, Clone)]
 pub struct NumericIk<'c> {
@@ -286,13 +293,7 @@ impl<'c> NumericIk<'c> {
         // a position + axis attempt only near the axis (see `near_axis`): kept if no attempt does better
         let mut first_near: Option<IkSolution> = None;
         let n = self.chain.dof();
-        let mut w = Work {
-            j: Matrix6xX::zeros(n),
-            q_try: vec![0.0; n],
-            dq: vec![0.0; n],
-            d: vec![0.0; n],
-            locked: vec![false; n],
-        };
+        let mut w = Work::new(n);
         let mut rng = ChaCha8Rng::seed_from_u64(self.options.rng_seed);
         let mut q = seed.to_vec();
         self.clamp(&mut q);
@@ -388,13 +389,7 @@ impl<'c> NumericIk<'c> {
         goal: IkGoal,
     ) -> Result<IkSolution, IkSolution> {
         let n = self.chain.dof();
-        let mut w = Work {
-            j: Matrix6xX::zeros(n),
-            q_try: vec![0.0; n],
-            dq: vec![0.0; n],
-            d: vec![0.0; n],
-            locked: vec![false; n],
-        };
+        let mut w = Work::new(n);
         let mut q = seed.to_vec();
         self.clamp(&mut q);
         let (ok, its) = self.descend(target, &mut q, Some(pull), &goal, &mut w);
@@ -415,13 +410,7 @@ impl<'c> NumericIk<'c> {
     /// One descent from `q0` without restarts (used to polish closed-form solutions and to track paths).
     pub(crate) fn polish(&self, target: &Xf, q0: &[f64], goal: IkGoal) -> (bool, Vec<f64>) {
         let n = self.chain.dof();
-        let mut w = Work {
-            j: Matrix6xX::zeros(n),
-            q_try: vec![0.0; n],
-            dq: vec![0.0; n],
-            d: vec![0.0; n],
-            locked: vec![false; n],
-        };
+        let mut w = Work::new(n);
         let mut q = q0.to_vec();
         self.clamp(&mut q);
         let (ok, _) = self.descend(target, &mut q, Some(q0), &goal, &mut w);
