@@ -109,7 +109,7 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         }
         bar.inc(1);
     };
-    // Scans first: a Star 2 scenario with `tool_models: scanned` reuses them (tristar_sim::scanning::scan_tool_cached).
+    // Scans first: a Star 2 scenario with `tool_models: scanned` reuses them (tristar_sim::scanning::scan_object_cached).
     let on_scan = |_: &tristar_sim::scanning::ScanReport| bar.inc(1);
     let scans: Vec<ScanScenarioResult> =
         scan_scenarios.iter().map(|s| run_scan_scenario(&shipped, s, &on_scan)).collect::<Result<_, _>>()?;

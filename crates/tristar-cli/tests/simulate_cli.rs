@@ -70,8 +70,8 @@ fn a_scenario_names_its_own_meshes_by_file() {
     )"#;
     std::fs::write(dir.join("mine.ron"), scenario).unwrap();
     // the models folder (source objects, demonstrations, arms) given by path, a copy outside the source tree
-    copy_dir(&common::repo().join("models"), &dir.join("models"));
-    let (code, out, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim", "--models", "models"]);
+    copy_dir(&common::repo().join("models"), &dir.join("my_models"));
+    let (code, out, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim", "--models", "my_models"]);
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(out.contains("| pushing | TriStar | perfect | 100% |"), "{out}");
     let record = dir
@@ -84,7 +84,7 @@ fn a_scenario_names_its_own_meshes_by_file() {
     let record = std::fs::read_to_string(record).unwrap();
     // paths in a record are relative to the folder that holds the models folder
     assert!(record.contains("\"mesh\":\"my_objects/my_pusher.obj\""), "{record}");
-    assert!(record.contains("\"urdf\":\"models/robots/"), "{record}");
+    assert!(record.contains("\"urdf\":\"my_models/robots/"), "{record}");
     // a folder that is not a models folder is bad input, named
     let (code, _, err) = run_in(&dir, &["simulate", "mine.ron", "--out", "sim3", "--models", "my_objects"]);
     assert_eq!(code, 2, "{err}");
