@@ -6,6 +6,8 @@
 
 #![allow(dead_code)]
 
+pub mod star2;
+
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
