@@ -8,6 +8,8 @@
 //! printed), 2 bad input (the message names the flag, file or line).
 
 #![forbid(unsafe_code)]
+// The arguments' doc comments are clap's help text, where `<tool>` and `DIR/<scenario>` are placeholders, not HTML.
+#![allow(rustdoc::invalid_html_tags)]
 
 mod commands;
 

@@ -29,4 +29,4 @@ pub use ik::{IkError, IkGoal, IkOptions, IkSolution, IkSolver, NumericIk, UrKine
 pub use jacobian::JacobianFrame;
 pub use path::{FailureReason, JointPath, PathFailure, PathOptions, interpolate, plan_path};
 pub use placement::{Placements, PoseRecord, RobotPlacement, default_grasp_depth};
-pub use station::{HeldPlan, HeldTool, hold_tool};
+pub use station::{HeldPlan, HeldTool, STATION_POSE_STRIDE, hold_tool};

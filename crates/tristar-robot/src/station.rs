@@ -94,7 +94,7 @@ impl HeldPlan {
 }
 
 /// Every how many tool poses the choice of a station looks at (the grasp is then chosen over all of them).
-const STATION_POSE_STRIDE: usize = 3;
+pub const STATION_POSE_STRIDE: usize = 3;
 
 /// How `arm` takes up `tool` for a task whose tool poses (world frame) are `poses` (the demonstrated keyframes in
 /// the scenarios, the candidates' waypoints in the CLI): of the base poses it may stand at ([`Arm::bases`]: its

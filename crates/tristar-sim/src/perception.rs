@@ -6,7 +6,7 @@
 //! **Sensors** ([`PerceptionMode::Sensors`]) does what the paper's pipeline does, per sensor of the
 //! [`SensorRig`]:
 //! 1. render the background (the scene without the object) and the foreground (with it), each frame with its own
-//!    noise ([`frame_seed`]: frame 0 background, frame 1 foreground);
+//!    noise (`frame_seed`: frame 0 background, frame 1 foreground);
 //! 2. crop to the workspace box, remove the table with RANSAC (2 mm, 1000 hypotheses), subtract the background
 //!    (8 mm) and drop statistical outliers ([`tristar_percept::scene::segment_object`]);
 //! 3. for a small object that a sensor sees with few points, look again at the sensor's native resolution around
@@ -176,7 +176,7 @@ impl PerceptionConfig {
     }
 }
 
-/// The error of an estimate against the true pose (plain, without symmetry; see [`Symmetry`]).
+/// The error of an estimate against the true pose (plain, without symmetry; see [`tristar_percept::scene::Symmetry`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PoseError {
     /// Distance between the estimated and true origins, m.

@@ -11,7 +11,7 @@
 //! normal at the closest surface point ([`touches`]). Bounding spheres and boxes skip far samples, so a query costs
 //! a handful of closest-point and inside tests near the contact and nothing elsewhere.
 //!
-//! # Quasi-static planar pushing ([`PushedObject::step`])
+//! # Quasi-static planar pushing (`PushedObject::step`)
 //! The object slides on the table (z, roll and pitch kept; only x, y and yaw change), it is never pulled, and the
 //! table carries every vertical load. After each executed tool pose, the tool–object penetration is resolved:
 //!
@@ -41,10 +41,10 @@ use tristar_geom::Pose;
 use tristar_percept::TriangleMesh;
 
 /// Resolution stops when no contact needs to move the object further than this (m).
-pub(crate) const RESOLVE_TOLERANCE: f64 = 2e-5;
+pub const RESOLVE_TOLERANCE: f64 = 2e-5;
 
 /// At most this many resolution passes per executed pose.
-pub(crate) const MAX_RESOLVE_ITERATIONS: usize = 12;
+pub const MAX_RESOLVE_ITERATIONS: usize = 12;
 
 /// Contacts whose push direction has a horizontal part below this are carried by the table, not pushed.
 pub(crate) const MIN_HORIZONTAL_NORMAL: f64 = 0.3;

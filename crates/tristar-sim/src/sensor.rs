@@ -20,9 +20,9 @@
 //! `sigma` along the ray, and each valid pixel is dropped with probability `dropout`. The noise is drawn with
 //! `rand_chacha` in pixel order after the (parallel) ray casting, so the same scene, camera and seed give the same
 //! cloud bit for bit, whatever the thread count. Different frames of one scene should use different seeds, as a
-//! real sensor's noise is independent from frame to frame ([`frame_seed`]).
+//! real sensor's noise is independent from frame to frame (`frame_seed`).
 //!
-//! **Two sensors.** [`SensorRig::two_sided`] places two cameras on the two sides of the workspace (at y = ±0.45 m,
+//! **Two sensors.** `SensorRig::two_sided` places two cameras on the two sides of the workspace (at y = ±0.45 m,
 //! 0.40 m above the table, 0.10 m beyond the workspace centre, looking at the workspace centre), as the paper's two
 //! Azure devices on the sides of the workspace; the robots stand at negative x and do not block them.
 
@@ -478,7 +478,7 @@ impl SensorRig {
         })
     }
 
-    /// Every camera's frame of `scene`; camera `i` uses [`frame_seed`]`(seed, i, frame)`.
+    /// Every camera's frame of `scene`; camera `i` uses `frame_seed``(seed, i, frame)`.
     pub fn capture(
         &self,
         scene: &Scene,
@@ -491,7 +491,7 @@ impl SensorRig {
 }
 
 impl Default for SensorRig {
-    /// [`SensorRig::two_sided`] with the default intrinsics.
+    /// `SensorRig::two_sided` with the default intrinsics.
     fn default() -> Self {
         Self::two_sided(CameraIntrinsics::default()).expect("the default intrinsics and placements are valid")
     }

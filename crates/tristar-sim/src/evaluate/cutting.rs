@@ -25,11 +25,11 @@ use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, ch
 use crate::evaluate::pushing::for_each_substep;
 
 /// The edge must pass this close to a cut sample, seen from above (m).
-pub(crate) const LATERAL_TOLERANCE: f64 = 0.0015;
+pub const LATERAL_TOLERANCE: f64 = 0.0015;
 /// ... and be at most this high above the putty's bottom (m): full depth.
-pub(crate) const DEPTH_TOLERANCE: f64 = 0.003;
+pub const DEPTH_TOLERANCE: f64 = 0.003;
 /// ... running along the cut within this angle (rad, mod π).
-pub(crate) const ALIGNMENT_TOLERANCE: f64 = 30.0 * std::f64::consts::PI / 180.0;
+pub const ALIGNMENT_TOLERANCE: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Success: at least this share of the intended cut.
 pub(crate) const MIN_CUT: f64 = 0.95;
 const SAMPLE_STEP: f64 = 1e-3;

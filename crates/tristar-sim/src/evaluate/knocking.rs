@@ -28,7 +28,7 @@ use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, ch
 use crate::physics::{Body, touches};
 
 /// A sample this close (m) counts as touching.
-pub(crate) const CONTACT_MARGIN: f64 = 5e-4;
+pub const CONTACT_MARGIN: f64 = 5e-4;
 /// Tolerance on the contact point's distance from the target feature (m).
 pub(crate) const CONTACT_TOLERANCE: f64 = 0.015;
 /// Tolerance on the tool-side contact point's distance from the strike face feature (m).
@@ -36,7 +36,7 @@ pub(crate) const STRIKE_FACE_TOLERANCE: f64 = 0.02;
 /// Tolerance on the strike direction (rad).
 pub(crate) const DIRECTION_TOLERANCE: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// The strike direction is the contact point's motion over about this path length before the contact (m).
-pub(crate) const APPROACH_WINDOW: f64 = 0.005;
+pub const APPROACH_WINDOW: f64 = 0.005;
 /// Sample spacing of the meshes (m).
 const SPACING: f64 = 0.002;
 

@@ -1,6 +1,6 @@
 //! Pushing: quasi-static planar pushing of the manipulandum by the tool's mesh, scored against the goal pose.
 //!
-//! The manipulandum starts at its start pose and moves only as [`crate::physics::PushedObject::step`] resolves the
+//! The manipulandum starts at its start pose and moves only as `crate::physics::PushedObject::step` resolves the
 //! tool's penetration into it after each executed pose (contact normal projected on the table, a yaw from the
 //! contact's offset from the centre by the ellipsoidal limit surface, sliding on the table, never pulled). Poses
 //! further apart than [`MAX_STEP`] are subdivided (translation and rotation interpolated) so that a sparse
@@ -28,7 +28,7 @@ use tristar_geom::Pose;
 /// Success tolerance on the translation error (m).
 pub(crate) const TRANSLATION_TOLERANCE: f64 = 0.01;
 /// Executed poses further apart than this (m, at the tool's extremities) are subdivided.
-pub(crate) const MAX_STEP: f64 = 0.0015;
+pub const MAX_STEP: f64 = 0.0015;
 /// Sample spacing of the meshes (m).
 const SPACING: f64 = 0.002;
 

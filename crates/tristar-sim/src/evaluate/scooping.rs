@@ -36,13 +36,13 @@ use nalgebra::{Point3, Vector3};
 use tristar_geom::Pose;
 
 /// The object can be lifted only while the opening is within this angle of up (rad).
-pub(crate) const LIFT_TILT: f64 = 45.0 * std::f64::consts::PI / 180.0;
+pub const LIFT_TILT: f64 = 45.0 * std::f64::consts::PI / 180.0;
 /// A carried object falls when the opening tips further than this from up (rad).
-pub(crate) const DROP_TILT: f64 = 60.0 * std::f64::consts::PI / 180.0;
+pub const DROP_TILT: f64 = 60.0 * std::f64::consts::PI / 180.0;
 /// At the end, the object rests in the cavity only with the opening within this of up (rad).
-pub(crate) const REST_TILT: f64 = 30.0 * std::f64::consts::PI / 180.0;
+pub const REST_TILT: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// The tool supports the object when a sample of one is this close to the other (m).
-pub(crate) const SUPPORT_GAP: f64 = 0.002;
+pub const SUPPORT_GAP: f64 = 0.002;
 /// Sample spacing of the meshes (m).
 const SPACING: f64 = 0.002;
 

@@ -32,17 +32,17 @@ use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, ch
 use crate::evaluate::pushing::for_each_substep;
 
 /// Seated only with the tool's axis within this of the screw's (rad).
-pub(crate) const AXIS_TOLERANCE: f64 = 10.0 * std::f64::consts::PI / 180.0;
+pub const AXIS_TOLERANCE: f64 = 10.0 * std::f64::consts::PI / 180.0;
 /// ... the blade within this of the slot, modulo 180° (rad).
-pub(crate) const ROLL_TOLERANCE: f64 = 15.0 * std::f64::consts::PI / 180.0;
+pub const ROLL_TOLERANCE: f64 = 15.0 * std::f64::consts::PI / 180.0;
 /// ... the tip within this of the screw's axis (m).
-pub(crate) const LATERAL_TOLERANCE: f64 = 0.0015;
+pub const LATERAL_TOLERANCE: f64 = 0.0015;
 /// ... the tip at most this high above the slot's bottom (m).
-pub(crate) const SEAT_HEIGHT: f64 = 0.001;
+pub const SEAT_HEIGHT: f64 = 0.001;
 /// ... and at most this deep below it (m): deeper, the tip went through the head.
-pub(crate) const MAX_OVERDRIVE: f64 = 0.003;
+pub const MAX_OVERDRIVE: f64 = 0.003;
 /// Success: the depth within this of the asked one (m).
-pub(crate) const DEPTH_TOLERANCE: f64 = 0.001;
+pub const DEPTH_TOLERANCE: f64 = 0.001;
 
 /// Scores a screw drive. Errors: an empty or non-finite trajectory, a target other than [`Target::Screw`] or a
 /// negative depth, a tool without a `tip` with direction and secondary, a screw without a `slot` with direction and

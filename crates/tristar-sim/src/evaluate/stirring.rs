@@ -36,7 +36,7 @@ use crate::evaluate::pushing::for_each_substep;
 use crate::physics::{Body, touches};
 
 /// Clearances beyond this are not measured (m).
-pub(crate) const CLEARANCE_HORIZON: f64 = 0.01;
+pub const CLEARANCE_HORIZON: f64 = 0.01;
 /// A signed clearance below minus this (m) is a pass through the wall.
 pub(crate) const PENETRATION_TOLERANCE: f64 = 0.001;
 /// Slack on the circles (fraction of a circle).

@@ -32,11 +32,11 @@ use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, checked_trajector
 use crate::letter;
 
 /// A trace point counts when it is at most this far above the board (m).
-pub(crate) const ON_BOARD_ABOVE: f64 = 0.002;
+pub const ON_BOARD_ABOVE: f64 = 0.002;
 /// ... or at most this far pressed into it (m).
-pub(crate) const ON_BOARD_BELOW: f64 = 0.003;
+pub const ON_BOARD_BELOW: f64 = 0.003;
 /// A reference point counts as drawn when the trace passes this close (m).
-pub(crate) const COVERAGE_RADIUS: f64 = 0.0025;
+pub const COVERAGE_RADIUS: f64 = 0.0025;
 /// Success: at least this share of the letter drawn.
 pub(crate) const MIN_COVERAGE: f64 = 0.9;
 /// Success: mean deviation at most this (m).
@@ -45,9 +45,9 @@ pub(crate) const MEAN_TOLERANCE: f64 = 0.002;
 pub(crate) const MAX_TOLERANCE: f64 = 0.005;
 
 /// The smallest letter scale accepted (a 3 mm letter).
-pub(crate) const MIN_SCALE: f64 = 0.05;
+pub const MIN_SCALE: f64 = 0.05;
 /// The largest letter scale accepted (a 1.2 m letter).
-pub(crate) const MAX_SCALE: f64 = 20.0;
+pub const MAX_SCALE: f64 = 20.0;
 
 /// Scores a letter. Errors: an empty or non-finite trajectory, a target other than [`Target::Write`], a scale outside
 /// \[[`MIN_SCALE`], [`MAX_SCALE`]\], a tool without a `tip`.
@@ -86,11 +86,11 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
 
 /// A board is half-turn symmetric when the turned surface lies on the surface: the mean distance of its turned
 /// surface samples to it is at most this (m)...
-pub(crate) const SYMMETRY_MEAN: f64 = 2.5e-4;
+pub const SYMMETRY_MEAN: f64 = 2.5e-4;
 /// ... and 95 % of them are within this (m). The plain board's meshed corners differ by up to 2.4 mm (mean 0.11 mm,
 /// 95 % within 0.73 mm), which no 2 mm sensor can see; a handle or a tab a centimetre out on one side moves a few
 /// per cent of the surface by centimetres and fails both.
-pub(crate) const SYMMETRY_P95: f64 = 1e-3;
+pub const SYMMETRY_P95: f64 = 1e-3;
 
 /// Whether a half turn about the mesh frame's z axis maps the mesh onto itself, judged on 2,000 uniform surface
 /// samples (fixed seed) by [`SYMMETRY_MEAN`] and [`SYMMETRY_P95`]. `false` when the mesh cannot be sampled.

@@ -2,7 +2,7 @@
 //!
 //! A [`Solid`] is a tree of primitives (boxes, cylinders, capsules, spheres, ellipsoids, tori, surfaces of
 //! revolution from a profile, prisms extruded from a polygon) combined by union, intersection, difference and rigid
-//! placement. Its signed distance is negative inside. [`super::polygonize`] turns it into a closed triangle mesh.
+//! placement. Its signed distance is negative inside. `super::polygonize` turns it into a closed triangle mesh.
 //! Every solid is plain data (serde), so an object's recipe can be stored beside its mesh.
 
 use nalgebra::{Point2, Point3, Vector2, Vector3};

@@ -4,14 +4,14 @@
 //! [`Cell`](crate::report::Cell)s, [`TrialRecord`](crate::scenario::TrialRecord)s, a Star 2 task's
 //! [`ContactMap`]) and drawn with [`Figure::write`], which writes `<stem>.png` and `<stem>.svg`:
 //!
-//! - [`BarFigure`]: the paper's Figures 7, 10 and 11 (success rate and the task's headline figure, mean and SD,
+//! - `BarFigure`: the paper's Figures 7, 10 and 11 (success rate and the task's headline figure, mean and SD,
 //!   TRI-STAR against the baseline, per condition, substitute pair or arm);
-//! - [`LetterFigure`]: the letters "R" the tool tip wrote, in the letter's frame, against the letter asked for;
-//! - [`PushFigure`]: top views of pushes: the manipulandum's start and goal and the tool tip's path;
-//! - [`ContactFigure`]: the paper's Figure 9: source and substitute point samples with their contact areas.
+//! - `LetterFigure`: the letters "R" the tool tip wrote, in the letter's frame, against the letter asked for;
+//! - `PushFigure`: top views of pushes: the manipulandum's start and goal and the tool tip's path;
+//! - `ContactFigure`: the paper's Figure 9: source and substitute point samples with their contact areas.
 //!
 //! Text is set in DejaVu Sans, shipped in `assets/` (its licence beside it) and registered with plotters once
-//! ([`register_font`]), so no system font is read.
+//! (`register_font`), so no system font is read.
 
 mod bars;
 mod contact;

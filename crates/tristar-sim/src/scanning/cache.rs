@@ -25,7 +25,7 @@ fn slot(tool: &SceneObject, params: &ScanParams) -> Slot {
     slots.entry(key).or_default().clone()
 }
 
-/// [`scan_object`] of `tool`, computed once per process for equal `params` (other tools scan in parallel; a
+/// `scan_object` of `tool`, computed once per process for equal `params` (other tools scan in parallel; a
 /// second caller of the same tool waits for the first). A failed scan is not kept.
 pub fn scan_object_cached(tool: &SceneObject, params: &ScanParams) -> Result<Arc<ScanReport>, ScanError> {
     let slot = slot(tool, params);

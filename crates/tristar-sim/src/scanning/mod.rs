@@ -465,7 +465,7 @@ pub(crate) fn scan_object(tool: &SceneObject, params: &ScanParams) -> Result<Sca
     scan_object_with_progress(tool, params, &|_, _, _| {})
 }
 
-/// [`scan_object`], calling `progress` after each of its [`scan_steps`] steps (from the calling thread).
+/// `scan_object`, calling `progress` after each of its [`scan_steps`] steps (from the calling thread).
 pub fn scan_object_with_progress(
     tool: &SceneObject,
     params: &ScanParams,

@@ -368,7 +368,7 @@ pub(crate) fn scanned_vs_true(results: &[ScenarioResult]) -> String {
 }
 
 /// The report's section on scanning, as Markdown to append to `report.md`, with its figures written into `dir`
-/// (`scan_<scenario>.png`/`.svg`): for each scan scenario its figure and table, then [`scanned_vs_true`] over
+/// (`scan_<scenario>.png`/`.svg`): for each scan scenario its figure and table, then `scanned_vs_true` over
 /// `results`. `scan_seconds` is the wall time the scans took.
 pub fn scan_section(
     dir: &Path,

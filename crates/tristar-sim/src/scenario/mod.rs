@@ -34,12 +34,12 @@ mod trials;
 pub use arm::{arm_from_spec, demonstrated_poses, shipped_arm, tool_model};
 pub use baseline::baseline;
 pub use record::{
-    JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RecordWriteError,
-    RobotRecord, TimedPose, TrialRecord, write_records,
+    JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RECORD_VERSION,
+    RecordWriteError, RobotRecord, TimedPose, TrialRecord, write_records,
 };
 pub use run::{ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, run_scenarios, run_trial};
 pub use setup::TaskSetup;
-pub use spec::{GraspError, Objects, Perception, RobotSpec, Scenario, SpecError, Study, ToolModels};
+pub use spec::{GraspError, Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study, ToolModels};
 pub use trials::{TrialSetup, trials};
 
 use serde::{Deserialize, Serialize};

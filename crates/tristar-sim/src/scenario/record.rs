@@ -17,7 +17,7 @@ use crate::Task;
 use crate::evaluate::Outcome;
 
 /// The format version of trial records.
-pub(crate) const RECORD_VERSION: u32 = 1;
+pub const RECORD_VERSION: u32 = 1;
 
 /// Nominal speed of the tool's origin (m/s).
 pub const NOMINAL_SPEED: f64 = 0.05;

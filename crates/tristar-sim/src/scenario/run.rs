@@ -40,7 +40,7 @@ pub struct TaskRun<'a> {
     pub training_grasp: Pose,
     /// For substitute objects (Star 2): the alignment's plan and the substitutes' surfaces.
     pub substitution: Option<Substitutes>,
-    /// How the arm holds the tool for this task, once [`TaskRun::held_by`] chose it ([`hold_tool`]): trials run
+    /// How the arm holds the tool for this task, once `TaskRun::held_by` chose it ([`hold_tool`]): trials run
     /// on its arm (at the base pose it stands at) instead of the one passed to them.
     pub held: Option<HeldTool>,
 }

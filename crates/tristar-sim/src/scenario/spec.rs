@@ -49,7 +49,7 @@ use crate::world::{ObjectError, SceneObject};
 use tristar_skill::object::{Kind, Role};
 
 /// The format version of scenario files this build reads.
-pub(crate) const SCENARIO_VERSION: u32 = 1;
+pub const SCENARIO_VERSION: u32 = 1;
 
 /// Which of the paper's experiments a scenario reproduces (it names the report section and the table's shape).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -70,7 +70,7 @@ pub enum Study {
 }
 
 /// Which model of the held tool the planner knows (Star 2): the true mesh, or the mesh the simulated scan made of
-/// it ([`crate::scanning::scanned_model`]). The evaluators always score with the true mesh (the physical tool).
+/// it (`crate::scanning::scanned_model`). The evaluators always score with the true mesh (the physical tool).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToolModels {
