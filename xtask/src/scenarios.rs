@@ -6,14 +6,19 @@
 //! its figures as PNG and SVG, see `tristar_sim::report::write_report`, and every trial's JSON record under
 //! `trials/`), and fails when a figure leaves the tolerance band of its golden value in
 //! `fixtures/golden/<scenario>.ron`. `--update-golden` rewrites the golden files of the scenarios run instead
-//! (review their diff like code). `--trials N` runs fewer or more trials, and is then not compared.
+//! (review their diff like code). `--trials N` runs fewer or more trials, and is then not compared; `--quick` runs at
+//! most 3 trials a cell (scans a tool), and is not compared either. On a terminal a progress bar shows the run; otherwise (output to a file or a pipe) a line is
+//! printed as each cell (scenario, task, condition, method) and each scenario finishes.
 //!
 //! Scan scenarios (`study: scan`, paper 2.1.3) run first: every tool scanned and measured against its true mesh,
 //! compared with their golden per-tool figures (`tristar_sim::scanning::study::ScanGolden`), and written up in
 //! the report's last section, with what scanning costs Star 2 when a `tool_models: scanned` scenario ran beside
 //! its true-model twin. The scans are kept in memory for the run, so that scenario reuses them.
 
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, bail};
@@ -23,27 +28,35 @@ use tristar_sim::scanning::study::{
     SCAN_GOLDEN_VERSION, ScanGolden, ScanScenarioResult, ScanTolerance, compare_scans, run_scan_scenario, scan_section,
     scan_table, scenario_tools,
 };
-use tristar_sim::scenario::{Scenario, ScenarioResult, Study, TrialResult, run_scenarios};
+use tristar_sim::scenario::{FinishedTrial, Method, Scenario, ScenarioResult, Study, run_scenarios};
 
 use crate::args::{Args, usage};
 
 pub struct Options {
     pub update_golden: bool,
     pub trials: Option<usize>,
+    pub quick: bool,
     pub tasks: Vec<Task>,
     pub only: Vec<String>,
     pub records: bool,
 }
 
-pub const USAGE: &str = "cargo xtask scenarios [--only NAME[,NAME...]] [--task NAME] [--trials N] [--update-golden] \
-                         [--no-records]";
+pub const USAGE: &str = "cargo xtask scenarios [--only NAME[,NAME...]] [--task NAME] [--trials N | --quick] \
+                         [--update-golden] [--no-records]";
+
+/// At most this many trials a cell (scans a tool) with `--quick`.
+const QUICK_TRIALS: usize = 3;
 
 impl Options {
     pub fn parse(args: &[String]) -> anyhow::Result<Self> {
         let mut a = Args::new(args);
         let update_golden = a.flag("--update-golden");
         let records = !a.flag("--no-records");
+        let quick = a.flag("--quick");
         let trials = a.value::<usize>("--trials", "a number")?;
+        if quick && trials.is_some() {
+            usage!("--quick and --trials: give one of them");
+        }
         let only = a.list("--only", "scenario names")?;
         let mut tasks = Vec::new();
         for name in a.values::<String>("--task", "a task name")? {
@@ -55,12 +68,12 @@ impl Options {
         if let Some(extra) = a.finish()?.first() {
             usage!("unexpected argument `{extra}`");
         }
-        Ok(Options { update_golden, trials, tasks, only, records })
+        Ok(Options { update_golden, trials, quick, tasks, only, records })
     }
 
     /// Whether the run is a scenario file as written (so its golden values apply).
     fn as_written(&self) -> bool {
-        self.trials.is_none() && self.tasks.is_empty()
+        self.trials.is_none() && !self.quick && self.tasks.is_empty()
     }
 }
 
@@ -79,6 +92,9 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         if let Some(n) = opts.trials {
             s.trials = n;
         }
+        if opts.quick {
+            s.trials = s.trials.min(QUICK_TRIALS);
+        }
         if !opts.tasks.is_empty() {
             s.tasks.retain(|t| opts.tasks.contains(t));
         }
@@ -86,7 +102,7 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     // A scan scenario has no tasks: `--task` leaves it out.
     scenarios.retain(|s| if s.study == Study::Scan { opts.tasks.is_empty() } else { !s.tasks.is_empty() });
     if opts.update_golden && !opts.as_written() {
-        bail!("--update-golden needs the scenarios as written (no --trials, no --task)");
+        bail!("--update-golden needs the scenarios as written (no --trials, --quick or --task)");
     }
     let (scan_scenarios, scenarios): (Vec<Scenario>, Vec<Scenario>) =
         scenarios.into_iter().partition(|s| s.study == Study::Scan);
@@ -103,16 +119,25 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     let failed = AtomicUsize::new(0);
-    let on_trial = |r: &TrialResult| {
-        if r.outcome.as_ref().is_none_or(|o| !o.success) {
+    let lines = (!std::io::stdout().is_terminal()).then(|| CellLines::new(&scenarios, started));
+    let on_trial = |t: &FinishedTrial| {
+        if t.result.outcome.as_ref().is_none_or(|o| !o.success) {
             failed.fetch_add(1, Ordering::Relaxed);
         }
         bar.inc(1);
+        if let Some(lines) = &lines {
+            lines.finished(t);
+        }
     };
     // Scans first: a Star 2 scenario with `tool_models: scanned` reuses them (tristar_sim::scanning::scan_object_cached).
     let on_scan = |_: &tristar_sim::scanning::ScanReport| bar.inc(1);
-    let scans: Vec<ScanScenarioResult> =
-        scan_scenarios.iter().map(|s| run_scan_scenario(&shipped, s, &on_scan)).collect::<Result<_, _>>()?;
+    let mut scans: Vec<ScanScenarioResult> = Vec::new();
+    for s in &scan_scenarios {
+        scans.push(run_scan_scenario(&shipped, s, &on_scan)?);
+        if lines.is_some() {
+            println!("{:>7.1} s  {}: done", started.elapsed().as_secs_f64(), s.name);
+        }
+    }
     let scan_seconds = started.elapsed().as_secs_f64();
     let results = run_scenarios(&shipped, &scenarios, &on_trial)?;
     bar.finish_and_clear();
@@ -169,7 +194,7 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
     let verdict = if opts.update_golden {
         "Golden values rewritten from this run.".to_string()
     } else if !opts.as_written() {
-        "Run with `--trials` or `--task`: not compared with the golden values.".to_string()
+        "Run with `--trials`, `--quick` or `--task`: not compared with the golden values.".to_string()
     } else if differences.is_empty() {
         "Every figure is within tolerance of its golden value in `fixtures/golden/`.".to_string()
     } else {
@@ -193,7 +218,7 @@ pub fn run(root: &Path, opts: &Options) -> anyhow::Result<()> {
         return Ok(());
     }
     if !opts.as_written() {
-        println!("--trials or --task given: not compared with the golden values");
+        println!("--trials, --quick or --task given: not compared with the golden values");
         return Ok(());
     }
     if differences.is_empty() {
@@ -238,4 +263,58 @@ fn write_records(report_dir: &Path, r: &ScenarioResult) -> anyhow::Result<()> {
     }
     tristar_sim::scenario::write_records(&dir, r)?;
     Ok(())
+}
+
+/// A cell of a scenario's table: scenario, task, condition and method.
+type Cell = (String, Task, String, Method);
+
+/// The lines printed as cells and scenarios finish, when the output is not a terminal.
+struct CellLines {
+    started: std::time::Instant,
+    /// Per cell: its trials, those to go and the successes so far.
+    cells: Mutex<BTreeMap<Cell, (usize, usize, usize)>>,
+    /// Per scenario: cells to go.
+    scenarios: Mutex<BTreeMap<String, usize>>,
+}
+
+impl CellLines {
+    fn new(scenarios: &[Scenario], started: std::time::Instant) -> Self {
+        let mut cells = BTreeMap::new();
+        let mut left = BTreeMap::new();
+        for s in scenarios {
+            for &task in &s.tasks {
+                for p in &s.perception {
+                    for &m in &s.methods {
+                        cells.insert((s.name.clone(), task, p.label(), m), (s.trials, s.trials, 0));
+                        *left.entry(s.name.clone()).or_insert(0) += 1;
+                    }
+                }
+            }
+        }
+        Self { started, cells: Mutex::new(cells), scenarios: Mutex::new(left) }
+    }
+
+    fn finished(&self, t: &FinishedTrial) {
+        let r = t.result;
+        let key = (t.scenario.to_string(), r.task, t.condition.to_string(), r.method);
+        let mut cells = self.cells.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let Some((trials, to_go, ok)) = cells.get_mut(&key) else { return };
+        *to_go -= 1;
+        *ok += usize::from(r.outcome.as_ref().is_some_and(|o| o.success));
+        if *to_go > 0 {
+            return;
+        }
+        let elapsed = self.started.elapsed().as_secs_f64();
+        println!(
+            "{elapsed:>7.1} s  {} {} {} {:?}: {ok}/{trials} successful",
+            t.scenario, r.task, t.condition, r.method
+        );
+        let mut scenarios = self.scenarios.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(left) = scenarios.get_mut(t.scenario) {
+            *left -= 1;
+            if *left == 0 {
+                println!("{elapsed:>7.1} s  {}: done", t.scenario);
+            }
+        }
+    }
 }

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use tristar_robot::{Chain, Placements, PoseRecord};
 use tristar_sim::Shipped;
 use tristar_sim::report::{summarise_scenario, table};
-use tristar_sim::scenario::{RobotSpec, Scenario, TrialResult, arm_from_spec, run_scenarios};
+use tristar_sim::scenario::{FinishedTrial, RobotSpec, Scenario, TrialResult, arm_from_spec, run_scenarios};
 
 use super::robot::UrdfArmArgs;
 use super::{Exit, Failure, bad, finish, models_dir, parse_pose};
@@ -121,7 +121,7 @@ fn simulate(args: &Args) -> Result<Exit, Failure> {
             .expect("a valid template")
             .progress_chars("=> "),
     );
-    let on_trial = |_: &TrialResult| bar.inc(1);
+    let on_trial = |_: &FinishedTrial| bar.inc(1);
     let results = run_scenarios(&shipped, std::slice::from_ref(&s), &on_trial);
     bar.finish_and_clear();
     let results = results.map_err(|e| match e {

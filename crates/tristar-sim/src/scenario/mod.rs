@@ -37,7 +37,9 @@ pub use record::{
     JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RECORD_VERSION,
     RecordWriteError, RobotRecord, TimedPose, TrialRecord, write_records,
 };
-pub use run::{ConditionResult, ScenarioResult, Substitutes, TaskRun, TrialRun, run_scenarios, run_trial};
+pub use run::{
+    ConditionResult, FinishedTrial, ScenarioResult, Substitutes, TaskRun, TrialRun, run_scenarios, run_trial,
+};
 pub use setup::TaskSetup;
 pub use spec::{GraspError, Objects, Perception, RobotSpec, SCENARIO_VERSION, Scenario, SpecError, Study, ToolModels};
 pub use trials::{TrialSetup, trials};

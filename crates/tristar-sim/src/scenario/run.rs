@@ -451,6 +451,17 @@ pub struct ConditionResult {
     pub trials: Vec<TrialRun>,
 }
 
+/// A trial as it finishes, for progress reports: its scenario, condition and result.
+#[derive(Debug, Clone, Copy)]
+pub struct FinishedTrial<'a> {
+    /// The scenario's name.
+    pub scenario: &'a str,
+    /// The perception condition's label (`"perfect"`, `"noise 2 mm"`).
+    pub condition: &'a str,
+    /// The trial's result.
+    pub result: &'a TrialResult,
+}
+
 /// The results of one scenario.
 #[derive(Debug, Clone)]
 pub struct ScenarioResult {
@@ -472,7 +483,7 @@ pub struct ScenarioResult {
 pub fn run_scenarios(
     shipped: &Shipped,
     scenarios: &[Scenario],
-    on_trial: &(dyn Fn(&TrialResult) + Sync),
+    on_trial: &(dyn Fn(&FinishedTrial) + Sync),
 ) -> Result<Vec<ScenarioResult>, ScenarioError> {
     let mut tasks: Vec<Task> = scenarios.iter().flat_map(|s| s.tasks.iter().copied()).collect();
     tasks.sort();
@@ -506,7 +517,10 @@ pub fn run_scenarios(
             let perception = &sc.perception[p];
             let params = ScenarioParams::of(sc, perception);
             let condition = perception.label();
-            let mut trials = run_condition_with(&runs[s][t], &arms[s], &params, &sc.methods, on_trial);
+            let finished = |result: &TrialResult| {
+                on_trial(&FinishedTrial { scenario: &sc.name, condition: &condition, result });
+            };
+            let mut trials = run_condition_with(&runs[s][t], &arms[s], &params, &sc.methods, &finished);
             for r in &mut trials {
                 r.record.scenario.clone_from(&sc.name);
                 r.record.condition.clone_from(&condition);
