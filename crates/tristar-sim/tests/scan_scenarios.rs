@@ -117,6 +117,12 @@ fn scanned_tool_models_change_what_the_planner_aligns_and_not_what_is_scored() {
     assert!(mean < 0.002, "scanned samples {:.2} mm from the true tool on average", mean * 1e3);
     // the manipulandum is not scanned
     assert_eq!(s.manipulandum_points, t.manipulandum_points);
+    // every planner-side use of the tool (grasp, touch, execution plan) gets the scan, never the true mesh
+    assert_eq!(truth.planner_tool.mesh, truth.tool.mesh);
+    assert_ne!(scanned.planner_tool.mesh, scanned.tool.mesh);
+    assert!(scanned.planner_tool.mesh_file.is_none(), "a scan is a mesh made in memory");
+    assert_eq!(scanned.planner_tool.spec, scanned.tool.spec, "the robot knows the tool's handle either way");
+    assert_ne!(scanned.training_grasp, truth.training_grasp, "the grasp is chosen on the scan");
 }
 
 /// The models folder of this source tree.

@@ -32,8 +32,11 @@ use crate::{Shipped, Task};
 pub struct TaskRun<'a> {
     /// The learned skill, with its source objects and demonstrations.
     pub setup: &'a TaskSetup,
-    /// The tool held.
+    /// The tool held (the truth: what the evaluators score with).
     pub tool: SceneObject,
+    /// The tool as the planner knows it: the true model, or its scan with `tool_models: scanned`. The grasp choice,
+    /// the touch adjustment and the execution plan (the held tool's collision points and kept line) use this one.
+    pub planner_tool: SceneObject,
     /// The manipulandum.
     pub manipulandum: SceneObject,
     /// The grasp of the held tool that the demonstrations imply ([`training_grasp`]); trials vary it.
@@ -65,6 +68,7 @@ impl<'a> TaskRun<'a> {
         Self {
             setup,
             tool: setup.tool.clone(),
+            planner_tool: setup.tool.clone(),
             manipulandum: setup.manipulandum.clone(),
             training_grasp: setup.training_grasp,
             substitution: None,
@@ -138,10 +142,12 @@ impl<'a> TaskRun<'a> {
         let plan = plan_substitution(&setup.skill, &objects, &params)
             .map_err(|source| ScenarioError::Substitute { task, source })?;
         let poses = demonstrated_poses(&setup.demonstrations, &plan.substitution.t_srctool_subtool);
-        let training_grasp = training_grasp(&super::arm::tool_model(&tool), &poses);
+        let training_grasp = training_grasp(&super::arm::tool_model(tool_model), &poses);
+        let planner_tool = tool_model.clone();
         Ok(Self {
             setup,
             tool,
+            planner_tool,
             manipulandum,
             training_grasp,
             substitution: Some(Substitutes {
@@ -162,7 +168,7 @@ impl<'a> TaskRun<'a> {
         let t_srctool_tool =
             self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
         let poses = demonstrated_poses(&self.setup.demonstrations, &t_srctool_tool);
-        let held = hold_tool(arm, &tool_model(&self.tool), &poses);
+        let held = hold_tool(arm, &tool_model(&self.planner_tool), &poses);
         self.training_grasp = held.t_ee_tool;
         self.held = Some(held);
         self
@@ -195,13 +201,16 @@ fn candidates_of(
     let skill = &run.setup.skill;
     let keep = |c: Vec<Candidate>| c.into_iter().map(|c| (c.trajectory, Some(c.t_tool_man))).collect();
     match (method, &run.substitution) {
-        // The touch adjustment measures the tool-object gap on the meshes the simulation holds (the models a
-        // real system registers to its sensor data), not on their point samples.
+        // The touch adjustment measures the tool-object gap on the models the robot holds (those a real system
+        // registers to its sensor data; the tool's scan when it knows the tool only by it), not on point samples.
         (Method::TriStar, None) => skill
             .apply_with_meshes(
                 &trial.config,
                 &apply,
-                Some(tristar_skill::ContactMeshes { tool: &run.tool.mesh, manipulandum: &run.manipulandum.mesh }),
+                Some(tristar_skill::ContactMeshes {
+                    tool: &run.planner_tool.mesh,
+                    manipulandum: &run.manipulandum.mesh,
+                }),
             )
             .map(keep)
             .map_err(|e| format!("the skill could not be applied: {e}")),
@@ -211,7 +220,10 @@ fn candidates_of(
                 &sub.plan.substitution,
                 &trial.config,
                 &apply,
-                Some(tristar_skill::ContactMeshes { tool: &run.tool.mesh, manipulandum: &run.manipulandum.mesh }),
+                Some(tristar_skill::ContactMeshes {
+                    tool: &run.planner_tool.mesh,
+                    manipulandum: &run.manipulandum.mesh,
+                }),
             )
             .map(keep)
             .map_err(|e| format!("the skill could not be applied to the substitutes: {e}")),
@@ -270,7 +282,7 @@ pub fn run_trial(
     // (a mobile base whose plan does not run in full there) at the first station where it does, else the one that
     // cuts least (HeldTool::plan).
     let believed = &trial.t_ee_tool_believed;
-    let tool = tool_model(&run.tool);
+    let tool = tool_model(&run.planner_tool);
     let planned = match &run.held {
         Some(held) => held.plan(&tool, &trajectories, believed, None),
         None => plan_execution(&arm.robot, &trajectories, believed, &arm.q_home, &arm.execution_options(&tool))
