@@ -62,6 +62,8 @@ struct Input {
     config_goal: Step,
 }
 
+mod common;
+
 libfuzzer_sys::fuzz_target!(|input: Input| {
     if input.demos.len() > 24 || input.demos.iter().any(|d| d.steps.len() > 12) {
         return;
@@ -95,16 +97,6 @@ libfuzzer_sys::fuzz_target!(|input: Input| {
         ..ApplyParams::default()
     };
     if let Ok(cands) = skill.apply(&config, &params) {
-        for c in cands {
-            assert!(
-                c.trajectory.waypoints().iter().all(|w| w
-                    .t_world_tool
-                    .translation
-                    .vector
-                    .iter()
-                    .all(|x| x.is_finite())),
-                "a finite trajectory from validated input"
-            );
-        }
+        common::assert_finite_candidates(&cands);
     }
 });

@@ -5,21 +5,14 @@
 use tristar_geom::Pose;
 use tristar_skill::{ApplyParams, Skill, TaskConfig};
 
+mod common;
+
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let Ok(skill) = Skill::from_ron(text) else { return };
     let start = Pose::translation(0.5, 0.0, 0.0);
     let goal = Pose::translation(0.6, 0.1, 0.0);
     if let Ok(cands) = skill.apply(&TaskConfig::new(start, goal), &ApplyParams::default()) {
-        for c in cands {
-            assert!(
-                c.trajectory.waypoints().iter().all(|w| w
-                    .t_world_tool
-                    .translation
-                    .vector
-                    .iter()
-                    .all(|x| x.is_finite()))
-            );
-        }
+        common::assert_finite_candidates(&cands);
     }
 });
