@@ -200,31 +200,16 @@ fn candidates_of(
     let apply = ApplyParams { range_step: params.range_step, ..ApplyParams::default() };
     let skill = &run.setup.skill;
     let keep = |c: Vec<Candidate>| c.into_iter().map(|c| (c.trajectory, Some(c.t_tool_man))).collect();
+    // The touch adjustment measures the tool-object gap on the models the robot holds (those a real system
+    // registers to its sensor data; the tool's scan when it knows the tool only by it), not on point samples.
+    let meshes = tristar_skill::ContactMeshes { tool: &run.planner_tool.mesh, manipulandum: &run.manipulandum.mesh };
     match (method, &run.substitution) {
-        // The touch adjustment measures the tool-object gap on the models the robot holds (those a real system
-        // registers to its sensor data; the tool's scan when it knows the tool only by it), not on point samples.
         (Method::TriStar, None) => skill
-            .apply_with_meshes(
-                &trial.config,
-                &apply,
-                Some(tristar_skill::ContactMeshes {
-                    tool: &run.planner_tool.mesh,
-                    manipulandum: &run.manipulandum.mesh,
-                }),
-            )
+            .apply_with_meshes(&trial.config, &apply, Some(meshes))
             .map(keep)
             .map_err(|e| format!("the skill could not be applied: {e}")),
-        // As for the source objects, the touch on the substitutes' meshes.
         (Method::TriStar, Some(sub)) => skill
-            .substitute_with_meshes(
-                &sub.plan.substitution,
-                &trial.config,
-                &apply,
-                Some(tristar_skill::ContactMeshes {
-                    tool: &run.planner_tool.mesh,
-                    manipulandum: &run.manipulandum.mesh,
-                }),
-            )
+            .substitute_with_meshes(&sub.plan.substitution, &trial.config, &apply, Some(meshes))
             .map(keep)
             .map_err(|e| format!("the skill could not be applied to the substitutes: {e}")),
         (Method::Baseline, None) => baseline(run, trial, index)
