@@ -31,6 +31,16 @@ pub struct Cell {
     pub metrics: BTreeMap<String, (f64, f64)>,
 }
 
+impl Cell {
+    /// The share of the executed trials that succeeded, aborted trials left out (as the paper reports them);
+    /// `None` when every trial aborted. [`Cell::success_rate`] counts them as failures.
+    pub fn success_rate_executed(&self) -> Option<f64> {
+        let executed = self.trials.checked_sub(self.aborted).filter(|&n| n > 0)?;
+        let successes = (self.success_rate * self.trials as f64).round();
+        Some(successes / executed as f64)
+    }
+}
+
 /// Summarises a scenario's results into cells, one per (task, method, condition), in that order.
 pub fn summarise_scenario(result: &crate::scenario::ScenarioResult) -> Vec<Cell> {
     let mut cells: Vec<Cell> = result
@@ -97,18 +107,21 @@ pub fn headline(task: Task) -> &'static [&'static str] {
     }
 }
 
-/// The cells as a Markdown table: success rate, aborts, and the task's headline figures as mean (SD).
+/// The cells as a Markdown table: success rate (aborted trials counted as failures), aborts, the success rate of the
+/// executed trials (aborted ones left out, as the paper reports them), and the task's headline figures as mean (SD).
 pub fn table(cells: &[Cell]) -> String {
     let mut out = String::from(
-        "| task | method | condition | success | aborted | figures, mean (SD) |\n|---|---|---|---:|---:|---|\n",
+        "| task | method | condition | success | aborted | success, aborted left out | figures, mean (SD) |\n\
+         |---|---|---|---:|---:|---:|---|\n",
     );
     for c in cells {
         let figures: Vec<String> = headline(c.task)
             .iter()
             .filter_map(|name| c.metrics.get(*name).map(|(m, sd)| format!("{name} {m:.2} ({sd:.2})")))
             .collect();
+        let executed = c.success_rate_executed().map_or_else(|| "–".to_string(), |r| format!("{:.0}%", 100.0 * r));
         out.push_str(&format!(
-            "| {} | {:?} | {} | {:.0}% | {}/{} | {} |\n",
+            "| {} | {:?} | {} | {:.0}% | {}/{} | {executed} | {} |\n",
             c.task,
             c.method,
             c.condition,
@@ -579,6 +592,12 @@ mod tests {
         let diff = compare(&worse, &golden, &Tolerance::default());
         assert_eq!(diff.len(), 1, "{diff:?}");
         assert!(table(&cells).contains("translation_error_cm 2.00 (1.41)"));
+        // aborted trials both ways: failures (2 of 3), or left out (2 of the 2 executed)
+        assert_eq!(c.success_rate_executed(), Some(1.0));
+        assert!(table(&cells).contains("| 67% | 1/3 | 100% |"), "{}", table(&cells));
+        let all_aborted = Cell { aborted: 3, success_rate: 0.0, ..c.clone() };
+        assert_eq!(all_aborted.success_rate_executed(), None);
+        assert!(table(&[all_aborted]).contains("| 0% | 3/3 | – |"));
     }
 
     #[test]
