@@ -9,6 +9,7 @@ pub mod perception;
 pub mod physics;
 pub mod plot;
 pub mod report;
+pub mod rigid;
 pub mod scanning;
 pub mod scenario;
 pub mod sensor;
