@@ -59,6 +59,9 @@ pub enum RigidError {
     /// A material value is out of range.
     #[error("material: {0}")]
     BadMaterial(String),
+    /// A pose holds a non-finite number.
+    #[error("the {0} pose holds a non-finite number")]
+    BadPose(&'static str),
 }
 
 /// A table, one dynamic object on it and one kinematic tool.
@@ -86,6 +89,10 @@ fn from_rapier(t: &RPose) -> Pose {
         Translation3::new(p.x, p.y, p.z),
         UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
     )
+}
+
+fn finite(t: &Pose) -> bool {
+    t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite())
 }
 
 /// The mesh's vertices and faces as rapier takes them.
@@ -118,6 +125,12 @@ impl RigidWorld {
                 "friction {friction}, restitution {restitution}: expected friction >= 0 and restitution in [0, 1]"
             )));
         }
+        if !finite(t_world_object) {
+            return Err(RigidError::BadPose("object"));
+        }
+        if !finite(t_world_tool) {
+            return Err(RigidError::BadPose("tool"));
+        }
         let (object_vertices, object_faces) = mesh_buffers(object, "object")?;
         let (tool_vertices, tool_faces) = mesh_buffers(tool, "tool")?;
         let mut world = PhysicsWorld::new();
@@ -139,8 +152,13 @@ impl RigidWorld {
         Ok(Self { world, object, tool })
     }
 
-    /// One time step with the tool moving to `t_world_tool` over it.
+    /// One time step with the tool moving to `t_world_tool` over it (a pose with a non-finite number holds the
+    /// tool where it is).
     pub fn move_tool(&mut self, t_world_tool: &Pose) {
+        if !finite(t_world_tool) {
+            let here = self.tool_pose();
+            return self.move_tool(&here);
+        }
         if let Some(tool) = self.world.bodies.get_mut(self.tool) {
             tool.set_next_kinematic_position(to_rapier(t_world_tool));
         }
@@ -237,5 +255,11 @@ mod tests {
         let bad = Material { density: 0.0, ..Material::default() };
         let p = Pose::identity();
         assert!(matches!(RigidWorld::new(&cube, &p, &bad, &cube, &p), Err(RigidError::BadMaterial(_))));
+        let nan = Pose::translation(f64::NAN, 0.0, 0.0);
+        let ok = Material::default();
+        assert!(matches!(RigidWorld::new(&cube, &nan, &ok, &cube, &p), Err(RigidError::BadPose("object"))));
+        let mut w = world(&Pose::translation(0.5, 0.0, 0.1));
+        w.move_tool(&nan);
+        assert_eq!(w.tool_pose().translation.vector, nalgebra::Vector3::new(0.5, 0.0, 0.1));
     }
 }
