@@ -11,6 +11,11 @@ pub type Pose = nalgebra::Isometry3<f64>;
 /// refused.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
 
+/// Whether every number of `t` (translation and quaternion) is finite.
+pub fn is_finite(t: &Pose) -> bool {
+    t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite())
+}
+
 /// Checks a pose that came from outside (a file, a user): every number finite, the quaternion of unit norm within
 /// [`ROTATION_TOLERANCE`]. Returns the pose with its quaternion renormalised to full precision.
 pub fn validated(t: &Pose) -> Result<Pose, GeomError> {

@@ -164,14 +164,13 @@ impl Chain {
                 expected,
             }
         };
-        let finite_pose = |t: &Pose| t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite());
         for j in &mut joints {
             let n = j.axis.norm();
             if !(n.is_finite() && n > 1e-9) {
                 return Err(bad("joint", &j.name, "axis xyz", format!("{:?}", j.axis), "a finite, non-zero direction"));
             }
             j.axis /= n;
-            if !finite_pose(&j.t_prev_joint) {
+            if !tristar_geom::pose::is_finite(&j.t_prev_joint) {
                 return Err(bad("joint", &j.name, "origin", format!("{:?}", j.t_prev_joint), "finite numbers"));
             }
             if j.lower.is_nan() || j.upper.is_nan() || j.lower > j.upper {
@@ -185,7 +184,7 @@ impl Chain {
             }
         }
         for l in &links {
-            if l.after_joint.is_some_and(|i| i >= joints.len()) || !finite_pose(&l.t_joint_link) {
+            if l.after_joint.is_some_and(|i| i >= joints.len()) || !tristar_geom::pose::is_finite(&l.t_joint_link) {
                 return Err(bad(
                     "link",
                     &l.name,
@@ -195,7 +194,7 @@ impl Chain {
                 ));
             }
         }
-        if !finite_pose(&t_last_tip) {
+        if !tristar_geom::pose::is_finite(&t_last_tip) {
             return Err(bad("link", tip, "t_last_tip", format!("{t_last_tip:?}"), "finite numbers"));
         }
         Ok(Chain::assemble(name.to_string(), base.to_string(), tip.to_string(), joints, links, t_last_tip))

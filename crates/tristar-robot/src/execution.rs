@@ -553,8 +553,7 @@ pub fn plan_execution(
             q_current
         )));
     }
-    let finite = |t: &Pose| t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite());
-    if !finite(t_ee_tool) || !finite(&robot.t_world_base) {
+    if !tristar_geom::pose::is_finite(t_ee_tool) || !tristar_geom::pose::is_finite(&robot.t_world_base) {
         return Err(ExecutionError::BadInput("the grasp t_ee_tool or the base pose holds a non-finite number".into()));
     }
     let t_tool_ee = t_ee_tool.inverse();

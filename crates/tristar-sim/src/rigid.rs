@@ -14,6 +14,7 @@ use nalgebra::{Translation3, UnitQuaternion};
 use rapier3d_f64::math::{Pose as RPose, Rotation, Vector};
 use rapier3d_f64::prelude::{ColliderBuilder, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle};
 use tristar_geom::Pose;
+use tristar_geom::pose::is_finite;
 use tristar_percept::TriangleMesh;
 
 /// Earth's gravity, m/s², along −z.
@@ -91,10 +92,6 @@ fn from_rapier(t: &RPose) -> Pose {
     )
 }
 
-fn finite(t: &Pose) -> bool {
-    t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite())
-}
-
 /// The mesh's vertices and faces as rapier takes them.
 fn mesh_buffers(mesh: &TriangleMesh, what: &'static str) -> Result<(Vec<Vector>, Vec<[u32; 3]>), RigidError> {
     if mesh.faces().is_empty() {
@@ -125,10 +122,10 @@ impl RigidWorld {
                 "friction {friction}, restitution {restitution}: expected friction >= 0 and restitution in [0, 1]"
             )));
         }
-        if !finite(t_world_object) {
+        if !is_finite(t_world_object) {
             return Err(RigidError::BadPose("object"));
         }
-        if !finite(t_world_tool) {
+        if !is_finite(t_world_tool) {
             return Err(RigidError::BadPose("tool"));
         }
         let (object_vertices, object_faces) = mesh_buffers(object, "object")?;
@@ -155,12 +152,9 @@ impl RigidWorld {
     /// One time step with the tool moving to `t_world_tool` over it (a pose with a non-finite number holds the
     /// tool where it is).
     pub fn move_tool(&mut self, t_world_tool: &Pose) {
-        if !finite(t_world_tool) {
-            let here = self.tool_pose();
-            return self.move_tool(&here);
-        }
+        let target = if is_finite(t_world_tool) { *t_world_tool } else { self.tool_pose() };
         if let Some(tool) = self.world.bodies.get_mut(self.tool) {
-            tool.set_next_kinematic_position(to_rapier(t_world_tool));
+            tool.set_next_kinematic_position(to_rapier(&target));
         }
         self.world.step();
     }
@@ -172,10 +166,7 @@ impl RigidWorld {
         for target in poses {
             let from = self.tool_pose();
             for k in 1..=steps {
-                let s = k as f64 / steps as f64;
-                let t = Translation3::from(from.translation.vector.lerp(&target.translation.vector, s));
-                let r = from.rotation.slerp(&target.rotation, s);
-                self.move_tool(&Pose::from_parts(t, r));
+                self.move_tool(&from.lerp_slerp(target, k as f64 / steps as f64));
             }
         }
     }

@@ -201,10 +201,6 @@ pub struct IkSolver {
     options: IkOptions,
 }
 
-fn finite_pose(t: &Pose) -> bool {
-    t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite())
-}
-
 impl IkSolver {
     /// A solver with default options.
     pub fn new(chain: Chain) -> Self {
@@ -242,7 +238,7 @@ impl IkSolver {
         if !seed.iter().all(|v| v.is_finite()) {
             return Err(KinematicsError::NonFinite { what: "the seed" }.into());
         }
-        if !finite_pose(t) {
+        if !tristar_geom::pose::is_finite(t) {
             return Err(KinematicsError::NonFinite { what: "the target pose" }.into());
         }
         Ok(())
