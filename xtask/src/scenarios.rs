@@ -273,25 +273,21 @@ struct CellLines {
     started: std::time::Instant,
     /// Per cell: its trials, those to go and the successes so far.
     cells: Mutex<BTreeMap<Cell, (usize, usize, usize)>>,
-    /// Per scenario: cells to go.
-    scenarios: Mutex<BTreeMap<String, usize>>,
 }
 
 impl CellLines {
     fn new(scenarios: &[Scenario], started: std::time::Instant) -> Self {
         let mut cells = BTreeMap::new();
-        let mut left = BTreeMap::new();
         for s in scenarios {
             for &task in &s.tasks {
                 for p in &s.perception {
                     for &m in &s.methods {
                         cells.insert((s.name.clone(), task, p.label(), m), (s.trials, s.trials, 0));
-                        *left.entry(s.name.clone()).or_insert(0) += 1;
                     }
                 }
             }
         }
-        Self { started, cells: Mutex::new(cells), scenarios: Mutex::new(left) }
+        Self { started, cells: Mutex::new(cells) }
     }
 
     fn finished(&self, t: &FinishedTrial) {
@@ -309,12 +305,8 @@ impl CellLines {
             "{elapsed:>7.1} s  {} {} {} {:?}: {ok}/{trials} successful",
             t.scenario, r.task, t.condition, r.method
         );
-        let mut scenarios = self.scenarios.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some(left) = scenarios.get_mut(t.scenario) {
-            *left -= 1;
-            if *left == 0 {
-                println!("{elapsed:>7.1} s  {}: done", t.scenario);
-            }
+        if cells.iter().all(|(k, (_, to_go, _))| k.0 != t.scenario || *to_go == 0) {
+            println!("{elapsed:>7.1} s  {}: done", t.scenario);
         }
     }
 }
