@@ -14,6 +14,7 @@ mod gen_objects;
 mod icp_probe;
 mod results;
 mod scenarios;
+mod scoop_probe;
 mod sdf_probe;
 mod seg_probe;
 mod timing;
@@ -80,6 +81,12 @@ const TASKS: &[Task] = &[
         summary: "the three-step alignment of the Star 2 bench's pair timed in CPU time, with its errors",
         usage: align_probe::USAGE,
         run: |_, args| align_probe::run(args),
+    },
+    Task {
+        name: "scoop-probe",
+        summary: "scoops of a shipped object off the bare table, swept over tilt, height and rise, scored by physics",
+        usage: scoop_probe::USAGE,
+        run: |_, args| scoop_probe::run(args),
     },
 ];
 

@@ -1,39 +1,62 @@
-//! Speed of the rigid-body engine on a push the size of a pushing trial's (criterion; no timing is asserted): the
-//! shipped plunger sweeping 20 cm into the shipped puck at 0.2 m/s (it pushes it about 10 cm), then 0.5 s to settle,
-//! at 240 steps a second; and building that world alone, which is where the time goes (the convex decompositions).
+//! Speed of the rigid-body judge (criterion; no timing is asserted): one pushing and one scooping trial scored by
+//! `evaluate`, each the teacher's first demonstration of its task replayed as the executed path (the keyframes
+//! joined by screw motions, 1 mm apart), so the world, the motion at the records' nominal speeds and the hold of a
+//! second are a trial's. The convex decompositions are made on the first iteration and cached after it, as in a
+//! scenario run; building a world from cached shapes is timed apart.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use tristar_geom::Pose;
+use tristar_geom::{Pose, se3};
+use tristar_sim::Task;
+use tristar_sim::evaluate::{Target, Trial, evaluate};
 use tristar_sim::rigid::{Material, RigidWorld};
-use tristar_sim::sensor::resting_pose;
+use tristar_skill::Demonstration;
+
+/// The keyframes joined by screw motions, poses about 1 mm apart.
+fn dense(keyframes: &[Pose]) -> Vec<Pose> {
+    let mut out = vec![keyframes[0]];
+    for w in keyframes.windows(2) {
+        let xi = se3::log(&(w[0].inverse() * w[1]));
+        let n = ((w[1].translation.vector - w[0].translation.vector).norm() / 1e-3).ceil().max(1.0) as usize;
+        out.extend((1..=n).map(|k| w[0] * se3::exp(&(xi * (k as f64 / n as f64)))));
+    }
+    out
+}
+
+fn demo(shipped: &tristar_sim::Shipped, task: Task) -> Demonstration {
+    let path = shipped.demos_dir().join(task.name()).join("demo_00.ron");
+    Demonstration::from_ron(&std::fs::read_to_string(path).expect("the demonstration")).expect("it parses")
+}
 
 fn bench(c: &mut Criterion) {
     let shipped = tristar_sim::Shipped::source_tree().expect("the source tree's models folder");
-    let puck = shipped.object("puck").expect("the shipped puck");
-    let plunger = shipped.object("plunger").expect("the shipped plunger");
-    let t_world_puck = resting_pose(&puck.mesh, 0.0, 0.0, 0.0);
-    // the plunger's frame down, its lowest point 1 cm above the table, 15 cm behind the puck
-    let start = Pose::translation(-0.15, 0.0, 0.0);
-    let path: Vec<Pose> = (1..=20).map(|i| Pose::translation(-0.15 + 0.01 * i as f64, 0.0, 0.0)).collect();
-    let lowest = plunger.mesh.vertices().iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
-    let lift = Pose::translation(0.0, 0.0, 0.01 - lowest);
-    let path: Vec<Pose> = path.iter().map(|t| lift * t).collect();
     let mut g = c.benchmark_group("rigid");
     g.sample_size(10);
-    g.bench_function("plunger pushes the puck 20 cm, then settles (1,080 steps)", |b| {
+    for (task, tool, man) in [(Task::Pushing, "plunger", "puck"), (Task::Scooping, "scooper", "duck")] {
+        let d = demo(&shipped, task);
+        let (tool, manipulandum) = (shipped.object(tool).expect("tool"), shipped.object(man).expect("object"));
+        let executed = dense(&d.keyframes);
+        let target = match task {
+            Task::Pushing => Target::Push { t_world_man_goal: d.t_world_man_goal },
+            _ => Target::Scoop,
+        };
+        let trial = Trial {
+            task,
+            tool: &tool,
+            manipulandum: &manipulandum,
+            t_world_man_start: d.t_world_man_start,
+            executed: &executed,
+            target: &target,
+        };
+        let name = format!("{} trial: the first demonstration replayed ({} poses)", task.name(), executed.len());
+        g.bench_function(name, |b| b.iter(|| evaluate(&trial).expect("scored")));
+    }
+    let puck = shipped.object("puck").expect("the shipped puck");
+    let plunger = shipped.object("plunger").expect("the shipped plunger");
+    g.bench_function("building a world from cached decompositions", |b| {
         b.iter(|| {
-            let mut w =
-                RigidWorld::new(&puck.mesh, &t_world_puck, &Material::default(), &plunger.mesh, &(lift * start))
-                    .expect("the world");
-            w.follow(&path, 12);
-            w.settle(120);
-            w.object_pose()
-        })
-    });
-    g.bench_function("building the world (two convex decompositions)", |b| {
-        b.iter(|| {
-            RigidWorld::new(&puck.mesh, &t_world_puck, &Material::default(), &plunger.mesh, &(lift * start))
-                .expect("the world")
+            let mut w = RigidWorld::new(0.5, &plunger.mesh, &Pose::translation(0.0, 0.0, 0.3), 0.5).expect("world");
+            w.add_object(&puck.mesh, &Pose::translation(0.0, 0.0, 0.0125), &Material::default()).expect("object");
+            w
         })
     });
     g.finish();

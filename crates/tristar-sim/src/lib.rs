@@ -2,11 +2,11 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod contact;
 pub mod evaluate;
 pub mod letter;
 pub mod objects;
 pub mod perception;
-pub mod physics;
 pub mod plot;
 pub mod report;
 pub mod rigid;

@@ -22,6 +22,7 @@ use tristar_geom::{Pose, se3};
 use tristar_skill::Demonstration;
 
 use crate::Task;
+use crate::evaluate::screw_driving::SCREW_LEAD;
 use crate::letter;
 use crate::world::{ObjectError, SceneObject};
 use tristar_skill::object::{Feature, ObjectSpec};
@@ -294,20 +295,26 @@ impl Teacher<'_> {
         let inner = cavity.size.unwrap_or(0.035);
         let (lo, hi) = self.man.mesh.bounds();
         let half_length = 0.5 * (hi.x - lo.x).max(hi.y - lo.y);
-        // Approach along the table from any heading with the opening facing the object and the handle rising
-        // above the cup (its direction, handle towards cup, pointing down), slide it in, turn the opening up about
-        // the horizontal axis through the cavity, so that the handle trails behind the cup, and lift.
+        // From any heading, the handle rising above the cup (its direction, handle towards cup, pointing down), as
+        // a dustpan is used: the opening faces the object, tilted up by SCOOP_TILT, the cup pressed on the table
+        // (its lowest point aimed 1 mm into it: the tool rides on the top, see evaluate::bodies), slid along the
+        // table until the cavity point is over the object's centre, then turned opening up about the horizontal
+        // axis through the cavity point while rising SCOOP_RISE (a turn in place would swing the cup's back into
+        // the table), so that the handle trails behind the cup, and lifted.
         let alpha = rng.random_range(-PI..PI);
         let u = Vector3::new(alpha.cos(), alpha.sin(), 0.0);
         let side = Vector3::z().cross(&u);
-        let r = align(&dir(&cavity), &dir(&handle), &u, &-Vector3::z());
+        let opening = u * SCOOP_TILT.cos() + Vector3::z() * SCOOP_TILT.sin();
+        let r = align(&dir(&cavity), &dir(&handle), &opening, &-Vector3::z());
         let centre = t_world_man.translation.vector;
-        let cavity_height = inner + 0.004;
-        let engulf = place_point(r, &cavity.point, &Point3::from(Vector3::new(centre.x, centre.y, cavity_height)));
-        let before = shifted(&engulf, &(-u * (inner + half_length + 0.01)));
+        let on_floor = place_point(r, &cavity.point, &Point3::from(Vector3::new(centre.x, centre.y, 0.0)));
+        let lowest = self.tool.mesh.vertices().iter().map(|v| (on_floor * v).z).fold(f64::INFINITY, f64::min);
+        let engulf = shifted(&on_floor, &(Vector3::z() * (-lowest - 0.001)));
+        // the low rim is `inner` from the cavity point, ahead of it by inner·sin(tilt)
+        let before = shifted(&engulf, &(-u * (inner * SCOOP_TILT.sin() + half_length + 0.01)));
         let pivot = engulf * cavity.point;
         let turn = |angle: f64| rotate_about(&pivot, &side, -angle);
-        let upright = turn(FRAC_PI_2) * engulf;
+        let upright = shifted(&(turn(FRAC_PI_2 - SCOOP_TILT) * engulf), &(Vector3::z() * SCOOP_RISE));
         let lift_height = rng.random_range(0.08..0.12);
         let lifted = shifted(&upright, &(Vector3::z() * lift_height));
         // Finishing: 3 cm back towards where the scoop came from and 1 cm up, the object still in. Not straight up:
@@ -321,12 +328,11 @@ impl Teacher<'_> {
         keyframes.push(upright);
         keyframes.push(lifted);
         keyframes.push(finish);
-        // The goal is the object as perceived when the lift ends (the end of the functional component): where the
-        // scoop picked it up, lifted with it. The simulation's scoop carries the object fixed in the tool's frame
-        // from the first pose that supports it (`evaluate::scooping`; it does not let it settle into the cup), here
-        // the upright pose, so the goal is the start lifted by the lift, a straight move in the object's frame
-        // whatever side it was scooped from (a Finite-Goal task), and the contact pose the goal implies is the
-        // upright pose demonstrated. The finishing move carries it on; the learner relates the goal to the
+        // The goal is the object when the lift ends (the end of the functional component): where the scoop picked
+        // it up, lifted with it. The teacher records it as the start lifted by the lift (where in the cup the
+        // object settles differs by millimetres and a tilt), a straight move in the object's frame whatever side
+        // it was scooped from (a Finite-Goal task), so that the contact pose the goal implies is the upright pose
+        // demonstrated. The finishing move carries it on; the learner relates the goal to the
         // functional end, as the authors' code does.
         let goal = Translation3::from(Vector3::z() * lift_height) * t_world_man;
         Ok(Plan { keyframes, t_world_man_start: t_world_man, t_world_man_goal: goal })
@@ -450,8 +456,11 @@ pub(crate) fn screw_pose(object: &SceneObject, x: f64, y: f64, yaw: f64) -> Pose
     Pose::from_parts(Translation3::new(x, y, 0.012 - hi.z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
 }
 
-/// How far the slotted screw advances per turn (m).
-pub(crate) const SCREW_LEAD: f64 = 1.5e-3;
+/// How far the teacher tilts a scoop's opening up from the table as it slides it under an object (rad).
+const SCOOP_TILT: f64 = 10.0 * PI / 180.0;
+
+/// How far the teacher raises a scoop's cavity as it turns the opening up (m).
+const SCOOP_RISE: f64 = 0.02;
 
 /// Driving the screw by `angle` (rad, clockwise seen from where `axis` points): the world-frame motion that turns it
 /// about the line through `slot` along `axis` and advances it against `axis` by [`SCREW_LEAD`] per turn.

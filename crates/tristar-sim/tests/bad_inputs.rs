@@ -78,7 +78,8 @@ fn ur5e() -> &'static (Arm, ExecutionOptions) {
         let arm = shipped_arm(&shipped(), "ur5e").expect("the shipped UR5e");
         assert!(arm.robot.collision.is_some(), "the scenario arm has its collision model");
         let gavel = shipped().object(&control_skill().tool).expect("the control set's tool");
-        let options = arm.execution_options(&tool_model(&gavel));
+        let options =
+            arm.execution_options(&tool_model(&gavel, control_skill().kept_tool_line(&gavel.spec.handle_line())));
         (arm, options)
     })
 }

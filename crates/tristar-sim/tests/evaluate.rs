@@ -140,15 +140,19 @@ fn malformed_trials_are_typed_errors() {
 // ---------------------------------------------------------------------------------------------------------------
 // Pushing
 
-/// The plunger lying along world x (its tip, the bell's face, towards `dir_sign` x), the bell's face centre at the
-/// puck's mid-height.
+/// The plunger lying along world x (its tip, the bell's face, towards `dir_sign` x), the bell (radius 38 mm) 1 mm
+/// above the table, its face against the puck's side.
 fn plunger_push(from_x: f64, to_x: f64, facing: f64, goal_x: f64) -> Outcome {
+    plunger_push_at(from_x, to_x, facing, goal_x, 0.039)
+}
+
+/// As [`plunger_push`], the bell's centre at height `z`.
+fn plunger_push_at(from_x: f64, to_x: f64, facing: f64, goal_x: f64, z: f64) -> Outcome {
     let plunger = object("plunger");
     let puck = object("puck");
     let start = on_table(&puck, 0.0, 0.0, 0.0);
     let r = rot(Vector3::y(), facing * FRAC_PI_2);
     let tip = feature_point(&plunger, "tip");
-    let z = start.translation.vector.z;
     let path = line(r, &tip, Point3::new(from_x, 0.0, z), Point3::new(to_x, 0.0, z));
     let goal = on_table(&puck, goal_x, 0.0, 0.0);
     run(Task::Pushing, &plunger, &puck, start, &path, &Target::Push { t_world_man_goal: goal })
@@ -161,7 +165,35 @@ fn pushing_the_puck_to_its_goal_succeeds() {
     assert!(o.success, "{:?}", o.metrics);
     assert!(m(&o, "translation_error_cm") < 0.15, "{:?}", o.metrics);
     assert!((m(&o, "pushed_distance_cm") - 10.0).abs() < 0.15, "{:?}", o.metrics);
-    assert!(m(&o, "residual_penetration_mm") < 0.1, "{:?}", o.metrics);
+    assert!(m(&o, "max_overlap_mm") < 0.5, "{:?}", o.metrics);
+    assert_eq!(m(&o, "table_stop"), 0.0);
+}
+
+#[test]
+fn a_push_passing_above_the_puck_does_not_move_it_and_one_through_it_carries_it_ahead() {
+    // The bell 12 mm above the puck's top (its lowest point at 37.5 mm): nothing moves.
+    let o = plunger_push_at(-0.058, 0.062, 1.0, 0.10, 0.0755);
+    assert!(!o.success);
+    assert!(m(&o, "pushed_distance_cm") < 0.05, "{:?}", o.metrics);
+    // Driven 30 cm straight through where the puck rests: the puck is shoved ahead of the bell the whole way,
+    // never let through (it ends past the bell's final face at x = 0.242, not behind it).
+    let o = plunger_push(-0.058, 0.242, 1.0, 0.10);
+    assert!(m(&o, "pushed_distance_cm") > 27.0, "{:?}", o.metrics);
+    assert!(m(&o, "max_overlap_mm") < 0.5, "{:?}", o.metrics);
+}
+
+#[test]
+fn a_tool_driven_into_the_table_stops_the_arm() {
+    // The bell's centre at the puck's mid-height puts its lower half 25 mm into the table: the arm halts at the
+    // first pose and the puck stays.
+    let o = plunger_push_at(-0.058, 0.062, 1.0, 0.10, 0.0125);
+    assert_eq!(m(&o, "table_stop"), 1.0);
+    assert!((m(&o, "table_penetration_mm") - 25.5).abs() < 0.1, "{:?}", o.metrics);
+    assert!(m(&o, "pushed_distance_cm") < 0.05, "{:?}", o.metrics);
+    // 3 mm into it: the bell rides on the table top and pushes the puck all the same.
+    let o = plunger_push_at(-0.058, 0.062, 1.0, 0.10, 0.035);
+    assert_eq!(m(&o, "table_stop"), 0.0);
+    assert!(o.success, "{:?}", o.metrics);
 }
 
 #[test]
@@ -169,8 +201,8 @@ fn pushing_from_the_wrong_side_moves_nothing_or_the_wrong_way() {
     // Behind the puck on the far side, moving away from it: nothing moves, no pulling.
     let o = plunger_push(0.058, 0.178, -1.0, 0.10);
     assert!(!o.success);
-    assert!(m(&o, "pushed_distance_cm") < 1e-9, "{:?}", o.metrics);
-    assert!((m(&o, "translation_error_cm") - 10.0).abs() < 1e-6, "{:?}", o.metrics);
+    assert!(m(&o, "pushed_distance_cm") < 0.01, "{:?}", o.metrics);
+    assert!((m(&o, "translation_error_cm") - 10.0).abs() < 0.01, "{:?}", o.metrics);
     // On the far side facing the puck and pushing: it goes the wrong way.
     let o = plunger_push(0.058, -0.062, -1.0, 0.10);
     assert!(!o.success);
@@ -179,23 +211,6 @@ fn pushing_from_the_wrong_side_moves_nothing_or_the_wrong_way() {
     let o = plunger_push(-0.058, 0.032, 1.0, 0.10);
     assert!(!o.success);
     assert!((m(&o, "translation_error_cm") - 3.0).abs() < 0.15, "{:?}", o.metrics);
-}
-
-#[test]
-fn pushing_a_cube_off_centre_turns_it() {
-    let turner = object("turner");
-    let block = object("toy_block");
-    let start = on_table(&block, 0.0, 0.0, 0.0);
-    // The turner's blade edge-on (blade plane xz in the tool frame, tip along +z) pushes along +x at y = +2 cm.
-    let r = rot(Vector3::y(), FRAC_PI_2);
-    let tip = feature_point(&turner, "tip");
-    let z = 0.03;
-    let path = line(r, &tip, Point3::new(-0.05, 0.02, z), Point3::new(0.03, 0.02, z));
-    let goal = on_table(&block, 0.05, 0.0, 0.0);
-    let o = run(Task::Pushing, &turner, &block, start, &path, &Target::Push { t_world_man_goal: goal });
-    assert!(m(&o, "pushed_distance_cm") > 2.0, "{:?}", o.metrics);
-    assert!(m(&o, "yaw_error_deg") > 5.0, "{:?}", o.metrics);
-    let _ = PI;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -395,55 +410,51 @@ fn stirring_a_thin_walled_mug_with_a_chopstick() {
 // ---------------------------------------------------------------------------------------------------------------
 // Scooping
 
-/// The scooper's cup lying at the table, opening towards +x (handle up), slid under the duck (its narrow side
-/// towards the cup); then `turn` degrees about the world y axis through the cavity point (90: opening up), then
-/// lifted by `lift`, then turned `extra` degrees more.
-fn scoop(turn: f64, lift: f64, extra: f64) -> Outcome {
+/// The scooper's cup held opening up (the handle along −x), its cavity point at `height`, the ball at rest in it
+/// (dropped from 1 mm above the cup's floor), held for `hold` poses 1 mm apart along +x, then turned `extra`
+/// degrees about the world y axis through the cavity point.
+fn hold_ball(height: f64, hold: usize, extra: f64) -> Outcome {
     let scooper = object("scooper");
-    let duck = object("duck");
-    let start = on_table(&duck, 0.0, 0.0, FRAC_PI_2);
+    let ball = object("ball");
     let c = feature_point(&scooper, "cavity");
-    let r1 = rot(Vector3::x(), PI);
-    let low = Point3::new(-0.08, 0.0, 0.041);
-    let under = Point3::new(0.03, 0.0, 0.041);
-    let mut path = line(r1, &c, low, under);
-    let turned = |deg: f64| rot(Vector3::y(), -deg.to_radians()) * r1;
-    path.extend((1..=turn.round() as usize).map(|k| place(turned(k as f64), &c, &under)));
-    let up = under + Vector3::new(0.0, 0.0, lift);
-    path.extend(line(turned(turn), &c, under, up));
-    let steps = extra.round() as usize;
-    path.extend((1..=steps).map(|k| place(turned(turn + k as f64), &c, &up)));
-    run(Task::Scooping, &scooper, &duck, start, &path, &Target::Scoop)
+    let r = rot(Vector3::y(), -FRAC_PI_2);
+    let here = Point3::new(0.0, 0.0, height);
+    let floor = 0.037 - 0.02 - 0.001;
+    let start = Pose::translation(0.0, 0.0, height - floor);
+    let mut path: Vec<Pose> = (0..hold).map(|k| place(r, &c, &(here + Vector3::x() * (k as f64 * 1e-3)))).collect();
+    let at = here + Vector3::x() * (hold as f64 * 1e-3);
+    let turned = |deg: f64| rot(Vector3::y(), deg.to_radians()) * r;
+    path.extend((0..=extra.round() as usize).map(|k| place(turned(k as f64), &c, &at)));
+    run(Task::Scooping, &scooper, &ball, start, &path, &Target::Scoop)
 }
 
 #[test]
-fn scooping_the_duck_and_lifting_it_opening_up_rates_one() {
-    let o = scoop(90.0, 0.1, 0.0);
+fn an_object_resting_in_the_cup_held_up_rates_one() {
+    let o = hold_ball(0.3, 20, 0.0);
     assert!(o.success, "{:?}", o.metrics);
     assert_eq!(m(&o, "rating"), 1.0);
-    assert_eq!(m(&o, "carried"), 1.0);
-    assert!(m(&o, "final_tilt_deg") < 1.0, "{:?}", o.metrics);
-    // Lifted with the cup (taken up at 45° of tilt, then turned with it): most of the cup's 10 cm.
-    assert!((60.0..110.0).contains(&m(&o, "lift_height_mm")), "{:?}", o.metrics);
+    assert_eq!(m(&o, "held"), 1.0);
     assert!(m(&o, "cavity_offset_mm") < 37.0, "{:?}", o.metrics);
 }
 
 #[test]
-fn scooping_upside_down_without_turning_or_left_on_the_table_rates_low() {
-    // Lifted, then turned upside down: it falls out.
-    let o = scoop(90.0, 0.1, 180.0);
-    assert!(!o.success);
+fn an_object_tipped_out_of_the_cup_or_a_cup_that_misses_rates_low() {
+    // Turned upside down: the ball falls out onto the table.
+    let o = hold_ball(0.3, 20, 180.0);
+    assert!(!o.success, "{:?}", o.metrics);
+    assert_eq!(m(&o, "held"), 0.0, "{:?}", o.metrics);
+    assert_eq!(m(&o, "rating"), 0.5, "held off the table by the cup before it fell: {:?}", o.metrics);
+    assert!(m(&o, "lift_height_mm") < -250.0, "it fell to the table: {:?}", o.metrics);
+    // A scoop 20 cm beside the duck: nothing is lifted.
+    let scooper = object("scooper");
+    let duck = object("duck");
+    let start = on_table(&duck, 0.2, 0.0, 0.0);
+    let c = feature_point(&scooper, "cavity");
+    let r = rot(Vector3::y(), -FRAC_PI_2);
+    let path = line(r, &c, Point3::new(-0.1, 0.0, 0.045), Point3::new(0.0, 0.0, 0.15));
+    let o = run(Task::Scooping, &scooper, &duck, start, &path, &Target::Scoop);
     assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
-    assert_eq!(m(&o, "carried"), 0.0);
-    assert!(m(&o, "lift_height_mm").abs() < 1e-9, "{:?}", o.metrics);
-    // Lifted with the opening still sideways: the duck stays on the table.
-    let o = scoop(0.0, 0.1, 0.0);
-    assert!(!o.success);
-    assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
-    // Slid under but neither turned nor lifted: partly in the cup.
-    let o = scoop(0.0, 0.0, 0.0);
-    assert!(!o.success);
-    assert_eq!(m(&o, "rating"), 0.5, "{:?}", o.metrics);
+    assert_eq!(m(&o, "held"), 0.0, "{:?}", o.metrics);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -496,14 +507,33 @@ fn screw_driving_turned_90_beside_the_slot_or_too_shallow_fails() {
     let o = drive(0.0, 0.003, 2.0, 0.003, 0.003);
     assert!(!o.success);
     assert!((m(&o, "lateral_offset_mm") - 3.0).abs() < 0.1, "{:?}", o.metrics);
-    // Seated but driven 1 mm of the 3 asked.
-    let o = drive(0.0, 0.0, 2.0, 0.001, 0.003);
-    assert!(!o.success);
-    assert!((m(&o, "depth_reached_mm") - 1.0).abs() < 0.1, "{:?}", o.metrics);
     // Turned while pressing with the blade across the slot, the tip drops into it once aligned (as a real one
-    // does) and drives the screw: this one succeeds.
+    // does) and drives the screw the remaining 1.79 turns (seated from 15° off the slot): 2.69 of the 3 mm,
+    // within a third of a turn.
     let o = drive(FRAC_PI_2, 0.0, 2.0, 0.003, 0.003);
     assert!(o.success, "{:?}", o.metrics);
+    assert!((m(&o, "depth_reached_mm") - 2.6875).abs() < 0.01, "{:?}", o.metrics);
+}
+
+#[test]
+fn the_thread_drives_the_screw_by_turns_not_by_pressing() {
+    // One turn where three are asked: 1.5 of 4.5 mm.
+    let o = drive(0.0, 0.0, 1.0, 0.0015, 0.0045);
+    assert!(!o.success);
+    assert_eq!(m(&o, "seated"), 1.0);
+    assert!((m(&o, "depth_reached_mm") - 1.5).abs() < 0.05, "{:?}", o.metrics);
+    // Pressed 3 mm into the slot without turning: the thread holds it.
+    let o = drive(0.0, 0.0, 0.0, 0.003, 0.003);
+    assert!(!o.success);
+    assert_eq!(m(&o, "depth_reached_mm"), 0.0, "{:?}", o.metrics);
+    // Turned two turns without following the screw down: the slot sinks away from the tip after a turn and two
+    // thirds (1 mm of seat height at 1.5 mm a turn), and the drive stops there.
+    let o = drive(0.0, 0.0, 2.0, 0.0, 0.003);
+    assert!(!o.success);
+    assert!((m(&o, "depth_reached_mm") - 1.0).abs() < 0.1, "{:?}", o.metrics);
+    // Three turns counter-clockwise back it out, never above where it started.
+    let o = drive(0.0, 0.0, -3.0, -0.0045, 0.0);
+    assert_eq!(m(&o, "depth_reached_mm"), 0.0, "{:?}", o.metrics);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -582,31 +612,9 @@ fn the_same_trial_scores_the_same() {
     let a = plunger_push(-0.058, 0.062, 1.0, 0.10);
     let b = plunger_push(-0.058, 0.062, 1.0, 0.10);
     assert_eq!(a, b);
-    let a = scoop(90.0, 0.1, 0.0);
-    let b = scoop(90.0, 0.1, 0.0);
+    let a = hold_ball(0.3, 20, 180.0);
+    let b = hold_ball(0.3, 20, 180.0);
     assert_eq!(a, b);
-}
-
-#[test]
-fn scooping_with_a_frying_pan_whose_cavity_point_is_its_floor() {
-    let pan = object("frying_pan");
-    let penguin = object("penguin");
-    let start = on_table(&penguin, 0.0, 0.0, 0.0);
-    let c = feature_point(&pan, "cavity");
-    // Opening (+x of the tool) up, the handle (−z of the tool) along +x; slid under the penguin at the table
-    // (a resting object is not pushed) and lifted 146 mm.
-    let r = rot(Vector3::y(), -FRAC_PI_2);
-    let mut path = line(r, &c, Point3::new(-0.15, 0.0, 0.004), Point3::new(0.0, 0.0, 0.004));
-    path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
-    let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
-    assert!(o.success, "{:?}", o.metrics);
-    assert!((m(&o, "lift_height_mm") - 146.0).abs() < 2.0, "{:?}", o.metrics);
-    // The same pan carried upside down under the penguin and lifted: nothing is carried.
-    let r = rot(Vector3::y(), FRAC_PI_2);
-    let mut path = line(r, &c, Point3::new(-0.15, 0.0, 0.004), Point3::new(0.0, 0.0, 0.004));
-    path.extend(line(r, &c, Point3::new(0.0, 0.0, 0.004), Point3::new(0.0, 0.0, 0.15)));
-    let o = run(Task::Scooping, &pan, &penguin, start, &path, &Target::Scoop);
-    assert_eq!(m(&o, "rating"), 0.0, "{:?}", o.metrics);
 }
 
 /// The models folder of this source tree.

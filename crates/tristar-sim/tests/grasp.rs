@@ -7,6 +7,11 @@ use tristar_robot::{best_grasp, grasp_score, hold_tool};
 use tristar_sim::Task;
 use tristar_sim::scenario::{TaskSetup, demonstrated_poses, shipped_arm, tool_model};
 
+/// The source tool as the planner knows it, with the skill's kept line.
+fn model(setup: &TaskSetup) -> tristar_robot::ToolModel {
+    tool_model(&setup.tool, setup.skill.kept_tool_line(&setup.tool.spec.handle_line()))
+}
+
 fn poses(setup: &TaskSetup) -> Vec<Pose> {
     setup.demonstrations.iter().flat_map(|d| d.keyframes.iter().copied()).collect()
 }
@@ -16,15 +21,14 @@ fn the_ur5e_holds_the_tool_as_the_demonstrations_did() {
     let arm = shipped_arm(&shipped(), "ur5e").unwrap();
     for task in [Task::Pushing, Task::Writing] {
         let setup = TaskSetup::learn(&shipped(), task).unwrap();
-        let g =
-            best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
+        let g = best_grasp(&arm, &model(&setup), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
         assert!(
             g.translation.vector.relative_eq(&setup.training_grasp.translation.vector, 1e-12, 1e-12)
                 && g.rotation.angle_to(&setup.training_grasp.rotation) < 1e-12,
             "{task:?}: {g:?} vs {:?}",
             setup.training_grasp
         );
-        let s = grasp_score(&arm, &g, &poses(&setup), &tool_model(&setup.tool).kept);
+        let s = grasp_score(&arm, &g, &poses(&setup), &model(&setup).kept);
         assert_eq!(s.reached, poses(&setup).len(), "{task:?}: the UR5e reaches every demonstrated pose");
     }
 }
@@ -34,8 +38,8 @@ fn the_youbot_chooses_a_grasp_it_can_use() {
     let arm = shipped_arm(&shipped(), "youbot_arm").unwrap();
     let setup = TaskSetup::learn(&shipped(), Task::Writing).unwrap();
     let p = poses(&setup);
-    let line = tool_model(&setup.tool).kept;
-    let g = best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
+    let line = model(&setup).kept;
+    let g = best_grasp(&arm, &model(&setup), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
     let chosen = grasp_score(&arm, &g, &p, &line);
     // the demonstrations' grasp, moved to the youBot's own grasp depth (the tcp is already the grasp point)
     let mut training = setup.training_grasp;
@@ -50,11 +54,11 @@ fn a_fixed_arm_stands_where_it_is_and_holds_the_tool_as_best_grasp_does() {
     let arm = shipped_arm(&shipped(), "ur5e").unwrap();
     assert!(arm.stations.is_empty());
     let setup = TaskSetup::learn(&shipped(), Task::Pushing).unwrap();
-    let held = hold_tool(&arm, &tool_model(&setup.tool), &poses(&setup));
+    let held = hold_tool(&arm, &model(&setup), &poses(&setup));
     assert_eq!(held.arm.robot.t_world_base, arm.robot.t_world_base);
     assert_eq!(held.arm.q_home, arm.q_home);
     assert!(held.alternatives.is_empty());
-    let g = best_grasp(&arm, &tool_model(&setup.tool), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
+    let g = best_grasp(&arm, &model(&setup), &demonstrated_poses(&setup.demonstrations, &Pose::identity())).1;
     assert!(held.t_ee_tool.translation.vector == g.translation.vector && held.t_ee_tool.rotation == g.rotation);
 }
 
@@ -65,11 +69,11 @@ fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
     let setup = TaskSetup::learn(&shipped(), Task::Stirring).unwrap();
     // every 4th demonstrated keyframe keeps the test quick; the scenarios use them all
     let p: Vec<Pose> = poses(&setup).into_iter().step_by(4).collect();
-    let held = hold_tool(&arm, &tool_model(&setup.tool), &p);
+    let held = hold_tool(&arm, &model(&setup), &p);
     // the arm leaves its shared base only for a station that reaches strictly more of the poses (the stirrer
     // now keeps only the vertical through its tip, so its shaft may lean toward the arm: the shared base reaches
     // some of them too), and the chosen one reaches most of them
-    let (at_home, _) = best_grasp(&arm, &tool_model(&setup.tool), &p);
+    let (at_home, _) = best_grasp(&arm, &model(&setup), &p);
     assert!(held.score.reached >= at_home.reached, "{:?} vs {at_home:?}", held.score);
     if held.arm.robot.t_world_base != arm.robot.t_world_base {
         assert!(held.score.reached > at_home.reached, "{:?} vs {at_home:?}", held.score);
@@ -84,30 +88,33 @@ fn the_youbot_drives_to_a_station_that_reaches_the_stirring() {
 }
 
 #[test]
-fn each_tool_keeps_the_line_its_task_does_not_depend_on() {
-    let line = |name: &str| {
-        let tool = shipped().object(name).unwrap();
-        (tool.spec.kept_tool_line(), tool)
+fn each_skill_keeps_the_line_its_task_does_not_depend_on() {
+    // read off the skill alone; the features the evaluators score are the check
+    let line = |task: Task| {
+        let setup = TaskSetup::learn(&shipped(), task).unwrap();
+        (setup.skill.kept_tool_line(&setup.tool.spec.handle_line()), setup.tool)
     };
-    // the gavel: the strike face's normal through the face
-    let (l, gavel) = line("gavel");
+    let off_line = |l: &tristar_geom::ToolLine, p: &nalgebra::Point3<f64>| (p - l.point).cross(&l.direction).norm();
+    let angle = |a: &nalgebra::Vector3<f64>, b: &nalgebra::Vector3<f64>| a.angle(b).to_degrees();
+    // the gavel's knock: along the strike face's normal, through the face
+    let (l, gavel) = line(Task::Knocking);
     let face = gavel.spec.feature("strike_face").unwrap();
-    assert!(!l.in_world && l.point == face.point && (l.direction - face.direction.unwrap()).norm() < 1e-12);
-    // the knife: the edge's line
-    let (l, knife) = line("butcher_knife");
+    assert!(angle(&l.direction, &-face.direction.unwrap()).min(angle(&l.direction, &face.direction.unwrap())) < 5.0);
+    assert!(off_line(&l, &face.point) < 0.005, "{l:?}");
+    // the knife's cut: across the edge (the stroke), through the edge
+    let (l, knife) = line(Task::Cutting);
     let (a, b) = (knife.spec.feature("edge_start").unwrap().point, knife.spec.feature("edge_end").unwrap().point);
-    assert!(
-        !l.in_world && l.point == a && l.direction.cross(&(b - a)).norm() < 1e-12 && l.direction.dot(&(b - a)) > 0.0
-    );
-    // the stirrer: the vertical through its tip, fixed in the world
-    let (l, spatula) = line("spatula");
-    assert!(
-        l.in_world && l.point == spatula.spec.feature("tip").unwrap().point && l.direction == nalgebra::Vector3::z()
-    );
-    // the plunger (a pusher): its handle's axis
-    let (l, plunger) = line("plunger");
-    let handle = plunger.spec.feature("handle").unwrap();
-    assert!(!l.in_world && l.point == handle.point && (l.direction - handle.direction.unwrap()).norm() < 1e-12);
+    assert!(l.direction.dot(&(b - a).normalize()).abs() < 0.1, "{l:?}");
+    assert!(off_line(&l, &nalgebra::center(&a, &b)) < 0.03, "{l:?}");
+    // the plunger's push (Infinite-Goal: no functional screw) and the brush's letter (several): the handle's axis
+    for task in [Task::Pushing, Task::Writing] {
+        let (l, tool) = line(task);
+        assert_eq!(l, tool.spec.handle_line(), "{task:?}");
+    }
+    // the spatula's stir: through its tip
+    let (l, spatula) = line(Task::Stirring);
+    assert!((l.point - spatula.spec.feature("tip").unwrap().point).norm() < 0.02, "{l:?}");
+    assert!(!l.in_world);
 }
 
 /// The models folder of this source tree.

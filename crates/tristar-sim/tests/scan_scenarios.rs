@@ -123,6 +123,28 @@ fn scanned_tool_models_change_what_the_planner_aligns_and_not_what_is_scored() {
     assert!(scanned.planner_tool.mesh_file.is_none(), "a scan is a mesh made in memory");
     assert_eq!(scanned.planner_tool.spec, scanned.tool.spec, "the robot knows the tool's handle either way");
     assert_ne!(scanned.training_grasp, truth.training_grasp, "the grasp is chosen on the scan");
+
+    // A planner-side function given truth the condition withholds would change the plan: the same trial planned
+    // again with the true tool's mesh, the true grasp and the manipulandum's true start all changed (the scan, the
+    // believed grasp and the perceived start kept) gives the same joint trajectory, bit for bit; only the score and
+    // the executed path (the true grasp) may move.
+    use tristar_sim::scenario::{Method, ScenarioParams, arm_from_spec, run_trial, trials};
+    let scenario = parse(&text("scanned")).unwrap();
+    let params = ScenarioParams::of(&scenario, &scenario.perception[0]);
+    let arm = arm_from_spec(&shipped(), &scenario.robot).unwrap();
+    let mut trial = trials(&scanned, &params).remove(0);
+    let planned = run_trial(&scanned, &arm, &trial, 0, Method::TriStar, &params).record;
+    assert!(!planned.joint_trajectory.is_empty(), "the trial ran: {:?}", planned.aborted);
+    let mut withheld = scanned;
+    withheld.tool.mesh = withheld.tool.mesh.scaled(&nalgebra::Vector3::new(1.1, 0.9, 1.05)).unwrap();
+    let turn = nalgebra::UnitQuaternion::from_euler_angles(0.03, -0.02, 0.05);
+    trial.t_ee_tool *= tristar_geom::Pose::from_parts(nalgebra::Translation3::new(0.002, 0.0, -0.003), turn);
+    trial.t_world_man_start = tristar_geom::Pose::translation(0.004, -0.003, 0.0) * trial.t_world_man_start;
+    let again = run_trial(&withheld, &arm, &trial, 0, Method::TriStar, &params).record;
+    let q = |r: &tristar_sim::scenario::TrialRecord| r.joint_trajectory.iter().map(|w| w.q.clone()).collect::<Vec<_>>();
+    assert_eq!(q(&again), q(&planned), "the plan read the true tool, grasp or start");
+    assert_eq!(again.chosen_candidate, planned.chosen_candidate);
+    assert_ne!(again.tool_trajectory, planned.tool_trajectory, "the arm executes with the true grasp");
 }
 
 /// The models folder of this source tree.

@@ -16,7 +16,7 @@ fn the_youbot_pushes_in_every_direction_from_a_station_of_its_own_trial() {
     // goes through every station that reaches any of them
     let poses: Vec<Pose> = setup.demonstrations.iter().flat_map(|d| d.keyframes.iter().copied()).step_by(4).collect();
     let mut run = TaskRun::source(&setup);
-    let tool = tool_model(&run.tool);
+    let tool = tool_model(&run.tool, run.kept_line());
     let held = hold_tool(&arm, &tool, &poses);
     run.training_grasp = held.t_ee_tool;
     let scenario =

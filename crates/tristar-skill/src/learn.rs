@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use tristar_geom::Pose;
+use tristar_geom::{Pose, ToolLine};
 use tristar_percept::KdTree;
 
 use crate::contact::{ContactParams, ContactPoseClass, goal_based_frame, learn_contact_class};
@@ -210,6 +210,30 @@ impl Skill {
             gravity: params.gravity.normalize(),
             report: LearnReport { demonstrations: demos.len(), taxonomy, template_from, contact_from, excluded },
         })
+    }
+
+    /// The line a tool held by an arm with fewer than 6 joints keeps where the arm cannot reach a tool pose in full
+    /// (the tool may turn about it: tristar-robot's execution rules), read off what the skill learned, in the tool
+    /// frame:
+    /// - one functional screw (a knock, a cut, a stir, a lift) and contact areas: the line through the centre of the
+    ///   tool's contact area along the screw's direction. A knock turned about its strike line lands on the same
+    ///   spot from the same direction; a stir turned about its vertical through the tip stirs the same circle; a
+    ///   blade turned about its stroke cuts at another heading, which the contact class allows;
+    /// - otherwise (Infinite-Goal, a push the goal sets; several screws, a letter's strokes): `handle`, the tool's
+    ///   own axis. A pusher or a pen turned about it keeps its face or its tip where they were; turned about a line
+    ///   through the contact area's centre a few millimetres off that axis, the youBot's letters went 1.3 mm off.
+    ///
+    /// The features an evaluator scores (a strike face, a blade's edge) never enter.
+    pub fn kept_tool_line(&self, handle: &ToolLine) -> ToolLine {
+        let [functional] = self.template.functional.as_slice() else { return *handle };
+        let (Some(g), Some(a)) = (&self.geometry, &self.contact_areas) else { return *handle };
+        let points: Vec<_> = a.tool.iter().filter_map(|&i| g.tool_points.get(i)).collect();
+        let direction = functional.axis.direction();
+        if points.is_empty() || !direction.iter().all(|x| x.is_finite()) {
+            return *handle;
+        }
+        let centre = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / points.len() as f64;
+        ToolLine::in_tool(nalgebra::Point3::from(centre), direction)
     }
 
     /// Reads a skill from RON, refusing an unknown format version and any pose that is not a valid pose.

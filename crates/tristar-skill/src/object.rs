@@ -2,8 +2,9 @@
 //! object is, the task it serves and its named features in metres: a handle's axis, a striking face, a blade's
 //! edge). The seven tasks of the paper's experiments (section 3) are named here, since a sidecar names its task.
 //!
-//! A planner reads the sidecar's handle (where a gripper closes) and the line a tool may turn about
-//! ([`ObjectSpec::kept_tool_line`]); the simulation's evaluators read the other features.
+//! A planner reads the sidecar's handle (where a gripper closes); the simulation's evaluators read the other
+//! features. The line a tool held by a 5-joint arm may turn about is the skill's ([`crate::Skill::kept_tool_line`]),
+//! never read off the features an evaluator scores.
 
 use std::path::{Path, PathBuf};
 
@@ -124,6 +125,27 @@ pub struct ObjectSpec {
     pub description: String,
     /// Features in the mesh's frame (centred on its bounding box).
     pub features: Vec<Feature>,
+    /// What the object is made of, for a rigid-body simulation; `None` (the field left out) for
+    /// [`Material::default`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<Material>,
+}
+
+/// What a rigid object is made of: the values a rigid-body simulation needs besides its shape.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Material {
+    /// kg/m³. Default 500 (light wood, hard plastic toys).
+    pub density: f64,
+    /// Coulomb friction coefficient. Default 0.5 (wood or plastic on wood).
+    pub friction: f64,
+    /// Restitution, in \[0, 1\]. Default 0 (the objects do not bounce).
+    pub restitution: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self { density: 500.0, friction: 0.5, restitution: 0.0 }
+    }
 }
 
 impl ObjectSpec {
@@ -141,44 +163,6 @@ impl ObjectSpec {
             handle.and_then(|f| f.direction).unwrap_or_else(Vector3::z),
         )
     }
-
-    /// The line an arm with fewer than 6 joints keeps when it cannot reach a tool pose in full: the tool may turn
-    /// about it, and the arm's own geometry chooses that turn (the executed waypoints report the residual). It is
-    /// the line about which a turn leaves what the tool does to the manipulandum unchanged, read off the tool's
-    /// features, the same for every arm:
-    ///
-    /// - a striking tool (a `strike_face` feature: knocking): the face's normal through the face, so the knock
-    ///   lands on the same spot from the same direction;
-    /// - a blade (`edge_start` and `edge_end`: cutting): the edge's line; only the blade's flat tilts about it;
-    /// - a stirrer (a tool whose sidecar names stirring as its task, with a `tip`): the vertical through its tip, a
-    ///   line fixed in the world: the tip stirs the same circle at the same depth whichever way the shaft leans;
-    /// - any other tool: the handle's line ([`ObjectSpec::handle_line`], its direction made unit); those tools work
-    ///   along their long axis.
-    pub fn kept_tool_line(&self) -> ToolLine {
-        if let Some(face) = self.feature("strike_face")
-            && let Some(direction) = unit(face.direction)
-        {
-            return ToolLine::in_tool(face.point, direction);
-        }
-        if let (Some(a), Some(b)) = (self.feature("edge_start"), self.feature("edge_end"))
-            && let Some(direction) = unit(Some(b.point - a.point))
-        {
-            return ToolLine::in_tool(a.point, direction);
-        }
-        if self.task == Task::Stirring
-            && let Some(tip) = self.feature("tip")
-        {
-            return ToolLine { point: tip.point, direction: Vector3::z(), in_world: true };
-        }
-        let handle = self.handle_line();
-        let direction = unit(self.feature("handle").and_then(|f| f.direction)).unwrap_or_else(Vector3::z);
-        ToolLine { direction, ..handle }
-    }
-}
-
-/// A finite direction of unit length, if `d` is one that can be normalised.
-fn unit(d: Option<Vector3<f64>>) -> Option<Vector3<f64>> {
-    d.and_then(|d| d.try_normalize(1e-12)).filter(|d| d.iter().all(|v| v.is_finite()))
 }
 
 /// Why an object could not be loaded.

@@ -160,13 +160,10 @@ pub struct Holding {
 }
 
 /// What the grasp choice and the execution rules know of the tool `object`: its mesh's vertices, its sidecar's
-/// handle and the line a 5-joint arm keeps.
-fn tool_model(object: &SceneObject) -> ToolModel {
-    ToolModel {
-        points: object.mesh.vertices().to_vec(),
-        handle: object.spec.handle_line(),
-        kept: object.spec.kept_tool_line(),
-    }
+/// handle and the line a 5-joint arm keeps, the skill's ([`Skill::kept_tool_line`]).
+fn tool_model(object: &SceneObject, skill: &Skill) -> ToolModel {
+    let handle = object.spec.handle_line();
+    ToolModel { points: object.mesh.vertices().to_vec(), kept: skill.kept_tool_line(&handle), handle }
 }
 
 /// How `arm` takes up the skill's tool, as the scenarios do ([`hold_tool`]): the base pose among the arm's own
@@ -179,7 +176,7 @@ pub fn hold(args: &RobotArgs, arm: &LoadedArm, skill: &Skill, candidates: &[Cand
         Some(d) => d.clone(),
         None => models_dir(args.models.as_deref())?.join("objects"),
     };
-    let tool = SceneObject::load(&dir, &skill.tool).map(|o| tool_model(&o));
+    let tool = SceneObject::load(&dir, &skill.tool).map(|o| tool_model(&o, skill));
     if let Some(t) = &args.grasp {
         let t_ee_tool = parse_pose(t, "--grasp").map_err(Failure::Bad)?;
         let options = match &tool {

@@ -177,6 +177,7 @@ fn tool_object(path: &Path, mesh: TriangleMesh) -> SceneObject {
             units: "m".into(),
             description: format!("{} as given to tristar scan", path.display()),
             features: Vec::new(),
+            material: None,
         },
         mesh_file: Some(path.to_path_buf()),
     }

@@ -3,7 +3,7 @@
 //! The manipulandum stands still at its start pose. Walking the executed trajectory in order, the evaluator finds
 //! the **first contact**: the first pose at which a sample of the tool lies within [`CONTACT_MARGIN`] of the
 //! manipulandum (or a sample of the manipulandum within it of the tool; meshes are sampled both ways, see
-//! [`crate::physics`]). The touching samples at that pose (those within 1 mm of the deepest) give the contact patch;
+//! [`crate::contact`]). The touching samples at that pose (those within 1 mm of the deepest) give the contact patch;
 //! its centroid, projected on each surface, is the contact point on the manipulandum and on the tool.
 //!
 //! Figures:
@@ -13,11 +13,14 @@
 //!   the knock must land with the tool's contact area, not with its handle;
 //! - `strike_direction_error_deg`: angle between the motion of the tool's contact point over the last
 //!   [`APPROACH_WINDOW`] before the contact and the target's inward normal (the reversed `target` direction);
-//! - `contact`: 1 when the tool touched the manipulandum at all; when it did not, the three errors are left out and
+//! - `approach_speed_mm_s`: the speed of the tool's contact point over that window, at the nominal timing of the
+//!   executed path ([`super::bodies`]);
+//! - `contact`: 1 when the tool touched the manipulandum at all; when it did not, the errors are left out and
 //!   `closest_approach_mm` says how near the tool came.
 //!
-//! Success: a contact with `contact_error_mm <= 15`, `strike_face_error_mm <= 20` and
-//! `strike_direction_error_deg <= 20`. 15 mm is a third of the source target block's half-width (a knock that
+//! Success: a contact with `contact_error_mm <= 15`, `strike_face_error_mm <= 20`,
+//! `strike_direction_error_deg <= 20` and an approach at [`MIN_STRIKE_SPEED`] or faster (a tool that creeps onto
+//! the target presses it, it does not knock). 15 mm is a third of the source target block's half-width (a knock that
 //! lands on the block's face but well off its centre still sounds; one on its edge does not); 20 mm is about the
 //! gavel head's radius, so a blow with the side of the head fails; 20° keeps a glancing blow out (the paper's
 //! sound measurement drops off quickly with a slanted strike).
@@ -25,7 +28,7 @@
 use nalgebra::{Point3, Vector3};
 
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, checked_trajectory, metrics};
-use crate::physics::{Body, touches};
+use crate::contact::{Body, touches};
 
 /// A sample this close (m) counts as touching.
 pub const CONTACT_MARGIN: f64 = 5e-4;
@@ -37,6 +40,8 @@ pub(crate) const STRIKE_FACE_TOLERANCE: f64 = 0.02;
 pub(crate) const DIRECTION_TOLERANCE: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// The strike direction is the contact point's motion over about this path length before the contact (m).
 pub const APPROACH_WINDOW: f64 = 0.005;
+/// The slowest approach that still knocks, m/s (two fifths of the records' nominal tool speed).
+pub const MIN_STRIKE_SPEED: f64 = 0.02;
 /// Sample spacing of the meshes (m).
 const SPACING: f64 = 0.002;
 
@@ -61,6 +66,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let t_world_man = trial.t_world_man_start;
     let t_man_world = t_world_man.inverse();
 
+    let times = super::bodies::tool_times(executed);
     let mut closest = f64::INFINITY;
     for (k, t_world_tool) in executed.iter().enumerate() {
         let t_man_tool = t_man_world * t_world_tool;
@@ -95,17 +101,21 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
         // Motion of the tool's contact point before the contact, in the world.
         let here = t_world_tool * contact_tool_local;
         let mut motion = Vector3::zeros();
-        for t in executed[..k].iter().rev() {
+        let mut elapsed = 0.0;
+        for (t, time) in executed[..k].iter().zip(&times).rev() {
             motion = here - t * contact_tool_local;
+            elapsed = times[k] - time;
             if motion.norm() >= APPROACH_WINDOW {
                 break;
             }
         }
+        let speed = if elapsed > 0.0 { motion.norm() / elapsed } else { 0.0 };
         let mut m = metrics([
             ("contact", 1.0),
             ("contact_error_mm", contact_error * MM),
             ("strike_face_error_mm", face_error * MM),
             ("contact_step", k as f64),
+            ("approach_speed_mm_s", speed * MM),
         ]);
         let inward = t_world_man.rotation * (-target_normal);
         let direction_ok = if motion.norm() > 1e-9 {
@@ -115,7 +125,10 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
         } else {
             false // touching from the first pose on: no strike at all
         };
-        let success = direction_ok && contact_error <= CONTACT_TOLERANCE && face_error <= STRIKE_FACE_TOLERANCE;
+        let success = direction_ok
+            && contact_error <= CONTACT_TOLERANCE
+            && face_error <= STRIKE_FACE_TOLERANCE
+            && speed >= MIN_STRIKE_SPEED;
         return Ok(Outcome { success, metrics: m });
     }
     let mut m = metrics([("contact", 0.0)]);

@@ -3,8 +3,10 @@
 //! An evaluator sees only what a physical setup would: the executed tool trajectory (from the robot's joint
 //! trajectory through forward kinematics), the meshes and features of the tool and the manipulandum, the
 //! manipulandum's initial pose, and the target it measures against. It never reads the skill, the teacher's intent or
-//! the goal the planner aimed at. No object is attached to the tool by decree: [`crate::physics`] moves a pushed or
-//! scooped object only as far as the tool's mesh drives or carries it.
+//! the goal the planner aimed at. No object is attached to the tool by decree: a pushed or scooped object is a body of
+//! the rigid-body world ([`crate::rigid`], through [`bodies`]) and goes where the contact solver takes it; the other
+//! evaluators measure geometry on sampled meshes ([`crate::contact`]). No held tool goes through the table: it rides
+//! on the top, or the arm stops ([`bodies`]).
 //!
 //! [`evaluate`] dispatches on [`Trial::task`]; each task has its own module that documents exactly what it measures,
 //! its tolerances and why. Every figure is named with its unit (`"contact_error_mm"`, `"yaw_error_deg"`); figures
@@ -21,6 +23,7 @@ use crate::Task;
 use crate::world::SceneObject;
 use tristar_skill::object::Feature;
 
+pub mod bodies;
 pub mod cutting;
 pub mod knocking;
 pub mod pushing;
@@ -161,6 +164,15 @@ pub enum EvalError {
         /// What is wrong.
         message: String,
     },
+    /// A mesh could not be made a rigid body.
+    #[error("object `{object}`: {source}")]
+    Rigid {
+        /// The object's name.
+        object: String,
+        /// Why.
+        #[source]
+        source: crate::rigid::RigidError,
+    },
     /// A mesh could not be moved or sampled.
     #[error("object `{object}`: {source}")]
     Mesh {
@@ -172,10 +184,20 @@ pub enum EvalError {
     },
 }
 
-/// Scores a trial with its task's evaluator.
+/// Scores a trial with its task's evaluator, on the executed path as the table lets it be (the tool riding on the
+/// table top, or the arm stopped by it: [`bodies`]; every outcome gains `table_stop` and `table_penetration_mm`).
 ///
 /// Errors: [`EvalError`] for malformed input (an empty trajectory, a missing feature, a target of another task).
 pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
+    let executed = checked_trajectory(trial)?;
+    let (on_table, stopped, below_table) = bodies::on_table(&trial.tool.mesh, executed);
+    let mut outcome = by_task(&Trial { executed: &on_table, ..*trial })?;
+    outcome.metrics.insert("table_stop".into(), if stopped { 1.0 } else { 0.0 });
+    outcome.metrics.insert("table_penetration_mm".into(), below_table * MM);
+    Ok(outcome)
+}
+
+fn by_task(trial: &Trial) -> Result<Outcome, EvalError> {
     match trial.task {
         Task::Knocking => knocking::evaluate(trial),
         Task::Stirring => stirring::evaluate(trial),

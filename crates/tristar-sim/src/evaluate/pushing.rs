@@ -1,18 +1,17 @@
-//! Pushing: quasi-static planar pushing of the manipulandum by the tool's mesh, scored against the goal pose.
+//! Pushing: the tool's motion played in the rigid-body world ([`super::bodies`]), the manipulandum a dynamic body
+//! sliding on the table with friction, scored by where it comes to rest against the goal pose.
 //!
-//! The manipulandum starts at its start pose and moves only as `crate::physics::PushedObject::step` resolves the
-//! tool's penetration into it after each executed pose (contact normal projected on the table, a yaw from the
-//! contact's offset from the centre by the ellipsoidal limit surface, sliding on the table, never pulled). Poses
-//! further apart than [`MAX_STEP`] are subdivided (translation and rotation interpolated) so that a sparse
-//! trajectory cannot tunnel through the object.
+//! The manipulandum starts at rest at its start pose; the tool follows the executed poses at their nominal times and
+//! is then held still for [`super::bodies::HOLD_TIME`], so that the object stops sliding. Nothing but the contact
+//! solver moves it: a tool pressing on it from above pushes it into the table, and friction keeps it there.
 //!
 //! Figures:
 //! - `translation_error_cm`: planar distance between the manipulandum's final centre and the goal's;
 //! - `yaw_error_deg`: the turn about the vertical between the final and the goal orientation, in \[0, 180\];
 //! - `pushed_distance_cm`: how far the object moved from its start;
-//! - `max_penetration_mm`: the deepest tool penetration met before it was resolved (a large figure means the tool
-//!   pressed into the object from above, or the trajectory was too coarse);
-//! - `residual_penetration_mm`: the largest horizontal penetration the resolution could not clear.
+//! - `tilt_deg`: how far it tipped from its start orientation (a pushed object that fell over);
+//! - `max_overlap_mm`: the deepest the tool and the object overlapped at any step (the solver's slack; a large
+//!   figure means the tool was driven into the object faster than contacts could push it out).
 //!
 //! Success: `translation_error_cm <= 1.0`. Pushing is an Infinite-Goal task in the paper's taxonomy: any
 //! orientation at the goal position is a goal, so the yaw is reported but not judged. 1 cm is a quarter of the
@@ -21,59 +20,41 @@
 
 use nalgebra::Vector2;
 
-use super::{EvalError, MM, Outcome, Target, Trial, checked_trajectory, metrics};
-use crate::physics::{Body, PushedObject, yaw_relative};
+use super::bodies::play;
+use super::{EvalError, MM, Outcome, Target, Trial, angle_between, checked_trajectory, metrics};
+use crate::contact::yaw_relative;
 use tristar_geom::Pose;
 
 /// Success tolerance on the translation error (m).
 pub(crate) const TRANSLATION_TOLERANCE: f64 = 0.01;
 /// Executed poses further apart than this (m, at the tool's extremities) are subdivided.
 pub const MAX_STEP: f64 = 0.0015;
-/// Sample spacing of the meshes (m).
-const SPACING: f64 = 0.002;
 
-/// Scores a push. Errors: an empty or non-finite trajectory, a target other than [`Target::Push`], a mesh that
-/// cannot be sampled.
+/// Scores a push. Errors: a target other than [`Target::Push`], a mesh that cannot be a rigid body.
 pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let task = trial.task;
-    let executed = checked_trajectory(trial)?;
     let Target::Push { t_world_man_goal } = trial.target else {
         return Err(super::wrong_target(task, "Push", trial.target));
     };
-    let tool = Body::new(&trial.tool.mesh, SPACING, 21)
-        .map_err(|source| EvalError::Mesh { object: trial.tool.spec.name.clone(), source })?;
-    let mut object = PushedObject::new(&trial.manipulandum.mesh, trial.t_world_man_start, SPACING)
-        .map_err(|source| EvalError::Mesh { object: trial.manipulandum.spec.name.clone(), source })?;
-    let (deepest, residual) = push_along(&mut object, &tool, executed);
-    let end = object.pose();
+    let executed = checked_trajectory(trial)?;
+    let played = play(trial, executed, |_| Ok(()), |_| {})?;
+    let end = played.world.object_pose(played.object);
+    let start = &trial.t_world_man_start;
     let planar = |p: &Pose| Vector2::new(p.translation.vector.x, p.translation.vector.y);
     let translation_error = (planar(&end) - planar(t_world_man_goal)).norm();
     let yaw_error = yaw_relative(&end, t_world_man_goal).abs();
-    let pushed = (planar(&end) - planar(&trial.t_world_man_start)).norm();
+    let pushed = (planar(&end) - planar(start)).norm();
+    let up = |p: &Pose| p.rotation * nalgebra::Vector3::z();
     Ok(Outcome {
         success: translation_error <= TRANSLATION_TOLERANCE,
         metrics: metrics([
             ("translation_error_cm", translation_error * 100.0),
             ("yaw_error_deg", yaw_error.to_degrees()),
             ("pushed_distance_cm", pushed * 100.0),
-            ("max_penetration_mm", deepest * MM),
-            ("residual_penetration_mm", residual * MM),
+            ("tilt_deg", angle_between(&up(&end), &up(start)).to_degrees()),
+            ("max_overlap_mm", played.max_overlap * MM),
         ]),
     })
-}
-
-/// Steps `object` through the executed poses (subdivided to [`MAX_STEP`]); returns the deepest penetration met
-/// and the largest residual, m.
-pub(crate) fn push_along(object: &mut PushedObject, tool: &Body, executed: &[Pose]) -> (f64, f64) {
-    let mut deepest: f64 = 0.0;
-    let mut residual: f64 = 0.0;
-    let (centre, radius) = tool.bounding_sphere();
-    for_each_substep(&centre, radius, executed, |t| {
-        let r = object.step(tool, t);
-        deepest = deepest.max(r.deepest);
-        residual = residual.max(r.residual);
-    });
-    (deepest, residual)
 }
 
 /// Calls `f` for every executed pose, with poses interpolated in between where consecutive ones move any point of

@@ -13,16 +13,18 @@
 //! The tip is **seated** when the axis error is at most [`AXIS_TOLERANCE`] (10°), the roll error at most
 //! [`ROLL_TOLERANCE`] (15°), the offset at most [`LATERAL_TOLERANCE`] (1.5 mm) and the height within
 //! \[−[`MAX_OVERDRIVE`], [`SEAT_HEIGHT`]\] (−3 mm, +1 mm). A blade 90° off cannot enter the slot, a tip beside it
-//! rests on the head. While seated the screw follows the tool: it turns with the blade about its axis (so the roll
-//! error stays what it was when the tip was seated) and, when the tip pushes below the slot's bottom, it is driven
-//! that much deeper. **Depth reached** is the total drive: the tip's advance along the screw's axis while seated.
-//! The screw's thread is not modelled (a weak point): pressing a seated tip drives the screw as turning it would.
+//! rests on the head. The screw is threaded: it turns only under a seated blade, turning with it about its axis (so
+//! the roll error stays what it was when the tip was seated), and each turn clockwise seen from above drives it
+//! [`SCREW_LEAD`] deeper (counter-clockwise backs it out, never above where it started). Pressing does not drive
+//! it, and a tip that does not follow the slot down as the screw sinks rises out of it and stops driving. **Depth
+//! reached** is the lead times the turns driven.
 //!
 //! Figures: `axis_error_deg`, `roll_error_deg`, `lateral_offset_mm` (at the last seated pose, or, if the tip was
 //! never seated, at the pose where the tip came closest to the slot's bottom), `seated` (1 or 0),
 //! `depth_reached_mm`, `depth_asked_mm`, `depth_error_mm` (their difference, absolute).
 //!
-//! Success: seated (at some pose) and `depth_error_mm <= 1`. The slot is 2.6 mm wide for a 2 mm blade
+//! Success: seated (at some pose) and `depth_error_mm <= 0.5`, a third of a turn: a drive one turn short or long
+//! fails. The slot is 2.6 mm wide for a 2 mm blade
 //! and the blade 7 mm wide for a 16 mm head: 1.5 mm of offset and 15° of roll still engage it, 10° of axis
 //! error is about where a real driver cams out.
 
@@ -41,8 +43,10 @@ pub const LATERAL_TOLERANCE: f64 = 0.0015;
 pub const SEAT_HEIGHT: f64 = 0.001;
 /// ... and at most this deep below it (m): deeper, the tip went through the head.
 pub const MAX_OVERDRIVE: f64 = 0.003;
-/// Success: the depth within this of the asked one (m).
-pub const DEPTH_TOLERANCE: f64 = 0.001;
+/// Success: the depth within this of the asked one (m): a third of [`SCREW_LEAD`].
+pub const DEPTH_TOLERANCE: f64 = 0.0005;
+/// How far the screw's thread advances it per turn driven (m).
+pub const SCREW_LEAD: f64 = 1.5e-3;
 
 /// Scores a screw drive. Errors: an empty or non-finite trajectory, a target other than [`Target::Screw`] or a
 /// negative depth, a tool without a `tip` with direction and secondary, a screw without a `slot` with direction and
@@ -66,6 +70,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let flat = |v: &Vector3<f64>| v - axis.into_inner() * v.dot(&axis);
 
     let mut driven = 0.0f64;
+    // the turn driven, clockwise seen from where the axis points (rad)
     let mut roll = 0.0f64;
     let mut seated = false;
     let mut last_width: Option<Vector3<f64>> = None;
@@ -99,12 +104,10 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
             && (-MAX_OVERDRIVE..=SEAT_HEIGHT).contains(&height);
         if now {
             if let (true, Some(prev)) = (seated, last_width) {
-                // The screw turns with the blade.
+                // The screw turns with the blade, and its thread drives it by the lead per turn.
                 let turn = prev.cross(&width).dot(&axis).atan2(prev.dot(&width));
                 roll += turn;
-            }
-            if height < 0.0 {
-                driven += -height;
+                driven = (-roll / std::f64::consts::TAU * SCREW_LEAD).max(0.0);
             }
             at_seat = Some(figures);
         }

@@ -14,7 +14,7 @@
 //!   and forth does not add up;
 //! - `circles_asked`;
 //! - `min_wall_clearance_mm`: the smallest signed distance between the tool's and the container's meshes over the
-//!   trial (both ways sampled, see [`crate::physics`]), negative when the tool entered the container's solid;
+//!   trial (both ways sampled, see [`crate::contact`]), negative when the tool entered the container's solid;
 //!   capped at [`CLEARANCE_HORIZON`] (10 mm) when the tool never came closer;
 //! - `floor_swept_pct`: share of the floor (a grid of 4 mm cells inside the floor's inner radius) passed over by
 //!   the tool's surface at most 10 mm above the floor;
@@ -32,8 +32,8 @@ use std::f64::consts::TAU;
 use nalgebra::Vector3;
 
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, checked_trajectory, metrics};
+use crate::contact::{Body, touches};
 use crate::evaluate::pushing::for_each_substep;
-use crate::physics::{Body, touches};
 
 /// Clearances beyond this are not measured (m).
 pub const CLEARANCE_HORIZON: f64 = 0.01;

@@ -155,6 +155,7 @@ fn model(
             units: "m".to_string(),
             description: description.to_string(),
             features,
+            material: None,
         },
         solid,
         cell,

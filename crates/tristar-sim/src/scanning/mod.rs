@@ -356,6 +356,7 @@ fn gripper_object(boxes: &[Obb]) -> Result<SceneObject, PerceptError> {
             units: "m".into(),
             description: "the scanning gripper: wrist, palm and two fingers".into(),
             features: Vec::new(),
+            material: None,
         },
         mesh_file: None,
     })

@@ -3,6 +3,7 @@
 //! CLI's `apply` and `transfer` share that one path.
 
 use tristar_geom::Pose;
+use tristar_geom::tool_trajectory::ToolLine;
 use tristar_robot::{Arm, ToolModel};
 use tristar_skill::Demonstration;
 
@@ -27,13 +28,9 @@ pub fn arm_from_spec(shipped: &Shipped, spec: &RobotSpec) -> Result<Arm, Scenari
 }
 
 /// What the grasp choice and the execution rules know of `tool`: its mesh's vertices, its sidecar's handle and the
-/// line a 5-joint arm keeps ([`tristar_skill::object::ObjectSpec::kept_tool_line`]).
-pub fn tool_model(tool: &SceneObject) -> ToolModel {
-    ToolModel {
-        points: tool.mesh.vertices().to_vec(),
-        handle: tool.spec.handle_line(),
-        kept: tool.spec.kept_tool_line(),
-    }
+/// line a 5-joint arm keeps, `kept` (the skill's: [`tristar_skill::Skill::kept_tool_line`], in `tool`'s frame).
+pub fn tool_model(tool: &SceneObject, kept: ToolLine) -> ToolModel {
+    ToolModel { points: tool.mesh.vertices().to_vec(), handle: tool.spec.handle_line(), kept }
 }
 
 /// The demonstrated tool poses of a tool held as the demonstrated one (`keyframe · t_srctool_tool`), in the world.

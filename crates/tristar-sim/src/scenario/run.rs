@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use tristar_geom::Pose;
+use tristar_geom::tool_trajectory::ToolLine;
 use tristar_percept::segmentation::segment_labels;
 use tristar_robot::{Arm, HeldPlan, HeldTool, hold_tool, plan_execution, training_grasp};
 use tristar_skill::alignment::{AlignmentObject, ThreeStepAlignment};
@@ -142,7 +143,8 @@ impl<'a> TaskRun<'a> {
         let plan = plan_substitution(&setup.skill, &objects, &params)
             .map_err(|source| ScenarioError::Substitute { task, source })?;
         let poses = demonstrated_poses(&setup.demonstrations, &plan.substitution.t_srctool_subtool);
-        let training_grasp = training_grasp(&super::arm::tool_model(tool_model), &poses);
+        let kept = kept_line(setup, Some(&plan.substitution.t_srctool_subtool));
+        let training_grasp = training_grasp(&super::arm::tool_model(tool_model, kept), &poses);
         let planner_tool = tool_model.clone();
         Ok(Self {
             setup,
@@ -168,7 +170,7 @@ impl<'a> TaskRun<'a> {
         let t_srctool_tool =
             self.substitution.as_ref().map_or_else(Pose::identity, |s| s.plan.substitution.t_srctool_subtool);
         let poses = demonstrated_poses(&self.setup.demonstrations, &t_srctool_tool);
-        let held = hold_tool(arm, &tool_model(&self.planner_tool), &poses);
+        let held = hold_tool(arm, &tool_model(&self.planner_tool, self.kept_line()), &poses);
         self.training_grasp = held.t_ee_tool;
         self.held = Some(held);
         self
@@ -178,6 +180,21 @@ impl<'a> TaskRun<'a> {
     pub fn task(&self) -> Task {
         self.setup.task
     }
+
+    /// The line an arm with fewer than 6 joints keeps on the held tool: the skill's
+    /// ([`tristar_skill::Skill::kept_tool_line`]), carried onto a substitute by the alignment's mapping.
+    pub fn kept_line(&self) -> ToolLine {
+        kept_line(self.setup, self.substitution.as_ref().map(|s| &s.plan.substitution.t_srctool_subtool))
+    }
+}
+
+/// The skill's kept line in the frame of the tool held at `t_srctool_tool` in the source tool's frame (the source
+/// tool itself for `None`).
+fn kept_line(setup: &TaskSetup, t_srctool_tool: Option<&Pose>) -> ToolLine {
+    let line = setup.skill.kept_tool_line(&setup.tool.spec.handle_line());
+    let Some(t) = t_srctool_tool else { return line };
+    let t_tool_srctool = t.inverse();
+    ToolLine { point: t_tool_srctool * line.point, direction: t_tool_srctool.rotation * line.direction, ..line }
 }
 
 /// A trial's result and its record.
@@ -267,7 +284,7 @@ pub fn run_trial(
     // (a mobile base whose plan does not run in full there) at the first station where it does, else the one that
     // cuts least (HeldTool::plan).
     let believed = &trial.t_ee_tool_believed;
-    let tool = tool_model(&run.planner_tool);
+    let tool = tool_model(&run.planner_tool, run.kept_line());
     let planned = match &run.held {
         Some(held) => held.plan(&tool, &trajectories, believed, None),
         None => plan_execution(&arm.robot, &trajectories, believed, &arm.q_home, &arm.execution_options(&tool))

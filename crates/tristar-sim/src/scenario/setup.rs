@@ -72,8 +72,9 @@ impl TaskSetup {
             ObjectGeometry { tool_points: sample(&tool, 11)?, manipulandum_points: sample(&manipulandum, 12)? };
         let skill = Skill::learn(&demonstrations, Some(&geometry), &LearnParams::default())
             .map_err(|source| ScenarioError::Learn { task, source })?;
+        let kept = skill.kept_tool_line(&tool.spec.handle_line());
         let training_grasp =
-            training_grasp(&tool_model(&tool), &demonstrated_poses(&demonstrations, &Pose::identity()));
+            training_grasp(&tool_model(&tool, kept), &demonstrated_poses(&demonstrations, &Pose::identity()));
         Ok(Self { task, tool, manipulandum, demonstrations, skill, training_grasp, shipped: shipped.clone() })
     }
 }

@@ -13,7 +13,8 @@ use super::arm::tool_model;
 use super::{ScenarioParams, TaskRun};
 use crate::Task;
 use crate::evaluate::Target;
-use crate::teacher::{SCREW_LEAD, demo_seed, letter_frame, resting_pose, screw_drive, screw_pose};
+use crate::evaluate::screw_driving::SCREW_LEAD;
+use crate::teacher::{demo_seed, letter_frame, resting_pose, screw_drive, screw_pose};
 use crate::world::SceneObject;
 
 /// One trial's configuration: the truth the evaluator measures against and what the planner is told.
@@ -51,7 +52,7 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
                 (rng.random_range(-0.07..0.07), rng.random_range(-0.07..0.07), rng.random_range(-3.1..3.1));
             let roll = rng.random_range(10f64..30.0).to_radians() * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
             let slide = rng.random_range(-0.015..0.015);
-            let t_ee_tool = varied_grasp(&run.training_grasp, &tool_model(&run.tool), roll, slide);
+            let t_ee_tool = varied_grasp(&run.training_grasp, &tool_model(&run.tool, run.kept_line()), roll, slide);
             let start =
                 if task == Task::ScrewDriving { screw_pose(man, x, y, yaw) } else { resting_pose(man, x, y, yaw) };
             let (goal, target) = match task {
@@ -87,7 +88,9 @@ pub fn trials(run: &TaskRun, params: &ScenarioParams) -> Vec<TrialSetup> {
                     (start, Target::Write { t_world_letter, scale, rotation })
                 }
                 Task::ScrewDriving => {
-                    let turns: f64 = rng.random_range(0.5..1.5);
+                    // 1 to 1.8 turns (1.5 to 2.7 mm), so that a skill driving a fixed turn fails most (the tolerance
+                    // is a third of a turn); a UR5e's last joint has two turns of range, so more would need a regrasp
+                    let turns: f64 = rng.random_range(1.0..1.8);
                     let axis = start.rotation * Vector3::z();
                     let slot =
                         start * man.spec.feature("slot").map(|f| f.point).unwrap_or_else(nalgebra::Point3::origin);
