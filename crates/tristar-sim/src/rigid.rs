@@ -280,6 +280,11 @@ impl RigidWorld {
             .map_or_else(Pose::identity, |b| from_rapier(b.position()))
     }
 
+    /// How fast dynamic body `index` moves, m/s (0 for an index never returned).
+    pub fn speed(&self, index: usize) -> f64 {
+        self.dynamic.get(index).and_then(|(h, _)| self.world.bodies.get(*h)).map_or(0.0, |b| b.linvel().length())
+    }
+
     /// Where the tool is.
     pub fn tool_pose(&self) -> Pose {
         self.world.bodies.get(self.tool.0).map_or_else(Pose::identity, |b| from_rapier(b.position()))

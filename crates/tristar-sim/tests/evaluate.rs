@@ -183,6 +183,24 @@ fn a_push_passing_above_the_puck_does_not_move_it_and_one_through_it_carries_it_
 }
 
 #[test]
+fn a_puck_pressed_flat_under_the_bell_is_crushed_or_squeezed_out_never_kept_inside() {
+    // The bell face down over the puck, lowered to 4 mm above the table (the puck is 25 mm tall): the kinematic
+    // tool does not yield and the table does not either, so the bell goes into the puck or shoots it out; the trial
+    // is crushed and fails whatever its end pose, unless the puck was squeezed out from under the bell.
+    let plunger = object("plunger");
+    let puck = object("puck");
+    let start = on_table(&puck, 0.0, 0.0, 0.0);
+    let r = rot(Vector3::x(), PI);
+    let tip = feature_point(&plunger, "tip");
+    let path = line(r, &tip, Point3::new(0.0, 0.0, 0.06), Point3::new(0.0, 0.0, 0.004));
+    let goal = on_table(&puck, 0.0, 0.0, 0.0);
+    let o = run(Task::Pushing, &plunger, &puck, start, &path, &Target::Push { t_world_man_goal: goal });
+    let squeezed = m(&o, "pushed_distance_cm") > 3.8 - 0.5;
+    assert!(m(&o, "crushed") == 1.0 || squeezed, "{:?}", o.metrics);
+    assert!(m(&o, "crushed") == 0.0 || !o.success, "{:?}", o.metrics);
+}
+
+#[test]
 fn a_tool_driven_into_the_table_stops_the_arm() {
     // The bell's centre at the puck's mid-height puts its lower half 25 mm into the table: the arm halts at the
     // first pose and the puck stays.

@@ -31,6 +31,17 @@ pub const HOLD_TIME: f64 = 1.0;
 /// Two bodies touch when this close, m.
 pub const CONTACT_TOLERANCE: f64 = 0.001;
 
+/// The tool crushed the manipulandum when it moved faster than this (m/s): the kinematic tool wedged it and the
+/// contact solver shot it out. Nothing in a tabletop trial moves that fast by itself (a fall from 45 cm reaches
+/// 3 m/s).
+pub const CRUSH_SPEED: f64 = 3.0;
+
+/// ... or when the tool went further than this (m) into it while it lay on the table: the kinematic tool pressed it
+/// against the table, where nothing could push it out, and went through it (the solver's slack is a tenth of a
+/// millimetre; away from the table, overlaps of a few millimetres are the convex decompositions' rounding of a
+/// cup's inside). A real arm stops on the force long before either; the trial fails (`crushed`).
+pub const CRUSH_OVERLAP: f64 = 0.002;
+
 /// Friction of the tool's surface against the manipulandum and of the table top (wood and hard plastic).
 pub const TOOL_FRICTION: f64 = 0.5;
 
@@ -82,6 +93,17 @@ pub(crate) struct Played {
     pub max_overlap: f64,
     /// Whether at some step the manipulandum touched the tool and not the table: the tool alone held it.
     pub lifted_by_tool: bool,
+    /// The manipulandum's top speed, m/s.
+    pub max_speed: f64,
+    /// The deepest overlap of the tool and the manipulandum while the manipulandum touched the table, m.
+    pub max_pinned_overlap: f64,
+}
+
+impl Played {
+    /// Whether the tool crushed the manipulandum ([`CRUSH_SPEED`], [`CRUSH_OVERLAP`]).
+    pub fn crushed(&self) -> bool {
+        self.max_speed > CRUSH_SPEED || self.max_pinned_overlap > CRUSH_OVERLAP
+    }
 }
 
 /// The manipulandum's material: its sidecar's, else [`Material::default`].
@@ -111,11 +133,17 @@ pub(crate) fn play(
     extras(&mut world).map_err(rigid(&trial.manipulandum.spec.name))?;
     let mut max_overlap: f64 = 0.0;
     let mut lifted_by_tool = false;
+    let mut max_speed: f64 = 0.0;
+    let mut max_pinned_overlap: f64 = 0.0;
     let mut observe = |world: &RigidWorld| {
+        max_speed = max_speed.max(world.speed(object));
         if let Some(gap) = world.gap(Body::Tool, Body::Dynamic(object)) {
             max_overlap = max_overlap.max(-gap);
-            let free = !world.touching(Body::Dynamic(object), Body::Table, CONTACT_TOLERANCE);
-            lifted_by_tool |= gap <= CONTACT_TOLERANCE && free;
+            let on_table = world.touching(Body::Dynamic(object), Body::Table, CONTACT_TOLERANCE);
+            lifted_by_tool |= gap <= CONTACT_TOLERANCE && !on_table;
+            if on_table {
+                max_pinned_overlap = max_pinned_overlap.max(-gap);
+            }
         }
         each_step(world);
     };
@@ -126,5 +154,5 @@ pub(crate) fn play(
         world.move_tool(&here);
         observe(&world);
     }
-    Ok(Played { world, object, max_overlap, lifted_by_tool })
+    Ok(Played { world, object, max_overlap, lifted_by_tool, max_speed, max_pinned_overlap })
 }

@@ -11,9 +11,11 @@
 //! - `pushed_distance_cm`: how far the object moved from its start;
 //! - `tilt_deg`: how far it tipped from its start orientation (a pushed object that fell over);
 //! - `max_overlap_mm`: the deepest the tool and the object overlapped at any step (the solver's slack; a large
-//!   figure means the tool was driven into the object faster than contacts could push it out).
+//!   figure means the tool was driven into the object faster than contacts could push it out);
+//! - `crushed`: 1 when the tool crushed the object (it moved faster than [`super::bodies::CRUSH_SPEED`] or the
+//!   tool went [`super::bodies::CRUSH_OVERLAP`] into it on the table: a failure whatever its end pose).
 //!
-//! Success: `translation_error_cm <= 1.0`. Pushing is an Infinite-Goal task in the paper's taxonomy: any
+//! Success: `translation_error_cm <= 1.0`, not crushed. Pushing is an Infinite-Goal task in the paper's taxonomy: any
 //! orientation at the goal position is a goal, so the yaw is reported but not judged. 1 cm is a quarter of the
 //! source puck's radius and well above the paper's simulated 0.013 cm, so a correct push passes and a push that
 //! stops short, overshoots or leaves sideways does not.
@@ -46,13 +48,14 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let pushed = (planar(&end) - planar(start)).norm();
     let up = |p: &Pose| p.rotation * nalgebra::Vector3::z();
     Ok(Outcome {
-        success: translation_error <= TRANSLATION_TOLERANCE,
+        success: translation_error <= TRANSLATION_TOLERANCE && !played.crushed(),
         metrics: metrics([
             ("translation_error_cm", translation_error * 100.0),
             ("yaw_error_deg", yaw_error.to_degrees()),
             ("pushed_distance_cm", pushed * 100.0),
             ("tilt_deg", angle_between(&up(&end), &up(start)).to_degrees()),
             ("max_overlap_mm", played.max_overlap * MM),
+            ("crushed", if played.crushed() { 1.0 } else { 0.0 }),
         ]),
     })
 }

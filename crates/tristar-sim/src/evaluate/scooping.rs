@@ -13,11 +13,13 @@
 //! Figures: `rating`, `held` (1 or 0 at the end), `final_tilt_deg` (the opening's angle from up at the end),
 //! `lift_height_mm` (the object's height above its start at the end), `cavity_offset_mm` (its centre's
 //! distance from the cavity point at the end), `lifted_by_tool` (1 when at some step it touched the tool and not the
-//! table: the tool alone held it), `max_overlap_mm` (the deepest the tool and the object overlapped at any step).
+//! table: the tool alone held it), `max_overlap_mm` (the deepest the tool and the object overlapped at any step),
+//! `crushed` (1 when the object moved faster than [`super::bodies::CRUSH_SPEED`] or the tool went
+//! [`super::bodies::CRUSH_OVERLAP`] into it on the table).
 //!
 //! Rating, as the paper's: 1 when at the end the object is held and in the cavity (scooped); 0.5 when the tool
 //! lifted it off the table at some step but it slipped away (the paper's 0.5 is a duck that slipped away while
-//! the packing material around it was scooped); 0 otherwise. Success: rating 1.
+//! the packing material around it was scooped); 0 otherwise, and 0 when crushed. Success: rating 1.
 
 use super::bodies::{CONTACT_TOLERANCE, play};
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, checked_trajectory, metrics};
@@ -50,7 +52,9 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let held = world.touching(object, Body::Tool, CONTACT_TOLERANCE)
         && !world.touching(object, Body::Table, CONTACT_TOLERANCE)
         && lowest >= LIFT_HEIGHT;
-    let rating = if held && inside {
+    let rating = if played.crushed() {
+        0.0
+    } else if held && inside {
         1.0
     } else if played.lifted_by_tool {
         0.5
@@ -68,6 +72,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
             ("cavity_offset_mm", (end * Point3::origin() - t_world_tool * c).norm() * MM),
             ("lifted_by_tool", flag(played.lifted_by_tool)),
             ("max_overlap_mm", played.max_overlap * MM),
+            ("crushed", flag(played.crushed())),
         ]),
     })
 }
