@@ -7,7 +7,8 @@
 //! judged by rigid bodies".
 
 use nalgebra::{Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
-use tristar_geom::{Pose, se3};
+use tristar_geom::Pose;
+use tristar_geom::interpolation::{InterpolationStep, interpolate};
 use tristar_sim::Task;
 use tristar_sim::evaluate::{Target, Trial, evaluate};
 use tristar_sim::sensor::resting_pose;
@@ -27,16 +28,13 @@ fn align(a: &Vector3<f64>, b: &Vector3<f64>, a_world: &Vector3<f64>, b_world: &V
     UnitQuaternion::from_rotation_matrix(&(frame(a_world, b_world) * frame(a, b).inverse()))
 }
 
-/// The keyframes joined by screw motions, poses about 1 mm (or 1°) apart.
-fn dense(keyframes: &[Pose]) -> Vec<Pose> {
+/// The keyframes joined by screw motions, poses at most 1 mm and 1° apart.
+fn dense(keyframes: &[Pose]) -> anyhow::Result<Vec<Pose>> {
     let mut out = vec![keyframes[0]];
     for w in keyframes.windows(2) {
-        let xi = se3::log(&(w[0].inverse() * w[1]));
-        let moved = (w[1].translation.vector - w[0].translation.vector).norm() / 1e-3;
-        let n = moved.max(w[0].rotation.angle_to(&w[1].rotation).to_degrees()).ceil().max(1.0) as usize;
-        out.extend((1..=n).map(|k| w[0] * se3::exp(&(xi * (k as f64 / n as f64)))));
+        out.extend_from_slice(&interpolate(&w[0], &w[1], &InterpolationStep::default())?[1..]);
     }
-    out
+    Ok(out)
 }
 
 pub fn run(args: &[String]) -> anyhow::Result<()> {
@@ -71,7 +69,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
                     let tilt: f64 = f64::to_radians(tilt_deg);
                     let r = align(&n, &h, &(u * tilt.cos() + Vector3::z() * tilt.sin()), &-Vector3::z());
                     let on_floor = Pose::from_parts(Translation3::from(-(r * cavity.point.coords)), r);
-                    let lowest = tool.mesh.vertices().iter().map(|v| (on_floor * v).z).fold(f64::INFINITY, f64::min);
+                    let lowest = tristar_sim::world::lowest_height(&tool.mesh, &on_floor);
                     let engulf = Translation3::new(0.0, 0.0, height_mm * 1e-3 - lowest) * on_floor;
                     let shift = |t: &Pose, d: Vector3<f64>| Translation3::from(d) * t;
                     let before = shift(&engulf, -u * (inner * tilt.sin() + half + 0.01));
@@ -87,7 +85,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
                         upright,
                         shift(&upright, Vector3::z() * 0.1),
                     ];
-                    let executed = dense(&keys);
+                    let executed = dense(&keys)?;
                     let trial = Trial {
                         task: Task::Scooping,
                         tool: &tool,

@@ -5,19 +5,19 @@
 //! scenario run; building a world from cached shapes is timed apart.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use tristar_geom::{Pose, se3};
+use tristar_geom::Pose;
+use tristar_geom::interpolation::{InterpolationStep, interpolate};
 use tristar_sim::Task;
 use tristar_sim::evaluate::{Target, Trial, evaluate};
 use tristar_sim::rigid::{Material, RigidWorld};
 use tristar_skill::Demonstration;
 
-/// The keyframes joined by screw motions, poses about 1 mm apart.
+/// The keyframes joined by screw motions, poses at most 1 mm and 1° apart.
 fn dense(keyframes: &[Pose]) -> Vec<Pose> {
     let mut out = vec![keyframes[0]];
     for w in keyframes.windows(2) {
-        let xi = se3::log(&(w[0].inverse() * w[1]));
-        let n = ((w[1].translation.vector - w[0].translation.vector).norm() / 1e-3).ceil().max(1.0) as usize;
-        out.extend((1..=n).map(|k| w[0] * se3::exp(&(xi * (k as f64 / n as f64)))));
+        let segment = interpolate(&w[0], &w[1], &InterpolationStep::default()).expect("a finite step");
+        out.extend_from_slice(&segment[1..]);
     }
     out
 }

@@ -227,18 +227,6 @@ impl RigidWorld {
         self.time += TIME_STEP;
     }
 
-    /// The tool moved along `poses`, `steps_per_pose` time steps to each (linearly in translation, by slerp in
-    /// rotation, from where the tool was).
-    pub fn follow(&mut self, poses: &[Pose], steps_per_pose: usize) {
-        let steps = steps_per_pose.max(1);
-        for target in poses {
-            let from = self.tool_pose();
-            for k in 1..=steps {
-                self.move_tool(&from.lerp_slerp(target, k as f64 / steps as f64));
-            }
-        }
-    }
-
     /// The tool moved along `poses` reaching each at its time in `times` (s, from the first pose, at which the
     /// tool starts; non-decreasing), interpolated at the time step; `each_step` sees the world after every step.
     /// Poses past the end of `times` are left out.
@@ -363,8 +351,9 @@ mod tests {
     fn a_tool_passing_above_the_object_does_not_move_it() {
         let mut w = world(&Pose::translation(-0.1, 0.0, 0.1));
         w.settle(60);
-        let path: Vec<Pose> = (1..=20).map(|i| Pose::translation(-0.1 + 0.01 * i as f64, 0.0, 0.1)).collect();
-        w.follow(&path, 12);
+        let path: Vec<Pose> = (0..=20).map(|i| Pose::translation(-0.1 + 0.01 * i as f64, 0.0, 0.1)).collect();
+        let times: Vec<f64> = (0..=20).map(|i| 0.05 * i as f64).collect();
+        w.follow_timed(&path, &times, |_| {});
         w.settle(60);
         let t = w.object_pose(CUBE);
         assert!((t.translation.vector - nalgebra::Vector3::new(0.0, 0.0, 0.03)).norm() < 1e-3, "{t}");

@@ -308,7 +308,7 @@ impl Teacher<'_> {
         let r = align(&dir(&cavity), &dir(&handle), &opening, &-Vector3::z());
         let centre = t_world_man.translation.vector;
         let on_floor = place_point(r, &cavity.point, &Point3::from(Vector3::new(centre.x, centre.y, 0.0)));
-        let lowest = self.tool.mesh.vertices().iter().map(|v| (on_floor * v).z).fold(f64::INFINITY, f64::min);
+        let lowest = crate::world::lowest_height(&self.tool.mesh, &on_floor);
         let engulf = shifted(&on_floor, &(Vector3::z() * (-lowest - 0.001)));
         // the low rim is `inner` from the cavity point, ahead of it by inner·sin(tilt)
         let before = shifted(&engulf, &(-u * (inner * SCOOP_TILT.sin() + half_length + 0.01)));

@@ -16,6 +16,7 @@
 
 use super::{EvalError, Trial};
 use crate::rigid::{Body, Material, RigidError, RigidWorld, TIME_STEP};
+#[cfg(doc)]
 use crate::scenario::{NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED};
 use tristar_geom::Pose;
 use tristar_percept::TriangleMesh;
@@ -73,9 +74,7 @@ pub(crate) fn tool_times(executed: &[Pose]) -> Vec<f64> {
     let mut times = Vec::with_capacity(executed.len());
     for (k, b) in executed.iter().enumerate() {
         if k > 0 {
-            let a = &executed[k - 1];
-            let moved = (b.translation.vector - a.translation.vector).norm() / NOMINAL_SPEED;
-            t += moved.max(a.rotation.angle_to(&b.rotation) / NOMINAL_ANGULAR_SPEED);
+            t += crate::scenario::tool_step_time(&executed[k - 1], b);
         }
         times.push(t);
     }
@@ -111,11 +110,10 @@ pub(crate) fn material(trial: &Trial) -> Material {
     trial.manipulandum.spec.material.unwrap_or_default()
 }
 
-/// Builds the world, lets `extras` add loose bodies, plays the executed poses at their nominal times and holds the
-/// tool still for [`HOLD_TIME`]; `each_step` sees the world after every step.
+/// Builds the world, lets `extras` add loose bodies, plays the trial's executed poses (checked by the caller) at
+/// their nominal times and holds the tool still for [`HOLD_TIME`]; `each_step` sees the world after every step.
 pub(crate) fn play(
     trial: &Trial,
-    executed: &[Pose],
     extras: impl FnOnce(&mut RigidWorld) -> Result<(), RigidError>,
     mut each_step: impl FnMut(&RigidWorld),
 ) -> Result<Played, EvalError> {
@@ -124,6 +122,7 @@ pub(crate) fn play(
         move |source: RigidError| EvalError::Rigid { object: object.clone(), source }
     };
     let material = material(trial);
+    let executed = trial.executed;
     let first = executed.first().ok_or(EvalError::EmptyTrajectory { task: trial.task })?;
     let mut world = RigidWorld::new(material.friction, &trial.tool.mesh, first, TOOL_FRICTION)
         .map_err(rigid(&trial.tool.spec.name))?;

@@ -22,7 +22,7 @@
 use nalgebra::{Point3, Vector2};
 
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, checked_trajectory, metrics};
-use crate::evaluate::pushing::for_each_substep;
+use crate::evaluate::for_each_substep;
 
 /// The edge must pass this close to a cut sample, seen from above (m).
 pub const LATERAL_TOLERANCE: f64 = 0.0015;
@@ -64,7 +64,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let putty = &trial.manipulandum.mesh;
     let t_world_man = trial.t_world_man_start;
     let t_man_world = t_world_man.inverse();
-    let bottom = putty.vertices().iter().map(|v| (t_world_man * v).z).fold(f64::INFINITY, f64::min);
+    let bottom = crate::world::lowest_height(putty, &t_world_man);
     let line = Vector2::new(end.x - start.x, end.y - start.y);
     if line.norm() > MAX_CUT_LENGTH {
         return Err(EvalError::InvalidTarget {

@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use tristar_geom::Pose;
+use tristar_geom::pose::is_finite;
 
 use crate::Task;
 use crate::world::SceneObject;
@@ -218,18 +219,31 @@ pub(crate) fn checked_trajectory<'a>(trial: &Trial<'a>) -> Result<&'a [Pose], Ev
     if trial.executed.is_empty() {
         return Err(EvalError::EmptyTrajectory { task });
     }
-    for (index, t) in trial.executed.iter().enumerate() {
-        let finite =
-            t.translation.vector.iter().all(|x| x.is_finite()) && t.rotation.coords.iter().all(|x| x.is_finite());
-        if !finite {
-            return Err(EvalError::NonFinitePose { task, index });
-        }
+    if let Some(index) = trial.executed.iter().position(|t| !is_finite(t)) {
+        return Err(EvalError::NonFinitePose { task, index });
     }
-    let t = &trial.t_world_man_start;
-    if !(t.translation.vector.iter().all(|x| x.is_finite()) && t.rotation.coords.iter().all(|x| x.is_finite())) {
+    if !is_finite(&trial.t_world_man_start) {
         return Err(EvalError::InvalidTarget { task, message: "the manipulandum's start pose is not finite".into() });
     }
     Ok(trial.executed)
+}
+
+/// Executed poses further apart than this (m, at the tool's extremities) are subdivided by [`for_each_substep`].
+pub const MAX_STEP: f64 = 0.0015;
+
+/// Calls `f` for every executed pose, with poses interpolated in between where consecutive ones move any point of
+/// the tool's bounding sphere (`centre`, `radius`, tool frame) more than [`MAX_STEP`].
+pub(crate) fn for_each_substep(centre: &Point3<f64>, radius: f64, executed: &[Pose], mut f: impl FnMut(&Pose)) {
+    f(&executed[0]);
+    for w in executed.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let moved = (b * centre - a * centre).norm() + a.rotation.angle_to(&b.rotation) * radius;
+        let n = ((moved / MAX_STEP).ceil() as usize).clamp(1, 10_000);
+        for k in 1..n {
+            f(&a.lerp_slerp(b, k as f64 / n as f64));
+        }
+        f(b);
+    }
 }
 
 /// A target of the wrong kind.

@@ -29,8 +29,6 @@ use tristar_geom::Pose;
 
 /// Success tolerance on the translation error (m).
 pub(crate) const TRANSLATION_TOLERANCE: f64 = 0.01;
-/// Executed poses further apart than this (m, at the tool's extremities) are subdivided.
-pub const MAX_STEP: f64 = 0.0015;
 
 /// Scores a push. Errors: a target other than [`Target::Push`], a mesh that cannot be a rigid body.
 pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
@@ -38,8 +36,8 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let Target::Push { t_world_man_goal } = trial.target else {
         return Err(super::wrong_target(task, "Push", trial.target));
     };
-    let executed = checked_trajectory(trial)?;
-    let played = play(trial, executed, |_| Ok(()), |_| {})?;
+    checked_trajectory(trial)?;
+    let played = play(trial, |_| Ok(()), |_| {})?;
     let end = played.world.object_pose(played.object);
     let start = &trial.t_world_man_start;
     let planar = |p: &Pose| Vector2::new(p.translation.vector.x, p.translation.vector.y);
@@ -58,24 +56,4 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
             ("crushed", if played.crushed() { 1.0 } else { 0.0 }),
         ]),
     })
-}
-
-/// Calls `f` for every executed pose, with poses interpolated in between where consecutive ones move any point of
-/// the tool's bounding sphere (`centre`, `radius`, tool frame) more than [`MAX_STEP`].
-pub(crate) fn for_each_substep(
-    centre: &nalgebra::Point3<f64>,
-    radius: f64,
-    executed: &[Pose],
-    mut f: impl FnMut(&Pose),
-) {
-    f(&executed[0]);
-    for w in executed.windows(2) {
-        let (a, b) = (&w[0], &w[1]);
-        let moved = (b * centre - a * centre).norm() + a.rotation.angle_to(&b.rotation) * radius;
-        let n = ((moved / MAX_STEP).ceil() as usize).clamp(1, 10_000);
-        for k in 1..n {
-            f(&a.lerp_slerp(b, k as f64 / n as f64));
-        }
-        f(b);
-    }
 }

@@ -38,8 +38,8 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     }
     let cavity = FeatureRef::get(task, trial.tool, "cavity")?;
     let (c, n, r) = (cavity.point(), cavity.direction()?, cavity.size()?);
-    let executed = checked_trajectory(trial)?;
-    let played = play(trial, executed, |_| Ok(()), |_| {})?;
+    checked_trajectory(trial)?;
+    let played = play(trial, |_| Ok(()), |_| {})?;
     let (world, object) = (&played.world, Body::Dynamic(played.object));
     let end = world.object_pose(played.object);
     let t_world_tool = world.tool_pose();
@@ -48,7 +48,7 @@ pub fn evaluate(trial: &Trial) -> Result<Outcome, EvalError> {
     let axial = d.dot(&n);
     let inside = (d - n * axial).norm() <= r && axial.abs() <= r;
     let lift = end.translation.vector.z - trial.t_world_man_start.translation.vector.z;
-    let lowest = trial.manipulandum.mesh.vertices().iter().map(|v| (end * v).z).fold(f64::INFINITY, f64::min);
+    let lowest = crate::world::lowest_height(&trial.manipulandum.mesh, &end);
     let held = world.touching(object, Body::Tool, CONTACT_TOLERANCE)
         && !world.touching(object, Body::Table, CONTACT_TOLERANCE)
         && lowest >= LIFT_HEIGHT;

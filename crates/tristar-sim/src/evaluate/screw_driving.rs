@@ -31,7 +31,7 @@
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, angle_between, checked_trajectory, metrics};
-use crate::evaluate::pushing::for_each_substep;
+use crate::evaluate::for_each_substep;
 
 /// Seated only with the tool's axis within this of the screw's (rad).
 pub const AXIS_TOLERANCE: f64 = 10.0 * std::f64::consts::PI / 180.0;

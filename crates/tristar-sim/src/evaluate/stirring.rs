@@ -33,7 +33,7 @@ use nalgebra::Vector3;
 
 use super::{EvalError, FeatureRef, MM, Outcome, Target, Trial, checked_trajectory, metrics};
 use crate::contact::{Body, touches};
-use crate::evaluate::pushing::for_each_substep;
+use crate::evaluate::for_each_substep;
 
 /// Clearances beyond this are not measured (m).
 pub const CLEARANCE_HORIZON: f64 = 0.01;

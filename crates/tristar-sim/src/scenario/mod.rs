@@ -33,6 +33,7 @@ mod trials;
 
 pub use arm::{arm_from_spec, demonstrated_poses, shipped_arm, tool_model};
 pub use baseline::baseline;
+pub(crate) use record::tool_step_time;
 pub use record::{
     JointWaypoint, LetterTarget, NOMINAL_ANGULAR_SPEED, NOMINAL_SPEED, ObjectRecord, PoseJson, RECORD_VERSION,
     RecordWriteError, RobotRecord, TimedPose, TrialRecord, write_records,

@@ -221,6 +221,13 @@ pub fn write_records(dir: &Path, r: &ScenarioResult) -> Result<usize, RecordWrit
     Ok(written)
 }
 
+/// The time the tool takes from `a` to `b` at the nominal speeds: [`NOMINAL_SPEED`] for its origin,
+/// [`NOMINAL_ANGULAR_SPEED`] for its turn, whichever takes longer (s).
+pub(crate) fn tool_step_time(a: &Pose, b: &Pose) -> f64 {
+    let (dp, dr) = ((b.translation.vector - a.translation.vector).norm(), a.rotation.angle_to(&b.rotation));
+    (dp / NOMINAL_SPEED).max(dr / NOMINAL_ANGULAR_SPEED)
+}
+
 /// Times of consecutive configurations and their tool poses at the nominal speeds (see the module docs).
 pub(crate) fn nominal_times(joints: &[Vec<f64>], tools: &[Pose]) -> Vec<f64> {
     let mut t = 0.0;
@@ -228,13 +235,11 @@ pub(crate) fn nominal_times(joints: &[Vec<f64>], tools: &[Pose]) -> Vec<f64> {
     for k in 0..joints.len() {
         if k > 0 {
             let dq = joints[k].iter().zip(&joints[k - 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            let (dp, dr) = match (tools.get(k - 1), tools.get(k)) {
-                (Some(a), Some(b)) => {
-                    ((b.translation.vector - a.translation.vector).norm(), a.rotation.angle_to(&b.rotation))
-                }
-                _ => (0.0, 0.0),
+            let tool = match (tools.get(k - 1), tools.get(k)) {
+                (Some(a), Some(b)) => tool_step_time(a, b),
+                _ => 0.0,
             };
-            t += (dp / NOMINAL_SPEED).max(dr / NOMINAL_ANGULAR_SPEED).max(dq / NOMINAL_ANGULAR_SPEED);
+            t += tool.max(dq / NOMINAL_ANGULAR_SPEED);
         }
         out.push(t);
     }
