@@ -128,8 +128,9 @@ fn scenarios_section(root: &Path) -> anyhow::Result<String> {
         "## Where the scenarios stand\n\n\
          The golden values of `fixtures/golden/`: what `cargo xtask scenarios` gives today (it fails when a figure \
          leaves its tolerance band; `--update-golden` rewrites them). Per task and condition, TRI-STAR beside the \
-         baseline: the share of successful trials (aborted trials fail) and the task's headline figures, mean (SD) \
-         over the trials scored. *paper* is the figure the paper reports for the study (`fixtures/paper.ron`): on \
+         baseline: the successful trials counted both ways (over all trials, an aborted one failing, and in brackets \
+         over the trials that ran, aborted ones left out as the paper did) and the task's headline figures, mean \
+         (SD) over the trials scored. *paper* is the figure the paper reports for the study (`fixtures/paper.ron`): on \
          the real robot with its depth sensors, set beside the conditions with sensor noise, or in simulation with \
          perfect perception, set beside `perfect`; Star 2's are over its three substitute pairs. Why figures differ \
          from the paper's is in docs/decisions.md.\n",
@@ -159,12 +160,14 @@ fn scenarios_section(root: &Path) -> anyhow::Result<String> {
     Ok(out)
 }
 
-/// `successes/trials`, and the aborted ones.
+/// Successes counted both ways: `successes/trials` (an aborted trial fails), and with the aborted trials left
+/// out, as the paper counted them (`successes/trials run`).
 fn success(c: &Cell) -> String {
     let n = (c.success_rate * c.trials as f64).round();
     match c.aborted {
         0 => format!("{n}/{}", c.trials),
-        a => format!("{n}/{} ({a} aborted)", c.trials),
+        a if a >= c.trials => format!("{n}/{} (all aborted)", c.trials),
+        a => format!("{n}/{} ({a} aborted; {n}/{} run)", c.trials, c.trials - a),
     }
 }
 

@@ -27,7 +27,7 @@ pub enum PerceptError {
         message: String,
     },
     /// The file extension names no supported format.
-    #[error("{path}: unsupported format (expected .obj, .ply or .stl)")]
+    #[error("{path}: unsupported format (expected .obj, .ply or .stl; .pcd for a point cloud)")]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,

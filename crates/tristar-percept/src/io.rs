@@ -72,7 +72,8 @@ fn mesh_from_raw(path: &Path, vertices: Vec<Point3<f64>>, faces: Vec<[u32; 3]>) 
     })
 }
 
-/// Reads a point cloud: a PLY's vertices (with `nx ny nz` normals when present), or an OBJ's / STL's vertices.
+/// Reads a point cloud: a PLY's vertices (with `nx ny nz` normals when present), a PCD's points with a position
+/// (with its normals when every one has one, [`crate::pcd`]), or an OBJ's / STL's vertices.
 /// An empty cloud is an error.
 pub fn read_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
     let path = path.as_ref();
@@ -83,6 +84,7 @@ pub fn read_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
         }
         "obj" => (read_obj_raw(path)?.0, None),
         "stl" => (read_stl_raw(path)?.0, None),
+        "pcd" => return crate::pcd::read_pcd(path)?.to_cloud(),
         _ => return Err(PerceptError::UnsupportedFormat { path: path.to_path_buf() }),
     };
     if points.is_empty() {

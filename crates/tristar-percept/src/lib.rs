@@ -3,7 +3,9 @@
 #![forbid(unsafe_code)]
 
 pub mod bbox;
+pub mod camera;
 pub mod cloud;
+pub mod depth;
 pub mod distance;
 pub mod error;
 pub mod filter;
@@ -12,6 +14,7 @@ pub mod kdtree;
 pub mod mesh;
 pub mod normals;
 pub mod optimize;
+pub mod pcd;
 pub mod reconstruction;
 pub mod registration;
 pub mod sampling;

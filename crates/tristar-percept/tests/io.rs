@@ -181,3 +181,86 @@ fn garbage_missing_and_unknown_files() {
     let msg = io::read_mesh(d.join("missing.obj")).unwrap_err().to_string();
     assert!(msg.contains("missing.obj"), "{msg}");
 }
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+/// Hand-made from the PCD 0.7 documentation: an organised 3 x 2 cloud with `x y z rgb` and one missing pixel, in
+/// each of PCL's three encodings (the compressed one with LZF literal runs and a back-reference).
+#[test]
+fn pcd_files_in_every_encoding_read_the_same_grid() {
+    let expected = [
+        Some(Point3::new(0.1, 0.2, 0.5)),
+        Some(Point3::new(0.11, 0.2, 0.5)),
+        Some(Point3::new(0.12, 0.2, 0.51)),
+        Some(Point3::new(0.1, 0.21, 0.5)),
+        None,
+        Some(Point3::new(0.12, 0.21, 0.52)),
+    ];
+    for name in ["organised_ascii.pcd", "organised_binary.pcd", "organised_compressed.pcd"] {
+        let pcd = tristar_percept::pcd::read_pcd(data(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!((pcd.grid.width(), pcd.grid.height()), (3, 2), "{name}");
+        assert!(pcd.normals.is_none());
+        for (got, want) in pcd.grid.grid().iter().zip(&expected) {
+            match (got, want) {
+                (Some(g), Some(w)) => assert!((g - w).norm() < 1e-6, "{name}: {g} vs {w}"),
+                (None, None) => {}
+                _ => panic!("{name}: {got:?} vs {want:?}"),
+            }
+        }
+        assert_eq!(pcd.grid.get(1, 1), None, "{name}: the missing pixel keeps its cell");
+        assert_eq!(io::read_cloud(data(name)).unwrap().len(), 5, "{name}");
+    }
+}
+
+#[test]
+fn pcd_normals_wide_fields_and_padding_read() {
+    // pcl::PointNormal-like: float64 positions, float32 normals, a padding field `_` of COUNT 4 and a field of COUNT 3
+    let pcd = tristar_percept::pcd::read_pcd(data("normals_binary.pcd")).unwrap();
+    assert_eq!(pcd.grid.get(1, 0), Some(Point3::new(-1.0, 0.5, 0.25)));
+    assert_eq!(pcd.normals.as_ref().unwrap()[1], Vector3::new(1.0, 0.0, 0.0));
+    assert_eq!(pcd.viewpoint.translation.vector, Vector3::new(0.1, 0.0, 0.0));
+    let cloud = io::read_cloud(data("normals_binary.pcd")).unwrap();
+    assert_eq!(cloud.normals().unwrap()[0], Vector3::new(0.0, 0.0, 1.0));
+}
+
+#[test]
+fn pcd_round_trips_keep_the_grid() {
+    use tristar_percept::depth::OrganizedCloud;
+    use tristar_percept::pcd::{PcdEncoding, read_pcd, write_pcd};
+    let d = dir("pcd");
+    let cells: Vec<Option<Point3<f64>>> =
+        (0..12).map(|i| (i % 5 != 3).then(|| Point3::new(0.25 * i as f64, -0.5, 1.0 + 0.125 * i as f64))).collect();
+    let grid = OrganizedCloud::new(4, 3, cells).unwrap();
+    for enc in [PcdEncoding::Ascii, PcdEncoding::Binary] {
+        let p = d.join(format!("g_{enc:?}.pcd"));
+        write_pcd(&p, &grid, enc).unwrap();
+        assert_eq!(read_pcd(&p).unwrap().grid, grid, "{enc:?}: these values are exact in float32");
+    }
+}
+
+#[test]
+fn bad_pcd_files_are_named_errors() {
+    let d = dir("badpcd");
+    let head = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\n";
+    let cases: [(&str, &[u8], &str); 6] = [
+        ("short.pcd", b"DATA ascii\n1 2 3\n", "point 1"),
+        ("word.pcd", b"DATA ascii\n1 2 3\n1 two 3\n", "not a number"),
+        ("bin.pcd", b"DATA binary\n\0\0\0\0", "bytes"),
+        ("lzf.pcd", b"DATA binary_compressed\n\x04\0\0\0\x18\0\0\0\x1f\x01\x02\x03", "LZF"),
+        ("enc.pcd", b"DATA zip\n", "zip"),
+        ("fields.pcd", b"", "no DATA"),
+    ];
+    for (name, tail, expected) in cases {
+        let p = d.join(name);
+        let mut bytes = head.as_bytes().to_vec();
+        bytes.extend_from_slice(tail);
+        std::fs::write(&p, bytes).unwrap();
+        let err = tristar_percept::pcd::read_pcd(&p).unwrap_err().to_string();
+        assert!(err.contains(name) && err.contains(expected), "{name}: {err}");
+    }
+    let p = d.join("noxyz.pcd");
+    std::fs::write(&p, "FIELDS a b\nSIZE 4 4\nTYPE F F\nWIDTH 1\nDATA ascii\n1 2\n").unwrap();
+    assert!(matches!(tristar_percept::pcd::read_pcd(&p), Err(PerceptError::Parse { .. })));
+}

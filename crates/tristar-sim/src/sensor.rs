@@ -33,6 +33,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use tristar_percept::camera::{Camera, PinholeIntrinsics};
+use tristar_percept::depth::DepthImage;
 use tristar_percept::{PerceptError, PointCloud, TriangleMesh};
 
 use crate::world::SceneObject;
@@ -219,6 +221,20 @@ impl CameraIntrinsics {
         Ok(())
     }
 
+    /// The same camera as pinhole intrinsics, as a real sensor's calibration gives them: focal lengths from the
+    /// fields of view, the principal point at the image centre (pixel centres at whole numbers), no distortion.
+    pub fn pinhole(&self) -> PinholeIntrinsics {
+        PinholeIntrinsics {
+            width: self.width,
+            height: self.height,
+            fx: 0.5 * self.width as f64 / (0.5 * self.fov_x).tan(),
+            fy: 0.5 * self.height as f64 / (0.5 * self.fov_y).tan(),
+            cx: 0.5 * self.width as f64 - 0.5,
+            cy: 0.5 * self.height as f64 - 0.5,
+            distortion: None,
+        }
+    }
+
     /// The unit ray direction of pixel `(u, v)` (column, row) through its centre, camera frame.
     pub fn ray(&self, u: u32, v: u32) -> Vector3<f64> {
         let fx = 0.5 * self.width as f64 / (0.5 * self.fov_x).tan();
@@ -299,6 +315,30 @@ impl DepthCamera {
             intrinsics,
             t_world_camera: Isometry3::from_parts(eye.coords.into(), UnitQuaternion::from_rotation_matrix(&r)),
         })
+    }
+
+    /// The camera as a real one is described: [`CameraIntrinsics::pinhole`] and the pose.
+    pub fn calibration(&self) -> Camera {
+        Camera::new(self.intrinsics.pinhole(), self.t_world_camera)
+    }
+
+    /// `frame` (taken by this camera) as the depth image a real sensor gives: per pixel the depth along the optical
+    /// axis, `NaN` where nothing was measured. Written with [`tristar_percept::depth::write_depth_png`] and
+    /// [`DepthCamera::calibration`], it reads back as a real camera's view does.
+    pub fn depth_image(&self, frame: &DepthFrame) -> Result<DepthImage, SensorError> {
+        let k = &self.intrinsics;
+        if frame.camera != self.name {
+            return Err(invalid("frame", format!("taken by `{}`, not by `{}`", frame.camera, self.name)));
+        }
+        let mut depth = vec![f32::NAN; k.width as usize * k.height as usize];
+        for ([u, v], p) in frame.pixels.iter().zip(&frame.points_camera) {
+            let cell = depth
+                .get_mut(*v as usize * k.width as usize + *u as usize)
+                .filter(|_| *u < k.width && *v < k.height)
+                .ok_or_else(|| invalid("frame", format!("pixel ({u}, {v}) is outside {} x {}", k.width, k.height)))?;
+            *cell = p.z as f32;
+        }
+        Ok(DepthImage::new(k.width, k.height, depth)?)
     }
 
     /// Renders `scene` with `noise`, seeded by `seed`. Pixels are visited row by row; the frame keeps, for each

@@ -88,6 +88,11 @@ fn every_example_of_docs_formats_md_parses() {
                 let p = Placements::from_ron_str(&text, "formats.md").unwrap();
                 assert_eq!(p.robots[0].name, "ur5e");
             }
+            "ron camera" => {
+                let c: tristar_percept::camera::Camera = ron::from_str(&text).unwrap();
+                assert_eq!(c.version, tristar_percept::camera::CAMERA_VERSION);
+                c.validate().unwrap();
+            }
             "ron abridged" => continue,
             other if other.starts_with("ron ") || other.starts_with("json ") => {
                 panic!("docs/formats.md: a block tagged `{other}` that this test does not know")
@@ -106,6 +111,7 @@ fn every_example_of_docs_formats_md_parses() {
         "ron config",
         "ron sidecar",
         "ron placements",
+        "ron camera",
     ] {
         assert!(seen.iter().any(|k| k == kind), "no `{kind}` example in docs/formats.md");
     }

@@ -405,3 +405,35 @@ fn the_ray_cost_is_least_at_the_truth_on_exact_depths() {
         assert!(ray_cost(&screw.mesh, &rays, &(truth * off), &model) > at_truth + 1e-8);
     }
 }
+
+/// A simulated view written as a real camera's files (a 16-bit millimetre PNG or a float32 `.npy`, and the camera
+/// RON) and read back by the real-sensor path gives the cloud the simulation measured: within the millimetre
+/// quantisation from the PNG, within float32 rounding from the `.npy`, pixel for pixel.
+#[test]
+fn a_simulated_view_read_back_from_its_files_is_the_same_cloud() {
+    use tristar_percept::{camera, depth};
+    let (scene, _) = box_scene(0.4);
+    let rig = SensorRig::default();
+    let cam = &rig.cameras[0];
+    let frame = cam.capture(&scene, &DepthNoise::gaussian(0.002), 7).unwrap();
+    let image = cam.depth_image(&frame).unwrap();
+    let dir = std::env::temp_dir().join(format!("tristar-sim-view-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    camera::write_camera(dir.join("camera.ron"), &cam.calibration()).unwrap();
+    depth::write_depth_png(dir.join("depth.png"), &image, depth::MILLIMETRES).unwrap();
+    depth::write_depth_npy(dir.join("depth.npy"), &image).unwrap();
+    let camera = camera::read_camera(dir.join("camera.ron")).unwrap();
+    let truth = frame.cloud_world().unwrap();
+    let k = cam.intrinsics;
+    for (file, tolerance) in [("depth.png", 0.0005), ("depth.npy", 1e-6)] {
+        let read = depth::read_depth(dir.join(file), depth::MILLIMETRES).unwrap();
+        let grid = read.back_project(&camera, 0.0, k.max_range).unwrap();
+        assert_eq!(grid.valid_count(), frame.len(), "{file}: every measured pixel and no other");
+        for ([u, v], p) in frame.pixels.iter().zip(truth.points()) {
+            let q = grid.get(*u, *v).unwrap();
+            // a depth error dz moves the point by dz / cos(angle off the axis): at most 1.4 dz inside this view
+            assert!((q - p).norm() <= 1.4 * tolerance + 1e-9, "{file}: pixel ({u}, {v}) off by {}", (q - p).norm());
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
