@@ -11,6 +11,7 @@ mod args;
 mod gen_base_skill;
 mod gen_demos;
 mod gen_objects;
+mod gen_views;
 mod icp_probe;
 mod results;
 mod scenarios;
@@ -51,6 +52,12 @@ const TASKS: &[Task] = &[
         summary: "regenerate models/objects/ (meshes and RON sidecars) from the catalogue in tristar-sim",
         usage: "cargo xtask gen-objects (no arguments)",
         run: |root, args| no_arguments(args).and_then(|()| gen_objects::run(&root.join("models/objects"))),
+    },
+    Task {
+        name: "gen-views",
+        summary: "regenerate fixtures/views/ (the tutorial's depth views: 16-bit PNGs and their cameras)",
+        usage: "cargo xtask gen-views (no arguments)",
+        run: |root, args| no_arguments(args).and_then(|()| gen_views::run(root)),
     },
     Task {
         name: "gen-base-skill",

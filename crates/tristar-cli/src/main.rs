@@ -28,6 +28,7 @@ use clap::{Parser, Subcommand};
   tristar substitute --skill knocking.ron --tool models/objects/mallet.obj --manipulandum models/objects/wood_block.obj
   tristar scan models/objects/plastic_knife.obj --views 12 -o knife_scan.obj
   tristar segment models/objects/mallet.obj --k 3 --lambda 0.3 -o mallet_segments.ply
+  tristar perceive --depth view.png --camera view.ron --known puck=models/objects/puck.obj -o scene.ron
   tristar simulate fixtures/scenarios/star1.ron --trials 2 --out trials
 
 Exit codes: 0 success, 1 a valid request the robot cannot carry out (the reason is printed), 2 bad input (the
@@ -50,6 +51,8 @@ enum Command {
     Transfer(commands::transfer::Args),
     /// Scan a tool in simulation: views in front of a depth sensor, merged, meshed, measured against the input.
     Scan(commands::scan::Args),
+    /// Find the objects on the table in calibrated depth views, and the poses of the known ones.
+    Perceive(commands::perceive::Args),
     /// Segment a mesh by its shape diameter function (one run, or the paper's sweep).
     Segment(commands::segment::Args),
     /// Run a scenario file in the simulation: learn, apply, execute and score every trial; write the records.
@@ -68,6 +71,7 @@ fn main() {
         Command::Substitute(a) => commands::substitute::run(a),
         Command::Transfer(a) => commands::transfer::run(a),
         Command::Scan(a) => commands::scan::run(a),
+        Command::Perceive(a) => commands::perceive::run(a),
         Command::Segment(a) => commands::segment::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Fk(a) => commands::fk::run(a),

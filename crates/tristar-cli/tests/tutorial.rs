@@ -64,7 +64,7 @@ fn every_tutorial_command_runs() {
     let text = std::fs::read_to_string(repo().join("docs/tutorial.md")).expect("docs/tutorial.md");
     let steps = steps(&text);
     let commands: BTreeSet<&str> = steps.iter().map(|s| s.args[0].as_str()).collect();
-    for c in ["learn", "apply", "transfer", "substitute", "scan", "segment", "simulate", "fk", "ik"] {
+    for c in ["learn", "apply", "transfer", "substitute", "scan", "segment", "simulate", "fk", "ik", "perceive"] {
         assert!(commands.contains(c), "the tutorial runs no `tristar {c}`");
     }
     let dir = scratch("tutorial");
@@ -151,6 +151,15 @@ fn every_tutorial_command_runs() {
         serde_json::from_str(&read("ur5e_urdf/pushing_one_trial/pushing_perfect_tristar_00.json")).expect("a record");
     assert_eq!(urdf_rec.robot.name, "ur5e", "the URDF's file stem names the arm");
     assert!(urdf_rec.outcome.is_some_and(|o| o.success));
+
+    // `perceive` found the block where fixtures/configs/knocking.ron puts it (the views were rendered there)
+    let scene: tristar_percept::scene::SceneObjects = ron::from_str(&read("scene.ron")).expect("a scene");
+    assert_eq!(scene.objects.len(), 2);
+    let seen = tristar_skill::TaskConfig::from_ron(&read("seen_knocking.ron")).expect("a task configuration");
+    let truth = tristar_skill::TaskConfig::from_ron(&read("fixtures/configs/knocking.ron")).expect("the configuration");
+    let off = seen.t_world_man_start.translation.vector - truth.t_world_man_start.translation.vector;
+    assert!(off.norm() < 0.005, "the perceived block is {:.1} mm off", off.norm() * 1e3);
+    assert!(read("scene.svg").contains("block"));
 
     let mesh = tristar_percept::io::read_mesh(dir.join("mallet_segments.ply")).expect("the labelled PLY reads back");
     assert_eq!(mesh.faces().len(), 670);

@@ -5,6 +5,7 @@ pub mod files;
 pub mod fk;
 pub mod ik;
 pub mod learn;
+pub mod perceive;
 pub mod robot;
 pub mod scan;
 pub mod segment;

@@ -328,6 +328,69 @@ pub fn estimate_pose_multi_start(
     Ok(MultiViewEstimate { pose: best, fusion, refined, views: outcomes })
 }
 
+/// The turns about the world vertical through the object's centre that explain `observed` as well as the pose
+/// `t_world_object` does: from each turn of `step` (rad) the pose is refined by ICP, and a refined pose counts when
+/// its fitness is within `tolerance` of the pose's own, it stays upright to 5° of it, and it is more than 5° from
+/// it. Returned in degrees, in (0, 360), each once (within 5°). A block seen from above gives its quarter turns, a
+/// puck or a bowl every turn (a solid of revolution), an object whose shape the view pins down none: what the view
+/// cannot tell apart, whatever the mesh's own symmetry.
+pub fn equivalent_turns(
+    observed: &PointCloud,
+    mesh: &TriangleMesh,
+    t_world_object: &Isometry3<f64>,
+    config: &PoseEstimationConfig,
+    step: f64,
+    tolerance: f64,
+) -> Result<Vec<f64>, PerceptError> {
+    config.validate()?;
+    if !(step.is_finite() && step > 0.0 && step < std::f64::consts::PI) {
+        return Err(PerceptError::InvalidParameter {
+            name: "step",
+            message: format!("must be in (0, pi) rad, got {step}"),
+        });
+    }
+    let model = MeshModel::new(mesh, config)?;
+    let d = config.scene.fitness_distance;
+    let (f0, _, _) = evaluate_registration(observed, &model.tree, &t_world_object.inverse(), d);
+    let (lo, hi) = mesh.bounds();
+    let centre = t_world_object * nalgebra::center(&lo, &hi);
+    let icp = IcpParams {
+        max_correspondence_distance: 0.01,
+        max_iterations: 30,
+        fitness_distance: Some(d),
+        ..Default::default()
+    };
+    let mut turns: Vec<f64> = Vec::new();
+    let n = (std::f64::consts::TAU / step).round() as usize;
+    for k in 1..n {
+        let turn = Isometry3::rotation_wrt_point(
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::TAU / n as f64),
+            centre,
+        );
+        let start = turn * t_world_object;
+        let r = icp_point_to_plane(observed, &model.with_normals, Some(&model.tree), &start.inverse(), &icp)?;
+        let (f, _, _) = evaluate_registration(observed, &model.tree, &r.t_target_source, d);
+        let refined = r.t_target_source.inverse();
+        let delta = refined.rotation * t_world_object.rotation.inverse();
+        let tilt = (delta * Vector3::z()).angle(&Vector3::z());
+        let (ax, ay) = (delta * Vector3::x(), Vector3::x());
+        let yaw = (ay.cross(&ax).z).atan2(ay.dot(&ax)).to_degrees().rem_euclid(360.0);
+        let apart = yaw.min(360.0 - yaw);
+        if f >= f0 - tolerance
+            && tilt < 5f64.to_radians()
+            && apart > 5.0
+            && !turns.iter().any(|t| {
+                let g = (t - yaw).rem_euclid(360.0);
+                g.min(360.0 - g) <= 5.0
+            })
+        {
+            turns.push(yaw);
+        }
+    }
+    turns.sort_by(f64::total_cmp);
+    Ok(turns)
+}
+
 /// One view's registration: the upright starts plus (when they fall short) the global sweep; the highest fitness
 /// wins (ties: the lower inlier RMSE, then the earlier candidate), except that among candidates within
 /// `upright_tie` of the best an upright one is preferred. Candidates whose registration fails are skipped; when

@@ -29,12 +29,14 @@ use crate::registration::{IcpParams, RegistrationResult, evaluate_registration, 
 use crate::sampling::sample_uniform;
 
 pub mod estimate;
+pub mod objects;
 pub mod rays;
 
 pub use estimate::{
     Fusion, MultiViewEstimate, ObjectView, PoseEstimationConfig, PoseEstimationError, Symmetry, ViewEstimate,
-    estimate_pose_multi_start,
+    equivalent_turns, estimate_pose_multi_start,
 };
+pub use objects::{KnownObject, KnownPose, ObjectsParams, SceneObjects, SeenObject, TablePlane, View, find_objects};
 pub use rays::{RayModel, SensorRay, ray_cost, refine_upright};
 
 /// A plane `normal · p + offset = 0` (unit normal).
