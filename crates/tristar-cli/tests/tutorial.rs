@@ -121,6 +121,46 @@ fn every_tutorial_command_runs() {
         "the tutorial quotes {quoted:?} as the first row, which is now {first:?}"
     );
 
+    // The JointTrajectory: the same configurations as the CSV, timed within the UR5e's URDF velocity limits and the
+    // default 1.4 rad/s² (velocities by finite differences over each step, accelerations as written), at rest at
+    // both ends.
+    let jt: serde_json::Value = serde_yaml_ng::from_str(&read("knocking_ur5e.yaml")).expect("YAML");
+    let chain = tristar_robot::Chain::from_urdf_file(repo().join("models/robots/ur5e.urdf"), "base_link", "tool0")
+        .expect("the UR5e");
+    let names: Vec<&str> = jt["joint_names"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    assert_eq!(names, chain.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>());
+    let points = jt["points"].as_array().expect("points");
+    assert!(
+        points.len() + 2 >= rows.len() && points.len() <= rows.len(),
+        "{} points, {} rows",
+        points.len(),
+        rows.len()
+    );
+    let numbers =
+        |v: &serde_json::Value| -> Vec<f64> { v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let time = |p: &serde_json::Value| {
+        p["time_from_start"]["sec"].as_f64().unwrap() + 1e-9 * p["time_from_start"]["nanosec"].as_f64().unwrap()
+    };
+    for w in points.windows(2) {
+        let dt = time(&w[1]) - time(&w[0]);
+        assert!(dt > 0.0, "time goes forward");
+        for ((a, b), j) in numbers(&w[0]["positions"]).iter().zip(numbers(&w[1]["positions"])).zip(chain.joints()) {
+            assert!((b - a).abs() / dt <= j.velocity * (1.0 + 1e-6) + 1e-6, "{}: {} rad/s", j.name, (b - a).abs() / dt);
+        }
+    }
+    for p in points {
+        assert!(numbers(&p["accelerations"]).iter().all(|a| a.abs() <= 1.4 * (1.0 + 1e-6)));
+        for (v, j) in numbers(&p["velocities"]).iter().zip(chain.joints()) {
+            assert!(v.abs() <= j.velocity * (1.0 + 1e-6));
+        }
+    }
+    assert!(
+        numbers(&points[0]["velocities"])
+            .iter()
+            .chain(&numbers(&points[points.len() - 1]["velocities"]))
+            .all(|v| *v == 0.0)
+    );
+
     let push: serde_json::Value = serde_json::from_str(&read("pushing_ur5e.json")).expect("JSON");
     let exec = &push["execution"];
     assert_eq!(exec["joint_names"].as_array().map(Vec::len), Some(6));

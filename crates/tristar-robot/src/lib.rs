@@ -15,6 +15,7 @@ pub mod jacobian;
 pub mod path;
 pub mod placement;
 pub mod station;
+pub mod timing;
 
 pub use arm::{Arm, ArmError, home_configuration, home_seed};
 pub use chain::{Capsule, Chain, Joint, JointKind, Link};
@@ -30,3 +31,4 @@ pub use jacobian::JacobianFrame;
 pub use path::{FailureReason, JointPath, PathFailure, PathOptions, interpolate, plan_path};
 pub use placement::{Placements, PoseRecord, RobotPlacement, default_grasp_depth};
 pub use station::{HeldPlan, HeldTool, STATION_POSE_STRIDE, hold_tool};
+pub use timing::{JointLimits, TimedTrajectory, TimingError, time_parameterise};

@@ -11,6 +11,12 @@
 //!   "waypoints": [{"component", "pose"}]}], "execution": {...}}` with `execution` only with an arm: `robot`,
 //!   `joint_names`, `grasp`, `start_joints`, `candidate`, `joint_motion`, `cuts`, `reports` and `trajectory`
 //!   (`[{"component", "waypoint", "joints", "tool_pose"}]`). Poses are `[x, y, z, qx, qy, qz, qw]`.
+//! * `joint-trajectory` (with an arm): the executed joint trajectory as a `trajectory_msgs/JointTrajectory`
+//!   (`header.frame_id` the base link, `joint_names`, `points` of `positions`, `velocities`, `accelerations` and
+//!   `time_from_start` `{sec, nanosec}`), timed by `tristar_robot::time_parameterise` within each joint's URDF
+//!   velocity limit and an acceleration limit (`--max-acceleration`, or per joint from a MoveIt
+//!   `joint_limits.yaml`, `--joint-limits`), each scaled by `--velocity-scale` / `--acceleration-scale`; YAML
+//!   when `-o` ends in `.yaml` or `.yml` (what `ros2 topic pub` and a MoveIt or UR driver take), else JSON.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -36,6 +42,9 @@ pub enum DataFormat {
     Csv,
     /// One JSON document.
     Json,
+    /// With an arm: the executed joint trajectory timed within the joints' limits, as a ROS
+    /// `trajectory_msgs/JointTrajectory` (YAML when -o ends in .yaml or .yml, else JSON).
+    JointTrajectory,
 }
 
 /// Arguments of `tristar apply`.
@@ -73,6 +82,106 @@ pub struct Args {
     /// Write the output here (atomically) instead of stdout; a summary goes to stdout.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// joint-trajectory: every joint's acceleration limit, rad/s² (URDF has none); a --joint-limits entry wins.
+    /// Default 1.4, UR's default joint acceleration for `movej`.
+    #[arg(long, value_name = "RAD_S2", default_value_t = 1.4)]
+    pub max_acceleration: f64,
+    /// joint-trajectory: a MoveIt `joint_limits.yaml` (`joint_limits: {NAME: {has_velocity_limits, max_velocity,
+    /// has_acceleration_limits, max_acceleration}}`), overriding the URDF's velocities and --max-acceleration.
+    #[arg(long, value_name = "FILE.yaml")]
+    pub joint_limits: Option<PathBuf>,
+    /// joint-trajectory: the share of the velocity limits to use, in (0, 1].
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    pub velocity_scale: f64,
+    /// joint-trajectory: the share of the acceleration limits to use, in (0, 1].
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    pub acceleration_scale: f64,
+}
+
+/// One joint's entry of a MoveIt `joint_limits.yaml`.
+#[derive(Debug, Default, serde::Deserialize)]
+struct MoveItLimit {
+    #[serde(default)]
+    has_velocity_limits: bool,
+    max_velocity: Option<f64>,
+    #[serde(default)]
+    has_acceleration_limits: bool,
+    max_acceleration: Option<f64>,
+}
+
+#[derive(Debug, serde::Deserialize)]
+struct MoveItLimits {
+    joint_limits: std::collections::BTreeMap<String, MoveItLimit>,
+}
+
+/// The limits the joint trajectory is timed within (see the module docs).
+fn joint_limits(args: &Args, arm: &Arm) -> Result<tristar_robot::JointLimits, Failure> {
+    for (flag, s) in [("--velocity-scale", args.velocity_scale), ("--acceleration-scale", args.acceleration_scale)] {
+        if !(s.is_finite() && s > 0.0 && s <= 1.0) {
+            return Err(bad(format!("{flag}: expected a share in (0, 1], got {s}")));
+        }
+    }
+    if !(args.max_acceleration.is_finite() && args.max_acceleration > 0.0) {
+        return Err(bad(format!("--max-acceleration: expected a value > 0 rad/s², got {}", args.max_acceleration)));
+    }
+    let moveit = match &args.joint_limits {
+        Some(p) => {
+            let text = super::files::read_text(p, "joint limits")?;
+            let l: MoveItLimits =
+                serde_yaml_ng::from_str(&text).map_err(|e| bad(format!("--joint-limits {}: {e}", p.display())))?;
+            l.joint_limits
+        }
+        None => Default::default(),
+    };
+    let mut velocity = Vec::new();
+    let mut acceleration = Vec::new();
+    for joint in arm.chain().joints() {
+        let entry = moveit.get(&joint.name);
+        let v = entry.filter(|e| e.has_velocity_limits).and_then(|e| e.max_velocity).unwrap_or(joint.velocity);
+        let a = entry
+            .filter(|e| e.has_acceleration_limits)
+            .and_then(|e| e.max_acceleration)
+            .unwrap_or(args.max_acceleration);
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(format!(
+                "joint `{}` has no velocity limit in the URDF; give it in --joint-limits",
+                joint.name
+            )));
+        }
+        if !(a.is_finite() && a > 0.0) {
+            return Err(bad(format!("--joint-limits: joint `{}` has max_acceleration {a}", joint.name)));
+        }
+        velocity.push(v * args.velocity_scale);
+        acceleration.push(a * args.acceleration_scale);
+    }
+    Ok(tristar_robot::JointLimits { velocity, acceleration })
+}
+
+/// The executed joint trajectory timed within `limits`, as a `trajectory_msgs/JointTrajectory`.
+fn joint_trajectory(e: &Executed, limits: &tristar_robot::JointLimits) -> Result<Value, Failure> {
+    let path: Vec<Vec<f64>> = e.plan.waypoints.iter().map(|w| w.q.clone()).collect();
+    let timed = tristar_robot::time_parameterise(&path, limits).map_err(|err| bad(format!("timing: {err}")))?;
+    let stamp = |t: f64| {
+        let sec = t.floor();
+        let nanosec = ((t - sec) * 1e9).round().min(999_999_999.0);
+        json!({ "sec": sec as i64, "nanosec": nanosec as u32 })
+    };
+    let points: Vec<Value> = (0..timed.times.len())
+        .map(|k| {
+            json!({
+                "positions": timed.positions[k],
+                "velocities": timed.velocities[k],
+                "accelerations": timed.accelerations[k],
+                "effort": [],
+                "time_from_start": stamp(timed.times[k]),
+            })
+        })
+        .collect();
+    Ok(json!({
+        "header": { "stamp": { "sec": 0, "nanosec": 0 }, "frame_id": e.arm.chain().base_link() },
+        "joint_names": e.arm.joint_names(),
+        "points": points,
+    }))
 }
 
 /// The format asked for, or the one the output file's extension implies.
@@ -85,6 +194,7 @@ pub fn resolve_format(format: Option<DataFormat>, output: Option<&Path>) -> Resu
         Some(e) if e == "csv" => Ok(DataFormat::Csv),
         Some(e) if e == "json" => Ok(DataFormat::Json),
         Some(e) if e == "txt" => Ok(DataFormat::Text),
+        Some(e) if e == "yaml" || e == "yml" => Ok(DataFormat::JointTrajectory),
         Some(e) => Err(bad(format!("-o: cannot tell the format from the extension `.{e}`; give --format"))),
     }
 }
@@ -303,6 +413,18 @@ fn apply(args: &Args) -> Result<Exit, Failure> {
                 v["execution"] = e.json();
             }
             format!("{v}\n")
+        }
+        DataFormat::JointTrajectory => {
+            let e = executed.as_ref().ok_or_else(|| {
+                bad("--format joint-trajectory needs an arm: give --robot-name NAME or --robot URDF --base LINK --tip LINK")
+            })?;
+            let message = joint_trajectory(e, &joint_limits(args, e.arm)?)?;
+            let yaml = args.output.as_deref().and_then(Path::extension).is_some_and(|x| x == "yaml" || x == "yml");
+            if yaml {
+                serde_yaml_ng::to_string(&message).map_err(|err| bad(format!("-o: {err}")))?
+            } else {
+                format!("{message}\n")
+            }
         }
     };
     emit(args.output.as_deref(), &data)?;

@@ -46,7 +46,7 @@ pub struct Args {
 }
 
 fn transfer(args: &Args) -> Result<Exit, Failure> {
-    if args.format == DataFormat::Csv {
+    if matches!(args.format, DataFormat::Csv | DataFormat::JointTrajectory) {
         return Err(bad("--format: transfer reports as text or json; use --out-dir for the CSV trajectories"));
     }
     if !args.robot.given() {
