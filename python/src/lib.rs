@@ -112,6 +112,17 @@ impl PyTaskConfig {
         std::fs::write(&path, text).map_err(|e| bad(format!("{}: {e}", path.display())))
     }
 
+    /// The configuration as RON text.
+    fn to_ron(&self) -> PyResult<String> {
+        self.inner.to_ron().map_err(bad)
+    }
+
+    /// A configuration from RON text.
+    #[staticmethod]
+    fn from_ron(text: &str) -> PyResult<Self> {
+        TaskConfig::from_ron(text).map(|c| Self { inner: Box::new(c) }).map_err(bad)
+    }
+
     #[getter]
     fn start(&self) -> Pose7 {
         pose_to(&self.inner.t_world_man_start)
@@ -188,6 +199,17 @@ impl PySkill {
     fn save(&self, path: PathBuf) -> PyResult<()> {
         let text = self.inner.to_ron().map_err(bad)?;
         std::fs::write(&path, text).map_err(|e| bad(format!("{}: {e}", path.display())))
+    }
+
+    /// The skill as RON text (what `save` writes).
+    fn to_ron(&self) -> PyResult<String> {
+        self.inner.to_ron().map_err(bad)
+    }
+
+    /// A skill from RON text.
+    #[staticmethod]
+    fn from_ron(text: &str) -> PyResult<Self> {
+        Skill::from_ron(text).map(|s| Self { inner: Box::new(s) }).map_err(bad)
     }
 
     /// The task category: `NonPoseBased`, `FiniteGoal` or `InfiniteGoal`.
@@ -329,7 +351,26 @@ impl PyArm {
     fn from_urdf(path: PathBuf, base: &str, tip: &str, base_pose: Option<Pose7>) -> PyResult<Self> {
         let t = base_pose.map(|p| pose_from(&p, "base_pose")).transpose()?.unwrap_or_else(Pose::identity);
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        tristar_robot::Arm::from_urdf(&name, &path, base, tip, t).map(|a| Self { inner: Box::new(a) }).map_err(bad)
+        let chain = tristar_robot::Chain::from_urdf_file(&path, base, tip)
+            .map_err(|e| bad(format!("{}: {e}", path.display())))?;
+        let arm = match tristar_robot::Arm::new(&name, chain.clone(), t, path.clone()) {
+            Ok(a) => a,
+            // as `tristar apply --robot`: an arm whose base cannot reach the home pose starts from the home seed
+            Err(tristar_robot::ArmError::Home { .. }) => {
+                let collision = tristar_robot::CollisionModel::at_table(&chain, &t);
+                let q_home = tristar_robot::home_seed(&chain);
+                let solver = tristar_robot::IkSolver::new(chain);
+                tristar_robot::Arm {
+                    robot: tristar_robot::Robot { name, solver, collision: Some(collision), t_world_base: t },
+                    q_home,
+                    urdf: path,
+                    grasp_depth: tristar_robot::default_grasp_depth(),
+                    stations: Vec::new(),
+                }
+            }
+            Err(e) => return Err(bad(e)),
+        };
+        Ok(Self { inner: Box::new(arm) })
     }
 
     /// A shipped arm (`ur5e`, `baxter_left_arm`, `youbot_arm`) of a placements file (default: the source tree's

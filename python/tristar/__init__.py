@@ -27,6 +27,7 @@ from . import _tristar
 
 __all__ = [
     "Arm",
+    "batch",
     "Candidate",
     "Plan",
     "Skill",
@@ -130,6 +131,10 @@ class TaskConfig:
         """Writes it as RON, for ``tristar apply --config``."""
         self._inner.save(os.fspath(path))
 
+    def __reduce__(self):
+        # pickled as its RON text, for process pools and Ray
+        return (_task_config_from_ron, (self._inner.to_ron(),))
+
     @property
     def start(self) -> np.ndarray:
         """``t_world_man_start``, ``(4, 4)``."""
@@ -217,6 +222,10 @@ class Skill:
         """Writes the skill as RON."""
         self._inner.save(os.fspath(path))
 
+    def __reduce__(self):
+        # pickled as its RON text, for process pools and Ray
+        return (_skill_from_ron, (self._inner.to_ron(),))
+
     @property
     def category(self) -> str:
         """``NonPoseBased``, ``FiniteGoal`` or ``InfiniteGoal`` (paper 2.1.1)."""
@@ -236,6 +245,14 @@ class Skill:
         ``substitution``, of the substitute objects (paper 2.3.2)."""
         sub = None if substitution is None else substitution._inner
         return [Candidate(c) for c in self._inner.apply(config._inner, range_step_deg, sub)]
+
+
+def _skill_from_ron(text: str) -> Skill:
+    return Skill(_tristar.Skill.from_ron(text))
+
+
+def _task_config_from_ron(text: str) -> TaskConfig:
+    return TaskConfig._wrap(_tristar.TaskConfig.from_ron(text))
 
 
 def substitute(skill: Skill, tool_mesh: MeshLike, manipulandum_mesh: MeshLike, samples: int = 3000) -> Substitution:
@@ -308,3 +325,6 @@ def simulate(scenario: Union[str, os.PathLike], trials: Optional[int] = None,
     """Runs a scenario file in the simulation (as ``tristar simulate``): one dict per trial with ``task``,
     ``condition``, ``method``, ``index``, ``success``, ``aborted`` and ``metrics``."""
     return _tristar.simulate(os.fspath(scenario), trials, None if models is None else os.fspath(models))
+
+
+from . import batch  # noqa: E402  (the batch module uses the classes above)
