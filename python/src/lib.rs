@@ -520,6 +520,62 @@ fn simulate<'py>(
     Ok(out)
 }
 
+/// A depth image file (16-bit PNG at `scale` m per unit, or `.npy`) as rows of depths in metres (NaN: none).
+#[pyfunction]
+#[pyo3(signature = (path, scale=tristar_percept::depth::MILLIMETRES))]
+fn read_depth(path: PathBuf, scale: f64) -> PyResult<Vec<Vec<f32>>> {
+    let image = tristar_percept::depth::read_depth(&path, scale).map_err(bad)?;
+    Ok(image.depths().chunks(image.width() as usize).map(<[f32]>::to_vec).collect())
+}
+
+/// The objects on the table in calibrated views (as `tristar perceive`): `views` are (depth file, camera file)
+/// pairs, `known` (name, mesh) pairs; one dict per object, largest first, with `points`, `centroid` and, when a
+/// known mesh matched, `name`, `t_world_object` (7 floats), `fitness`, `inlier_rmse` and `equivalent_turns_deg`;
+/// and the names of the known meshes that fit nothing.
+#[pyfunction]
+#[pyo3(signature = (views, known, depth_scale=tristar_percept::depth::MILLIMETRES, min_depth=0.1, max_depth=5.0))]
+fn perceive<'py>(
+    py: Python<'py>,
+    views: Vec<(PathBuf, PathBuf)>,
+    known: Vec<(String, MeshInput)>,
+    depth_scale: f64,
+    min_depth: f64,
+    max_depth: f64,
+) -> PyResult<(Vec<Bound<'py, PyDict>>, Vec<String>)> {
+    use tristar_percept::scene::{KnownObject, ObjectsParams, View, find_objects};
+    let mut clouds = Vec::with_capacity(views.len());
+    for (depth, camera) in &views {
+        let camera = tristar_percept::camera::read_camera(camera).map_err(bad)?;
+        let image = tristar_percept::depth::read_depth(depth, depth_scale).map_err(bad)?;
+        let grid =
+            image.back_project(&camera, min_depth, max_depth).map_err(|e| bad(format!("{}: {e}", depth.display())))?;
+        let cloud = grid
+            .to_cloud()
+            .map_err(|_| bad(format!("{}: no pixel has a depth within {min_depth}-{max_depth} m", depth.display())))?;
+        clouds.push(View { cloud, background: None });
+    }
+    let known = known
+        .iter()
+        .map(|(name, mesh)| Ok(KnownObject { name: name.clone(), mesh: mesh.load(name)? }))
+        .collect::<PyResult<Vec<_>>>()?;
+    let scene = py.detach(|| find_objects(&clouds, &known, &ObjectsParams::default())).map_err(bad)?;
+    let mut out = Vec::with_capacity(scene.objects.len());
+    for o in &scene.objects {
+        let d = PyDict::new(py);
+        d.set_item("points", o.points)?;
+        d.set_item("centroid", [o.centroid.x, o.centroid.y, o.centroid.z])?;
+        if let Some(k) = &o.known {
+            d.set_item("name", &k.name)?;
+            d.set_item("t_world_object", pose_to(&k.t_world_object))?;
+            d.set_item("fitness", k.fitness)?;
+            d.set_item("inlier_rmse", k.inlier_rmse)?;
+            d.set_item("equivalent_turns_deg", k.equivalent_turns_deg.clone())?;
+        }
+        out.push(d);
+    }
+    Ok((out, scene.not_found))
+}
+
 #[pymodule]
 fn _tristar(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySkill>()?;
@@ -531,5 +587,7 @@ fn _tristar(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(substitute, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(read_depth, m)?)?;
+    m.add_function(wrap_pyfunction!(perceive, m)?)?;
     Ok(())
 }

@@ -123,3 +123,16 @@ def test_errors_carry_the_cli_messages(tmp_path):
     with pytest.raises(ValueError, match="outside"):
         tristar.substitute(tristar.Skill.learn(MODELS / "demos/knocking"), (np.zeros((3, 3)), [[0, 1, 5]]),
                            MODELS / "objects/wood_block.obj")
+
+
+def test_perceive_the_tutorial_views():
+    views = [(ROOT / f"fixtures/views/{side}.png", ROOT / f"fixtures/views/{side}.ron") for side in ("left", "right")]
+    depth = tristar.read_depth(views[0][0])
+    assert depth.ndim == 2 and np.isnan(depth).any() and np.nanmax(depth) < 5.0
+    objects, not_found = tristar.perceive(views, {"block": MODELS / "objects/gavel_target.obj",
+                                                  "duck": MODELS / "objects/duck.obj"})
+    assert not_found == ["duck"] and len(objects) == 2
+    block = next(o for o in objects if o.get("name") == "block")
+    truth = tristar.TaskConfig.load(ROOT / "fixtures/configs/knocking.ron").start
+    assert np.linalg.norm(block["t_world_object"][:3, 3] - truth[:3, 3]) < 0.005
+    assert [round(t) for t in block["equivalent_turns_deg"]] == [90, 180, 270]

@@ -33,9 +33,11 @@ __all__ = [
     "Skill",
     "Substitution",
     "TaskConfig",
+    "perceive",
     "plan",
     "pose_matrix",
     "pose_vector",
+    "read_depth",
     "simulate",
     "substitute",
 ]
@@ -325,6 +327,29 @@ def simulate(scenario: Union[str, os.PathLike], trials: Optional[int] = None,
     """Runs a scenario file in the simulation (as ``tristar simulate``): one dict per trial with ``task``,
     ``condition``, ``method``, ``index``, ``success``, ``aborted`` and ``metrics``."""
     return _tristar.simulate(os.fspath(scenario), trials, None if models is None else os.fspath(models))
+
+
+def read_depth(path: Union[str, os.PathLike], scale: float = 0.001) -> np.ndarray:
+    """A depth image (16-bit PNG at ``scale`` metres per unit, or ``.npy``) as an ``(H, W)`` float32 array of
+    depths along the optical axis in metres, NaN where nothing was measured."""
+    return np.asarray(_tristar.read_depth(os.fspath(path), scale), dtype=np.float32)
+
+
+def perceive(views: Sequence[tuple], known: dict, depth_scale: float = 0.001, min_depth: float = 0.1,
+             max_depth: float = 5.0) -> tuple:
+    """The objects on the table in calibrated depth views, as ``tristar perceive``: ``views`` are ``(depth file,
+    camera file)`` pairs (PNG or ``.npy``; camera RON or ROS ``camera_info`` YAML with ``t_world_camera``), ``known``
+    maps names to meshes. Returns ``(objects, not_found)``: one dict per object, largest first (``points``,
+    ``centroid``; for a known one also ``name``, ``t_world_object`` as ``(4, 4)``, ``fitness``, ``inlier_rmse``,
+    ``equivalent_turns_deg``), and the known names that fit nothing."""
+    pairs = [(os.fspath(d), os.fspath(c)) for d, c in views]
+    objects, not_found = _tristar.perceive(pairs, [(n, _mesh(m)) for n, m in known.items()], depth_scale,
+                                           min_depth, max_depth)
+    for o in objects:
+        if "t_world_object" in o:
+            o["t_world_object"] = pose_matrix(o["t_world_object"])
+        o["centroid"] = np.asarray(o["centroid"])
+    return objects, list(not_found)
 
 
 from . import batch  # noqa: E402  (the batch module uses the classes above)

@@ -11,8 +11,8 @@
 //! 3. The points left, of all views, are clustered ([`crate::filter::euclidean_clusters`], points closer than
 //!    [`ObjectsParams::cluster_tolerance`] are one object); clusters of fewer than
 //!    [`ObjectsParams::min_cluster_points`] are noise.
-//! 4. Every (cluster, known mesh) pair whose sizes agree (the cluster fits inside the mesh's bounding sphere, with
-//!    [`ObjectsParams::size_margin`]) is registered ([`super::estimate_pose_multi_start`], each view's share of the
+//! 4. Every (cluster, known mesh) pair whose sizes agree (the cluster's [`SeenObject::diameter`] is at most the
+//!    mesh's box diagonal plus twice [`ObjectsParams::size_margin`]) is registered ([`super::estimate_pose_multi_start`], each view's share of the
 //!    cluster as its view). Fitness alone is one-sided (it counts the seen points the mesh explains, and a board
 //!    explains the top of a block), so a pair also needs the posed mesh to stay where the object is: its
 //!    *containment*, the share of its surface above the table inside the cluster's box grown by the size margin,
@@ -73,8 +73,8 @@ pub struct ObjectsParams {
     pub min_cluster_points: usize,
     /// A known mesh is matched to a cluster only at this fitness or more. Default 0.7.
     pub min_fitness: f64,
-    /// A cluster is compared with a mesh only when it fits in the mesh's bounding sphere grown by this, m; and the
-    /// cluster's box is grown by it for the containment. Default 1 cm.
+    /// A cluster is compared with a mesh only when its diameter is at most the mesh's box diagonal plus twice this,
+    /// m; and the cluster's box is grown by it for the containment. Default 1 cm.
     pub size_margin: f64,
     /// A known mesh is matched only when this share of its posed surface above the table lies in the cluster's
     /// grown box (module docs, step 4). Default 0.85.
