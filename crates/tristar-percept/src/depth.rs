@@ -314,7 +314,7 @@ pub fn read_depth_npy(path: impl AsRef<Path>, scale: f64) -> Result<DepthImage> 
         NpyType::U2 => 2,
     };
     let data = &bytes[start + len..];
-    if data.len() != w * h * size {
+    if w.checked_mul(h).and_then(|c| c.checked_mul(size)) != Some(data.len()) {
         return Err(parse_err(path, "data", format!("{} bytes for {h} x {w} values of {size} bytes", data.len())));
     }
     let depth = data

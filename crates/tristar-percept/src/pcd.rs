@@ -168,9 +168,10 @@ fn header(path: &Path, text: &[u8]) -> Result<(Header, usize)> {
     };
     let width = one("WIDTH")?.ok_or_else(|| parse_err(path, "header", "no WIDTH line"))?;
     let height = one("HEIGHT")?.unwrap_or(1);
-    let points = one("POINTS")?.unwrap_or(width * height);
-    if points != width * height {
-        return Err(parse_err(path, "header", format!("POINTS {points} is not WIDTH x HEIGHT = {}", width * height)));
+    let cells = width.checked_mul(height).ok_or_else(|| parse_err(path, "header", "WIDTH x HEIGHT overflows"))?;
+    let points = one("POINTS")?.unwrap_or(cells);
+    if points != cells {
+        return Err(parse_err(path, "header", format!("POINTS {points} is not WIDTH x HEIGHT = {cells}")));
     }
     let viewpoint = match keys.get("VIEWPOINT") {
         None => Pose::identity(),
@@ -239,6 +240,20 @@ pub fn read_pcd(path: impl AsRef<Path>) -> Result<Pcd> {
     };
     // values[field][point]: the first element of each wanted field
     let wanted: Vec<usize> = [ix, iy, iz].into_iter().chain(normal.into_iter().flatten()).collect();
+    // Every point takes at least two bytes of ascii and a record of binary; LZF packs at most 264 bytes into 3: a
+    // header that declares more points than its data can hold is refused before anything is allocated for them.
+    let needed = match h.data.as_str() {
+        "ascii" => n.checked_mul(2),
+        "binary" => n.checked_mul(h.record.max(1)),
+        _ => n.checked_mul(h.record.max(1)).map(|b| b / 88),
+    };
+    if needed.is_none_or(|b| b > body.len()) {
+        return Err(parse_err(
+            path,
+            "data",
+            format!("{} bytes cannot hold the {n} points the header declares", body.len()),
+        ));
+    }
     let mut values = vec![vec![0.0f64; n]; wanted.len()];
     let point_err = |p: usize, m: &str| parse_err(path, format!("point {p}"), m.to_string());
     match h.data.as_str() {

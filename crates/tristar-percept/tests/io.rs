@@ -244,17 +244,19 @@ fn pcd_round_trips_keep_the_grid() {
 fn bad_pcd_files_are_named_errors() {
     let d = dir("badpcd");
     let head = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\n";
-    let cases: [(&str, &[u8], &str); 6] = [
+    let huge = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 4000000000000\nHEIGHT 1\n";
+    let cases: [(&str, &[u8], &str); 7] = [
         ("short.pcd", b"DATA ascii\n1 2 3\n", "point 1"),
         ("word.pcd", b"DATA ascii\n1 2 3\n1 two 3\n", "not a number"),
         ("bin.pcd", b"DATA binary\n\0\0\0\0", "bytes"),
         ("lzf.pcd", b"DATA binary_compressed\n\x04\0\0\0\x18\0\0\0\x1f\x01\x02\x03", "LZF"),
         ("enc.pcd", b"DATA zip\n", "zip"),
         ("fields.pcd", b"", "no DATA"),
+        ("huge.pcd", b"DATA binary\n", "cannot hold"),
     ];
     for (name, tail, expected) in cases {
         let p = d.join(name);
-        let mut bytes = head.as_bytes().to_vec();
+        let mut bytes = if name == "huge.pcd" { huge } else { head }.as_bytes().to_vec();
         bytes.extend_from_slice(tail);
         std::fs::write(&p, bytes).unwrap();
         let err = tristar_percept::pcd::read_pcd(&p).unwrap_err().to_string();
