@@ -66,6 +66,10 @@ fn sample(mesh: &TriangleMesh, n: usize, seed: u64, what: &str) -> PyResult<Vec<
     Ok(cloud.points().to_vec())
 }
 
+fn write_text(path: &Path, text: String) -> PyResult<()> {
+    std::fs::write(path, text).map_err(|e| bad(format!("{}: {e}", path.display())))
+}
+
 fn read_text(path: &Path, what: &str) -> PyResult<String> {
     std::fs::read_to_string(path).map_err(|e| bad(format!("{}: cannot read the {what}: {e}", path.display())))
 }
@@ -108,8 +112,7 @@ impl PyTaskConfig {
 
     /// Writes it as RON.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        let text = self.inner.to_ron().map_err(bad)?;
-        std::fs::write(&path, text).map_err(|e| bad(format!("{}: {e}", path.display())))
+        write_text(&path, self.to_ron()?)
     }
 
     /// The configuration as RON text.
@@ -197,8 +200,7 @@ impl PySkill {
 
     /// Writes the skill as RON.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        let text = self.inner.to_ron().map_err(bad)?;
-        std::fs::write(&path, text).map_err(|e| bad(format!("{}: {e}", path.display())))
+        write_text(&path, self.to_ron()?)
     }
 
     /// The skill as RON text (what `save` writes).
@@ -296,8 +298,7 @@ impl PySubstitution {
 
     /// Writes it as RON (what `tristar apply --substitution` reads).
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        let text = ron::ser::to_string_pretty(&self.inner, ron::ser::PrettyConfig::default()).map_err(bad)?;
-        std::fs::write(&path, text).map_err(|e| bad(format!("{}: {e}", path.display())))
+        write_text(&path, ron::ser::to_string_pretty(&self.inner, ron::ser::PrettyConfig::default()).map_err(bad)?)
     }
 
     /// Reads a substitution file (RON, from `save` or `tristar substitute --save`).
@@ -546,12 +547,8 @@ fn perceive<'py>(
     let mut clouds = Vec::with_capacity(views.len());
     for (depth, camera) in &views {
         let camera = tristar_percept::camera::read_camera(camera).map_err(bad)?;
-        let image = tristar_percept::depth::read_depth(depth, depth_scale).map_err(bad)?;
-        let grid =
-            image.back_project(&camera, min_depth, max_depth).map_err(|e| bad(format!("{}: {e}", depth.display())))?;
-        let cloud = grid
-            .to_cloud()
-            .map_err(|_| bad(format!("{}: no pixel has a depth within {min_depth}-{max_depth} m", depth.display())))?;
+        let cloud =
+            tristar_percept::depth::read_world_cloud(depth, &camera, depth_scale, min_depth, max_depth).map_err(bad)?;
         clouds.push(View { cloud, background: None });
     }
     let known = known

@@ -182,6 +182,24 @@ fn check_scale(scale: f64) -> Result<()> {
     crate::error::check_positive("depth scale", scale)
 }
 
+/// The world points of the depth image file `path` (read by [`read_depth`] at `scale`) seen by `camera`, its
+/// pixels with a depth in `[min_depth, max_depth]` (m): what a calibrated camera's view holds. Errors name the file:
+/// an unreadable image, a camera for another image size, a range that is not `0 <= min < max`, no pixel in range.
+pub fn read_world_cloud(
+    path: impl AsRef<Path>,
+    camera: &Camera,
+    scale: f64,
+    min_depth: f64,
+    max_depth: f64,
+) -> Result<PointCloud> {
+    let path = path.as_ref();
+    let grid = read_depth(path, scale)?
+        .back_project(camera, min_depth, max_depth)
+        .map_err(|e| parse_err(path, "image", e.to_string()))?;
+    grid.to_cloud()
+        .map_err(|_| parse_err(path, "image", format!("no pixel has a depth within {min_depth}-{max_depth} m")))
+}
+
 /// Reads a depth image by extension: `.png` ([`read_depth_png`]) or `.npy` ([`read_depth_npy`]); `scale` is the
 /// metres per unit of integer depths.
 pub fn read_depth(path: impl AsRef<Path>, scale: f64) -> Result<DepthImage> {

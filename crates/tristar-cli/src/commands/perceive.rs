@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde_json::json;
 use tristar_percept::camera::read_camera;
-use tristar_percept::depth::read_depth;
+use tristar_percept::depth::read_world_cloud;
 use tristar_percept::scene::{KnownObject, ObjectsParams, SceneObjects, View, find_objects};
 
 use super::files::{read_mesh, write_atomic, write_atomic_with};
@@ -93,10 +93,7 @@ fn views(args: &Args) -> Result<Vec<View>, Failure> {
         return Err(bad(format!("--range: expected MIN,MAX, got `{}`", args.range)));
     };
     let cloud = |depth: &Path, camera: &tristar_percept::camera::Camera, flag: &str| {
-        let image = read_depth(depth, args.depth_scale).map_err(|e| bad(format!("{flag}: {e}")))?;
-        let grid = image.back_project(camera, min, max).map_err(|e| bad(format!("{flag} {}: {e}", depth.display())))?;
-        grid.to_cloud()
-            .map_err(|_| bad(format!("{flag} {}: no pixel has a depth within {min}-{max} m", depth.display())))
+        read_world_cloud(depth, camera, args.depth_scale, min, max).map_err(|e| bad(format!("{flag}: {e}")))
     };
     let mut out = Vec::with_capacity(args.depth.len());
     for (i, (d, c)) in args.depth.iter().zip(&args.camera).enumerate() {
@@ -192,7 +189,7 @@ fn picture(scene: &SceneObjects, known: &[KnownObject]) -> String {
     s + "</svg>\n"
 }
 
-fn summary(scene: &SceneObjects, format: Format) -> String {
+fn summary(scene: &SceneObjects, params: &ObjectsParams, format: Format) -> String {
     let (tilt, height) = scene.table_frame_error();
     match format {
         Format::Json => {
@@ -227,7 +224,7 @@ fn summary(scene: &SceneObjects, format: Format) -> String {
                 match &o.known {
                     Some(k) => {
                         let (p, q) = super::pose_values(&k.t_world_object);
-                        let steps = (360.0 / ObjectsParams::default().ambiguity_step.to_degrees()).round() as usize;
+                        let steps = (std::f64::consts::TAU / params.ambiguity_step).round() as usize;
                         let turns = if k.equivalent_turns_deg.is_empty() {
                             "pinned down".to_string()
                         } else if 2 * k.equivalent_turns_deg.len() >= steps {
@@ -262,9 +259,26 @@ fn summary(scene: &SceneObjects, format: Format) -> String {
     }
 }
 
+/// The `--task-config` requests, NAME and OUT.ron each, every NAME one of `known`.
+fn task_configs<'a>(args: &'a Args, known: &[KnownObject]) -> Result<Vec<(&'a str, &'a str)>, Failure> {
+    args.task_config
+        .iter()
+        .map(|spec| {
+            let Some((name, path)) = spec.split_once('=').filter(|(n, p)| !n.is_empty() && !p.is_empty()) else {
+                return Err(bad(format!("--task-config: expected NAME=OUT.ron, got `{spec}`")));
+            };
+            if !known.iter().any(|k| k.name == name) {
+                return Err(bad(format!("--task-config: `{name}` is not one of the --known objects")));
+            }
+            Ok((name, path))
+        })
+        .collect()
+}
+
 fn run_inner(args: &Args) -> Result<Exit, Failure> {
     let views = views(args)?;
     let known = known(args)?;
+    let task_configs = task_configs(args, &known)?;
     let params = params(args)?;
     let scene = find_objects(&views, &known, &params).map_err(|e| bad(format!("the views: {e}")))?;
     if let Some(out) = &args.output {
@@ -286,25 +300,19 @@ fn run_inner(args: &Args) -> Result<Exit, Failure> {
             })?;
         }
     }
-    for spec in &args.task_config {
-        let Some((name, path)) = spec.split_once('=').filter(|(n, p)| !n.is_empty() && !p.is_empty()) else {
-            return Err(bad(format!("--task-config: expected NAME=OUT.ron, got `{spec}`")));
-        };
-        if !known.iter().any(|k| k.name == name) {
-            return Err(bad(format!("--task-config: `{name}` is not one of the --known objects")));
-        }
-        let Some(pose) = scene.objects.iter().filter_map(|o| o.known.as_ref()).find(|k| k.name == name) else {
+    for (name, path) in &task_configs {
+        let Some(pose) = scene.objects.iter().filter_map(|o| o.known.as_ref()).find(|k| k.name == *name) else {
             continue; // reported below as not found
         };
         let config = tristar_skill::TaskConfig::at(pose.t_world_object)
             .to_ron()
             .map_err(|e| bad(format!("--task-config: {e}")))?;
-        write_atomic(Path::new(path), config.as_bytes(), "--task-config")?;
+        write_atomic(Path::new(*path), config.as_bytes(), "--task-config")?;
     }
     if let Some(p) = &args.picture {
         write_atomic(p, picture(&scene, &known).as_bytes(), "--picture")?;
     }
-    super::files::emit(None, &summary(&scene, args.format))?;
+    super::files::emit(None, &summary(&scene, &params, args.format))?;
     if scene.not_found.is_empty() {
         Ok(Exit::Success)
     } else {
